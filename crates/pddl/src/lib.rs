@@ -1,0 +1,54 @@
+//! The PDDL front end of cocotamp.
+//!
+//! It reads domain and problem files (STRIPS, typing, ADL, derived predicates, action
+//! costs) into a typed AST and checks them: undeclared predicates, wrong arities,
+//! unbound variables, unknown types or objects and unsupported requirements are errors
+//! that name `file:line:column`, show the line and say what was expected.
+//!
+//! ```
+//! use pddl::{parse_domain, parse_problem, Source};
+//! let domain = Source::new("d.pddl", "(define (domain d) (:predicates (p ?x))
+//!     (:action a :parameters (?x) :precondition (not (p ?x)) :effect (p ?x)))");
+//! let domain = parse_domain(&domain).unwrap();
+//! let problem = Source::new("p.pddl", "(define (problem q) (:domain d) (:objects o) (:goal (p o)))");
+//! let problem = parse_problem(&problem, &domain).unwrap();
+//! assert_eq!(problem.objects[0].name, "o");
+//!
+//! let bad = Source::new("p.pddl", "(define (problem q) (:domain d)\n  (:goal (p o)))");
+//! let err = parse_problem(&bad, &domain).unwrap_err();
+//! assert_eq!(err.location.to_string(), "p.pddl:2:13");
+//! ```
+
+pub mod ast;
+mod domain;
+pub mod error;
+mod parse;
+mod problem;
+pub mod sexpr;
+pub mod source;
+
+pub use ast::*;
+pub use domain::{parse_domain, SUPPORTED_REQUIREMENTS};
+pub use error::{Error, ParseError};
+pub use problem::parse_problem;
+pub use source::{Location, Source, Span};
+
+/// Reads and parses a domain file.
+pub fn read_domain(path: impl AsRef<std::path::Path>) -> Result<Domain, Error> {
+    let path = path.as_ref();
+    let src = Source::from_file(path).map_err(|source| Error::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    Ok(parse_domain(&src)?)
+}
+
+/// Reads and parses a problem file against `domain`.
+pub fn read_problem(path: impl AsRef<std::path::Path>, domain: &Domain) -> Result<Problem, Error> {
+    let path = path.as_ref();
+    let src = Source::from_file(path).map_err(|source| Error::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    Ok(parse_problem(&src, domain)?)
+}

@@ -1,0 +1,142 @@
+//! Source text with a name, and byte spans into it that render as `file:line:column`.
+
+use std::fmt;
+use std::path::Path;
+
+/// A half-open byte range `[start, end)` into a [`Source`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Span {
+    /// First byte of the range.
+    pub start: u32,
+    /// One past the last byte of the range.
+    pub end: u32,
+}
+
+impl Span {
+    /// A span covering `start..end`.
+    pub fn new(start: usize, end: usize) -> Self {
+        Span {
+            start: start as u32,
+            end: end as u32,
+        }
+    }
+
+    /// The smallest span covering both `self` and `other`.
+    pub fn to(self, other: Span) -> Span {
+        Span {
+            start: self.start.min(other.start),
+            end: self.end.max(other.end),
+        }
+    }
+}
+
+/// A named text (a file, or a string given programmatically) that spans point into.
+#[derive(Clone, Debug)]
+pub struct Source {
+    name: String,
+    text: String,
+    line_starts: Vec<usize>,
+}
+
+/// A resolved position: 1-based line and column, with the line's text.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Location {
+    /// The source's name (usually a file path).
+    pub file: String,
+    /// 1-based line number.
+    pub line: usize,
+    /// 1-based column, counted in characters.
+    pub column: usize,
+    /// The full text of the line, without its newline.
+    pub line_text: String,
+    /// How many characters of the line the span covers (at least 1).
+    pub width: usize,
+}
+
+impl Source {
+    /// Wraps `text` under `name` (shown in diagnostics).
+    pub fn new(name: impl Into<String>, text: impl Into<String>) -> Self {
+        let text = text.into();
+        let mut line_starts = vec![0];
+        line_starts.extend(text.match_indices('\n').map(|(i, _)| i + 1));
+        Source {
+            name: name.into(),
+            text,
+            line_starts,
+        }
+    }
+
+    /// Reads a file; the path becomes the source's name.
+    pub fn from_file(path: impl AsRef<Path>) -> std::io::Result<Self> {
+        let path = path.as_ref();
+        let text = std::fs::read_to_string(path)?;
+        Ok(Source::new(path.display().to_string(), text))
+    }
+
+    /// The source's name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The whole text.
+    pub fn text(&self) -> &str {
+        &self.text
+    }
+
+    /// The text a span covers.
+    pub fn slice(&self, span: Span) -> &str {
+        &self.text[span.start as usize..span.end as usize]
+    }
+
+    /// Resolves a span's start to line, column and line text.
+    pub fn locate(&self, span: Span) -> Location {
+        let offset = (span.start as usize).min(self.text.len());
+        let line = match self.line_starts.binary_search(&offset) {
+            Ok(i) => i,
+            Err(i) => i - 1,
+        };
+        let start = self.line_starts[line];
+        let end = self
+            .line_starts
+            .get(line + 1)
+            .map_or(self.text.len(), |&e| e - 1);
+        let line_text = self.text[start..end].trim_end_matches('\r').to_string();
+        let column = self.text[start..offset].chars().count() + 1;
+        let span_end = (span.end as usize).clamp(offset, end.max(offset));
+        let width = self.text[offset..span_end].chars().count().max(1);
+        Location {
+            file: self.name.clone(),
+            line: line + 1,
+            column,
+            line_text,
+            width,
+        }
+    }
+}
+
+impl fmt::Display for Location {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}:{}:{}", self.file, self.line, self.column)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn locates_lines_and_columns() {
+        let src = Source::new("f.pddl", "(define\n  (domain d))\n");
+        let loc = src.locate(Span::new(11, 17));
+        assert_eq!((loc.line, loc.column, loc.width), (2, 4, 6));
+        assert_eq!(loc.line_text, "  (domain d))");
+        assert_eq!(loc.to_string(), "f.pddl:2:4");
+    }
+
+    #[test]
+    fn locates_end_of_file() {
+        let src = Source::new("f", "ab");
+        let loc = src.locate(Span::new(2, 2));
+        assert_eq!((loc.line, loc.column), (1, 3));
+    }
+}
