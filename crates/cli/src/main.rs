@@ -1,0 +1,66 @@
+//! `cocotamp`: task and motion planning under partial observability.
+//!
+//! Exit codes (documented in the README):
+//! 0 success; 1 internal error; 2 input error (bad file, bad flag);
+//! 10 proven unsolvable; 11 budget exhausted (time, expansions or memory);
+//! 12 a plan failed validation.
+
+mod plan;
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+/// Process exit codes.
+pub mod exit {
+    /// Success.
+    pub const OK: u8 = 0;
+    /// An unexpected internal error.
+    pub const INTERNAL: u8 = 1;
+    /// Bad input: unreadable or malformed files, bad arguments.
+    pub const INPUT: u8 = 2;
+    /// The task is proven unsolvable.
+    pub const UNSOLVABLE: u8 = 10;
+    /// A time, expansion or memory budget ran out.
+    pub const BUDGET: u8 = 11;
+    /// A plan failed validation.
+    pub const INVALID_PLAN: u8 = 12;
+}
+
+#[derive(Parser)]
+#[command(name = "cocotamp", version, about = "Task and motion planning under partial observability, guided by common sense from language models")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Solve a PDDL problem with the classical planner.
+    Plan(plan::PlanArgs),
+    /// Check a plan against a domain and problem.
+    Validate(plan::ValidateArgs),
+    /// List the planner's search presets.
+    Presets,
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Plan(args) => plan::plan(args),
+        Command::Validate(args) => plan::validate(args),
+        Command::Presets => {
+            for (name, about) in planner::PRESETS {
+                println!("{name:16} {about}");
+            }
+            Ok(exit::OK)
+        }
+    };
+    match result {
+        Ok(code) => ExitCode::from(code),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            let input = e.chain().any(|c| c.downcast_ref::<pddl::Error>().is_some() || c.downcast_ref::<pddl::ParseError>().is_some() || c.downcast_ref::<planner::PlanError>().is_some() || c.downcast_ref::<std::io::Error>().is_some());
+            ExitCode::from(if input { exit::INPUT } else { exit::INTERNAL })
+        }
+    }
+}

@@ -1,0 +1,149 @@
+//! `cocotamp plan` and `cocotamp validate`.
+
+use crate::exit;
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use planner::{Budget, Outcome, SearchConfig};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+/// Arguments of `cocotamp plan`.
+#[derive(Args)]
+pub struct PlanArgs {
+    /// Domain file.
+    domain: PathBuf,
+    /// Problem file.
+    problem: PathBuf,
+    /// Write the plan here instead of standard output.
+    #[arg(short = 'o', long = "output")]
+    output: Option<PathBuf>,
+    /// A preset name (see `cocotamp presets`) or a JSON search configuration.
+    #[arg(long, default_value = "default")]
+    search: String,
+    /// Wall-clock limit in seconds (parse, grounding and search together).
+    #[arg(long)]
+    time_limit: Option<f64>,
+    /// Limit on expanded states.
+    #[arg(long)]
+    max_expansions: Option<u64>,
+    /// Limit on the search's memory in MiB.
+    #[arg(long)]
+    memory_limit: Option<usize>,
+    /// Validate the plan with the independent validator before reporting it.
+    #[arg(long, default_value_t = true, action = clap::ArgAction::Set)]
+    validate: bool,
+    /// Print statistics as one JSON object on standard error.
+    #[arg(long)]
+    json_stats: bool,
+}
+
+/// Arguments of `cocotamp validate`.
+#[derive(Args)]
+pub struct ValidateArgs {
+    /// Domain file.
+    domain: PathBuf,
+    /// Problem file.
+    problem: PathBuf,
+    /// Plan file in IPC format.
+    plan: PathBuf,
+}
+
+fn config(spec: &str) -> Result<SearchConfig> {
+    if let Some(c) = SearchConfig::preset(spec) {
+        return Ok(c);
+    }
+    if spec.trim_start().starts_with('{') {
+        return serde_json::from_str(spec).context("invalid JSON search configuration");
+    }
+    let names: Vec<&str> = planner::PRESETS.iter().map(|(n, _)| *n).collect();
+    bail!("unknown search `{spec}`: expected one of {} or a JSON configuration", names.join(", "))
+}
+
+/// Runs `cocotamp plan`.
+pub fn plan(args: PlanArgs) -> Result<u8> {
+    let t0 = Instant::now();
+    let cfg = config(&args.search)?;
+    let domain = pddl::read_domain(&args.domain)?;
+    let problem = pddl::read_problem(&args.problem, &domain)?;
+    let parse_time = t0.elapsed();
+    let budget = Budget {
+        time: args.time_limit.map(|s| Duration::from_secs_f64(s).saturating_sub(parse_time)),
+        expansions: args.max_expansions,
+        memory_bytes: args.memory_limit.map(|m| m << 20),
+    };
+    let r = planner::solve(&domain, &problem, &cfg, &budget)?;
+    let (facts, ops, axioms) = r.task_size;
+    eprintln!("parsed in {:.3}s; grounded {facts} facts, {ops} operators, {axioms} axioms in {:.3}s",
+        parse_time.as_secs_f64(), r.ground_time.as_secs_f64());
+    eprintln!("search: {} expanded, {} evaluated, {} generated, {} dead ends in {:.3}s",
+        r.stats.expanded, r.stats.evaluated, r.stats.generated, r.stats.dead_ends, r.search_time.as_secs_f64());
+    let code = match &r.outcome {
+        Outcome::Solved { plan, cost } => {
+            if args.validate {
+                let vcost = planner::validate(&domain, &problem, plan).context("the planner produced an invalid plan")?;
+                if (vcost - cost).abs() > 1e-6 * cost.abs().max(1.0) {
+                    bail!("validator cost {vcost} differs from planner cost {cost}");
+                }
+            }
+            let mut text = String::new();
+            for (step, c) in plan.iter().zip(&r.step_costs) {
+                text.push_str(&format!("{step}\n"));
+                let _ = c;
+            }
+            text.push_str(&format!("; cost = {} ({})\n", fmt_num(*cost), if domain.has_action_costs() { "general cost" } else { "unit cost" }));
+            match &args.output {
+                Some(p) => std::fs::write(p, &text).with_context(|| format!("cannot write {}", p.display()))?,
+                None => print!("{text}"),
+            }
+            eprintln!("solution found: {} steps, cost {}{}", plan.len(), fmt_num(*cost), if args.validate { ", validated" } else { "" });
+            exit::OK
+        }
+        Outcome::Unsolvable => {
+            eprintln!("no plan: the task is proven unsolvable");
+            exit::UNSOLVABLE
+        }
+        Outcome::BudgetExhausted(e) => {
+            eprintln!("no plan: budget exhausted ({e:?})");
+            exit::BUDGET
+        }
+    };
+    eprintln!("total time {:.3}s", t0.elapsed().as_secs_f64());
+    if args.json_stats {
+        let v = serde_json::json!({
+            "parse_s": parse_time.as_secs_f64(), "ground_s": r.ground_time.as_secs_f64(),
+            "search_s": r.search_time.as_secs_f64(), "total_s": t0.elapsed().as_secs_f64(),
+            "facts": facts, "operators": ops, "axioms": axioms, "stats": r.stats,
+            "cost": match &r.outcome { Outcome::Solved { cost, .. } => Some(*cost), _ => None },
+        });
+        eprintln!("{v}");
+    }
+    Ok(code)
+}
+
+fn fmt_num(x: f64) -> String {
+    if x.fract() == 0.0 { format!("{}", x as i64) } else { format!("{x}") }
+}
+
+/// Runs `cocotamp validate`.
+pub fn validate(args: ValidateArgs) -> Result<u8> {
+    let domain = pddl::read_domain(&args.domain)?;
+    let problem = pddl::read_problem(&args.problem, &domain)?;
+    let text = std::fs::read_to_string(&args.plan).with_context(|| format!("cannot read {}", args.plan.display()))?;
+    let steps = match planner::parse_plan(&text) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("{}: {e}", args.plan.display());
+            return Ok(exit::INPUT);
+        }
+    };
+    match planner::validate(&domain, &problem, &steps) {
+        Ok(cost) => {
+            println!("plan valid: {} steps, cost {}", steps.len(), fmt_num(cost));
+            Ok(exit::OK)
+        }
+        Err(e) => {
+            println!("plan invalid: {e}");
+            Ok(exit::INVALID_PLAN)
+        }
+    }
+}

@@ -1,0 +1,212 @@
+//! Derived facts: stratification of ground axioms, and their evaluation in a state
+//! (stratum by stratum, with counters, as Fast Downward's axiom evaluator does).
+
+use crate::error::PlanError;
+use crate::state::Bits;
+use crate::task::{Axiom, FactId, Task};
+
+/// Sorts axioms by stratum. Returns the axioms and the start index of each stratum
+/// (plus a final end index).
+pub fn stratify(
+    axioms: Vec<Axiom>,
+    facts: &[String],
+    derived: &[bool],
+) -> Result<(Vec<Axiom>, Vec<usize>), PlanError> {
+    let n = facts.len();
+    // Graph over facts: body fact -> head fact, for derived body facts.
+    let mut edges: Vec<Vec<(u32, bool)>> = vec![Vec::new(); n];
+    for a in &axioms {
+        for &b in &a.body {
+            if derived[b as usize] {
+                edges[b as usize].push((a.head, false));
+            }
+        }
+        for &b in &a.body_neg {
+            if derived[b as usize] {
+                edges[b as usize].push((a.head, true));
+            }
+        }
+    }
+    let comp = tarjan(&edges);
+    // Components come out in reverse topological order; levels in topological order.
+    let n_comp = comp.iter().copied().max().map_or(0, |m| m as usize + 1);
+    let mut level = vec![0usize; n_comp];
+    let mut order: Vec<usize> = (0..n).filter(|&f| derived[f]).collect();
+    order.sort_by_key(|&f| std::cmp::Reverse(comp[f]));
+    for &f in &order {
+        for &(h, neg) in &edges[f] {
+            let (cf, ch) = (comp[f] as usize, comp[h as usize] as usize);
+            if cf == ch && neg {
+                return Err(PlanError::Unstratifiable(facts[h as usize].clone()));
+            }
+            let need = level[cf] + usize::from(neg);
+            if level[ch] < need {
+                level[ch] = need;
+            }
+        }
+    }
+    let mut axioms = axioms;
+    axioms.sort_by_key(|a| level[comp[a.head as usize] as usize]);
+    let mut starts = Vec::new();
+    let mut prev = usize::MAX;
+    for (i, a) in axioms.iter().enumerate() {
+        let l = level[comp[a.head as usize] as usize];
+        if l != prev {
+            starts.push(i);
+            prev = l;
+        }
+    }
+    starts.push(axioms.len());
+    Ok((axioms, starts))
+}
+
+/// Strongly connected components (iterative Tarjan); returns a component id per node.
+fn tarjan(edges: &[Vec<(u32, bool)>]) -> Vec<u32> {
+    let n = edges.len();
+    let mut index = vec![u32::MAX; n];
+    let mut low = vec![0u32; n];
+    let mut on_stack = vec![false; n];
+    let mut comp = vec![u32::MAX; n];
+    let mut stack = Vec::new();
+    let mut next_index = 0u32;
+    let mut next_comp = 0u32;
+    for root in 0..n {
+        if index[root] != u32::MAX {
+            continue;
+        }
+        let mut call: Vec<(usize, usize)> = vec![(root, 0)];
+        index[root] = next_index;
+        low[root] = next_index;
+        next_index += 1;
+        stack.push(root);
+        on_stack[root] = true;
+        while let Some(&mut (v, ref mut i)) = call.last_mut() {
+            if let Some(&(w, _)) = edges[v].get(*i) {
+                *i += 1;
+                let w = w as usize;
+                if index[w] == u32::MAX {
+                    index[w] = next_index;
+                    low[w] = next_index;
+                    next_index += 1;
+                    stack.push(w);
+                    on_stack[w] = true;
+                    call.push((w, 0));
+                } else if on_stack[w] {
+                    low[v] = low[v].min(index[w]);
+                }
+            } else {
+                call.pop();
+                if let Some(&(u, _)) = call.last() {
+                    low[u] = low[u].min(low[v]);
+                }
+                if low[v] == index[v] {
+                    while let Some(w) = stack.pop() {
+                        on_stack[w] = false;
+                        comp[w] = next_comp;
+                        if w == v {
+                            break;
+                        }
+                    }
+                    next_comp += 1;
+                }
+            }
+        }
+    }
+    comp
+}
+
+/// Evaluates derived facts in a state.
+#[derive(Clone, Debug, Default)]
+pub struct AxiomEvaluator {
+    layers: Vec<(usize, usize)>,
+    /// Per axiom: positive body facts of its own stratum.
+    same: Vec<Vec<FactId>>,
+    /// Per axiom: positive body facts of lower strata or basic.
+    lower: Vec<Vec<FactId>>,
+    neg: Vec<Vec<FactId>>,
+    heads: Vec<FactId>,
+    /// Per fact: axioms of the fact's stratum that have it in their positive body.
+    watchers: Vec<Vec<u32>>,
+    derived_facts: Vec<FactId>,
+}
+
+impl AxiomEvaluator {
+    /// Prepares the evaluator for a task.
+    pub fn new(task: &Task) -> Self {
+        let n = task.num_facts();
+        let mut stratum_of = vec![usize::MAX; n];
+        let layers: Vec<(usize, usize)> = task.axiom_layers.windows(2).map(|w| (w[0], w[1])).collect();
+        for (k, &(s, e)) in layers.iter().enumerate() {
+            for a in &task.axioms[s..e] {
+                stratum_of[a.head as usize] = k;
+            }
+        }
+        let mut ev = AxiomEvaluator {
+            layers: layers.clone(),
+            watchers: vec![Vec::new(); n],
+            derived_facts: (0..n as FactId).filter(|&f| task.derived[f as usize]).collect(),
+            ..Self::default()
+        };
+        for (k, &(s, e)) in layers.iter().enumerate() {
+            for (i, a) in task.axioms[s..e].iter().enumerate() {
+                let id = (s + i) as u32;
+                let (same, lower): (Vec<FactId>, Vec<FactId>) =
+                    a.body.iter().partition(|&&b| stratum_of[b as usize] == k);
+                for &b in &same {
+                    ev.watchers[b as usize].push(id);
+                }
+                ev.same.push(same);
+                ev.lower.push(lower);
+                ev.neg.push(a.body_neg.clone());
+                ev.heads.push(a.head);
+            }
+        }
+        ev
+    }
+
+    /// Whether there is anything to evaluate.
+    pub fn is_empty(&self) -> bool {
+        self.heads.is_empty()
+    }
+
+    /// Recomputes every derived fact of `state` from its basic facts.
+    pub fn evaluate(&self, state: &mut [u64], scratch: &mut Vec<u32>) {
+        if self.heads.is_empty() {
+            return;
+        }
+        for &f in &self.derived_facts {
+            state.clear_bit(f);
+        }
+        scratch.clear();
+        scratch.resize(self.heads.len(), u32::MAX);
+        let mut queue: Vec<FactId> = Vec::new();
+        for &(s, e) in &self.layers {
+            for a in s..e {
+                let active = self.lower[a].iter().all(|&f| state.bit(f))
+                    && !self.neg[a].iter().any(|&f| state.bit(f));
+                if !active {
+                    continue;
+                }
+                scratch[a] = self.same[a].len() as u32;
+                if scratch[a] == 0 && !state.bit(self.heads[a]) {
+                    state.set_bit(self.heads[a]);
+                    queue.push(self.heads[a]);
+                }
+            }
+            while let Some(f) = queue.pop() {
+                for &a in &self.watchers[f as usize] {
+                    let c = &mut scratch[a as usize];
+                    if *c == u32::MAX || *c == 0 {
+                        continue;
+                    }
+                    *c -= 1;
+                    let h = self.heads[a as usize];
+                    if *c == 0 && !state.bit(h) {
+                        state.set_bit(h);
+                        queue.push(h);
+                    }
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,112 @@
+//! Search configurations as data, and the named presets.
+
+use crate::engines::{EagerSearch, LazySearch};
+use crate::heuristic::{CostType, Heuristic};
+use crate::heuristics::{Blind, GoalCount, Relaxed, RelaxedKind};
+use crate::search::SearchEngine;
+use crate::successor::SuccessorGenerator;
+use crate::task::Task;
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// A heuristic and how it sees costs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum HeuristicKind {
+    /// 0 at goals, minimum cost elsewhere.
+    Blind,
+    /// Unsatisfied goals.
+    GoalCount,
+    /// h_max.
+    Hmax,
+    /// h_add.
+    Add,
+    /// h_FF.
+    Ff,
+}
+
+/// A search configuration.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(tag = "engine", rename_all = "kebab-case")]
+pub enum SearchConfig {
+    /// Lazy best-first search.
+    Lazy {
+        /// Heuristics, used in alternation.
+        heuristics: Vec<HeuristicKind>,
+        /// Whether to keep preferred-operator queues.
+        preferred: bool,
+        /// `None`: greedy; `Some(w)`: g + w·h.
+        weight: Option<i64>,
+        /// How heuristics and keys see costs.
+        cost_type: CostType,
+    },
+    /// Eager best-first search.
+    Eager {
+        /// Heuristics, used in alternation.
+        heuristics: Vec<HeuristicKind>,
+        /// Whether to keep preferred-operator queues.
+        preferred: bool,
+        /// `None`: greedy; `Some(w)`: g + w·h (A* for w = 1).
+        weight: Option<i64>,
+        /// How heuristics see costs.
+        cost_type: CostType,
+    },
+}
+
+/// Named configurations, with a one-line description each.
+pub const PRESETS: &[(&str, &str)] = &[
+    ("default", "lazy greedy best-first search with h_FF and preferred operators (unit-cost heuristic), as Fast Downward's `lazy_greedy([ff()], preferred=[ff()])` with adapt_costs(one)"),
+    ("lazy-ff", "lazy greedy best-first search with h_FF and preferred operators, real costs"),
+    ("eager-ff", "eager greedy best-first search with h_FF and preferred operators"),
+    ("lazy-add", "lazy greedy best-first search with h_add and h_FF alternating, preferred operators"),
+    ("wastar-ff", "lazy weighted A* (w = 3) with h_FF and preferred operators"),
+    ("astar-hmax", "A* with h_max: optimal plans"),
+    ("astar-blind", "A* with the blind heuristic: optimal plans, uninformed"),
+    ("gbfs-goal-count", "eager greedy best-first search with the goal-count heuristic"),
+];
+
+impl SearchConfig {
+    /// The preset called `name`.
+    pub fn preset(name: &str) -> Option<SearchConfig> {
+        use HeuristicKind::*;
+        let lazy = |h: Vec<HeuristicKind>, w, c| SearchConfig::Lazy { heuristics: h, preferred: true, weight: w, cost_type: c };
+        let eager = |h: Vec<HeuristicKind>, p, w| SearchConfig::Eager { heuristics: h, preferred: p, weight: w, cost_type: CostType::Normal };
+        Some(match name {
+            "default" => lazy(vec![Ff], None, CostType::One),
+            "lazy-ff" => lazy(vec![Ff], None, CostType::Normal),
+            "eager-ff" => eager(vec![Ff], true, None),
+            "lazy-add" => lazy(vec![Add, Ff], None, CostType::One),
+            "wastar-ff" => lazy(vec![Ff], Some(3), CostType::Normal),
+            "astar-hmax" => eager(vec![Hmax], false, Some(1)),
+            "astar-blind" => eager(vec![Blind], false, Some(1)),
+            "gbfs-goal-count" => eager(vec![GoalCount], false, None),
+            _ => return None,
+        })
+    }
+
+    /// Builds the engine for `task`.
+    pub fn build(&self, task: Arc<Task>) -> Box<dyn SearchEngine> {
+        let succ = Arc::new(SuccessorGenerator::new(&task));
+        match self {
+            SearchConfig::Lazy { heuristics, preferred, weight, cost_type } => {
+                let hs = heuristics.iter().map(|&k| make(k, &task, *cost_type)).collect();
+                Box::new(LazySearch::new(task, succ, hs, *preferred, *weight, *cost_type, 1000))
+            }
+            SearchConfig::Eager { heuristics, preferred, weight, cost_type } => {
+                let hs = heuristics.iter().map(|&k| make(k, &task, *cost_type)).collect();
+                Box::new(EagerSearch::new(task, succ, hs, *preferred, *weight))
+            }
+        }
+    }
+}
+
+fn make(kind: HeuristicKind, task: &Arc<Task>, cost_type: CostType) -> Box<dyn Heuristic> {
+    let t = task.clone();
+    match kind {
+        HeuristicKind::Blind => Box::new(Blind::new(t, cost_type)),
+        HeuristicKind::GoalCount => Box::new(GoalCount::new(t)),
+        HeuristicKind::Hmax => Box::new(Relaxed::new(t, RelaxedKind::Max, cost_type)),
+        HeuristicKind::Add => Box::new(Relaxed::new(t, RelaxedKind::Add, cost_type)),
+        HeuristicKind::Ff => Box::new(Relaxed::new(t, RelaxedKind::Ff, cost_type)),
+    }
+}

@@ -1,0 +1,139 @@
+//! Lazy best-first search (Fast Downward's `lazy_greedy` / `lazy_wastar`): successors
+//! are queued with their parent's heuristic values and evaluated only when popped.
+//! Several heuristics and preferred-operator queues are used in alternation, with a
+//! boost for the preferred queues whenever a heuristic reaches a new best value.
+
+use super::Core;
+use crate::heuristic::{CostType, Heuristic};
+use crate::search::{Alternation, SearchEngine, SearchSpace, Stats, Step};
+use crate::successor::{is_goal, SuccessorGenerator};
+use crate::task::{Cost, OpId, Task};
+use std::sync::Arc;
+
+/// Lazy greedy or weighted-A* search.
+pub struct LazySearch {
+    core: Core,
+    space: SearchSpace,
+    heuristics: Vec<Box<dyn Heuristic>>,
+    open: Alternation<(u32, OpId)>,
+    weight: Option<Cost>,
+    cost_type: CostType,
+    use_preferred: bool,
+    boost: i64,
+    best: Vec<Cost>,
+    values: Vec<Cost>,
+    stats: Stats,
+    pending: Option<u32>,
+}
+
+impl LazySearch {
+    /// A lazy search; `weight: None` is greedy, `Some(w)` orders by g + w·h.
+    /// `boost` is added to the preferred queues' turn on progress (Fast Downward: 1000).
+    pub fn new(
+        task: Arc<Task>,
+        succ: Arc<SuccessorGenerator>,
+        heuristics: Vec<Box<dyn Heuristic>>,
+        use_preferred: bool,
+        weight: Option<Cost>,
+        cost_type: CostType,
+        boost: i64,
+    ) -> Self {
+        let use_preferred = use_preferred && heuristics.iter().any(|h| h.has_preferred());
+        let mut queues: Vec<bool> = heuristics.iter().map(|_| false).collect();
+        if use_preferred {
+            queues.extend(heuristics.iter().map(|_| true));
+        }
+        let mut core = Core::new(task, succ);
+        let init = core.initial();
+        let mut space = SearchSpace::default();
+        space.set(init, u32::MAX, OpId::MAX, 0);
+        LazySearch {
+            core,
+            space,
+            best: vec![Cost::MAX; heuristics.len()],
+            heuristics,
+            open: Alternation::new(queues),
+            weight,
+            cost_type,
+            use_preferred,
+            boost,
+            values: Vec::new(),
+            stats: Stats::default(),
+            pending: Some(init),
+        }
+    }
+
+    /// Evaluates a newly reached state and queues its successors.
+    fn expand(&mut self, id: u32) -> Step {
+        if is_goal(&self.core.task, self.core.reg.get(id)) {
+            return Step::Solved(self.space.trace(id));
+        }
+        self.stats.evaluated += 1;
+        let mut values = std::mem::take(&mut self.values);
+        let alive = self.core.evaluate(id, &mut self.heuristics, self.use_preferred, &mut values);
+        if !alive {
+            self.stats.dead_ends += 1;
+            self.values = values;
+            return Step::Continue;
+        }
+        self.stats.expanded += 1;
+        let mut progress = false;
+        for (b, &v) in self.best.iter_mut().zip(&values) {
+            if v < *b {
+                *b = v;
+                progress = true;
+            }
+        }
+        if progress && self.use_preferred {
+            self.open.boost_preferred(self.boost);
+        }
+        self.core.applicable(id);
+        let g = self.space.g(id);
+        let n_h = self.heuristics.len();
+        for &op in &self.core.ops {
+            self.stats.generated += 1;
+            let opc = self.cost_type.cost(&self.core.task, &self.core.task.operators[op as usize]);
+            let pref = self.use_preferred && self.core.preferred.binary_search(&op).is_ok();
+            for (i, &h) in values.iter().enumerate() {
+                let key = match self.weight {
+                    None => h,
+                    Some(w) => g + opc + w * h,
+                };
+                self.open.push(i, key, 0, (id, op));
+                if pref {
+                    self.open.push(n_h + i, key, 0, (id, op));
+                }
+            }
+        }
+        self.values = values;
+        Step::Continue
+    }
+}
+
+impl SearchEngine for LazySearch {
+    fn step(&mut self) -> Step {
+        if let Some(init) = self.pending.take() {
+            return self.expand(init);
+        }
+        loop {
+            let Some((parent, op)) = self.open.pop() else {
+                return Step::Exhausted;
+            };
+            let (id, new) = self.core.successor(parent, op);
+            if !new {
+                continue;
+            }
+            let cost = self.core.task.operators[op as usize].cost;
+            self.space.set(id, parent, op, self.space.g(parent) + cost);
+            return self.expand(id);
+        }
+    }
+
+    fn stats(&self) -> &Stats {
+        &self.stats
+    }
+
+    fn memory_bytes(&self) -> usize {
+        self.core.reg.memory_bytes() + self.space.memory_bytes() + self.open.entries() * 32
+    }
+}

@@ -1,0 +1,82 @@
+//! Search engines, one per file.
+
+mod eager;
+mod lazy;
+
+pub use eager::EagerSearch;
+pub use lazy::LazySearch;
+
+use crate::heuristic::Heuristic;
+use crate::state::StateRegistry;
+use crate::successor::SuccessorGenerator;
+use crate::task::{Cost, OpId, Task};
+use std::sync::Arc;
+
+/// What every engine holds: the task, successor generation, and the state registry.
+pub(crate) struct Core {
+    pub task: Arc<Task>,
+    pub succ: Arc<SuccessorGenerator>,
+    pub reg: StateRegistry,
+    pub next: Vec<u64>,
+    pub scratch: Vec<u32>,
+    pub ops: Vec<OpId>,
+    pub preferred: Vec<OpId>,
+}
+
+impl Core {
+    pub fn new(task: Arc<Task>, succ: Arc<SuccessorGenerator>) -> Self {
+        let words = crate::state::words_for(task.num_facts());
+        Core {
+            task,
+            succ,
+            reg: StateRegistry::new(words),
+            next: Vec::new(),
+            scratch: Vec::new(),
+            ops: Vec::new(),
+            preferred: Vec::new(),
+        }
+    }
+
+    /// Registers the initial state.
+    pub fn initial(&mut self) -> u32 {
+        let mut s = vec![0u64; crate::state::words_for(self.task.num_facts())];
+        for &f in &self.task.init {
+            crate::state::Bits::set_bit(s.as_mut_slice(), f);
+        }
+        self.succ.complete(&mut s, &mut self.scratch);
+        self.reg.insert(&s).0
+    }
+
+    /// Registers the successor of state `id` under `op`.
+    pub fn successor(&mut self, id: u32, op: OpId) -> (u32, bool) {
+        let op = &self.task.operators[op as usize];
+        let state = self.reg.get(id);
+        self.succ.apply(op, state, &mut self.next, &mut self.scratch);
+        self.reg.insert(&self.next)
+    }
+
+    /// Evaluates every heuristic on state `id`; `None` if any proves a dead end.
+    /// Preferred operators (sorted, deduplicated) are left in `self.preferred`.
+    pub fn evaluate(&mut self, id: u32, hs: &mut [Box<dyn Heuristic>], want_preferred: bool, out: &mut Vec<Cost>) -> bool {
+        out.clear();
+        self.preferred.clear();
+        let state = self.reg.get(id);
+        for h in hs.iter_mut() {
+            let pref = (want_preferred && h.has_preferred()).then_some(&mut self.preferred);
+            match h.evaluate(state, pref) {
+                Some(v) => out.push(v),
+                None => return false,
+            }
+        }
+        self.preferred.sort_unstable();
+        self.preferred.dedup();
+        true
+    }
+
+    /// Fills `self.ops` with the operators applicable in state `id`.
+    pub fn applicable(&mut self, id: u32) {
+        self.ops.clear();
+        let state = self.reg.get(id);
+        self.succ.applicable_ops(&self.task, state, &mut self.ops);
+    }
+}

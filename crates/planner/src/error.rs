@@ -1,0 +1,22 @@
+//! Errors of the planner: problems the input has that no search can fix.
+
+/// An error while building or solving a task.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum PlanError {
+    /// The input uses a feature the planner does not implement.
+    #[error("unsupported: {0}")]
+    Unsupported(String),
+    /// Derived predicates depend negatively on themselves.
+    #[error("derived predicates are not stratifiable: `{0}` depends negatively on itself")]
+    Unstratifiable(String),
+    /// A cost refers to a function value that `:init` does not give.
+    #[error("function value `{0}` is not given in `:init`")]
+    MissingFunctionValue(String),
+    /// A cost is negative.
+    #[error("action `{0}` has a negative cost {1}")]
+    NegativeCost(String, f64),
+    /// Reading or parsing the input failed.
+    #[error(transparent)]
+    Pddl(#[from] pddl::Error),
+}

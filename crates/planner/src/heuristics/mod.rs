@@ -1,0 +1,9 @@
+//! Heuristic implementations, one per file.
+
+mod blind;
+mod goal_count;
+mod relaxed;
+
+pub use blind::Blind;
+pub use goal_count::GoalCount;
+pub use relaxed::{Relaxed, RelaxedKind};

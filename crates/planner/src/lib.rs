@@ -1,0 +1,131 @@
+//! The classical planner of cocotamp: grounding by relaxed reachability, heuristic
+//! search with action costs, derived predicates, negative preconditions, conditional
+//! effects and quantifiers, and an independent plan validator.
+//!
+//! The pipeline is `normalize` (lifted task in normal form) → `ground` (reachable
+//! operators and axioms over fact ids) → a search engine from a [`SearchConfig`] driven
+//! by [`search::run`] under a [`Budget`].
+//!
+//! ```
+//! use planner::{solve, Budget, SearchConfig, Outcome};
+//! let domain = pddl::parse_domain(&pddl::Source::new("d", "(define (domain d)
+//!   (:predicates (at ?x) (link ?x ?y))
+//!   (:action go :parameters (?a ?b) :precondition (and (at ?a) (link ?a ?b))
+//!      :effect (and (at ?b) (not (at ?a)))))")).unwrap();
+//! let problem = pddl::parse_problem(&pddl::Source::new("p", "(define (problem p) (:domain d)
+//!   (:objects a b c) (:init (at a) (link a b) (link b c)) (:goal (at c)))"), &domain).unwrap();
+//! let result = solve(&domain, &problem, &SearchConfig::preset("default").unwrap(), &Budget::default()).unwrap();
+//! let Outcome::Solved { plan, cost } = &result.outcome else { panic!() };
+//! assert_eq!(plan.iter().map(|s| s.to_string()).collect::<Vec<_>>(), ["(go a b)", "(go b c)"]);
+//! assert_eq!(*cost, 2.0);
+//! ```
+
+pub mod axioms;
+pub mod config;
+pub mod engines;
+pub mod error;
+pub mod ground;
+pub mod heuristic;
+pub mod heuristics;
+pub mod normalize;
+pub mod search;
+pub mod state;
+pub mod successor;
+pub mod task;
+pub mod validate;
+
+pub use config::{HeuristicKind, SearchConfig, PRESETS};
+pub use error::PlanError;
+pub use search::{Budget, Exhausted, Stats, Status};
+pub use task::Task;
+pub use validate::{parse_plan, validate, PlanStep, ValidationError};
+
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// How a planning run ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome {
+    /// A plan, with its total cost in the task's units.
+    Solved {
+        /// The steps.
+        plan: Vec<PlanStep>,
+        /// Sum of the operator costs.
+        cost: f64,
+    },
+    /// Proven to have no plan.
+    Unsolvable,
+    /// A budget ran out.
+    BudgetExhausted(Exhausted),
+}
+
+/// Everything a run reports.
+#[derive(Clone, Debug)]
+pub struct PlanResult {
+    /// The outcome.
+    pub outcome: Outcome,
+    /// Search counters.
+    pub stats: Stats,
+    /// Time normalising and grounding.
+    pub ground_time: Duration,
+    /// Time searching.
+    pub search_time: Duration,
+    /// Size of the grounded task: facts, operators, axioms.
+    pub task_size: (usize, usize, usize),
+    /// Per-step costs of the plan (task units).
+    pub step_costs: Vec<f64>,
+}
+
+/// Grounds a parsed domain and problem.
+pub fn ground_task(domain: &pddl::Domain, problem: &pddl::Problem) -> Result<Task, PlanError> {
+    let norm = normalize::normalize(domain, problem)?;
+    ground::ground(&norm)
+}
+
+/// Grounds and solves a problem.
+pub fn solve(
+    domain: &pddl::Domain,
+    problem: &pddl::Problem,
+    config: &SearchConfig,
+    budget: &Budget,
+) -> Result<PlanResult, PlanError> {
+    let t0 = Instant::now();
+    let task = Arc::new(ground_task(domain, problem)?);
+    let ground_time = t0.elapsed();
+    let mut budget = *budget;
+    if let Some(t) = budget.time {
+        budget.time = Some(t.saturating_sub(ground_time));
+    }
+    let t1 = Instant::now();
+    let task_size = (task.num_facts(), task.operators.len(), task.axioms.len());
+    let (status, stats) = if task.goal_reachable {
+        let mut engine = config.build(task.clone());
+        let status = search::run(engine.as_mut(), &budget);
+        (status, engine.stats().clone())
+    } else {
+        (Status::Unsolvable, Stats::default())
+    };
+    let search_time = t1.elapsed();
+    let mut step_costs = Vec::new();
+    let outcome = match status {
+        Status::Solved(ops) => {
+            let plan = ops
+                .iter()
+                .map(|&o| {
+                    let op = &task.operators[o as usize];
+                    step_costs.push(task.unscale(op.cost));
+                    to_step(&op.name)
+                })
+                .collect();
+            Outcome::Solved { plan, cost: step_costs.iter().sum() }
+        }
+        Status::Unsolvable => Outcome::Unsolvable,
+        Status::BudgetExhausted(e) => Outcome::BudgetExhausted(e),
+    };
+    Ok(PlanResult { outcome, stats, ground_time, search_time, task_size, step_costs })
+}
+
+fn to_step(name: &str) -> PlanStep {
+    let mut words = name.trim_start_matches('(').trim_end_matches(')').split(' ').map(str::to_string);
+    PlanStep { action: words.next().unwrap_or_default(), args: words.collect() }
+}

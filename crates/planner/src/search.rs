@@ -1,0 +1,213 @@
+//! The search interface. An engine is a state machine advanced by [`SearchEngine::step`];
+//! one driver loop ([`run`]) owns the clock and the budgets, so no engine reads the time
+//! itself. Unsolvable, solved and out-of-budget are statuses, not errors.
+
+use crate::state::StateId;
+use crate::task::{Cost, OpId};
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
+use std::time::{Duration, Instant};
+
+/// Limits on one search.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Budget {
+    /// Wall-clock limit.
+    pub time: Option<Duration>,
+    /// Limit on expanded states.
+    pub expansions: Option<u64>,
+    /// Limit on the engine's own memory (states, open lists), in bytes.
+    pub memory_bytes: Option<usize>,
+}
+
+/// Which budget ran out.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Exhausted {
+    /// Time.
+    Time,
+    /// Expansions.
+    Expansions,
+    /// Memory.
+    Memory,
+}
+
+/// How a search ended.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Status {
+    /// A plan was found.
+    Solved(Vec<OpId>),
+    /// The whole reachable state space was searched without reaching the goal.
+    Unsolvable,
+    /// A budget ran out first.
+    BudgetExhausted(Exhausted),
+}
+
+/// Counters every engine keeps.
+#[derive(Clone, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Stats {
+    /// States expanded.
+    pub expanded: u64,
+    /// States evaluated by the heuristics.
+    pub evaluated: u64,
+    /// Successors generated.
+    pub generated: u64,
+    /// States re-opened with a cheaper path.
+    pub reopened: u64,
+    /// States evaluated as dead ends.
+    pub dead_ends: u64,
+}
+
+/// What one step produced.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Step {
+    /// Keep going.
+    Continue,
+    /// A goal state was reached by this plan.
+    Solved(Vec<OpId>),
+    /// Nothing is left to search.
+    Exhausted,
+}
+
+/// A search engine.
+pub trait SearchEngine {
+    /// Advances the search by one expansion (or a bounded amount of work).
+    fn step(&mut self) -> Step;
+    /// Counters so far.
+    fn stats(&self) -> &Stats;
+    /// Approximate bytes held by the engine.
+    fn memory_bytes(&self) -> usize;
+}
+
+/// Drives `engine` until it solves, exhausts, or a budget runs out.
+pub fn run(engine: &mut dyn SearchEngine, budget: &Budget) -> Status {
+    let start = Instant::now();
+    let mut steps: u64 = 0;
+    loop {
+        match engine.step() {
+            Step::Continue => {}
+            Step::Solved(plan) => return Status::Solved(plan),
+            Step::Exhausted => return Status::Unsolvable,
+        }
+        steps += 1;
+        if budget.expansions.is_some_and(|m| engine.stats().expanded >= m) {
+            return Status::BudgetExhausted(Exhausted::Expansions);
+        }
+        if steps % 128 == 0 {
+            if budget.time.is_some_and(|t| start.elapsed() >= t) {
+                return Status::BudgetExhausted(Exhausted::Time);
+            }
+            if budget.memory_bytes.is_some_and(|m| engine.memory_bytes() >= m) {
+                return Status::BudgetExhausted(Exhausted::Memory);
+            }
+        }
+    }
+}
+
+/// Parent pointers and path costs of registered states.
+#[derive(Default)]
+pub struct SearchSpace {
+    parent: Vec<(StateId, OpId)>,
+    g: Vec<Cost>,
+}
+
+impl SearchSpace {
+    /// Records a state reached from `parent` by `op` with path cost `g`
+    /// (`StateId::MAX` as parent for the initial state).
+    pub fn set(&mut self, id: StateId, parent: StateId, op: OpId, g: Cost) {
+        let i = id as usize;
+        if i >= self.g.len() {
+            self.parent.resize(i + 1, (StateId::MAX, OpId::MAX));
+            self.g.resize(i + 1, Cost::MAX);
+        }
+        self.parent[i] = (parent, op);
+        self.g[i] = g;
+    }
+
+    /// The path cost of a state.
+    pub fn g(&self, id: StateId) -> Cost {
+        self.g[id as usize]
+    }
+
+    /// The operator sequence leading to `id`.
+    pub fn trace(&self, mut id: StateId) -> Vec<OpId> {
+        let mut ops = Vec::new();
+        while let Some(&(p, op)) = self.parent.get(id as usize) {
+            if p == StateId::MAX {
+                break;
+            }
+            ops.push(op);
+            id = p;
+        }
+        ops.reverse();
+        ops
+    }
+
+    /// Bytes held.
+    pub fn memory_bytes(&self) -> usize {
+        self.parent.capacity() * 8 + self.g.capacity() * 8
+    }
+}
+
+/// Several priority queues used in turn, with boosts for preferred queues when the
+/// search makes progress (Fast Downward's alternation open list).
+pub struct Alternation<T: Ord> {
+    queues: Vec<BinaryHeap<Reverse<(Cost, Cost, u64, T)>>>,
+    priority: Vec<i64>,
+    preferred_only: Vec<bool>,
+    seq: u64,
+}
+
+impl<T: Ord + Copy> Alternation<T> {
+    /// Queues; `preferred_only[i]` marks queues that receive only preferred entries.
+    pub fn new(preferred_only: Vec<bool>) -> Self {
+        Alternation {
+            queues: preferred_only.iter().map(|_| BinaryHeap::new()).collect(),
+            priority: vec![0; preferred_only.len()],
+            preferred_only,
+            seq: 0,
+        }
+    }
+
+    /// Pushes an entry into queue `q` with primary and secondary keys.
+    pub fn push(&mut self, q: usize, key: Cost, tie: Cost, item: T) {
+        self.seq += 1;
+        self.queues[q].push(Reverse((key, tie, self.seq, item)));
+    }
+
+    /// Whether queue `q` takes only preferred entries.
+    pub fn is_preferred(&self, q: usize) -> bool {
+        self.preferred_only[q]
+    }
+
+    /// Number of queues.
+    pub fn len(&self) -> usize {
+        self.queues.len()
+    }
+
+    /// Whether there are no queues.
+    pub fn is_empty(&self) -> bool {
+        self.queues.is_empty()
+    }
+
+    /// Pops from the non-empty queue with the lowest priority counter.
+    pub fn pop(&mut self) -> Option<T> {
+        let q = (0..self.queues.len())
+            .filter(|&q| !self.queues[q].is_empty())
+            .min_by_key(|&q| (self.priority[q], q))?;
+        self.priority[q] += 1;
+        self.queues[q].pop().map(|Reverse((_, _, _, t))| t)
+    }
+
+    /// Favours the preferred queues for the next `amount` pops.
+    pub fn boost_preferred(&mut self, amount: i64) {
+        for q in 0..self.queues.len() {
+            if self.preferred_only[q] {
+                self.priority[q] -= amount;
+            }
+        }
+    }
+
+    /// Total queued entries.
+    pub fn entries(&self) -> usize {
+        self.queues.iter().map(BinaryHeap::len).sum()
+    }
+}

@@ -1,0 +1,108 @@
+//! Applicable operators and successor states.
+//!
+//! Each operator is watched by one of its preconditions — the one that occurs in the
+//! fewest operators, which tends to be a fact that is rarely true — so finding the
+//! applicable operators of a state costs time in the operators whose watched fact
+//! holds, not in all operators.
+
+use crate::axioms::AxiomEvaluator;
+use crate::state::Bits;
+use crate::task::{FactId, OpId, Operator, Task};
+
+/// Finds applicable operators and applies them.
+pub struct SuccessorGenerator {
+    watch: Vec<Vec<OpId>>,
+    always: Vec<OpId>,
+    axioms: AxiomEvaluator,
+}
+
+/// Whether `op` is applicable in `state`.
+#[inline]
+pub fn applicable(op: &Operator, state: &[u64]) -> bool {
+    op.pre.iter().all(|&f| state.bit(f)) && !op.pre_neg.iter().any(|&f| state.bit(f))
+}
+
+impl SuccessorGenerator {
+    /// Indexes a task's operators.
+    pub fn new(task: &Task) -> Self {
+        let n = task.num_facts();
+        let mut occurrences = vec![0u32; n];
+        for op in &task.operators {
+            for &f in &op.pre {
+                occurrences[f as usize] += 1;
+            }
+        }
+        let mut watch = vec![Vec::new(); n];
+        let mut always = Vec::new();
+        for (i, op) in task.operators.iter().enumerate() {
+            match op.pre.iter().min_by_key(|&&f| (occurrences[f as usize], std::cmp::Reverse(f))) {
+                Some(&f) => watch[f as usize].push(i as OpId),
+                None => always.push(i as OpId),
+            }
+        }
+        SuccessorGenerator {
+            watch,
+            always,
+            axioms: AxiomEvaluator::new(task),
+        }
+    }
+
+    /// Appends the operators applicable in `state` to `out`, in ascending id order.
+    pub fn applicable_ops(&self, task: &Task, state: &[u64], out: &mut Vec<OpId>) {
+        let start = out.len();
+        for (wi, &word) in state.iter().enumerate() {
+            let mut w = word;
+            while w != 0 {
+                let f = (wi as u32) * 64 + w.trailing_zeros();
+                w &= w - 1;
+                if let Some(ops) = self.watch.get(f as usize) {
+                    for &o in ops {
+                        if applicable(&task.operators[o as usize], state) {
+                            out.push(o);
+                        }
+                    }
+                }
+            }
+        }
+        out.extend(
+            self.always
+                .iter()
+                .copied()
+                .filter(|&o| applicable(&task.operators[o as usize], state)),
+        );
+        out[start..].sort_unstable();
+    }
+
+    /// Writes the successor of `state` under `op` into `next` (derived facts included).
+    pub fn apply(&self, op: &Operator, state: &[u64], next: &mut Vec<u64>, scratch: &mut Vec<u32>) {
+        next.clear();
+        next.extend_from_slice(state);
+        let mut cond_add: Vec<FactId> = Vec::new();
+        for c in &op.cond {
+            if c.pre.iter().all(|&f| state.bit(f)) && !c.pre_neg.iter().any(|&f| state.bit(f)) {
+                if c.add {
+                    cond_add.push(c.fact);
+                } else {
+                    next.clear_bit(c.fact);
+                }
+            }
+        }
+        for &f in &op.del {
+            next.clear_bit(f);
+        }
+        for &f in op.add.iter().chain(&cond_add) {
+            next.set_bit(f);
+        }
+        self.axioms.evaluate(next, scratch);
+    }
+
+    /// Completes an initial assignment of basic facts with its derived facts.
+    pub fn complete(&self, state: &mut [u64], scratch: &mut Vec<u32>) {
+        self.axioms.evaluate(state, scratch);
+    }
+}
+
+/// Whether `state` satisfies the task's goal.
+pub fn is_goal(task: &Task, state: &[u64]) -> bool {
+    task.goal.iter().all(|&f| state.bit(f)) && !task.goal_neg.iter().any(|&f| state.bit(f))
+}

@@ -1,0 +1,366 @@
+//! An independent plan validator over the *lifted* domain and problem: it evaluates
+//! formulas, quantifiers and derived predicates directly on sets of ground atoms, so it
+//! shares no code with the grounder whose output it checks.
+
+use pddl::ast::{Domain, Effect, Formula, InitFact, NumExpr, Problem, Term};
+use std::collections::{BTreeSet, HashMap};
+
+type Fact = (String, Vec<String>);
+
+/// One step of a plan: an action name and its arguments.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct PlanStep {
+    /// Action name (lowercase).
+    pub action: String,
+    /// Object arguments.
+    pub args: Vec<String>,
+}
+
+impl std::fmt::Display for PlanStep {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "({}", self.action)?;
+        for a in &self.args {
+            write!(f, " {a}")?;
+        }
+        write!(f, ")")
+    }
+}
+
+/// Why a plan is invalid.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("step {step}: {message}")]
+pub struct ValidationError {
+    /// 1-based step number (0 for the plan file itself, plan length + 1 for the goal).
+    pub step: usize,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// Parses IPC plan text: one `(action args)` per line, `;` comments, optional `N:` prefixes.
+pub fn parse_plan(text: &str) -> Result<Vec<PlanStep>, ValidationError> {
+    let mut steps = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let line = line.split(';').next().unwrap_or("").trim();
+        if line.is_empty() {
+            continue;
+        }
+        let line = match line.find('(') {
+            Some(p) => &line[p..],
+            None => line,
+        };
+        let inner = line
+            .strip_prefix('(')
+            .and_then(|l| l.split(')').next())
+            .ok_or_else(|| ValidationError {
+                step: 0,
+                message: format!("line {}: expected `(action args ...)`, found `{line}`", i + 1),
+            })?;
+        let mut words = inner.split_whitespace().map(str::to_lowercase);
+        let Some(action) = words.next() else {
+            return Err(ValidationError { step: 0, message: format!("line {}: empty step `()`", i + 1) });
+        };
+        steps.push(PlanStep { action, args: words.collect() });
+    }
+    Ok(steps)
+}
+
+struct World<'a> {
+    domain: &'a Domain,
+    objects: Vec<(String, Vec<String>)>,
+    ancestors: HashMap<String, Vec<String>>,
+    functions: HashMap<(String, Vec<String>), f64>,
+}
+
+/// Replays `plan` from the initial state; returns the plan's total cost (sum of every
+/// `increase`, or the number of steps without action costs) when every step is
+/// applicable and the goal holds at the end.
+pub fn validate(domain: &Domain, problem: &Problem, plan: &[PlanStep]) -> Result<f64, ValidationError> {
+    let w = World::new(domain, problem);
+    let mut state: BTreeSet<Fact> = problem
+        .init
+        .iter()
+        .filter_map(|f| match f {
+            InitFact::Atom(a) => Some((a.predicate.clone(), a.args.iter().map(|t| t.name().to_string()).collect())),
+            InitFact::Function(..) => None,
+        })
+        .collect();
+    let mut cost = 0.0;
+    for (i, step) in plan.iter().enumerate() {
+        let err = |message: String| ValidationError { step: i + 1, message: format!("{step}: {message}") };
+        let action = domain
+            .actions
+            .iter()
+            .find(|a| a.name == step.action)
+            .ok_or_else(|| err("no such action".into()))?;
+        if action.params.len() != step.args.len() {
+            return Err(err(format!("expects {} argument(s)", action.params.len())));
+        }
+        let mut b = HashMap::new();
+        for (p, a) in action.params.iter().zip(&step.args) {
+            if !w.has_type(a, &p.types) {
+                return Err(err(format!("`{a}` is not an object of type {}", p.types.join("/"))));
+            }
+            b.insert(p.name.clone(), a.clone());
+        }
+        let full = w.with_derived(&state);
+        if !w.holds(&action.precondition, &full, &mut b) {
+            return Err(err("precondition does not hold".into()));
+        }
+        let (mut add, mut del) = (Vec::new(), Vec::new());
+        let mut step_cost = 0.0;
+        w.effects(&action.effect, &full, &mut b, &mut add, &mut del, &mut step_cost)
+            .map_err(err)?;
+        for f in del {
+            state.remove(&f);
+        }
+        state.extend(add);
+        cost += if domain.has_action_costs() { step_cost } else { 1.0 };
+    }
+    let full = w.with_derived(&state);
+    if !w.holds(&problem.goal, &full, &mut HashMap::new()) {
+        return Err(ValidationError { step: plan.len() + 1, message: "the goal does not hold after the plan".into() });
+    }
+    Ok(cost)
+}
+
+impl<'a> World<'a> {
+    fn new(domain: &'a Domain, problem: &Problem) -> Self {
+        let mut ancestors: HashMap<String, Vec<String>> = HashMap::new();
+        for t in domain.types.iter().map(|t| t.name.clone()).chain(["object".to_string()]) {
+            let mut seen = vec![t.clone(), "object".to_string()];
+            let mut stack = vec![t.clone()];
+            while let Some(x) = stack.pop() {
+                for d in domain.types.iter().filter(|d| d.name == x) {
+                    for p in &d.parents {
+                        if !seen.contains(p) {
+                            seen.push(p.clone());
+                            stack.push(p.clone());
+                        }
+                    }
+                }
+            }
+            ancestors.insert(t, seen);
+        }
+        let mut objects: Vec<(String, Vec<String>)> = Vec::new();
+        for o in domain.constants.iter().chain(&problem.objects) {
+            match objects.iter_mut().find(|(n, _)| *n == o.name) {
+                Some((_, ts)) => ts.extend(o.types.iter().cloned()),
+                None => objects.push((o.name.clone(), o.types.clone())),
+            }
+        }
+        let functions = problem
+            .init
+            .iter()
+            .filter_map(|f| match f {
+                InitFact::Function(t, v) => Some(((t.name.clone(), t.args.iter().map(|a| a.name().to_string()).collect()), *v)),
+                InitFact::Atom(_) => None,
+            })
+            .collect();
+        World { domain, objects, ancestors, functions }
+    }
+
+    fn has_type(&self, obj: &str, types: &[String]) -> bool {
+        self.objects.iter().any(|(n, ts)| {
+            n == obj
+                && ts.iter().any(|t| {
+                    self.ancestors.get(t).is_some_and(|anc| types.iter().any(|x| anc.contains(x)))
+                })
+        })
+    }
+
+    fn objects_of<'s>(&'s self, types: &'s [String]) -> impl Iterator<Item = String> + 's {
+        self.objects
+            .iter()
+            .map(|(n, _)| n)
+            .filter(move |n| self.has_type(n, types))
+            .cloned()
+    }
+
+    fn term(t: &Term, b: &HashMap<String, String>) -> String {
+        match t {
+            Term::Var(v) => b.get(v).cloned().unwrap_or_else(|| v.clone()),
+            Term::Const(c) => c.clone(),
+        }
+    }
+
+    fn holds(&self, f: &Formula, state: &BTreeSet<Fact>, b: &mut HashMap<String, String>) -> bool {
+        match f {
+            Formula::True => true,
+            Formula::And(cs) => cs.iter().all(|c| self.holds(c, state, b)),
+            Formula::Or(cs) => cs.iter().any(|c| self.holds(c, state, b)),
+            Formula::Not(c) => !self.holds(c, state, b),
+            Formula::Imply(x, y) => !self.holds(x, state, b) || self.holds(y, state, b),
+            Formula::Atom(a) => {
+                let fact = (a.predicate.clone(), a.args.iter().map(|t| Self::term(t, b)).collect());
+                state.contains(&fact)
+            }
+            Formula::Equals(x, y, _) => Self::term(x, b) == Self::term(y, b),
+            Formula::Exists(vs, body) => self.quantify(vs, 0, body, state, b, true),
+            Formula::Forall(vs, body) => self.quantify(vs, 0, body, state, b, false),
+        }
+    }
+
+    fn quantify(
+        &self,
+        vs: &[pddl::Typed],
+        i: usize,
+        body: &Formula,
+        state: &BTreeSet<Fact>,
+        b: &mut HashMap<String, String>,
+        exists: bool,
+    ) -> bool {
+        let Some(v) = vs.get(i) else {
+            return self.holds(body, state, b);
+        };
+        let saved = b.get(&v.name).cloned();
+        let mut result = !exists;
+        for o in self.objects_of(&v.types) {
+            b.insert(v.name.clone(), o);
+            if self.quantify(vs, i + 1, body, state, b, exists) == exists {
+                result = exists;
+                break;
+            }
+        }
+        match saved {
+            Some(s) => b.insert(v.name.clone(), s),
+            None => b.remove(&v.name),
+        };
+        result
+    }
+
+    /// The state with its derived atoms, by a fixpoint per stratum of predicates.
+    fn with_derived(&self, state: &BTreeSet<Fact>) -> BTreeSet<Fact> {
+        let mut full = state.clone();
+        if self.domain.axioms.is_empty() {
+            return full;
+        }
+        for stratum in self.strata() {
+            loop {
+                let mut added = Vec::new();
+                for ax in stratum.iter().map(|&i| &self.domain.axioms[i]) {
+                    self.each_binding(&ax.head.params, 0, &mut HashMap::new(), &mut |b| {
+                        let fact = (ax.head.name.clone(), ax.head.params.iter().map(|p| b[&p.name].clone()).collect());
+                        if !full.contains(&fact) && self.holds(&ax.body, &full, &mut b.clone()) {
+                            added.push(fact);
+                        }
+                    });
+                }
+                if added.is_empty() {
+                    break;
+                }
+                full.extend(added);
+            }
+        }
+        full
+    }
+
+    fn each_binding(&self, ps: &[pddl::Typed], i: usize, b: &mut HashMap<String, String>, f: &mut dyn FnMut(&HashMap<String, String>)) {
+        let Some(p) = ps.get(i) else {
+            return f(b);
+        };
+        for o in self.objects_of(&p.types) {
+            b.insert(p.name.clone(), o);
+            self.each_binding(ps, i + 1, b, f);
+        }
+        b.remove(&p.name);
+    }
+
+    /// Axiom indices grouped by stratum: a predicate used negatively is computed first.
+    fn strata(&self) -> Vec<Vec<usize>> {
+        let axioms = &self.domain.axioms;
+        let derived: Vec<&str> = self.domain.derived_predicates().collect();
+        let mut level: HashMap<&str, usize> = derived.iter().map(|&d| (d, 0)).collect();
+        for _ in 0..=derived.len() {
+            let mut changed = false;
+            for ax in axioms {
+                let mut need = level[ax.head.name.as_str()];
+                uses(&ax.body, false, &mut |p, neg| {
+                    if let Some(&l) = level.get(p) {
+                        need = need.max(l + usize::from(neg));
+                    }
+                });
+                if need > level[ax.head.name.as_str()] {
+                    level.insert(&ax.head.name, need);
+                    changed = true;
+                }
+            }
+            if !changed {
+                break;
+            }
+        }
+        let max = level.values().copied().max().unwrap_or(0);
+        (0..=max)
+            .map(|l| (0..axioms.len()).filter(|&i| level[axioms[i].head.name.as_str()] == l).collect())
+            .collect()
+    }
+
+    fn effects(
+        &self,
+        e: &Effect,
+        state: &BTreeSet<Fact>,
+        b: &mut HashMap<String, String>,
+        add: &mut Vec<Fact>,
+        del: &mut Vec<Fact>,
+        cost: &mut f64,
+    ) -> Result<(), String> {
+        let ground = |a: &pddl::Atom, b: &HashMap<String, String>| (a.predicate.clone(), a.args.iter().map(|t| Self::term(t, b)).collect());
+        match e {
+            Effect::And(es) => {
+                for e in es {
+                    self.effects(e, state, b, add, del, cost)?;
+                }
+            }
+            Effect::Add(a) => add.push(ground(a, b)),
+            Effect::Delete(a) => del.push(ground(a, b)),
+            Effect::When(c, inner) => {
+                if self.holds(c, state, b) {
+                    self.effects(inner, state, b, add, del, cost)?;
+                }
+            }
+            Effect::Forall(vs, inner) => {
+                let mut err = Ok(());
+                self.each_binding(vs, 0, &mut b.clone(), &mut |bb| {
+                    if err.is_ok() {
+                        err = self.effects(inner, state, &mut bb.clone(), add, del, cost);
+                    }
+                });
+                err?;
+            }
+            Effect::IncreaseCost(x) => *cost += self.num(x, b)?,
+        }
+        Ok(())
+    }
+
+    fn num(&self, x: &NumExpr, b: &HashMap<String, String>) -> Result<f64, String> {
+        Ok(match x {
+            NumExpr::Number(v) => *v,
+            NumExpr::Function(f) => {
+                let key = (f.name.clone(), f.args.iter().map(|t| Self::term(t, b)).collect::<Vec<_>>());
+                *self.functions.get(&key).ok_or_else(|| format!("function value ({} {}) is not defined", key.0, key.1.join(" ")))?
+            }
+            NumExpr::Binary(op, l, r) => {
+                let (l, r) = (self.num(l, b)?, self.num(r, b)?);
+                match op {
+                    '+' => l + r,
+                    '-' => l - r,
+                    '*' => l * r,
+                    _ => l / r,
+                }
+            }
+        })
+    }
+}
+
+fn uses<'f>(f: &'f Formula, neg: bool, out: &mut dyn FnMut(&'f str, bool)) {
+    match f {
+        Formula::True | Formula::Equals(..) => {}
+        Formula::Atom(a) => out(&a.predicate, neg),
+        Formula::Not(c) => uses(c, !neg, out),
+        Formula::And(cs) | Formula::Or(cs) => cs.iter().for_each(|c| uses(c, neg, out)),
+        Formula::Imply(a, c) => {
+            uses(a, !neg, out);
+            uses(c, neg, out);
+        }
+        Formula::Exists(_, c) | Formula::Forall(_, c) => uses(c, neg, out),
+    }
+}
