@@ -27,7 +27,11 @@ pub mod exit {
 }
 
 #[derive(Parser)]
-#[command(name = "cocotamp", version, about = "Task and motion planning under partial observability, guided by common sense from language models")]
+#[command(
+    name = "cocotamp",
+    version,
+    about = "Task and motion planning under partial observability, guided by common sense from language models"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -59,7 +63,12 @@ fn main() -> ExitCode {
         Ok(code) => ExitCode::from(code),
         Err(e) => {
             eprintln!("error: {e:#}");
-            let input = e.chain().any(|c| c.downcast_ref::<pddl::Error>().is_some() || c.downcast_ref::<pddl::ParseError>().is_some() || c.downcast_ref::<planner::PlanError>().is_some() || c.downcast_ref::<std::io::Error>().is_some());
+            let input = e.chain().any(|c| {
+                c.downcast_ref::<pddl::Error>().is_some()
+                    || c.downcast_ref::<pddl::ParseError>().is_some()
+                    || c.downcast_ref::<planner::PlanError>().is_some()
+                    || c.downcast_ref::<std::io::Error>().is_some()
+            });
             ExitCode::from(if input { exit::INPUT } else { exit::INTERNAL })
         }
     }

@@ -56,7 +56,10 @@ fn config(spec: &str) -> Result<SearchConfig> {
         return serde_json::from_str(spec).context("invalid JSON search configuration");
     }
     let names: Vec<&str> = planner::PRESETS.iter().map(|(n, _)| *n).collect();
-    bail!("unknown search `{spec}`: expected one of {} or a JSON configuration", names.join(", "))
+    bail!(
+        "unknown search `{spec}`: expected one of {} or a JSON configuration",
+        names.join(", ")
+    )
 }
 
 /// Runs `cocotamp plan`.
@@ -67,20 +70,32 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
     let problem = pddl::read_problem(&args.problem, &domain)?;
     let parse_time = t0.elapsed();
     let budget = Budget {
-        time: args.time_limit.map(|s| Duration::from_secs_f64(s).saturating_sub(parse_time)),
+        time: args
+            .time_limit
+            .map(|s| Duration::from_secs_f64(s).saturating_sub(parse_time)),
         expansions: args.max_expansions,
         memory_bytes: args.memory_limit.map(|m| m << 20),
     };
     let r = planner::solve(&domain, &problem, &cfg, &budget)?;
     let (facts, ops, axioms) = r.task_size;
-    eprintln!("parsed in {:.3}s; grounded {facts} facts, {ops} operators, {axioms} axioms in {:.3}s",
-        parse_time.as_secs_f64(), r.ground_time.as_secs_f64());
-    eprintln!("search: {} expanded, {} evaluated, {} generated, {} dead ends in {:.3}s",
-        r.stats.expanded, r.stats.evaluated, r.stats.generated, r.stats.dead_ends, r.search_time.as_secs_f64());
+    eprintln!(
+        "parsed in {:.3}s; grounded {facts} facts, {ops} operators, {axioms} axioms in {:.3}s",
+        parse_time.as_secs_f64(),
+        r.ground_time.as_secs_f64()
+    );
+    eprintln!(
+        "search: {} expanded, {} evaluated, {} generated, {} dead ends in {:.3}s",
+        r.stats.expanded,
+        r.stats.evaluated,
+        r.stats.generated,
+        r.stats.dead_ends,
+        r.search_time.as_secs_f64()
+    );
     let code = match &r.outcome {
         Outcome::Solved { plan, cost } => {
             if args.validate {
-                let vcost = planner::validate(&domain, &problem, plan).context("the planner produced an invalid plan")?;
+                let vcost = planner::validate(&domain, &problem, plan)
+                    .context("the planner produced an invalid plan")?;
                 if (vcost - cost).abs() > 1e-6 * cost.abs().max(1.0) {
                     bail!("validator cost {vcost} differs from planner cost {cost}");
                 }
@@ -90,12 +105,26 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
                 text.push_str(&format!("{step}\n"));
                 let _ = c;
             }
-            text.push_str(&format!("; cost = {} ({})\n", fmt_num(*cost), if domain.has_action_costs() { "general cost" } else { "unit cost" }));
+            text.push_str(&format!(
+                "; cost = {} ({})\n",
+                fmt_num(*cost),
+                if domain.has_action_costs() {
+                    "general cost"
+                } else {
+                    "unit cost"
+                }
+            ));
             match &args.output {
-                Some(p) => std::fs::write(p, &text).with_context(|| format!("cannot write {}", p.display()))?,
+                Some(p) => std::fs::write(p, &text)
+                    .with_context(|| format!("cannot write {}", p.display()))?,
                 None => print!("{text}"),
             }
-            eprintln!("solution found: {} steps, cost {}{}", plan.len(), fmt_num(*cost), if args.validate { ", validated" } else { "" });
+            eprintln!(
+                "solution found: {} steps, cost {}{}",
+                plan.len(),
+                fmt_num(*cost),
+                if args.validate { ", validated" } else { "" }
+            );
             exit::OK
         }
         Outcome::Unsolvable => {
@@ -121,14 +150,19 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
 }
 
 fn fmt_num(x: f64) -> String {
-    if x.fract() == 0.0 { format!("{}", x as i64) } else { format!("{x}") }
+    if x.fract() == 0.0 {
+        format!("{}", x as i64)
+    } else {
+        format!("{x}")
+    }
 }
 
 /// Runs `cocotamp validate`.
 pub fn validate(args: ValidateArgs) -> Result<u8> {
     let domain = pddl::read_domain(&args.domain)?;
     let problem = pddl::read_problem(&args.problem, &domain)?;
-    let text = std::fs::read_to_string(&args.plan).with_context(|| format!("cannot read {}", args.plan.display()))?;
+    let text = std::fs::read_to_string(&args.plan)
+        .with_context(|| format!("cannot read {}", args.plan.display()))?;
     let steps = match planner::parse_plan(&text) {
         Ok(s) => s,
         Err(e) => {

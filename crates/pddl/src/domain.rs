@@ -100,14 +100,24 @@ fn declarations(ctx: &mut Ctx, sections: &[SExpr], domain: &mut Domain) -> Resul
     }
     for s in keyed(sections, ":constants") {
         let consts = ctx.typed_list(&s.as_list().expect("list")[1..], false)?;
-        ctx.vocab.constants.extend(consts.iter().map(|c| c.name.clone()));
+        ctx.vocab
+            .constants
+            .extend(consts.iter().map(|c| c.name.clone()));
         domain.constants.extend(consts);
     }
     for s in keyed(sections, ":predicates") {
         for p in &s.as_list().expect("list")[1..] {
             let sig = signature(ctx, p, "a predicate declaration `(name ?x ...)`")?;
-            if ctx.vocab.predicates.insert(sig.name.clone(), sig.params.len()).is_some() {
-                return ctx.err(p.span(), format!("predicate `{}` is declared twice", sig.name));
+            if ctx
+                .vocab
+                .predicates
+                .insert(sig.name.clone(), sig.params.len())
+                .is_some()
+            {
+                return ctx.err(
+                    p.span(),
+                    format!("predicate `{}` is declared twice", sig.name),
+                );
             }
             domain.predicates.push(sig);
         }
@@ -127,7 +137,9 @@ fn declare_types(ctx: &mut Ctx, items: &[SExpr], domain: &mut Domain) -> Result<
             }
         } else if let Some(l) = e.as_list() {
             for t in l.iter().skip(1) {
-                ctx.vocab.types.insert(ctx.symbol(t, "a type name")?.to_string());
+                ctx.vocab
+                    .types
+                    .insert(ctx.symbol(t, "a type name")?.to_string());
             }
         }
     }
@@ -163,12 +175,19 @@ fn functions(ctx: &mut Ctx, items: &[SExpr], domain: &mut Domain) -> Result<()> 
                     i += 2;
                     continue;
                 }
-                Some(t) => return ctx.err(t.span(), "expected `number`: only numeric functions are supported"),
+                Some(t) => {
+                    return ctx.err(
+                        t.span(),
+                        "expected `number`: only numeric functions are supported",
+                    )
+                }
                 None => return ctx.err(items[i].span(), "expected `number` after `-`"),
             }
         }
         let sig = signature(ctx, &items[i], "a function declaration `(name ?x ...)`")?;
-        ctx.vocab.functions.insert(sig.name.clone(), sig.params.len());
+        ctx.vocab
+            .functions
+            .insert(sig.name.clone(), sig.params.len());
         domain.functions.push(sig);
         i += 1;
     }
@@ -213,20 +232,30 @@ fn action(ctx: &Ctx, whole: &SExpr, list: &[SExpr]) -> Result<Action> {
 
 fn derived(ctx: &Ctx, whole: &SExpr, list: &[SExpr]) -> Result<Axiom> {
     if list.len() != 3 {
-        return ctx.err(whole.span(), "expected `(:derived (predicate ?x ...) condition)`");
+        return ctx.err(
+            whole.span(),
+            "expected `(:derived (predicate ?x ...) condition)`",
+        );
     }
     let head = signature(ctx, &list[1], "a derived predicate `(name ?x ...)`")?;
     match ctx.vocab.predicates.get(&head.name) {
         None => {
             return ctx.err(
                 list[1].span(),
-                format!("derived predicate `{}` is not declared in `:predicates`", head.name),
+                format!(
+                    "derived predicate `{}` is not declared in `:predicates`",
+                    head.name
+                ),
             )
         }
         Some(&n) if n != head.params.len() => {
             return ctx.err(
                 list[1].span(),
-                format!("predicate `{}` takes {n} argument(s), found {}", head.name, head.params.len()),
+                format!(
+                    "predicate `{}` takes {n} argument(s), found {}",
+                    head.name,
+                    head.params.len()
+                ),
             )
         }
         _ => {}

@@ -27,7 +27,7 @@ impl fmt::Display for ParseError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let loc = &self.location;
         let gutter = loc.line.to_string().len();
-        writeln!(f, "{}: error: {}", loc, self.message)?;
+        writeln!(f, "{}: {}", loc, self.message)?;
         writeln!(f, "{:gutter$} |", "")?;
         writeln!(f, "{} | {}", loc.line, loc.line_text)?;
         write!(
@@ -55,7 +55,7 @@ pub enum Error {
         source: std::io::Error,
     },
     /// The text is not valid PDDL.
-    #[error("{0}")]
+    #[error(transparent)]
     Parse(#[from] ParseError),
 }
 

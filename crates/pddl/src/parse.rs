@@ -89,7 +89,10 @@ impl<'a> Ctx<'a> {
         let items = self.list(e, &format!("`({keyword} ...)`"))?;
         match items.first() {
             Some(h) if h.is_atom(keyword) => Ok(&items[1..]),
-            Some(h) => self.err(h.span(), format!("expected `{keyword}`, found {}", describe(h))),
+            Some(h) => self.err(
+                h.span(),
+                format!("expected `{keyword}`, found {}", describe(h)),
+            ),
             None => self.err(e.span(), format!("expected `({keyword} ...)`, found `()`")),
         }
     }
@@ -149,7 +152,10 @@ impl<'a> Ctx<'a> {
             .map(|n| {
                 let t = self.symbol(n, "a type name")?;
                 if !self.vocab.types.contains(t) {
-                    return self.err(n.span(), format!("unknown type `{t}`: declare it in `:types`"));
+                    return self.err(
+                        n.span(),
+                        format!("unknown type `{t}`: declare it in `:types`"),
+                    );
                 }
                 Ok(t.to_string())
             })
@@ -165,10 +171,7 @@ impl<'a> Ctx<'a> {
             Ok(Term::Var(a.to_string()))
         } else {
             if !self.vocab.constants.contains(a) {
-                return self.err(
-                    e.span(),
-                    format!("unknown constant or object `{a}`"),
-                );
+                return self.err(e.span(), format!("unknown constant or object `{a}`"));
             }
             Ok(Term::Const(a.to_string()))
         }
@@ -182,12 +185,18 @@ impl<'a> Ctx<'a> {
         };
         let pred = self.symbol(head, "a predicate name")?;
         let Some(&arity) = self.vocab.predicates.get(pred) else {
-            return self.err(head.span(), format!("unknown predicate `{pred}`: declare it in `:predicates`"));
+            return self.err(
+                head.span(),
+                format!("unknown predicate `{pred}`: declare it in `:predicates`"),
+            );
         };
         if arity != items.len() - 1 {
             return self.err(
                 e.span(),
-                format!("predicate `{pred}` takes {arity} argument(s), found {}", items.len() - 1),
+                format!(
+                    "predicate `{pred}` takes {arity} argument(s), found {}",
+                    items.len() - 1
+                ),
             );
         }
         let args = items[1..]
@@ -201,9 +210,20 @@ impl<'a> Ctx<'a> {
         })
     }
 
-    fn quantified(&self, items: &[SExpr], span: Span, scope: &[String]) -> Result<(Vec<Typed>, Vec<String>)> {
+    fn quantified(
+        &self,
+        items: &[SExpr],
+        span: Span,
+        scope: &[String],
+    ) -> Result<(Vec<Typed>, Vec<String>)> {
         if items.len() != 3 {
-            return self.err(span, format!("expected `({} (?vars) body)`", items[0].as_atom().unwrap_or("")));
+            return self.err(
+                span,
+                format!(
+                    "expected `({} (?vars) body)`",
+                    items[0].as_atom().unwrap_or("")
+                ),
+            );
         }
         let vars = self.typed_list(self.list(&items[1], "a variable list")?, true)?;
         let mut inner = scope.to_vec();
@@ -216,17 +236,27 @@ impl<'a> Ctx<'a> {
         let Some(head) = items.first().and_then(SExpr::as_atom) else {
             return match items.first() {
                 None => Ok(Formula::True),
-                Some(h) => self.err(h.span(), format!("expected a connective or predicate, found {}", describe(h))),
+                Some(h) => self.err(
+                    h.span(),
+                    format!("expected a connective or predicate, found {}", describe(h)),
+                ),
             };
         };
         let span = e.span();
-        let sub = |xs: &[SExpr]| xs.iter().map(|x| self.formula(x, scope)).collect::<Result<Vec<_>>>();
+        let sub = |xs: &[SExpr]| {
+            xs.iter()
+                .map(|x| self.formula(x, scope))
+                .collect::<Result<Vec<_>>>()
+        };
         match head {
             "and" => Ok(Formula::And(sub(&items[1..])?)),
             "or" => Ok(Formula::Or(sub(&items[1..])?)),
             "not" => {
                 if items.len() != 2 {
-                    return self.err(span, "expected `(not condition)` with exactly one condition");
+                    return self.err(
+                        span,
+                        "expected `(not condition)` with exactly one condition",
+                    );
                 }
                 Ok(Formula::Not(Box::new(self.formula(&items[1], scope)?)))
             }
@@ -253,11 +283,21 @@ impl<'a> Ctx<'a> {
                     return self.err(span, "expected `(= term term)`");
                 }
                 if items[1].as_list().is_some() || items[2].as_list().is_some() {
-                    return self.err(span, "numeric comparisons are not supported (only :action-costs)");
+                    return self.err(
+                        span,
+                        "numeric comparisons are not supported (only :action-costs)",
+                    );
                 }
-                Ok(Formula::Equals(self.term(&items[1], scope)?, self.term(&items[2], scope)?, span))
+                Ok(Formula::Equals(
+                    self.term(&items[1], scope)?,
+                    self.term(&items[2], scope)?,
+                    span,
+                ))
             }
-            "<" | ">" | "<=" | ">=" => self.err(span, "numeric comparisons are not supported (only :action-costs)"),
+            "<" | ">" | "<=" | ">=" => self.err(
+                span,
+                "numeric comparisons are not supported (only :action-costs)",
+            ),
             _ => Ok(Formula::Atom(self.atom_formula(e, scope)?)),
         }
     }
@@ -267,17 +307,26 @@ impl<'a> Ctx<'a> {
         let Some(head) = items.first().and_then(SExpr::as_atom) else {
             return match items.first() {
                 None => Ok(Effect::And(vec![])),
-                Some(h) => self.err(h.span(), format!("expected an effect, found {}", describe(h))),
+                Some(h) => self.err(
+                    h.span(),
+                    format!("expected an effect, found {}", describe(h)),
+                ),
             };
         };
         let span = e.span();
         match head {
             "and" => Ok(Effect::And(
-                items[1..].iter().map(|x| self.effect(x, scope)).collect::<Result<_>>()?,
+                items[1..]
+                    .iter()
+                    .map(|x| self.effect(x, scope))
+                    .collect::<Result<_>>()?,
             )),
             "forall" => {
                 let (vars, inner) = self.quantified(items, span, scope)?;
-                Ok(Effect::Forall(vars, Box::new(self.effect(&items[2], &inner)?)))
+                Ok(Effect::Forall(
+                    vars,
+                    Box::new(self.effect(&items[2], &inner)?),
+                ))
             }
             "when" => {
                 if items.len() != 3 {
@@ -295,7 +344,9 @@ impl<'a> Ctx<'a> {
             "increase" => self.increase(items, span, scope),
             "decrease" | "assign" | "scale-up" | "scale-down" => self.err(
                 items[0].span(),
-                format!("numeric effect `{head}` is not supported (only `(increase (total-cost) ...)`)"),
+                format!(
+                    "numeric effect `{head}` is not supported (only `(increase (total-cost) ...)`)"
+                ),
             ),
             _ => Ok(Effect::Add(self.atom_formula(e, scope)?)),
         }
@@ -307,10 +358,16 @@ impl<'a> Ctx<'a> {
         }
         let target = self.list(&items[1], "`(total-cost)`")?;
         if target.len() != 1 || !target[0].is_atom("total-cost") {
-            return self.err(items[1].span(), "only `(total-cost)` can be increased (:action-costs)");
+            return self.err(
+                items[1].span(),
+                "only `(total-cost)` can be increased (:action-costs)",
+            );
         }
         if !self.vocab.functions.contains_key("total-cost") {
-            return self.err(items[1].span(), "`total-cost` is not declared in `:functions`");
+            return self.err(
+                items[1].span(),
+                "`total-cost` is not declared in `:functions`",
+            );
         }
         Ok(Effect::IncreaseCost(self.num_expr(&items[2], scope)?))
     }
@@ -319,7 +376,10 @@ impl<'a> Ctx<'a> {
         match e {
             SExpr::Atom(a, span) => match a.parse::<f64>() {
                 Ok(v) if v.is_finite() => Ok(NumExpr::Number(v)),
-                _ => self.err(*span, format!("expected a number or a function term, found `{a}`")),
+                _ => self.err(
+                    *span,
+                    format!("expected a number or a function term, found `{a}`"),
+                ),
             },
             SExpr::List(items, span) => {
                 let head = items.first().and_then(SExpr::as_atom);
@@ -342,12 +402,28 @@ impl<'a> Ctx<'a> {
         };
         let name = self.symbol(h, "a function name")?;
         let Some(&arity) = self.vocab.functions.get(name) else {
-            return self.err(h.span(), format!("unknown function `{name}`: declare it in `:functions`"));
+            return self.err(
+                h.span(),
+                format!("unknown function `{name}`: declare it in `:functions`"),
+            );
         };
         if arity != items.len() - 1 {
-            return self.err(span, format!("function `{name}` takes {arity} argument(s), found {}", items.len() - 1));
+            return self.err(
+                span,
+                format!(
+                    "function `{name}` takes {arity} argument(s), found {}",
+                    items.len() - 1
+                ),
+            );
         }
-        let args = items[1..].iter().map(|t| self.term(t, scope)).collect::<Result<_>>()?;
-        Ok(FunctionTerm { name: name.to_string(), args, span })
+        let args = items[1..]
+            .iter()
+            .map(|t| self.term(t, scope))
+            .collect::<Result<_>>()?;
+        Ok(FunctionTerm {
+            name: name.to_string(),
+            args,
+            span,
+        })
     }
 }

@@ -69,7 +69,10 @@ pub fn parse_problem(src: &Source, domain: &Domain) -> Result<Problem> {
         }
     }
     if let Some(init) = init {
-        problem.init = init.iter().map(|f| init_fact(&ctx, f)).collect::<Result<_>>()?;
+        problem.init = init
+            .iter()
+            .map(|f| init_fact(&ctx, f))
+            .collect::<Result<_>>()?;
     }
     match goal {
         Some(g) => problem.goal = ctx.formula(g, &[])?,
@@ -88,7 +91,10 @@ fn init_fact(ctx: &Ctx, e: &SExpr) -> Result<InitFact> {
         let text = ctx.atom(&items[2], "a number")?;
         return match text.parse::<f64>() {
             Ok(v) if v.is_finite() => Ok(InitFact::Function(f, v)),
-            _ => ctx.err(items[2].span(), format!("expected a number, found `{text}`")),
+            _ => ctx.err(
+                items[2].span(),
+                format!("expected a number, found `{text}`"),
+            ),
         };
     }
     Ok(InitFact::Atom(ctx.atom_formula(e, &[])?))
@@ -101,7 +107,10 @@ fn metric(ctx: &Ctx, whole: &SExpr, list: &[SExpr]) -> Result<Metric> {
             .as_list()
             .is_some_and(|l| l.len() == 1 && l[0].is_atom("total-cost"));
     if !ok {
-        return ctx.err(whole.span(), "expected `(:metric minimize (total-cost))`, the only supported metric");
+        return ctx.err(
+            whole.span(),
+            "expected `(:metric minimize (total-cost))`, the only supported metric",
+        );
     }
     Ok(Metric::MinimizeTotalCost)
 }

@@ -135,7 +135,8 @@ impl AxiomEvaluator {
     pub fn new(task: &Task) -> Self {
         let n = task.num_facts();
         let mut stratum_of = vec![usize::MAX; n];
-        let layers: Vec<(usize, usize)> = task.axiom_layers.windows(2).map(|w| (w[0], w[1])).collect();
+        let layers: Vec<(usize, usize)> =
+            task.axiom_layers.windows(2).map(|w| (w[0], w[1])).collect();
         for (k, &(s, e)) in layers.iter().enumerate() {
             for a in &task.axioms[s..e] {
                 stratum_of[a.head as usize] = k;
@@ -144,7 +145,9 @@ impl AxiomEvaluator {
         let mut ev = AxiomEvaluator {
             layers: layers.clone(),
             watchers: vec![Vec::new(); n],
-            derived_facts: (0..n as FactId).filter(|&f| task.derived[f as usize]).collect(),
+            derived_facts: (0..n as FactId)
+                .filter(|&f| task.derived[f as usize])
+                .collect(),
             ..Self::default()
         };
         for (k, &(s, e)) in layers.iter().enumerate() {
@@ -181,6 +184,7 @@ impl AxiomEvaluator {
         scratch.resize(self.heads.len(), u32::MAX);
         let mut queue: Vec<FactId> = Vec::new();
         for &(s, e) in &self.layers {
+            #[allow(clippy::needless_range_loop)]
             for a in s..e {
                 let active = self.lower[a].iter().all(|&f| state.bit(f))
                     && !self.neg[a].iter().any(|&f| state.bit(f));

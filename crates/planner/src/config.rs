@@ -69,8 +69,18 @@ impl SearchConfig {
     /// The preset called `name`.
     pub fn preset(name: &str) -> Option<SearchConfig> {
         use HeuristicKind::*;
-        let lazy = |h: Vec<HeuristicKind>, w, c| SearchConfig::Lazy { heuristics: h, preferred: true, weight: w, cost_type: c };
-        let eager = |h: Vec<HeuristicKind>, p, w| SearchConfig::Eager { heuristics: h, preferred: p, weight: w, cost_type: CostType::Normal };
+        let lazy = |h: Vec<HeuristicKind>, w, c| SearchConfig::Lazy {
+            heuristics: h,
+            preferred: true,
+            weight: w,
+            cost_type: c,
+        };
+        let eager = |h: Vec<HeuristicKind>, p, w| SearchConfig::Eager {
+            heuristics: h,
+            preferred: p,
+            weight: w,
+            cost_type: CostType::Normal,
+        };
         Some(match name {
             "default" => lazy(vec![Ff], None, CostType::One),
             "lazy-ff" => lazy(vec![Ff], None, CostType::Normal),
@@ -88,12 +98,30 @@ impl SearchConfig {
     pub fn build(&self, task: Arc<Task>) -> Box<dyn SearchEngine> {
         let succ = Arc::new(SuccessorGenerator::new(&task));
         match self {
-            SearchConfig::Lazy { heuristics, preferred, weight, cost_type } => {
-                let hs = heuristics.iter().map(|&k| make(k, &task, *cost_type)).collect();
-                Box::new(LazySearch::new(task, succ, hs, *preferred, *weight, *cost_type, 1000))
+            SearchConfig::Lazy {
+                heuristics,
+                preferred,
+                weight,
+                cost_type,
+            } => {
+                let hs = heuristics
+                    .iter()
+                    .map(|&k| make(k, &task, *cost_type))
+                    .collect();
+                Box::new(LazySearch::new(
+                    task, succ, hs, *preferred, *weight, *cost_type, 1000,
+                ))
             }
-            SearchConfig::Eager { heuristics, preferred, weight, cost_type } => {
-                let hs = heuristics.iter().map(|&k| make(k, &task, *cost_type)).collect();
+            SearchConfig::Eager {
+                heuristics,
+                preferred,
+                weight,
+                cost_type,
+            } => {
+                let hs = heuristics
+                    .iter()
+                    .map(|&k| make(k, &task, *cost_type))
+                    .collect();
                 Box::new(EagerSearch::new(task, succ, hs, *preferred, *weight))
             }
         }

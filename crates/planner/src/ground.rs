@@ -17,7 +17,11 @@ enum Head {
     /// A precondition clause of an action: a ground operator.
     Action { action: usize, clause: usize },
     /// A conditional / quantified effect of an action clause.
-    Effect { action: usize, clause: usize, effect: usize },
+    Effect {
+        action: usize,
+        clause: usize,
+        effect: usize,
+    },
     /// An axiom rule.
     Axiom { rule: usize },
 }
@@ -159,7 +163,10 @@ impl<'a> Grounder<'a> {
                     .map(|e| (e.lit.pred, e.lit.args.clone()))
                     .collect();
                 self.rules.push(Rule {
-                    head: Head::Action { action: ai, clause: ci },
+                    head: Head::Action {
+                        action: ai,
+                        clause: ci,
+                    },
                     var_types: a.var_types.clone(),
                     needed: needed.clone(),
                     body: body.clone(),
@@ -175,12 +182,20 @@ impl<'a> Grounder<'a> {
                     extend_unique(&mut needed, e.conds.iter().flat_map(cond_vars));
                     let (eb, ef) = self.split(&e.conds);
                     self.rules.push(Rule {
-                        head: Head::Effect { action: ai, clause: ci, effect: ei },
+                        head: Head::Effect {
+                            action: ai,
+                            clause: ci,
+                            effect: ei,
+                        },
                         var_types: a.var_types.clone(),
                         needed,
                         body: body.iter().cloned().chain(eb).collect(),
                         filters: filters.iter().cloned().chain(ef).collect(),
-                        produces: if e.lit.neg { vec![] } else { vec![(e.lit.pred, e.lit.args.clone())] },
+                        produces: if e.lit.neg {
+                            vec![]
+                        } else {
+                            vec![(e.lit.pred, e.lit.args.clone())]
+                        },
                     });
                 }
             }
@@ -284,7 +299,9 @@ impl<'a> Grounder<'a> {
                     Arg::Var(v) => {
                         let cur = binding[v as usize];
                         if cur == UNBOUND {
-                            if self.type_bits[rule.var_types[v as usize] as usize][o as usize] && n_new < 8 {
+                            if self.type_bits[rule.var_types[v as usize] as usize][o as usize]
+                                && n_new < 8
+                            {
                                 binding[v as usize] = o;
                                 newly[n_new] = v;
                                 n_new += 1;
@@ -327,18 +344,23 @@ impl<'a> Grounder<'a> {
 
     /// The unjoined atom with the most bound arguments.
     fn next_atom(&self, rule: &Rule, done: &[bool], binding: &[ObjId]) -> Option<usize> {
-        (0..rule.body.len())
-            .filter(|&j| !done[j])
-            .max_by_key(|&j| {
-                let args = &rule.body[j].1;
-                let bound = args.iter().filter(|a| resolve(**a, binding) != UNBOUND).count();
-                (bound > 0, bound, std::cmp::Reverse(j))
-            })
+        (0..rule.body.len()).filter(|&j| !done[j]).max_by_key(|&j| {
+            let args = &rule.body[j].1;
+            let bound = args
+                .iter()
+                .filter(|a| resolve(**a, binding) != UNBOUND)
+                .count();
+            (bound > 0, bound, std::cmp::Reverse(j))
+        })
     }
 
     /// Enumerates needed variables no atom bound, checks filters, emits.
     fn finish(&self, rule: &Rule, binding: &mut [ObjId], emit: &mut dyn FnMut(&[ObjId])) {
-        let Some(&v) = rule.needed.iter().find(|&&v| binding[v as usize] == UNBOUND) else {
+        let Some(&v) = rule
+            .needed
+            .iter()
+            .find(|&&v| binding[v as usize] == UNBOUND)
+        else {
             if rule.filters.iter().all(|f| self.filter_holds(f, binding)) {
                 emit(binding);
             }
@@ -408,8 +430,12 @@ impl Grounder<'_> {
 impl Builder<'_, '_> {
     fn add_fact(&mut self, p: PredId, args: &[ObjId]) {
         let t = self.g.task;
-        let name = fact_name(&t.preds[p as usize].name, args.iter().map(|&o| t.objects[o as usize].as_str()));
-        self.fact_ids.insert((p, args.into()), self.facts.len() as FactId);
+        let name = fact_name(
+            &t.preds[p as usize].name,
+            args.iter().map(|&o| t.objects[o as usize].as_str()),
+        );
+        self.fact_ids
+            .insert((p, args.into()), self.facts.len() as FactId);
         self.facts.push(name);
         self.derived.push(t.preds[p as usize].derived);
     }
@@ -460,7 +486,9 @@ impl Builder<'_, '_> {
         let mut goal_reachable = true;
         for l in &t.goal {
             let args: Vec<ObjId> = l.args.iter().map(|a| resolve(*a, &[])).collect();
-            let reached = self.g.rels[l.pred as usize].ids.contains_key(args.as_slice());
+            let reached = self.g.rels[l.pred as usize]
+                .ids
+                .contains_key(args.as_slice());
             if self.g.static_preds[l.pred as usize] {
                 goal_reachable &= reached != l.neg;
                 continue;
@@ -476,7 +504,11 @@ impl Builder<'_, '_> {
         let operators = ops
             .into_iter()
             .map(|(mut op, c)| {
-                op.cost = if t.action_costs { (c * scale as f64).round() as Cost } else { 1 };
+                op.cost = if t.action_costs {
+                    (c * scale as f64).round() as Cost
+                } else {
+                    1
+                };
                 op
             })
             .collect();
@@ -503,11 +535,18 @@ impl Builder<'_, '_> {
         let mut integral = true;
         for (ri, binding) in &self.g.firings {
             let rule = &self.g.rules[*ri as usize];
-            let Head::Action { action, clause } = rule.head else { continue };
+            let Head::Action { action, clause } = rule.head else {
+                continue;
+            };
             let a = &t.actions[action];
             let (pre, pre_neg) = self.conds(&a.clauses[clause], binding);
             let mut op = task::Operator {
-                name: fact_name(&a.name, binding[..a.n_params].iter().map(|&o| t.objects[o as usize].as_str())),
+                name: fact_name(
+                    &a.name,
+                    binding[..a.n_params]
+                        .iter()
+                        .map(|&o| t.objects[o as usize].as_str()),
+                ),
                 cost: 0,
                 pre,
                 pre_neg,
@@ -515,9 +554,17 @@ impl Builder<'_, '_> {
                 del: Vec::new(),
                 cond: Vec::new(),
             };
-            for e in a.effects.iter().filter(|e| e.conds.is_empty() && e.vars.is_empty()) {
+            for e in a
+                .effects
+                .iter()
+                .filter(|e| e.conds.is_empty() && e.vars.is_empty())
+            {
                 if let Some(f) = self.fact(&e.lit, binding) {
-                    if e.lit.neg { op.del.push(f) } else { op.add.push(f) }
+                    if e.lit.neg {
+                        op.del.push(f)
+                    } else {
+                        op.add.push(f)
+                    }
                 }
             }
             let cost = match &a.cost {
@@ -547,23 +594,44 @@ impl Builder<'_, '_> {
         let t = self.g.task;
         for (ri, binding) in &self.g.firings {
             let rule = &self.g.rules[*ri as usize];
-            let Head::Effect { action, clause, effect } = rule.head else { continue };
+            let Head::Effect {
+                action,
+                clause,
+                effect,
+            } = rule.head
+            else {
+                continue;
+            };
             let a = &t.actions[action];
             let mut clause_needed: Vec<u16> = (0..a.n_params as u16).collect();
-            extend_unique(&mut clause_needed, a.clauses[clause].iter().flat_map(cond_vars));
+            extend_unique(
+                &mut clause_needed,
+                a.clauses[clause].iter().flat_map(cond_vars),
+            );
             let Some(&oi) = by_key.get(&(action, clause, key_of(&clause_needed, binding))) else {
                 continue;
             };
             let e = &a.effects[effect];
-            let Some(fact) = self.fact(&e.lit, binding) else { continue };
+            let Some(fact) = self.fact(&e.lit, binding) else {
+                continue;
+            };
             let (mut pre, mut pre_neg) = self.conds(&e.conds, binding);
             let op = &mut ops[oi].0;
             pre.retain(|f| op.pre.binary_search(f).is_err());
             pre_neg.retain(|f| op.pre_neg.binary_search(f).is_err());
             if pre.is_empty() && pre_neg.is_empty() {
-                if e.lit.neg { op.del.push(fact) } else { op.add.push(fact) }
+                if e.lit.neg {
+                    op.del.push(fact)
+                } else {
+                    op.add.push(fact)
+                }
             } else {
-                op.cond.push(task::CondEffect { pre, pre_neg, fact, add: !e.lit.neg });
+                op.cond.push(task::CondEffect {
+                    pre,
+                    pre_neg,
+                    fact,
+                    add: !e.lit.neg,
+                });
             }
         }
     }
@@ -572,13 +640,25 @@ impl Builder<'_, '_> {
         let t = self.g.task;
         let mut out = Vec::new();
         for (ri, binding) in &self.g.firings {
-            let Head::Axiom { rule } = self.g.rules[*ri as usize].head else { continue };
+            let Head::Axiom { rule } = self.g.rules[*ri as usize].head else {
+                continue;
+            };
             let ax = &t.axioms[rule];
             let arity = t.preds[ax.pred as usize].arity as u16;
-            let head = Lit { pred: ax.pred, args: (0..arity).map(Arg::Var).collect(), neg: false };
-            let head = self.fact(&head, binding).expect("a fired axiom's head is reached");
+            let head = Lit {
+                pred: ax.pred,
+                args: (0..arity).map(Arg::Var).collect(),
+                neg: false,
+            };
+            let head = self
+                .fact(&head, binding)
+                .expect("a fired axiom's head is reached");
             let (body, body_neg) = self.conds(&ax.body, binding);
-            out.push(task::Axiom { head, body, body_neg });
+            out.push(task::Axiom {
+                head,
+                body,
+                body_neg,
+            });
         }
         out
     }
@@ -593,12 +673,18 @@ impl Builder<'_, '_> {
                     Some(v) => *v,
                     None => {
                         let names = args.iter().map(|&o| t.objects[o as usize].as_str());
-                        return Err(PlanError::MissingFunctionValue(fact_name(&t.functions[*f as usize], names)));
+                        return Err(PlanError::MissingFunctionValue(fact_name(
+                            &t.functions[*f as usize],
+                            names,
+                        )));
                     }
                 }
             }
             CostExpr::Bin(op_c, a, b) => {
-                let (a, b) = (self.eval_cost(a, binding, op)?, self.eval_cost(b, binding, op)?);
+                let (a, b) = (
+                    self.eval_cost(a, binding, op)?,
+                    self.eval_cost(b, binding, op)?,
+                );
                 match op_c {
                     '+' => a + b,
                     '-' => a - b,

@@ -117,15 +117,32 @@ pub fn solve(
                     to_step(&op.name)
                 })
                 .collect();
-            Outcome::Solved { plan, cost: step_costs.iter().sum() }
+            Outcome::Solved {
+                plan,
+                cost: step_costs.iter().sum(),
+            }
         }
         Status::Unsolvable => Outcome::Unsolvable,
         Status::BudgetExhausted(e) => Outcome::BudgetExhausted(e),
     };
-    Ok(PlanResult { outcome, stats, ground_time, search_time, task_size, step_costs })
+    Ok(PlanResult {
+        outcome,
+        stats,
+        ground_time,
+        search_time,
+        task_size,
+        step_costs,
+    })
 }
 
 fn to_step(name: &str) -> PlanStep {
-    let mut words = name.trim_start_matches('(').trim_end_matches(')').split(' ').map(str::to_string);
-    PlanStep { action: words.next().unwrap_or_default(), args: words.collect() }
+    let mut words = name
+        .trim_start_matches('(')
+        .trim_end_matches(')')
+        .split(' ')
+        .map(str::to_string);
+    PlanStep {
+        action: words.next().unwrap_or_default(),
+        args: words.collect(),
+    }
 }

@@ -263,7 +263,12 @@ fn ancestors(domain: &ast::Domain) -> FxHashMap<String, Vec<String>> {
     let parents: FxHashMap<&str, Vec<&str>> = domain
         .types
         .iter()
-        .map(|t| (t.name.as_str(), t.parents.iter().map(String::as_str).collect()))
+        .map(|t| {
+            (
+                t.name.as_str(),
+                t.parents.iter().map(String::as_str).collect(),
+            )
+        })
         .collect();
     let mut out = FxHashMap::default();
     let mut names: Vec<&str> = parents.keys().copied().collect();
@@ -322,7 +327,11 @@ pub fn normalize(domain: &ast::Domain, problem: &ast::Problem) -> Result<NormTas
         .iter()
         .filter_map(|f| match f {
             ast::InitFact::Function(t, v) => {
-                let fid = n.functions.iter().position(|f| *f == t.name).expect("declared") as u32;
+                let fid = n
+                    .functions
+                    .iter()
+                    .position(|f| *f == t.name)
+                    .expect("declared") as u32;
                 Some(((fid, n.ground_terms(&t.args)), *v))
             }
             ast::InitFact::Atom(_) => None,
@@ -411,11 +420,15 @@ impl Normalizer {
         let node = match f {
             Formula::True => Nnf::True,
             Formula::Atom(a) => Nnf::Cond(Cond::Lit(self.lit(a, false, scope))),
-            Formula::Equals(a, b, _) => Nnf::Cond(Cond::Eq(self.arg(a, scope), self.arg(b, scope), false)),
+            Formula::Equals(a, b, _) => {
+                Nnf::Cond(Cond::Eq(self.arg(a, scope), self.arg(b, scope), false))
+            }
             Formula::Not(inner) => return self.nnf(inner, !neg, scope),
             Formula::And(cs) => Nnf::And(cs.iter().map(|c| self.nnf(c, false, scope)).collect()),
             Formula::Or(cs) => Nnf::Or(cs.iter().map(|c| self.nnf(c, false, scope)).collect()),
-            Formula::Imply(a, b) => Nnf::Or(vec![self.nnf(a, true, scope), self.nnf(b, false, scope)]),
+            Formula::Imply(a, b) => {
+                Nnf::Or(vec![self.nnf(a, true, scope), self.nnf(b, false, scope)])
+            }
             Formula::Exists(vs, b) | Formula::Forall(vs, b) => {
                 let ids = scope.bind(vs, &mut self.types);
                 let body = Box::new(self.nnf(b, false, scope));
@@ -440,7 +453,10 @@ impl Normalizer {
             Nnf::False => vec![],
             Nnf::Cond(c) => vec![vec![c]],
             Nnf::Exists(_, b) => self.clauses(*b, scope),
-            Nnf::Or(cs) => cs.into_iter().flat_map(|c| self.clauses(c, scope)).collect(),
+            Nnf::Or(cs) => cs
+                .into_iter()
+                .flat_map(|c| self.clauses(c, scope))
+                .collect(),
             Nnf::Forall(vs, b) => {
                 let negated = Nnf::Exists(vs, Box::new(b.negate()));
                 let Cond::Lit(mut l) = self.axiomize(negated, scope) else {
@@ -505,7 +521,11 @@ impl Normalizer {
             };
             let body = clause.iter().map(|c| remap_cond(c, &remap)).collect();
             let var_types = map.iter().map(|&v| scope.var_types[v as usize]).collect();
-            self.axioms.push(AxiomRule { pred, var_types, body });
+            self.axioms.push(AxiomRule {
+                pred,
+                var_types,
+                body,
+            });
         }
         Cond::Lit(Lit {
             pred,
@@ -515,13 +535,24 @@ impl Normalizer {
     }
 
     fn action(&mut self, a: &ast::Action, action_costs: bool) -> Result<NormAction, PlanError> {
-        let mut scope = Scope { names: Vec::new(), var_types: Vec::new() };
+        let mut scope = Scope {
+            names: Vec::new(),
+            var_types: Vec::new(),
+        };
         scope.bind(&a.params, &mut self.types);
         let pre = self.nnf(&a.precondition, false, &mut scope);
         let clauses = self.clauses(pre, &scope);
         let mut effects = Vec::new();
         let mut cost = None;
-        self.effects(&a.effect, &mut scope, &mut Vec::new(), a.params.len(), &mut effects, &mut cost, &a.name)?;
+        self.effects(
+            &a.effect,
+            &mut scope,
+            &mut Vec::new(),
+            a.params.len(),
+            &mut effects,
+            &mut cost,
+            &a.name,
+        )?;
         if !action_costs {
             cost = None;
         } else if cost.is_none() {
@@ -569,12 +600,20 @@ impl Normalizer {
                 let lit = self.lit(atom, matches!(e, Effect::Delete(_)), scope);
                 for clause in self.clauses(Nnf::And(conds.clone()), scope) {
                     let mut vars = Vec::new();
-                    for v in clause.iter().flat_map(cond_vars).chain(lit.args.iter().copied().filter_map(arg_var)) {
+                    for v in clause
+                        .iter()
+                        .flat_map(cond_vars)
+                        .chain(lit.args.iter().copied().filter_map(arg_var))
+                    {
                         if v as usize >= n_params && !vars.contains(&v) {
                             vars.push(v);
                         }
                     }
-                    out.push(CondEffect { vars, conds: clause, lit: lit.clone() });
+                    out.push(CondEffect {
+                        vars,
+                        conds: clause,
+                        lit: lit.clone(),
+                    });
                 }
             }
             Effect::IncreaseCost(expr) => {
@@ -597,7 +636,10 @@ impl Normalizer {
         match e {
             NumExpr::Number(v) => CostExpr::Num(*v),
             NumExpr::Function(f) => CostExpr::Func(
-                self.functions.iter().position(|n| *n == f.name).expect("declared") as u32,
+                self.functions
+                    .iter()
+                    .position(|n| *n == f.name)
+                    .expect("declared") as u32,
                 f.args.iter().map(|t| self.arg(t, scope)).collect(),
             ),
             NumExpr::Binary(op, a, b) => CostExpr::Bin(
@@ -609,7 +651,10 @@ impl Normalizer {
     }
 
     fn derived(&mut self, ax: &ast::Axiom) {
-        let mut scope = Scope { names: Vec::new(), var_types: Vec::new() };
+        let mut scope = Scope {
+            names: Vec::new(),
+            var_types: Vec::new(),
+        };
         scope.bind(&ax.head.params, &mut self.types);
         let pred = self.pred_index[&ax.head.name];
         let arity = ax.head.params.len();
@@ -627,16 +672,25 @@ impl Normalizer {
             };
             let body = clause.iter().map(|c| remap_cond(c, &remap)).collect();
             let var_types = map.iter().map(|&v| scope.var_types[v as usize]).collect();
-            self.axioms.push(AxiomRule { pred, var_types, body });
+            self.axioms.push(AxiomRule {
+                pred,
+                var_types,
+                body,
+            });
         }
     }
 
     fn goal(&mut self, goal: &Formula) -> Vec<Lit> {
-        let mut scope = Scope { names: Vec::new(), var_types: Vec::new() };
+        let mut scope = Scope {
+            names: Vec::new(),
+            var_types: Vec::new(),
+        };
         let nnf = self.nnf(goal, false, &mut scope);
         let clauses = self.clauses(nnf.clone(), &scope);
         if let [only] = clauses.as_slice() {
-            if only.iter().all(|c| matches!(c, Cond::Lit(l) if l.args.iter().all(|a| matches!(a, Arg::Obj(_))))) {
+            if only.iter().all(
+                |c| matches!(c, Cond::Lit(l) if l.args.iter().all(|a| matches!(a, Arg::Obj(_)))),
+            ) {
                 return only
                     .iter()
                     .map(|c| match c {

@@ -88,14 +88,20 @@ pub fn run(engine: &mut dyn SearchEngine, budget: &Budget) -> Status {
             Step::Exhausted => return Status::Unsolvable,
         }
         steps += 1;
-        if budget.expansions.is_some_and(|m| engine.stats().expanded >= m) {
+        if budget
+            .expansions
+            .is_some_and(|m| engine.stats().expanded >= m)
+        {
             return Status::BudgetExhausted(Exhausted::Expansions);
         }
         if steps % 128 == 0 {
             if budget.time.is_some_and(|t| start.elapsed() >= t) {
                 return Status::BudgetExhausted(Exhausted::Time);
             }
-            if budget.memory_bytes.is_some_and(|m| engine.memory_bytes() >= m) {
+            if budget
+                .memory_bytes
+                .is_some_and(|m| engine.memory_bytes() >= m)
+            {
                 return Status::BudgetExhausted(Exhausted::Memory);
             }
         }
@@ -147,10 +153,13 @@ impl SearchSpace {
     }
 }
 
+/// One queue of an [`Alternation`]: min-heap on (key, tie, insertion order).
+type Queue<T> = BinaryHeap<Reverse<(Cost, Cost, u64, T)>>;
+
 /// Several priority queues used in turn, with boosts for preferred queues when the
 /// search makes progress (Fast Downward's alternation open list).
 pub struct Alternation<T: Ord> {
-    queues: Vec<BinaryHeap<Reverse<(Cost, Cost, u64, T)>>>,
+    queues: Vec<Queue<T>>,
     priority: Vec<i64>,
     preferred_only: Vec<bool>,
     seq: u64,

@@ -70,10 +70,9 @@ impl StateRegistry {
         let words = self.words;
         let hash = Self::hash(&self.hasher, state);
         let arena = &self.arena;
-        if let Some(&id) = self
-            .table
-            .find(hash, |&id| &arena[id as usize * words..(id as usize + 1) * words] == state)
-        {
+        if let Some(&id) = self.table.find(hash, |&id| {
+            &arena[id as usize * words..(id as usize + 1) * words] == state
+        }) {
             return (id, false);
         }
         let id = (self.arena.len() / words) as StateId;

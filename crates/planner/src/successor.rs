@@ -35,7 +35,11 @@ impl SuccessorGenerator {
         let mut watch = vec![Vec::new(); n];
         let mut always = Vec::new();
         for (i, op) in task.operators.iter().enumerate() {
-            match op.pre.iter().min_by_key(|&&f| (occurrences[f as usize], std::cmp::Reverse(f))) {
+            match op
+                .pre
+                .iter()
+                .min_by_key(|&&f| (occurrences[f as usize], std::cmp::Reverse(f)))
+            {
                 Some(&f) => watch[f as usize].push(i as OpId),
                 None => always.push(i as OpId),
             }

@@ -53,13 +53,22 @@ pub fn parse_plan(text: &str) -> Result<Vec<PlanStep>, ValidationError> {
             .and_then(|l| l.split(')').next())
             .ok_or_else(|| ValidationError {
                 step: 0,
-                message: format!("line {}: expected `(action args ...)`, found `{line}`", i + 1),
+                message: format!(
+                    "line {}: expected `(action args ...)`, found `{line}`",
+                    i + 1
+                ),
             })?;
         let mut words = inner.split_whitespace().map(str::to_lowercase);
         let Some(action) = words.next() else {
-            return Err(ValidationError { step: 0, message: format!("line {}: empty step `()`", i + 1) });
+            return Err(ValidationError {
+                step: 0,
+                message: format!("line {}: empty step `()`", i + 1),
+            });
         };
-        steps.push(PlanStep { action, args: words.collect() });
+        steps.push(PlanStep {
+            action,
+            args: words.collect(),
+        });
     }
     Ok(steps)
 }
@@ -74,19 +83,29 @@ struct World<'a> {
 /// Replays `plan` from the initial state; returns the plan's total cost (sum of every
 /// `increase`, or the number of steps without action costs) when every step is
 /// applicable and the goal holds at the end.
-pub fn validate(domain: &Domain, problem: &Problem, plan: &[PlanStep]) -> Result<f64, ValidationError> {
+pub fn validate(
+    domain: &Domain,
+    problem: &Problem,
+    plan: &[PlanStep],
+) -> Result<f64, ValidationError> {
     let w = World::new(domain, problem);
     let mut state: BTreeSet<Fact> = problem
         .init
         .iter()
         .filter_map(|f| match f {
-            InitFact::Atom(a) => Some((a.predicate.clone(), a.args.iter().map(|t| t.name().to_string()).collect())),
+            InitFact::Atom(a) => Some((
+                a.predicate.clone(),
+                a.args.iter().map(|t| t.name().to_string()).collect(),
+            )),
             InitFact::Function(..) => None,
         })
         .collect();
     let mut cost = 0.0;
     for (i, step) in plan.iter().enumerate() {
-        let err = |message: String| ValidationError { step: i + 1, message: format!("{step}: {message}") };
+        let err = |message: String| ValidationError {
+            step: i + 1,
+            message: format!("{step}: {message}"),
+        };
         let action = domain
             .actions
             .iter()
@@ -98,7 +117,10 @@ pub fn validate(domain: &Domain, problem: &Problem, plan: &[PlanStep]) -> Result
         let mut b = HashMap::new();
         for (p, a) in action.params.iter().zip(&step.args) {
             if !w.has_type(a, &p.types) {
-                return Err(err(format!("`{a}` is not an object of type {}", p.types.join("/"))));
+                return Err(err(format!(
+                    "`{a}` is not an object of type {}",
+                    p.types.join("/")
+                )));
             }
             b.insert(p.name.clone(), a.clone());
         }
@@ -108,17 +130,31 @@ pub fn validate(domain: &Domain, problem: &Problem, plan: &[PlanStep]) -> Result
         }
         let (mut add, mut del) = (Vec::new(), Vec::new());
         let mut step_cost = 0.0;
-        w.effects(&action.effect, &full, &mut b, &mut add, &mut del, &mut step_cost)
-            .map_err(err)?;
+        w.effects(
+            &action.effect,
+            &full,
+            &mut b,
+            &mut add,
+            &mut del,
+            &mut step_cost,
+        )
+        .map_err(err)?;
         for f in del {
             state.remove(&f);
         }
         state.extend(add);
-        cost += if domain.has_action_costs() { step_cost } else { 1.0 };
+        cost += if domain.has_action_costs() {
+            step_cost
+        } else {
+            1.0
+        };
     }
     let full = w.with_derived(&state);
     if !w.holds(&problem.goal, &full, &mut HashMap::new()) {
-        return Err(ValidationError { step: plan.len() + 1, message: "the goal does not hold after the plan".into() });
+        return Err(ValidationError {
+            step: plan.len() + 1,
+            message: "the goal does not hold after the plan".into(),
+        });
     }
     Ok(cost)
 }
@@ -126,7 +162,12 @@ pub fn validate(domain: &Domain, problem: &Problem, plan: &[PlanStep]) -> Result
 impl<'a> World<'a> {
     fn new(domain: &'a Domain, problem: &Problem) -> Self {
         let mut ancestors: HashMap<String, Vec<String>> = HashMap::new();
-        for t in domain.types.iter().map(|t| t.name.clone()).chain(["object".to_string()]) {
+        for t in domain
+            .types
+            .iter()
+            .map(|t| t.name.clone())
+            .chain(["object".to_string()])
+        {
             let mut seen = vec![t.clone(), "object".to_string()];
             let mut stack = vec![t.clone()];
             while let Some(x) = stack.pop() {
@@ -152,18 +193,31 @@ impl<'a> World<'a> {
             .init
             .iter()
             .filter_map(|f| match f {
-                InitFact::Function(t, v) => Some(((t.name.clone(), t.args.iter().map(|a| a.name().to_string()).collect()), *v)),
+                InitFact::Function(t, v) => Some((
+                    (
+                        t.name.clone(),
+                        t.args.iter().map(|a| a.name().to_string()).collect(),
+                    ),
+                    *v,
+                )),
                 InitFact::Atom(_) => None,
             })
             .collect();
-        World { domain, objects, ancestors, functions }
+        World {
+            domain,
+            objects,
+            ancestors,
+            functions,
+        }
     }
 
     fn has_type(&self, obj: &str, types: &[String]) -> bool {
         self.objects.iter().any(|(n, ts)| {
             n == obj
                 && ts.iter().any(|t| {
-                    self.ancestors.get(t).is_some_and(|anc| types.iter().any(|x| anc.contains(x)))
+                    self.ancestors
+                        .get(t)
+                        .is_some_and(|anc| types.iter().any(|x| anc.contains(x)))
                 })
         })
     }
@@ -191,7 +245,10 @@ impl<'a> World<'a> {
             Formula::Not(c) => !self.holds(c, state, b),
             Formula::Imply(x, y) => !self.holds(x, state, b) || self.holds(y, state, b),
             Formula::Atom(a) => {
-                let fact = (a.predicate.clone(), a.args.iter().map(|t| Self::term(t, b)).collect());
+                let fact = (
+                    a.predicate.clone(),
+                    a.args.iter().map(|t| Self::term(t, b)).collect(),
+                );
                 state.contains(&fact)
             }
             Formula::Equals(x, y, _) => Self::term(x, b) == Self::term(y, b),
@@ -239,7 +296,10 @@ impl<'a> World<'a> {
                 let mut added = Vec::new();
                 for ax in stratum.iter().map(|&i| &self.domain.axioms[i]) {
                     self.each_binding(&ax.head.params, 0, &mut HashMap::new(), &mut |b| {
-                        let fact = (ax.head.name.clone(), ax.head.params.iter().map(|p| b[&p.name].clone()).collect());
+                        let fact = (
+                            ax.head.name.clone(),
+                            ax.head.params.iter().map(|p| b[&p.name].clone()).collect(),
+                        );
                         if !full.contains(&fact) && self.holds(&ax.body, &full, &mut b.clone()) {
                             added.push(fact);
                         }
@@ -254,7 +314,13 @@ impl<'a> World<'a> {
         full
     }
 
-    fn each_binding(&self, ps: &[pddl::Typed], i: usize, b: &mut HashMap<String, String>, f: &mut dyn FnMut(&HashMap<String, String>)) {
+    fn each_binding(
+        &self,
+        ps: &[pddl::Typed],
+        i: usize,
+        b: &mut HashMap<String, String>,
+        f: &mut dyn FnMut(&HashMap<String, String>),
+    ) {
         let Some(p) = ps.get(i) else {
             return f(b);
         };
@@ -290,7 +356,11 @@ impl<'a> World<'a> {
         }
         let max = level.values().copied().max().unwrap_or(0);
         (0..=max)
-            .map(|l| (0..axioms.len()).filter(|&i| level[axioms[i].head.name.as_str()] == l).collect())
+            .map(|l| {
+                (0..axioms.len())
+                    .filter(|&i| level[axioms[i].head.name.as_str()] == l)
+                    .collect()
+            })
             .collect()
     }
 
@@ -303,7 +373,12 @@ impl<'a> World<'a> {
         del: &mut Vec<Fact>,
         cost: &mut f64,
     ) -> Result<(), String> {
-        let ground = |a: &pddl::Atom, b: &HashMap<String, String>| (a.predicate.clone(), a.args.iter().map(|t| Self::term(t, b)).collect());
+        let ground = |a: &pddl::Atom, b: &HashMap<String, String>| {
+            (
+                a.predicate.clone(),
+                a.args.iter().map(|t| Self::term(t, b)).collect(),
+            )
+        };
         match e {
             Effect::And(es) => {
                 for e in es {
@@ -335,8 +410,17 @@ impl<'a> World<'a> {
         Ok(match x {
             NumExpr::Number(v) => *v,
             NumExpr::Function(f) => {
-                let key = (f.name.clone(), f.args.iter().map(|t| Self::term(t, b)).collect::<Vec<_>>());
-                *self.functions.get(&key).ok_or_else(|| format!("function value ({} {}) is not defined", key.0, key.1.join(" ")))?
+                let key = (
+                    f.name.clone(),
+                    f.args.iter().map(|t| Self::term(t, b)).collect::<Vec<_>>(),
+                );
+                *self.functions.get(&key).ok_or_else(|| {
+                    format!(
+                        "function value ({} {}) is not defined",
+                        key.0,
+                        key.1.join(" ")
+                    )
+                })?
             }
             NumExpr::Binary(op, l, r) => {
                 let (l, r) = (self.num(l, b)?, self.num(r, b)?);

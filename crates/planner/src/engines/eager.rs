@@ -66,7 +66,9 @@ impl EagerSearch {
     fn evaluate(&mut self, id: u32) -> bool {
         self.stats.evaluated += 1;
         let mut values = std::mem::take(&mut self.values);
-        let alive = self.core.evaluate(id, &mut self.heuristics, false, &mut values);
+        let alive = self
+            .core
+            .evaluate(id, &mut self.heuristics, false, &mut values);
         let i = id as usize;
         if self.h.len() <= i {
             self.h.resize(i + 1, Vec::new());
@@ -141,7 +143,10 @@ impl SearchEngine for EagerSearch {
                 if !self.evaluate(succ) {
                     continue;
                 }
-            } else if self.weight.is_none() || g2 >= self.space.g(succ) || self.h[succ as usize][0] == DEAD {
+            } else if self.weight.is_none()
+                || g2 >= self.space.g(succ)
+                || self.h[succ as usize][0] == DEAD
+            {
                 continue;
             } else {
                 self.space.set(succ, id, op, g2);

@@ -70,7 +70,9 @@ impl LazySearch {
         }
         self.stats.evaluated += 1;
         let mut values = std::mem::take(&mut self.values);
-        let alive = self.core.evaluate(id, &mut self.heuristics, self.use_preferred, &mut values);
+        let alive = self
+            .core
+            .evaluate(id, &mut self.heuristics, self.use_preferred, &mut values);
         if !alive {
             self.stats.dead_ends += 1;
             self.values = values;
@@ -92,7 +94,9 @@ impl LazySearch {
         let n_h = self.heuristics.len();
         for &op in &self.core.ops {
             self.stats.generated += 1;
-            let opc = self.cost_type.cost(&self.core.task, &self.core.task.operators[op as usize]);
+            let opc = self
+                .cost_type
+                .cost(&self.core.task, &self.core.task.operators[op as usize]);
             let pref = self.use_preferred && self.core.preferred.binary_search(&op).is_ok();
             for (i, &h) in values.iter().enumerate() {
                 let key = match self.weight {

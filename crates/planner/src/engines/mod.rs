@@ -51,13 +51,20 @@ impl Core {
     pub fn successor(&mut self, id: u32, op: OpId) -> (u32, bool) {
         let op = &self.task.operators[op as usize];
         let state = self.reg.get(id);
-        self.succ.apply(op, state, &mut self.next, &mut self.scratch);
+        self.succ
+            .apply(op, state, &mut self.next, &mut self.scratch);
         self.reg.insert(&self.next)
     }
 
     /// Evaluates every heuristic on state `id`; `None` if any proves a dead end.
     /// Preferred operators (sorted, deduplicated) are left in `self.preferred`.
-    pub fn evaluate(&mut self, id: u32, hs: &mut [Box<dyn Heuristic>], want_preferred: bool, out: &mut Vec<Cost>) -> bool {
+    pub fn evaluate(
+        &mut self,
+        id: u32,
+        hs: &mut [Box<dyn Heuristic>],
+        want_preferred: bool,
+        out: &mut Vec<Cost>,
+    ) -> bool {
         out.clear();
         self.preferred.clear();
         let state = self.reg.get(id);

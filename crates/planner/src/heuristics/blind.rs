@@ -14,7 +14,12 @@ pub struct Blind {
 impl Blind {
     /// For `task` with the given cost view.
     pub fn new(task: Arc<Task>, cost_type: CostType) -> Self {
-        let min_cost = task.operators.iter().map(|o| cost_type.cost(&task, o)).min().unwrap_or(0);
+        let min_cost = task
+            .operators
+            .iter()
+            .map(|o| cost_type.cost(&task, o))
+            .min()
+            .unwrap_or(0);
         Blind { task, min_cost }
     }
 }
@@ -25,6 +30,10 @@ impl Heuristic for Blind {
     }
 
     fn evaluate(&mut self, state: &[u64], _: Option<&mut Vec<OpId>>) -> Option<Cost> {
-        Some(if is_goal(&self.task, state) { 0 } else { self.min_cost })
+        Some(if is_goal(&self.task, state) {
+            0
+        } else {
+            self.min_cost
+        })
     }
 }

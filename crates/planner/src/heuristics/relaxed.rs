@@ -57,7 +57,11 @@ impl Relaxed {
             eff: Vec::new(),
             cost: Vec::new(),
             op: Vec::new(),
-            op_cost: task.operators.iter().map(|o| cost_type.cost(&task, o)).collect(),
+            op_cost: task
+                .operators
+                .iter()
+                .map(|o| cost_type.cost(&task, o))
+                .collect(),
             precond_of_start: Vec::new(),
             precond_of: Vec::new(),
             fact_cost: vec![INF; task.num_facts()],
@@ -162,16 +166,27 @@ impl Relaxed {
                 continue;
             }
             if self.is_goal[f as usize] {
-                goal_value = if max { goal_value.max(c) } else { goal_value + c };
+                goal_value = if max {
+                    goal_value.max(c)
+                } else {
+                    goal_value + c
+                };
                 goals_left -= 1;
                 if goals_left == 0 {
                     break;
                 }
             }
-            let (s, e) = (self.precond_of_start[f as usize], self.precond_of_start[f as usize + 1]);
+            let (s, e) = (
+                self.precond_of_start[f as usize],
+                self.precond_of_start[f as usize + 1],
+            );
             for k in s..e {
                 let u = self.precond_of[k as usize] as usize;
-                self.acc[u] = if max { self.acc[u].max(c) } else { (self.acc[u] + c).min(INF) };
+                self.acc[u] = if max {
+                    self.acc[u].max(c)
+                } else {
+                    (self.acc[u] + c).min(INF)
+                };
                 self.unsat[u] -= 1;
                 if self.unsat[u] == 0 {
                     let nc = (self.acc[u] + self.cost[u]).min(INF);

@@ -1,0 +1,168 @@
+//! Integration tests of the planner on the shipped IPC benchmarks and small tasks.
+
+use planner::{solve, Budget, Outcome, SearchConfig};
+use std::path::PathBuf;
+use std::time::Duration;
+
+fn bench(rel: &str) -> (pddl::Domain, pddl::Problem) {
+    let root = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../benchmarks/pddl");
+    let (dom, prob) = rel.split_once('/').unwrap();
+    let d = pddl::read_domain(root.join(dom).join("domain.pddl")).unwrap();
+    let p = pddl::read_problem(root.join(dom).join(format!("{prob}.pddl")), &d).unwrap();
+    (d, p)
+}
+
+fn solved(d: &pddl::Domain, p: &pddl::Problem, preset: &str) -> (Vec<planner::PlanStep>, f64) {
+    let budget = Budget {
+        time: Some(Duration::from_secs(120)),
+        ..Budget::default()
+    };
+    let r = solve(d, p, &SearchConfig::preset(preset).unwrap(), &budget).unwrap();
+    match r.outcome {
+        Outcome::Solved { plan, cost } => (plan, cost),
+        other => panic!("{}: {other:?}", p.name),
+    }
+}
+
+#[test]
+fn astar_hmax_matches_fast_downward_optimal_costs() {
+    let table = include_str!("../../../benchmarks/optimal-costs.tsv");
+    let mut checked = 0;
+    for line in table.lines().filter(|l| !l.starts_with('#')).skip(1) {
+        let (name, cost) = line.split_once('\t').unwrap();
+        let (d, p) = bench(name);
+        let (plan, ours) = solved(&d, &p, "astar-hmax");
+        assert_eq!(ours, cost.parse::<f64>().unwrap(), "{name}");
+        assert_eq!(planner::validate(&d, &p, &plan).unwrap(), ours, "{name}");
+        checked += 1;
+    }
+    assert_eq!(checked, 11);
+}
+
+#[test]
+fn default_search_solves_small_and_medium_benchmarks_with_valid_plans() {
+    for name in [
+        "blocks/probBLOCKS-17-0",
+        "depot/p07",
+        "elevators-sat08-strips/p10",
+        "gripper/prob20",
+        "logistics00/probLOGISTICS-15-0",
+        "miconic/s30-0",
+        "miconic-fulladl/f1-0",
+        "psr-middle/p01-s17-n2-l2-f30",
+        "rovers/p20",
+        "satellite/p20-pfile20",
+    ] {
+        let (d, p) = bench(name);
+        let (plan, cost) = solved(&d, &p, "default");
+        assert_eq!(planner::validate(&d, &p, &plan).unwrap(), cost, "{name}");
+    }
+}
+
+#[test]
+fn every_preset_solves_a_small_problem() {
+    let (d, p) = bench("logistics00/probLOGISTICS-4-0");
+    for (name, _) in planner::PRESETS {
+        let (plan, cost) = solved(&d, &p, name);
+        assert_eq!(planner::validate(&d, &p, &plan).unwrap(), cost, "{name}");
+    }
+}
+
+fn parse(domain: &str, problem: &str) -> (pddl::Domain, pddl::Problem) {
+    let d = pddl::parse_domain(&pddl::Source::new("d.pddl", domain)).unwrap();
+    let p = pddl::parse_problem(&pddl::Source::new("p.pddl", problem), &d).unwrap();
+    (d, p)
+}
+
+const SWITCHES: &str = "(define (domain sw) (:requirements :adl :derived-predicates :action-costs)
+  (:types switch)
+  (:predicates (on ?s - switch) (broken ?s - switch) (all-on) (some-off))
+  (:functions (total-cost) (price ?s - switch))
+  (:derived (some-off) (exists (?s - switch) (not (on ?s))))
+  (:derived (all-on) (not (some-off)))
+  (:action flip :parameters (?s - switch)
+    :precondition (and (not (on ?s)) (not (broken ?s)))
+    :effect (and (on ?s) (increase (total-cost) (price ?s)) (increase (total-cost) 1)))
+  (:action flip-all :parameters ()
+    :precondition (forall (?s - switch) (not (broken ?s)))
+    :effect (and (forall (?s - switch) (when (not (on ?s)) (on ?s))) (increase (total-cost) 100))))";
+
+#[test]
+fn sums_every_cost_increase_and_handles_derived_quantified_goals() {
+    let (d, p) = parse(
+        SWITCHES,
+        "(define (problem p) (:domain sw) (:objects a b - switch)
+        (:init (= (price a) 2) (= (price b) 3)) (:goal (all-on)) (:metric minimize (total-cost)))",
+    );
+    let (plan, cost) = solved(&d, &p, "astar-blind");
+    assert_eq!(
+        cost, 7.0,
+        "(2+1) + (3+1), cheaper than flip-all at 100: {plan:?}"
+    );
+    assert_eq!(planner::validate(&d, &p, &plan).unwrap(), 7.0);
+}
+
+#[test]
+fn conditional_universal_effect_is_used_when_cheaper() {
+    let (d, p) = parse(SWITCHES, "(define (problem p) (:domain sw) (:objects a b - switch)
+        (:init (= (price a) 200) (= (price b) 3)) (:goal (all-on)) (:metric minimize (total-cost)))");
+    let (plan, cost) = solved(&d, &p, "astar-hmax");
+    assert_eq!(plan.len(), 1);
+    assert_eq!(plan[0].action, "flip-all");
+    assert_eq!(cost, 100.0);
+}
+
+#[test]
+fn proves_unsolvable_tasks() {
+    let (d, p) = parse(
+        SWITCHES,
+        "(define (problem p) (:domain sw) (:objects a b - switch)
+        (:init (broken a) (= (price a) 1) (= (price b) 1)) (:goal (all-on)))",
+    );
+    for preset in ["default", "astar-blind", "eager-ff"] {
+        let r = solve(
+            &d,
+            &p,
+            &SearchConfig::preset(preset).unwrap(),
+            &Budget::default(),
+        )
+        .unwrap();
+        assert_eq!(r.outcome, Outcome::Unsolvable, "{preset}");
+    }
+}
+
+#[test]
+fn reports_budget_exhaustion_as_a_status() {
+    let (d, p) = bench("blocks/probBLOCKS-8-0");
+    let budget = Budget {
+        expansions: Some(5),
+        ..Budget::default()
+    };
+    let r = solve(
+        &d,
+        &p,
+        &SearchConfig::preset("astar-blind").unwrap(),
+        &budget,
+    )
+    .unwrap();
+    assert_eq!(
+        r.outcome,
+        Outcome::BudgetExhausted(planner::Exhausted::Expansions)
+    );
+}
+
+#[test]
+fn validator_rejects_inapplicable_steps_and_unreached_goals() {
+    let (d, p) = bench("blocks/probBLOCKS-4-0");
+    let (plan, _) = solved(&d, &p, "default");
+    let short = &plan[..plan.len() - 1];
+    assert_eq!(
+        planner::validate(&d, &p, short).unwrap_err().step,
+        plan.len()
+    );
+    let mut swapped = plan.clone();
+    swapped.swap(0, 1);
+    assert!(planner::validate(&d, &p, &swapped).is_err());
+    let text: String = plan.iter().map(|s| format!("{s}\n")).collect::<String>() + "; cost = 6\n";
+    assert_eq!(planner::parse_plan(&text).unwrap(), plan);
+}
