@@ -76,7 +76,8 @@ pub fn parse_plan(text: &str) -> Result<Vec<PlanStep>, ValidationError> {
 struct World<'a> {
     domain: &'a Domain,
     objects: Vec<(String, Vec<String>)>,
-    ancestors: HashMap<String, Vec<String>>,
+    /// Each object's declared types and all their ancestors.
+    object_types: HashMap<String, Vec<String>>,
     functions: HashMap<(String, Vec<String>), f64>,
 }
 
@@ -203,23 +204,30 @@ impl<'a> World<'a> {
                 InitFact::Atom(_) => None,
             })
             .collect();
+        let object_types = objects
+            .iter()
+            .map(|(n, ts)| {
+                let mut all: Vec<String> = ts
+                    .iter()
+                    .flat_map(|t| ancestors.get(t).cloned().unwrap_or_default())
+                    .collect();
+                all.sort();
+                all.dedup();
+                (n.clone(), all)
+            })
+            .collect();
         World {
             domain,
             objects,
-            ancestors,
+            object_types,
             functions,
         }
     }
 
     fn has_type(&self, obj: &str, types: &[String]) -> bool {
-        self.objects.iter().any(|(n, ts)| {
-            n == obj
-                && ts.iter().any(|t| {
-                    self.ancestors
-                        .get(t)
-                        .is_some_and(|anc| types.iter().any(|x| anc.contains(x)))
-                })
-        })
+        self.object_types
+            .get(obj)
+            .is_some_and(|all| types.iter().any(|t| all.contains(t)))
     }
 
     fn objects_of<'s>(&'s self, types: &'s [String]) -> impl Iterator<Item = String> + 's {
@@ -285,7 +293,9 @@ impl<'a> World<'a> {
         result
     }
 
-    /// The state with its derived atoms, by a fixpoint per stratum of predicates.
+    /// The state with its derived atoms, by a fixpoint per stratum of predicates. Rule
+    /// bodies are answered as queries (atoms bind variables from matching facts), so
+    /// the cost follows the facts, not all combinations of objects.
     fn with_derived(&self, state: &BTreeSet<Fact>) -> BTreeSet<Fact> {
         let mut full = state.clone();
         if self.domain.axioms.is_empty() {
@@ -293,15 +303,22 @@ impl<'a> World<'a> {
         }
         for stratum in self.strata() {
             loop {
+                let mut by_pred: HashMap<&str, Vec<&Vec<String>>> = HashMap::new();
+                for (p, args) in &full {
+                    by_pred.entry(p.as_str()).or_default().push(args);
+                }
                 let mut added = Vec::new();
                 for ax in stratum.iter().map(|&i| &self.domain.axioms[i]) {
-                    self.each_binding(&ax.head.params, 0, &mut HashMap::new(), &mut |b| {
-                        let fact = (
-                            ax.head.name.clone(),
-                            ax.head.params.iter().map(|p| b[&p.name].clone()).collect(),
-                        );
-                        if !full.contains(&fact) && self.holds(&ax.body, &full, &mut b.clone()) {
-                            added.push(fact);
+                    let q = Query { w: self, state: &full, by_pred: &by_pred };
+                    q.solutions(&ax.body, &mut HashMap::new(), &mut |b| {
+                        let Some(args) = ax.head.params.iter().map(|p| b.get(&p.name).cloned()).collect::<Option<Vec<_>>>() else {
+                            return;
+                        };
+                        if ax.head.params.iter().zip(&args).all(|(p, a)| self.has_type(a, &p.types)) {
+                            let fact = (ax.head.name.clone(), args);
+                            if !full.contains(&fact) {
+                                added.push(fact);
+                            }
                         }
                     });
                 }
@@ -446,5 +463,149 @@ fn uses<'f>(f: &'f Formula, neg: bool, out: &mut dyn FnMut(&'f str, bool)) {
             uses(c, neg, out);
         }
         Formula::Exists(_, c) | Formula::Forall(_, c) => uses(c, neg, out),
+    }
+}
+
+type Bindings = HashMap<String, String>;
+
+/// Answers a formula as a query over one state: enumerates the bindings of its free
+/// variables that make it true.
+struct Query<'q, 'a> {
+    w: &'q World<'a>,
+    state: &'q BTreeSet<Fact>,
+    by_pred: &'q HashMap<&'q str, Vec<&'q Vec<String>>>,
+}
+
+impl Query<'_, '_> {
+    fn solutions(&self, f: &Formula, b: &mut Bindings, out: &mut dyn FnMut(&Bindings)) {
+        match f {
+            Formula::Atom(a) => {
+                for args in self.by_pred.get(a.predicate.as_str()).into_iter().flatten() {
+                    let mut bound = Vec::new();
+                    let ok = a.args.iter().zip(args.iter()).all(|(t, o)| match t {
+                        Term::Const(c) => c == o,
+                        Term::Var(v) => match b.get(v) {
+                            Some(x) => x == o,
+                            None => {
+                                b.insert(v.clone(), o.clone());
+                                bound.push(v.clone());
+                                true
+                            }
+                        },
+                    });
+                    if ok {
+                        out(b);
+                    }
+                    for v in bound {
+                        b.remove(&v);
+                    }
+                }
+            }
+            Formula::And(cs) => {
+                let mut order: Vec<&Formula> = cs.iter().filter(|c| generates(c)).collect();
+                order.extend(cs.iter().filter(|c| !generates(c)));
+                self.conjunction(&order, b, out);
+            }
+            Formula::Or(cs) => cs.iter().for_each(|c| self.solutions(c, b, out)),
+            Formula::Equals(x, y, _) => {
+                let value = |t: &Term, b: &Bindings| match t {
+                    Term::Const(c) => Some(c.clone()),
+                    Term::Var(v) => b.get(v).cloned(),
+                };
+                match (value(x, b), value(y, b), x, y) {
+                    (Some(vx), None, _, Term::Var(v)) | (None, Some(vx), Term::Var(v), _) => {
+                        b.insert(v.clone(), vx);
+                        out(b);
+                        b.remove(v);
+                    }
+                    _ => self.filter(f, b, out),
+                }
+            }
+            Formula::Exists(vs, body) => {
+                let saved: Vec<Option<String>> = vs.iter().map(|v| b.remove(&v.name)).collect();
+                self.solutions(body, b, &mut |bb| {
+                    if vs.iter().all(|v| bb.get(&v.name).is_some_and(|o| self.w.has_type(o, &v.types))) {
+                        let mut projected = bb.clone();
+                        for (v, s) in vs.iter().zip(&saved) {
+                            match s {
+                                Some(x) => projected.insert(v.name.clone(), x.clone()),
+                                None => projected.remove(&v.name),
+                            };
+                        }
+                        out(&projected);
+                    }
+                });
+                for (v, s) in vs.iter().zip(saved) {
+                    if let Some(x) = s {
+                        b.insert(v.name.clone(), x);
+                    }
+                }
+            }
+            _ => self.filter(f, b, out),
+        }
+    }
+
+    fn conjunction(&self, cs: &[&Formula], b: &mut Bindings, out: &mut dyn FnMut(&Bindings)) {
+        let Some((first, rest)) = cs.split_first() else {
+            return out(b);
+        };
+        self.solutions(first, b, &mut |bb| self.conjunction(rest, &mut bb.clone(), out));
+    }
+
+    /// A condition that cannot generate bindings: its unbound free variables range
+    /// over all objects, then it is evaluated.
+    fn filter(&self, f: &Formula, b: &mut Bindings, out: &mut dyn FnMut(&Bindings)) {
+        let mut free = Vec::new();
+        free_vars(f, &mut Vec::new(), &mut free);
+        let unbound: Vec<String> = free.into_iter().filter(|v| !b.contains_key(v)).collect();
+        self.enumerate(f, &unbound, b, out);
+    }
+
+    fn enumerate(&self, f: &Formula, vars: &[String], b: &mut Bindings, out: &mut dyn FnMut(&Bindings)) {
+        let Some((v, rest)) = vars.split_first() else {
+            if self.w.holds(f, self.state, b) {
+                out(b);
+            }
+            return;
+        };
+        for (o, _) in &self.w.objects {
+            b.insert(v.clone(), o.clone());
+            self.enumerate(f, rest, b, out);
+        }
+        b.remove(v);
+    }
+}
+
+fn generates(f: &Formula) -> bool {
+    matches!(f, Formula::Atom(_) | Formula::And(_) | Formula::Or(_) | Formula::Exists(..) | Formula::Equals(..))
+}
+
+fn free_vars(f: &Formula, bound: &mut Vec<String>, out: &mut Vec<String>) {
+    let term = |t: &Term, bound: &Vec<String>, out: &mut Vec<String>| {
+        if let Term::Var(v) = t {
+            if !bound.contains(v) && !out.contains(v) {
+                out.push(v.clone());
+            }
+        }
+    };
+    match f {
+        Formula::True => {}
+        Formula::Atom(a) => a.args.iter().for_each(|t| term(t, bound, out)),
+        Formula::Equals(x, y, _) => {
+            term(x, bound, out);
+            term(y, bound, out);
+        }
+        Formula::Not(c) => free_vars(c, bound, out),
+        Formula::And(cs) | Formula::Or(cs) => cs.iter().for_each(|c| free_vars(c, bound, out)),
+        Formula::Imply(x, y) => {
+            free_vars(x, bound, out);
+            free_vars(y, bound, out);
+        }
+        Formula::Exists(vs, c) | Formula::Forall(vs, c) => {
+            let n = bound.len();
+            bound.extend(vs.iter().map(|v| v.name.clone()));
+            free_vars(c, bound, out);
+            bound.truncate(n);
+        }
     }
 }
