@@ -309,12 +309,28 @@ impl<'a> World<'a> {
                 }
                 let mut added = Vec::new();
                 for ax in stratum.iter().map(|&i| &self.domain.axioms[i]) {
-                    let q = Query { w: self, state: &full, by_pred: &by_pred };
+                    let q = Query {
+                        w: self,
+                        state: &full,
+                        by_pred: &by_pred,
+                    };
                     q.solutions(&ax.body, &mut HashMap::new(), &mut |b| {
-                        let Some(args) = ax.head.params.iter().map(|p| b.get(&p.name).cloned()).collect::<Option<Vec<_>>>() else {
+                        let Some(args) = ax
+                            .head
+                            .params
+                            .iter()
+                            .map(|p| b.get(&p.name).cloned())
+                            .collect::<Option<Vec<_>>>()
+                        else {
                             return;
                         };
-                        if ax.head.params.iter().zip(&args).all(|(p, a)| self.has_type(a, &p.types)) {
+                        if ax
+                            .head
+                            .params
+                            .iter()
+                            .zip(&args)
+                            .all(|(p, a)| self.has_type(a, &p.types))
+                        {
                             let fact = (ax.head.name.clone(), args);
                             if !full.contains(&fact) {
                                 added.push(fact);
@@ -524,7 +540,10 @@ impl Query<'_, '_> {
             Formula::Exists(vs, body) => {
                 let saved: Vec<Option<String>> = vs.iter().map(|v| b.remove(&v.name)).collect();
                 self.solutions(body, b, &mut |bb| {
-                    if vs.iter().all(|v| bb.get(&v.name).is_some_and(|o| self.w.has_type(o, &v.types))) {
+                    if vs.iter().all(|v| {
+                        bb.get(&v.name)
+                            .is_some_and(|o| self.w.has_type(o, &v.types))
+                    }) {
                         let mut projected = bb.clone();
                         for (v, s) in vs.iter().zip(&saved) {
                             match s {
@@ -549,7 +568,9 @@ impl Query<'_, '_> {
         let Some((first, rest)) = cs.split_first() else {
             return out(b);
         };
-        self.solutions(first, b, &mut |bb| self.conjunction(rest, &mut bb.clone(), out));
+        self.solutions(first, b, &mut |bb| {
+            self.conjunction(rest, &mut bb.clone(), out)
+        });
     }
 
     /// A condition that cannot generate bindings: its unbound free variables range
@@ -561,7 +582,13 @@ impl Query<'_, '_> {
         self.enumerate(f, &unbound, b, out);
     }
 
-    fn enumerate(&self, f: &Formula, vars: &[String], b: &mut Bindings, out: &mut dyn FnMut(&Bindings)) {
+    fn enumerate(
+        &self,
+        f: &Formula,
+        vars: &[String],
+        b: &mut Bindings,
+        out: &mut dyn FnMut(&Bindings),
+    ) {
         let Some((v, rest)) = vars.split_first() else {
             if self.w.holds(f, self.state, b) {
                 out(b);
@@ -577,7 +604,14 @@ impl Query<'_, '_> {
 }
 
 fn generates(f: &Formula) -> bool {
-    matches!(f, Formula::Atom(_) | Formula::And(_) | Formula::Or(_) | Formula::Exists(..) | Formula::Equals(..))
+    matches!(
+        f,
+        Formula::Atom(_)
+            | Formula::And(_)
+            | Formula::Or(_)
+            | Formula::Exists(..)
+            | Formula::Equals(..)
+    )
 }
 
 fn free_vars(f: &Formula, bound: &mut Vec<String>, out: &mut Vec<String>) {
