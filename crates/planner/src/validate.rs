@@ -3,7 +3,7 @@
 //! shares no code with the grounder whose output it checks.
 
 use pddl::ast::{Domain, Effect, Formula, InitFact, NumExpr, Problem, Term};
-use std::collections::{BTreeSet, HashMap};
+use rustc_hash::{FxHashMap as HashMap, FxHashSet as FactSet};
 
 type Fact = (String, Vec<String>);
 
@@ -90,7 +90,7 @@ pub fn validate(
     plan: &[PlanStep],
 ) -> Result<f64, ValidationError> {
     let w = World::new(domain, problem);
-    let mut state: BTreeSet<Fact> = problem
+    let mut state: FactSet<Fact> = problem
         .init
         .iter()
         .filter_map(|f| match f {
@@ -115,7 +115,7 @@ pub fn validate(
         if action.params.len() != step.args.len() {
             return Err(err(format!("expects {} argument(s)", action.params.len())));
         }
-        let mut b = HashMap::new();
+        let mut b = HashMap::default();
         for (p, a) in action.params.iter().zip(&step.args) {
             if !w.has_type(a, &p.types) {
                 return Err(err(format!(
@@ -151,7 +151,7 @@ pub fn validate(
         };
     }
     let full = w.with_derived(&state);
-    if !w.holds(&problem.goal, &full, &mut HashMap::new()) {
+    if !w.holds(&problem.goal, &full, &mut HashMap::default()) {
         return Err(ValidationError {
             step: plan.len() + 1,
             message: "the goal does not hold after the plan".into(),
@@ -162,7 +162,7 @@ pub fn validate(
 
 impl<'a> World<'a> {
     fn new(domain: &'a Domain, problem: &Problem) -> Self {
-        let mut ancestors: HashMap<String, Vec<String>> = HashMap::new();
+        let mut ancestors: HashMap<String, Vec<String>> = HashMap::default();
         for t in domain
             .types
             .iter()
@@ -245,7 +245,7 @@ impl<'a> World<'a> {
         }
     }
 
-    fn holds(&self, f: &Formula, state: &BTreeSet<Fact>, b: &mut HashMap<String, String>) -> bool {
+    fn holds(&self, f: &Formula, state: &FactSet<Fact>, b: &mut HashMap<String, String>) -> bool {
         match f {
             Formula::True => true,
             Formula::And(cs) => cs.iter().all(|c| self.holds(c, state, b)),
@@ -270,7 +270,7 @@ impl<'a> World<'a> {
         vs: &[pddl::Typed],
         i: usize,
         body: &Formula,
-        state: &BTreeSet<Fact>,
+        state: &FactSet<Fact>,
         b: &mut HashMap<String, String>,
         exists: bool,
     ) -> bool {
@@ -296,14 +296,14 @@ impl<'a> World<'a> {
     /// The state with its derived atoms, by a fixpoint per stratum of predicates. Rule
     /// bodies are answered as queries (atoms bind variables from matching facts), so
     /// the cost follows the facts, not all combinations of objects.
-    fn with_derived(&self, state: &BTreeSet<Fact>) -> BTreeSet<Fact> {
+    fn with_derived(&self, state: &FactSet<Fact>) -> FactSet<Fact> {
         let mut full = state.clone();
         if self.domain.axioms.is_empty() {
             return full;
         }
         for stratum in self.strata() {
             loop {
-                let mut by_pred: HashMap<&str, Vec<&Vec<String>>> = HashMap::new();
+                let mut by_pred: HashMap<&str, Vec<&Vec<String>>> = HashMap::default();
                 for (p, args) in &full {
                     by_pred.entry(p.as_str()).or_default().push(args);
                 }
@@ -314,7 +314,7 @@ impl<'a> World<'a> {
                         state: &full,
                         by_pred: &by_pred,
                     };
-                    q.solutions(&ax.body, &mut HashMap::new(), &mut |b| {
+                    q.solutions(&ax.body, &mut HashMap::default(), &mut |b| {
                         let Some(args) = ax
                             .head
                             .params
@@ -400,7 +400,7 @@ impl<'a> World<'a> {
     fn effects(
         &self,
         e: &Effect,
-        state: &BTreeSet<Fact>,
+        state: &FactSet<Fact>,
         b: &mut HashMap<String, String>,
         add: &mut Vec<Fact>,
         del: &mut Vec<Fact>,
@@ -488,7 +488,7 @@ type Bindings = HashMap<String, String>;
 /// variables that make it true.
 struct Query<'q, 'a> {
     w: &'q World<'a>,
-    state: &'q BTreeSet<Fact>,
+    state: &'q FactSet<Fact>,
     by_pred: &'q HashMap<&'q str, Vec<&'q Vec<String>>>,
 }
 
