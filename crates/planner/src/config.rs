@@ -2,7 +2,7 @@
 
 use crate::engines::{EagerSearch, LazySearch};
 use crate::heuristic::{CostType, Heuristic};
-use crate::heuristics::{Blind, GoalCount, Relaxed, RelaxedKind};
+use crate::heuristics::{Blind, GoalCount, LandmarkCount, Relaxed, RelaxedKind};
 use crate::search::SearchEngine;
 use crate::successor::SuccessorGenerator;
 use crate::task::Task;
@@ -23,6 +23,11 @@ pub enum HeuristicKind {
     Add,
     /// h_FF.
     Ff,
+    /// The landmark-count heuristic (LAMA), without preferred operators.
+    Lmcount,
+    /// The landmark-count heuristic with preferred operators (achievers of the
+    /// landmarks to reach next).
+    LmcountPref,
 }
 
 /// A search configuration.
@@ -55,7 +60,9 @@ pub enum SearchConfig {
 
 /// Named configurations, with a one-line description each.
 pub const PRESETS: &[(&str, &str)] = &[
-    ("default", "lazy greedy best-first search with h_FF and preferred operators (unit-cost heuristic), as Fast Downward's `lazy_greedy([ff()], preferred=[ff()])` with adapt_costs(one)"),
+    ("default", "LAMA's first iteration: lazy greedy best-first search alternating h_FF and landmark counts, preferred operators from both, unit-cost heuristics (Fast Downward's `--alias lama-first`)"),
+    ("lama-first", "the same as `default`"),
+    ("ff", "lazy greedy best-first search with h_FF and preferred operators, unit-cost heuristic (Fast Downward's `lazy_greedy([ff()], preferred=[ff()])` with adapt_costs(one))"),
     ("lazy-ff", "lazy greedy best-first search with h_FF and preferred operators, real costs"),
     ("eager-ff", "eager greedy best-first search with h_FF and preferred operators"),
     ("lazy-add", "lazy greedy best-first search with h_add and h_FF alternating, preferred operators"),
@@ -82,7 +89,8 @@ impl SearchConfig {
             cost_type: CostType::Normal,
         };
         Some(match name {
-            "default" => lazy(vec![Ff], None, CostType::One),
+            "default" | "lama-first" => lazy(vec![Ff, Lmcount], None, CostType::One),
+            "ff" => lazy(vec![Ff], None, CostType::One),
             "lazy-ff" => lazy(vec![Ff], None, CostType::Normal),
             "eager-ff" => eager(vec![Ff], true, None),
             "lazy-add" => lazy(vec![Add, Ff], None, CostType::One),
@@ -136,5 +144,7 @@ fn make(kind: HeuristicKind, task: &Arc<Task>, cost_type: CostType) -> Box<dyn H
         HeuristicKind::Hmax => Box::new(Relaxed::new(t, RelaxedKind::Max, cost_type)),
         HeuristicKind::Add => Box::new(Relaxed::new(t, RelaxedKind::Add, cost_type)),
         HeuristicKind::Ff => Box::new(Relaxed::new(t, RelaxedKind::Ff, cost_type)),
+        HeuristicKind::Lmcount => Box::new(LandmarkCount::new(t, cost_type, false)),
+        HeuristicKind::LmcountPref => Box::new(LandmarkCount::new(t, cost_type, true)),
     }
 }

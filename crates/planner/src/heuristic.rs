@@ -1,5 +1,6 @@
 //! The heuristic interface. Implementations live in `heuristics/`, one per file.
 
+use crate::state::StateId;
 use crate::task::{Cost, OpId, Operator, Task};
 
 /// How a heuristic sees operator costs (as Fast Downward's `adapt_costs`).
@@ -34,14 +35,22 @@ pub trait Heuristic {
     /// Estimates the cost to the goal from `state` (derived facts included). When
     /// `preferred` is given, the heuristic may append helpful operators to it; they
     /// need not be applicable (the search filters them).
-    fn evaluate(&mut self, state: &[u64], preferred: Option<&mut Vec<OpId>>) -> Option<Cost>;
+    fn evaluate(
+        &mut self,
+        state: &[u64],
+        id: StateId,
+        preferred: Option<&mut Vec<OpId>>,
+    ) -> Option<Cost>;
 
     /// Whether the heuristic computes preferred operators.
     fn has_preferred(&self) -> bool {
         false
     }
 
-    /// Called with the parent's state when a transition is taken, before `evaluate` of
-    /// the successor; path-dependent heuristics (landmarks) use it.
-    fn notify_transition(&mut self, _parent: u32, _op: OpId, _child: u32) {}
+    /// Called once for the initial state, before its `evaluate`.
+    fn notify_initial(&mut self, _id: StateId) {}
+
+    /// Called when state `child` is first reached from `parent` by `op`, before its
+    /// `evaluate`; path-dependent heuristics (landmark counts) use it.
+    fn notify_transition(&mut self, _parent: StateId, _op: OpId, _child: StateId) {}
 }

@@ -28,6 +28,7 @@ pub mod ground;
 pub mod heuristic;
 pub mod heuristics;
 pub mod normalize;
+pub mod relaxation;
 pub mod search;
 pub mod state;
 pub mod successor;

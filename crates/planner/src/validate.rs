@@ -296,11 +296,11 @@ impl<'a> World<'a> {
     /// The state with its derived atoms, by a fixpoint per stratum of predicates. Rule
     /// bodies are answered as queries (atoms bind variables from matching facts), so
     /// the cost follows the facts, not all combinations of objects.
-    fn with_derived(&self, state: &FactSet<Fact>) -> FactSet<Fact> {
-        let mut full = state.clone();
+    fn with_derived<'s>(&self, state: &'s FactSet<Fact>) -> std::borrow::Cow<'s, FactSet<Fact>> {
         if self.domain.axioms.is_empty() {
-            return full;
+            return std::borrow::Cow::Borrowed(state);
         }
+        let mut full = state.clone();
         for stratum in self.strata() {
             loop {
                 let mut by_pred: HashMap<&str, Vec<&Vec<String>>> = HashMap::default();
@@ -344,7 +344,7 @@ impl<'a> World<'a> {
                 full.extend(added);
             }
         }
-        full
+        std::borrow::Cow::Owned(full)
     }
 
     fn each_binding(

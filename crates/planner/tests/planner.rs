@@ -166,3 +166,67 @@ fn validator_rejects_inapplicable_steps_and_unreached_goals() {
     let text: String = plan.iter().map(|s| format!("{s}\n")).collect::<String>() + "; cost = 6\n";
     assert_eq!(planner::parse_plan(&text).unwrap(), plan);
 }
+
+fn initial_state(task: &planner::Task) -> Vec<u64> {
+    let mut s = vec![0u64; planner::state::words_for(task.num_facts())];
+    for &f in &task.init {
+        planner::state::Bits::set_bit(s.as_mut_slice(), f);
+    }
+    planner::successor::SuccessorGenerator::new(task).complete(&mut s, &mut Vec::new());
+    s
+}
+
+#[test]
+fn negative_preconditions_count_in_the_relaxation() {
+    use planner::heuristic::{CostType, Heuristic};
+    let (d, p) = parse(
+        "(define (domain neg) (:predicates (p) (q))
+           (:action unset :parameters () :precondition (and) :effect (not (p)))
+           (:action use :parameters () :precondition (not (p)) :effect (q)))",
+        "(define (problem n) (:domain neg) (:init (p)) (:goal (q)))",
+    );
+    let task = std::sync::Arc::new(planner::ground_task(&d, &p).unwrap());
+    let state = initial_state(&task);
+    let mut ff = planner::heuristics::Relaxed::new(
+        task.clone(),
+        planner::heuristics::RelaxedKind::Ff,
+        CostType::One,
+    );
+    // `use` needs (not p), which only `unset` achieves: a relaxed plan of two steps.
+    assert_eq!(ff.evaluate(&state, 0, None), Some(2));
+}
+
+#[test]
+fn landmarks_of_a_corridor_are_ordered_towards_the_goal() {
+    use planner::heuristic::{CostType, Heuristic};
+    let (d, p) = parse(
+        "(define (domain walk) (:predicates (at ?x) (link ?x ?y))
+           (:action go :parameters (?a ?b) :precondition (and (at ?a) (link ?a ?b))
+              :effect (and (at ?b) (not (at ?a)))))",
+        "(define (problem w) (:domain walk) (:objects a b c d)
+           (:init (at a) (link a b) (link b c) (link c d) (link b d) (link a c)) (:goal (at d)))",
+    );
+    let task = std::sync::Arc::new(planner::ground_task(&d, &p).unwrap());
+    let graph = planner::heuristics::LandmarkGraph::generate(&task);
+    let name = |l: &planner::heuristics::Landmark| {
+        l.facts
+            .iter()
+            .map(|&f| task.facts[f as usize].clone())
+            .collect::<Vec<_>>()
+            .join("|")
+    };
+    let names: Vec<String> = graph.landmarks.iter().map(name).collect();
+    // Every path a -> d passes b or c: the goal and a disjunctive landmark before it.
+    assert!(names.contains(&"(at d)".to_string()), "{names:?}");
+    let disj = names
+        .iter()
+        .position(|n| n == "(at b)|(at c)")
+        .expect("disjunctive landmark");
+    let goal = names.iter().position(|n| n == "(at d)").unwrap();
+    assert!(
+        graph.landmarks[goal].parents.contains(&(disj as u32)),
+        "{names:?}"
+    );
+    let mut lm = planner::heuristics::LandmarkCount::new(task.clone(), CostType::One, false);
+    assert_eq!(lm.evaluate(&initial_state(&task), 0, None), Some(2));
+}

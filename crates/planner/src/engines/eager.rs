@@ -40,8 +40,9 @@ impl EagerSearch {
         if use_preferred {
             queues.extend(heuristics.iter().map(|_| true));
         }
+        let mut heuristics = heuristics;
         let mut core = Core::new(task, succ);
-        let init = core.initial();
+        let init = core.initial(&mut heuristics);
         let mut space = SearchSpace::default();
         space.set(init, u32::MAX, OpId::MAX, 0);
         let mut s = EagerSearch {
@@ -136,7 +137,7 @@ impl SearchEngine for EagerSearch {
         let g = self.space.g(id);
         for &op in &ops {
             self.stats.generated += 1;
-            let (succ, new) = self.core.successor(id, op);
+            let (succ, new) = self.core.reach(id, op, &mut self.heuristics);
             let g2 = g + self.core.task.operators[op as usize].cost;
             if new {
                 self.space.set(succ, id, op, g2);

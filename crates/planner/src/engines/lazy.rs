@@ -43,8 +43,9 @@ impl LazySearch {
         if use_preferred {
             queues.extend(heuristics.iter().map(|_| true));
         }
+        let mut heuristics = heuristics;
         let mut core = Core::new(task, succ);
-        let init = core.initial();
+        let init = core.initial(&mut heuristics);
         let mut space = SearchSpace::default();
         space.set(init, u32::MAX, OpId::MAX, 0);
         LazySearch {
@@ -123,7 +124,7 @@ impl SearchEngine for LazySearch {
             let Some((parent, op)) = self.open.pop() else {
                 return Step::Exhausted;
             };
-            let (id, new) = self.core.successor(parent, op);
+            let (id, new) = self.core.reach(parent, op, &mut self.heuristics);
             if !new {
                 continue;
             }

@@ -38,13 +38,26 @@ impl Core {
     }
 
     /// Registers the initial state.
-    pub fn initial(&mut self) -> u32 {
+    pub fn initial(&mut self, hs: &mut [Box<dyn Heuristic>]) -> u32 {
         let mut s = vec![0u64; crate::state::words_for(self.task.num_facts())];
         for &f in &self.task.init {
             crate::state::Bits::set_bit(s.as_mut_slice(), f);
         }
         self.succ.complete(&mut s, &mut self.scratch);
-        self.reg.insert(&s).0
+        let id = self.reg.insert(&s).0;
+        hs.iter_mut().for_each(|h| h.notify_initial(id));
+        id
+    }
+
+    /// Registers the successor of `parent` under `op`, telling the heuristics when it
+    /// is new.
+    pub fn reach(&mut self, parent: u32, op: OpId, hs: &mut [Box<dyn Heuristic>]) -> (u32, bool) {
+        let (id, new) = self.successor(parent, op);
+        if new {
+            hs.iter_mut()
+                .for_each(|h| h.notify_transition(parent, op, id));
+        }
+        (id, new)
     }
 
     /// Registers the successor of state `id` under `op`.
@@ -70,7 +83,7 @@ impl Core {
         let state = self.reg.get(id);
         for h in hs.iter_mut() {
             let pref = (want_preferred && h.has_preferred()).then_some(&mut self.preferred);
-            match h.evaluate(state, pref) {
+            match h.evaluate(state, id, pref) {
                 Some(v) => out.push(v),
                 None => return false,
             }

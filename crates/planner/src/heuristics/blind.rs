@@ -1,6 +1,7 @@
 //! The blind heuristic: 0 at goal states, the cheapest operator cost elsewhere.
 
 use crate::heuristic::{CostType, Heuristic};
+use crate::state::StateId;
 use crate::successor::is_goal;
 use crate::task::{Cost, OpId, Task};
 use std::sync::Arc;
@@ -29,7 +30,7 @@ impl Heuristic for Blind {
         "blind"
     }
 
-    fn evaluate(&mut self, state: &[u64], _: Option<&mut Vec<OpId>>) -> Option<Cost> {
+    fn evaluate(&mut self, state: &[u64], _: StateId, _: Option<&mut Vec<OpId>>) -> Option<Cost> {
         Some(if is_goal(&self.task, state) {
             0
         } else {

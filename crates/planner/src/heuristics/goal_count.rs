@@ -2,6 +2,7 @@
 
 use crate::heuristic::Heuristic;
 use crate::state::Bits;
+use crate::state::StateId;
 use crate::task::{Cost, OpId, Task};
 use std::sync::Arc;
 
@@ -22,7 +23,7 @@ impl Heuristic for GoalCount {
         "goal-count"
     }
 
-    fn evaluate(&mut self, state: &[u64], _: Option<&mut Vec<OpId>>) -> Option<Cost> {
+    fn evaluate(&mut self, state: &[u64], _: StateId, _: Option<&mut Vec<OpId>>) -> Option<Cost> {
         let t = &self.task;
         let missing = t.goal.iter().filter(|&&f| !state.bit(f)).count()
             + t.goal_neg.iter().filter(|&&f| state.bit(f)).count();

@@ -2,8 +2,10 @@
 
 mod blind;
 mod goal_count;
+mod landmarks;
 mod relaxed;
 
 pub use blind::Blind;
 pub use goal_count::GoalCount;
+pub use landmarks::{Landmark, LandmarkCount, LandmarkGraph};
 pub use relaxed::{Relaxed, RelaxedKind};

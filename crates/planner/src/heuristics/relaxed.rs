@@ -1,10 +1,11 @@
 //! Delete-relaxation heuristics over unary operators: h_max, h_add and h_FF (with
-//! preferred operators from the relaxed plan). Conditional effects become unary
-//! operators with the effect condition added; axioms become zero-cost unary operators;
-//! negative conditions are ignored, as in the delete relaxation.
+//! preferred operators from the relaxed plan). The unary operators come from
+//! [`Relaxation`]: conditional effects add their conditions, axioms cost nothing, and
+//! negative conditions are positive conditions on complement facts.
 
 use crate::heuristic::{CostType, Heuristic};
-use crate::state::Bits;
+use crate::relaxation::Relaxation;
+use crate::state::StateId;
 use crate::task::{Cost, FactId, OpId, Task};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
@@ -22,41 +23,115 @@ pub enum RelaxedKind {
 }
 
 const INF: Cost = Cost::MAX / 4;
+
+/// Largest unary cost for which the exploration uses buckets instead of a heap.
+const MAX_BUCKET_COST: Cost = 100;
+
+/// The exploration's priority queue: buckets for small integer costs (LIFO within a
+/// bucket, as Fast Downward's), a binary heap otherwise.
+#[derive(Default)]
+struct Queue {
+    buckets: Vec<Vec<FactId>>,
+    current: usize,
+    heap: BinaryHeap<Reverse<(Cost, FactId)>>,
+    use_buckets: bool,
+}
+
+impl Queue {
+    fn clear(&mut self) {
+        if self.use_buckets {
+            let from = self.current.min(self.buckets.len());
+            for b in &mut self.buckets[from..] {
+                b.clear();
+            }
+            self.current = 0;
+        } else {
+            self.heap.clear();
+        }
+    }
+
+    #[inline]
+    fn push(&mut self, c: Cost, f: FactId) {
+        if self.use_buckets && c < (1 << 22) {
+            let c = c as usize;
+            if c >= self.buckets.len() {
+                self.buckets.resize_with(c + 1, Vec::new);
+            }
+            self.buckets[c].push(f);
+        } else {
+            self.use_buckets = false;
+            self.heap.push(Reverse((c, f)));
+        }
+    }
+
+    #[inline]
+    fn pop(&mut self) -> Option<(Cost, FactId)> {
+        if !self.use_buckets {
+            return self.heap.pop().map(|Reverse(x)| x);
+        }
+        while self.current < self.buckets.len() {
+            if let Some(f) = self.buckets[self.current].pop() {
+                return Some((self.current as Cost, f));
+            }
+            self.current += 1;
+        }
+        None
+    }
+}
 const NO_OP: OpId = OpId::MAX;
+
+/// Per-evaluation state of a unary operator, valid only when `stamp` is the current
+/// generation (so an evaluation resets only what it touches).
+#[derive(Clone, Copy, Default)]
+struct Counter {
+    unsat: u32,
+    stamp: u32,
+    acc: Cost,
+}
 
 /// A delete-relaxation heuristic.
 pub struct Relaxed {
     kind: RelaxedKind,
-    task: Arc<Task>,
+    relaxation: Relaxation,
+    /// Unary operators with equal preconditions and cost are one group with several
+    /// effects, so an evaluation touches one counter for all of them.
     pre_start: Vec<u32>,
     pre: Vec<FactId>,
-    eff: Vec<FactId>,
     cost: Vec<Cost>,
-    op: Vec<OpId>,
+    eff_start: Vec<u32>,
+    /// (fact, operator) of each effect.
+    effs: Vec<(FactId, OpId)>,
+    eff_group: Vec<u32>,
     op_cost: Vec<Cost>,
     precond_of_start: Vec<u32>,
     precond_of: Vec<u32>,
     // Scratch, reset per evaluation.
     fact_cost: Vec<Cost>,
     supporter: Vec<u32>,
-    unsat: Vec<u32>,
-    acc: Vec<Cost>,
-    heap: BinaryHeap<Reverse<(Cost, FactId)>>,
+    counters: Vec<Counter>,
+    queue: Queue,
+    bucketable: bool,
+    generation: u32,
+    no_pre: Vec<u32>,
     op_marked: Vec<bool>,
     fact_marked: Vec<bool>,
     is_goal: Vec<bool>,
+    scratch_facts: Vec<FactId>,
 }
 
 impl Relaxed {
     /// Builds the unary operators of `task`.
     pub fn new(task: Arc<Task>, kind: RelaxedKind, cost_type: CostType) -> Self {
+        let relaxation = Relaxation::new(&task);
+        let n = relaxation.num_facts();
         let mut h = Relaxed {
             kind,
             pre_start: vec![0],
             pre: Vec::new(),
-            eff: Vec::new(),
             cost: Vec::new(),
-            op: Vec::new(),
+            eff_start: vec![0],
+            effs: Vec::new(),
+            eff_group: Vec::new(),
             op_cost: task
                 .operators
                 .iter()
@@ -64,48 +139,58 @@ impl Relaxed {
                 .collect(),
             precond_of_start: Vec::new(),
             precond_of: Vec::new(),
-            fact_cost: vec![INF; task.num_facts()],
-            supporter: vec![u32::MAX; task.num_facts()],
-            unsat: Vec::new(),
-            acc: Vec::new(),
-            heap: BinaryHeap::new(),
+            fact_cost: vec![INF; n],
+            supporter: vec![u32::MAX; n],
+            counters: Vec::new(),
+            queue: Queue::default(),
+            bucketable: false,
+            generation: 0,
+            no_pre: Vec::new(),
             op_marked: vec![false; task.operators.len()],
-            fact_marked: vec![false; task.num_facts()],
-            is_goal: vec![false; task.num_facts()],
-            task: task.clone(),
+            fact_marked: vec![false; n],
+            is_goal: vec![false; n],
+            scratch_facts: Vec::new(),
+            relaxation: Relaxation::default(),
         };
-        for &g in &task.goal {
+        for &g in &relaxation.goal {
             h.is_goal[g as usize] = true;
         }
-        for (i, op) in task.operators.iter().enumerate() {
-            let c = h.op_cost[i];
-            for &a in &op.add {
-                h.push_unary(&op.pre, a, c, i as OpId);
-            }
-            for ce in op.cond.iter().filter(|ce| ce.add) {
-                let mut pre = op.pre.clone();
-                pre.extend(&ce.pre);
-                pre.sort_unstable();
-                pre.dedup();
-                h.push_unary(&pre, ce.fact, c, i as OpId);
-            }
-        }
-        for ax in &task.axioms {
-            h.push_unary(&ax.body, ax.head, 0, NO_OP);
-        }
-        h.index_preconditions(task.num_facts());
+        h.group(&relaxation);
+        h.index_preconditions(n);
+        h.relaxation = relaxation;
+        h.bucketable = h.cost.iter().all(|&c| c <= MAX_BUCKET_COST);
+        h.no_pre = (0..h.cost.len() as u32)
+            .filter(|&u| h.pre_start[u as usize + 1] == h.pre_start[u as usize])
+            .collect();
         h
     }
 
-    fn push_unary(&mut self, pre: &[FactId], eff: FactId, cost: Cost, op: OpId) {
-        if pre.contains(&eff) {
-            return;
+    /// Groups the relaxation's unary operators by (preconditions, cost).
+    fn group(&mut self, relaxation: &Relaxation) {
+        type Key<'a> = (&'a [FactId], Cost);
+        let mut groups: rustc_hash::FxHashMap<Key, Vec<(FactId, OpId)>> = Default::default();
+        let mut order: Vec<Key> = Vec::new();
+        for u in &relaxation.unary {
+            let c = u.op.map_or(0, |o| self.op_cost[o as usize]);
+            let key = (u.pre.as_slice(), c);
+            let entry = groups.entry(key).or_insert_with(|| {
+                order.push(key);
+                Vec::new()
+            });
+            entry.push((u.eff, u.op.unwrap_or(NO_OP)));
         }
-        self.pre.extend_from_slice(pre);
-        self.pre_start.push(self.pre.len() as u32);
-        self.eff.push(eff);
-        self.cost.push(cost);
-        self.op.push(op);
+        for key in order {
+            let effects = &groups[&key];
+            let g = self.cost.len() as u32;
+            self.pre.extend_from_slice(key.0);
+            self.pre_start.push(self.pre.len() as u32);
+            self.cost.push(key.1);
+            for &e in effects {
+                self.effs.push(e);
+                self.eff_group.push(g);
+            }
+            self.eff_start.push(self.effs.len() as u32);
+        }
     }
 
     fn index_preconditions(&mut self, n_facts: usize) {
@@ -118,50 +203,60 @@ impl Relaxed {
         }
         self.precond_of_start = count.clone();
         self.precond_of = vec![0; self.pre.len()];
-        for u in 0..self.eff.len() {
+        for u in 0..self.cost.len() {
             for k in self.pre_start[u]..self.pre_start[u + 1] {
                 let f = self.pre[k as usize] as usize;
                 self.precond_of[count[f] as usize] = u as u32;
                 count[f] += 1;
             }
         }
-        self.unsat = (0..self.eff.len())
-            .map(|u| self.pre_start[u + 1] - self.pre_start[u])
-            .collect();
-        self.acc = vec![0; self.eff.len()];
+        self.counters = vec![Counter::default(); self.cost.len()];
     }
 
-    fn reach(&mut self, f: FactId, c: Cost, u: u32) {
+    #[inline]
+    fn reach(&mut self, f: FactId, c: Cost, e: u32) {
         if c < self.fact_cost[f as usize] {
             self.fact_cost[f as usize] = c;
-            self.supporter[f as usize] = u;
-            self.heap.push(Reverse((c, f)));
+            self.supporter[f as usize] = e;
+            self.queue.push(c, f);
+        }
+    }
+
+    /// Reaches every effect of group `u` at cost `c`.
+    #[inline]
+    fn fire(&mut self, u: usize, c: Cost) {
+        for e in self.eff_start[u]..self.eff_start[u + 1] {
+            let f = self.effs[e as usize].0;
+            self.reach(f, c, e);
         }
     }
 
     /// Runs the relaxed exploration; returns the goal's h_max or h_add value.
     fn explore(&mut self, state: &[u64]) -> Option<Cost> {
         self.fact_cost.fill(INF);
-        self.heap.clear();
-        for u in 0..self.eff.len() {
-            self.unsat[u] = self.pre_start[u + 1] - self.pre_start[u];
-            self.acc[u] = 0;
+        self.queue.use_buckets = self.bucketable;
+        self.queue.clear();
+        self.queue.use_buckets = self.bucketable;
+        self.generation = self.generation.wrapping_add(1);
+        if self.generation == 0 {
+            self.counters.iter_mut().for_each(|c| c.stamp = 0);
+            self.generation = 1;
         }
-        for f in 0..self.task.num_facts() as FactId {
-            if state.bit(f) {
-                self.reach(f, 0, u32::MAX);
-            }
+        let mut initial = std::mem::take(&mut self.scratch_facts);
+        initial.clear();
+        self.relaxation.for_each_true(state, |f| initial.push(f));
+        for &f in &initial {
+            self.reach(f, 0, u32::MAX);
         }
-        for u in 0..self.eff.len() {
-            if self.unsat[u] == 0 {
-                let c = self.cost[u];
-                self.reach(self.eff[u], c, u as u32);
-            }
+        self.scratch_facts = initial;
+        for i in 0..self.no_pre.len() {
+            let u = self.no_pre[i] as usize;
+            self.fire(u, self.cost[u]);
         }
-        let mut goals_left = self.task.goal.len();
+        let mut goals_left = self.relaxation.goal.len();
         let mut goal_value: Cost = 0;
         let max = self.kind == RelaxedKind::Max;
-        while let Some(Reverse((c, f))) = self.heap.pop() {
+        while let Some((c, f)) = self.queue.pop() {
             if c > self.fact_cost[f as usize] {
                 continue;
             }
@@ -182,15 +277,22 @@ impl Relaxed {
             );
             for k in s..e {
                 let u = self.precond_of[k as usize] as usize;
-                self.acc[u] = if max {
-                    self.acc[u].max(c)
+                let gen = self.generation;
+                let st = &mut self.counters[u];
+                if st.stamp != gen {
+                    st.stamp = gen;
+                    st.unsat = self.pre_start[u + 1] - self.pre_start[u];
+                    st.acc = 0;
+                }
+                st.acc = if max {
+                    st.acc.max(c)
                 } else {
-                    (self.acc[u] + c).min(INF)
+                    (st.acc + c).min(INF)
                 };
-                self.unsat[u] -= 1;
-                if self.unsat[u] == 0 {
-                    let nc = (self.acc[u] + self.cost[u]).min(INF);
-                    self.reach(self.eff[u], nc, u as u32);
+                st.unsat -= 1;
+                if st.unsat == 0 {
+                    let nc = (st.acc + self.cost[u]).min(INF);
+                    self.fire(u, nc);
                 }
             }
         }
@@ -200,25 +302,26 @@ impl Relaxed {
     /// Marks a relaxed plan from the supporters; returns its cost.
     fn relaxed_plan(&mut self, state: &[u64], mut preferred: Option<&mut Vec<OpId>>) -> Cost {
         let mut total = 0;
-        let mut stack: Vec<FactId> = self.task.goal.clone();
+        let mut stack: Vec<FactId> = self.relaxation.goal.clone();
         let mut marked_facts = Vec::new();
         let mut marked_ops = Vec::new();
         while let Some(f) = stack.pop() {
-            if self.fact_marked[f as usize] || state.bit(f) {
+            if self.fact_marked[f as usize] || self.relaxation.holds(f, state) {
                 continue;
             }
             self.fact_marked[f as usize] = true;
             marked_facts.push(f);
-            let u = self.supporter[f as usize] as usize;
+            let e = self.supporter[f as usize] as usize;
+            let u = self.eff_group[e] as usize;
             let pre = &self.pre[self.pre_start[u] as usize..self.pre_start[u + 1] as usize];
             stack.extend_from_slice(pre);
-            let op = self.op[u];
+            let op = self.effs[e].1;
             if op != NO_OP && !self.op_marked[op as usize] {
                 self.op_marked[op as usize] = true;
                 marked_ops.push(op);
                 total += self.op_cost[op as usize];
                 if let Some(p) = preferred.as_deref_mut() {
-                    if pre.iter().all(|&q| state.bit(q)) {
+                    if pre.iter().all(|&q| self.relaxation.holds(q, state)) {
                         p.push(op);
                     }
                 }
@@ -243,7 +346,12 @@ impl Heuristic for Relaxed {
         }
     }
 
-    fn evaluate(&mut self, state: &[u64], preferred: Option<&mut Vec<OpId>>) -> Option<Cost> {
+    fn evaluate(
+        &mut self,
+        state: &[u64],
+        _: StateId,
+        preferred: Option<&mut Vec<OpId>>,
+    ) -> Option<Cost> {
         let value = self.explore(state)?;
         match self.kind {
             RelaxedKind::Ff => Some(self.relaxed_plan(state, preferred)),

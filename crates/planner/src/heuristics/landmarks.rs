@@ -1,0 +1,433 @@
+//! Landmarks and the landmark-count heuristic (the LAMA planner's lmcount).
+//!
+//! Landmarks are found by backchaining from the goals as in Richter, Helmert and
+//! Westphal's method: for a landmark, the *possible first achievers* are the achievers
+//! whose preconditions are reachable in the delete relaxation without the landmark;
+//! preconditions they all share are landmarks ordered greedy-necessarily before it, and
+//! preconditions of one predicate that every first achiever has form a disjunctive
+//! landmark (at most four facts). The heuristic counts the landmarks not yet reached on
+//! the path to a state plus those reached but needed again (false now, and a goal or
+//! greedy-necessary for an unreached landmark); it is path-dependent, so reached sets
+//! are stored per state.
+
+use crate::heuristic::{CostType, Heuristic};
+use crate::relaxation::Relaxation;
+use crate::state::{Bits, StateId};
+use crate::successor::applicable;
+use crate::task::{Cost, FactId, OpId, Task};
+use rustc_hash::FxHashMap;
+use std::sync::Arc;
+
+const MAX_LANDMARKS: usize = 20_000;
+const MAX_DISJUNCTION: usize = 4;
+
+/// A (possibly disjunctive) fact landmark.
+#[derive(Clone, Debug, Default)]
+pub struct Landmark {
+    /// Facts; the landmark holds when any of them does.
+    pub facts: Vec<FactId>,
+    /// Whether it is a goal.
+    pub goal: bool,
+    /// Operators adding one of its facts.
+    pub achievers: Vec<OpId>,
+    /// Landmarks that must hold just before this one is first achieved.
+    pub parents: Vec<u32>,
+    /// The reverse of `parents`.
+    pub children: Vec<u32>,
+}
+
+/// One way to add a fact: an operator (or an axiom, `op = None`) with preconditions.
+struct Achiever {
+    op: Option<OpId>,
+    pre: Vec<FactId>,
+}
+
+/// The landmarks of a task with their orderings.
+pub struct LandmarkGraph {
+    /// All landmarks.
+    pub landmarks: Vec<Landmark>,
+    /// The relaxation the landmarks are facts of (complements included).
+    pub relaxation: Relaxation,
+}
+
+struct Generator {
+    goal: Vec<FactId>,
+    adders: Vec<Vec<Achiever>>,
+    /// Unary entries for reachability: (precondition list, effect, op or axiom).
+    pre_of: Vec<Vec<u32>>,
+    entries: Vec<(Vec<FactId>, FactId, Option<OpId>)>,
+    init: Vec<bool>,
+    predicate: Vec<u32>,
+    graph: Vec<Landmark>,
+    by_key: FxHashMap<Vec<FactId>, u32>,
+}
+
+impl LandmarkGraph {
+    /// Finds the landmarks of `task`.
+    pub fn generate(task: &Task) -> Self {
+        let relaxation = Relaxation::new(task);
+        let mut g = Generator::new(task, &relaxation);
+        g.run();
+        let mut landmarks = g.graph;
+        for i in 0..landmarks.len() {
+            for p in landmarks[i].parents.clone() {
+                landmarks[p as usize].children.push(i as u32);
+            }
+        }
+        LandmarkGraph {
+            landmarks,
+            relaxation,
+        }
+    }
+}
+
+impl Generator {
+    fn new(task: &Task, relaxation: &Relaxation) -> Self {
+        let n = relaxation.num_facts();
+        let mut adders: Vec<Vec<Achiever>> = (0..n).map(|_| Vec::new()).collect();
+        let mut entries = Vec::new();
+        let mut pre_of = vec![Vec::new(); n];
+        for u in &relaxation.unary {
+            adders[u.eff as usize].push(Achiever {
+                op: u.op,
+                pre: u.pre.clone(),
+            });
+            for &p in &u.pre {
+                pre_of[p as usize].push(entries.len() as u32);
+            }
+            entries.push((u.pre.clone(), u.eff, u.op));
+        }
+        let mut predicates: FxHashMap<String, u32> = FxHashMap::default();
+        let predicate = (0..n as FactId)
+            .map(|f| {
+                let name = relaxation.fact_name(task, f);
+                let key: String = match name.strip_prefix("(not ") {
+                    Some(rest) => format!("not {}", predicate_of(rest)),
+                    None => predicate_of(&name).to_string(),
+                };
+                let k = predicates.len() as u32;
+                *predicates.entry(key).or_insert(k)
+            })
+            .collect();
+        let mut state = vec![0u64; crate::state::words_for(task.num_facts())];
+        for &f in &task.init {
+            state.set_bit(f);
+        }
+        crate::successor::SuccessorGenerator::new(task).complete(&mut state, &mut Vec::new());
+        let init = (0..n as FactId)
+            .map(|f| relaxation.holds(f, &state))
+            .collect();
+        Generator {
+            goal: relaxation.goal.clone(),
+            adders,
+            pre_of,
+            entries,
+            init,
+            predicate,
+            graph: Vec::new(),
+            by_key: FxHashMap::default(),
+        }
+    }
+
+    fn add(&mut self, mut facts: Vec<FactId>, goal: bool) -> (u32, bool) {
+        facts.sort_unstable();
+        facts.dedup();
+        if let Some(&id) = self.by_key.get(&facts) {
+            self.graph[id as usize].goal |= goal;
+            return (id, false);
+        }
+        let id = self.graph.len() as u32;
+        let mut achievers: Vec<OpId> = facts
+            .iter()
+            .flat_map(|&f| self.adders[f as usize].iter().filter_map(|a| a.op))
+            .collect();
+        achievers.sort_unstable();
+        achievers.dedup();
+        self.by_key.insert(facts.clone(), id);
+        self.graph.push(Landmark {
+            facts,
+            goal,
+            achievers,
+            ..Landmark::default()
+        });
+        (id, true)
+    }
+
+    /// Facts reachable in the delete relaxation when no achiever of `excluded` is used.
+    fn reachable_without(&self, excluded: &[FactId]) -> Vec<bool> {
+        let n = self.init.len();
+        let mut banned_ops = rustc_hash::FxHashSet::default();
+        for &f in excluded {
+            banned_ops.extend(self.adders[f as usize].iter().filter_map(|a| a.op));
+        }
+        let mut reached = vec![false; n];
+        let mut unsat: Vec<u32> = self.entries.iter().map(|e| e.0.len() as u32).collect();
+        let mut stack: Vec<FactId> = Vec::new();
+        let allowed = |e: usize| {
+            let (_, eff, op) = &self.entries[e];
+            !excluded.contains(eff) && op.is_none_or(|o| !banned_ops.contains(&o))
+        };
+        for (f, r) in reached.iter_mut().enumerate() {
+            if self.init[f] && !excluded.contains(&(f as FactId)) {
+                *r = true;
+                stack.push(f as FactId);
+            }
+        }
+        for e in 0..self.entries.len() {
+            if unsat[e] == 0 && allowed(e) && !reached[self.entries[e].1 as usize] {
+                reached[self.entries[e].1 as usize] = true;
+                stack.push(self.entries[e].1);
+            }
+        }
+        while let Some(f) = stack.pop() {
+            for &e in &self.pre_of[f as usize] {
+                let e = e as usize;
+                unsat[e] -= 1;
+                let eff = self.entries[e].1 as usize;
+                if unsat[e] == 0 && allowed(e) && !reached[eff] {
+                    reached[eff] = true;
+                    stack.push(eff as FactId);
+                }
+            }
+        }
+        reached
+    }
+
+    fn run(&mut self) {
+        let mut queue: Vec<u32> = Vec::new();
+        for g in self.goal.clone() {
+            let (id, new) = self.add(vec![g], true);
+            if new {
+                queue.push(id);
+            }
+        }
+        let mut head = 0;
+        while head < queue.len() && self.graph.len() < MAX_LANDMARKS {
+            let l = queue[head];
+            head += 1;
+            let facts = self.graph[l as usize].facts.clone();
+            if facts.iter().any(|&f| self.init[f as usize]) {
+                continue;
+            }
+            let reach = self.reachable_without(&facts);
+            let first: Vec<&Achiever> = facts
+                .iter()
+                .flat_map(|&f| &self.adders[f as usize])
+                .filter(|a| a.pre.iter().all(|&p| reach[p as usize]))
+                .collect();
+            if first.is_empty() {
+                continue;
+            }
+            let mut shared: Vec<FactId> = first[0].pre.clone();
+            for a in &first[1..] {
+                shared.retain(|p| a.pre.contains(p));
+            }
+            let disjunctions = self.disjunctions(&first, &shared);
+            for p in shared.into_iter().filter(|p| !facts.contains(p)) {
+                let (id, new) = self.add(vec![p], false);
+                self.order(id, l);
+                if new {
+                    queue.push(id);
+                }
+            }
+            for d in disjunctions {
+                if d.iter().any(|&f| self.by_key.contains_key(&vec![f])) {
+                    continue;
+                }
+                let (id, new) = self.add(d, false);
+                self.order(id, l);
+                if new {
+                    queue.push(id);
+                }
+            }
+        }
+    }
+
+    fn order(&mut self, before: u32, after: u32) {
+        if before != after && !self.graph[after as usize].parents.contains(&before) {
+            self.graph[after as usize].parents.push(before);
+        }
+    }
+
+    /// Per predicate: when every first achiever has a precondition of it (and none is
+    /// shared), the union of those preconditions, if small and false initially.
+    fn disjunctions(&self, first: &[&Achiever], shared: &[FactId]) -> Vec<Vec<FactId>> {
+        // Per predicate: the union of the preconditions, and how many achievers have one.
+        let mut by_pred: FxHashMap<u32, (Vec<FactId>, usize)> = FxHashMap::default();
+        for a in first {
+            let mut preds_here: Vec<u32> = Vec::new();
+            for &p in a.pre.iter().filter(|p| !shared.contains(p)) {
+                let pred = self.predicate[p as usize];
+                let entry = by_pred.entry(pred).or_default();
+                if !entry.0.contains(&p) {
+                    entry.0.push(p);
+                }
+                if !preds_here.contains(&pred) {
+                    preds_here.push(pred);
+                    entry.1 += 1;
+                }
+            }
+        }
+        let mut out: Vec<Vec<FactId>> = by_pred
+            .into_values()
+            .filter(|(facts, covered)| {
+                *covered == first.len()
+                    && (2..=MAX_DISJUNCTION).contains(&facts.len())
+                    && facts.iter().all(|&f| !self.init[f as usize])
+            })
+            .map(|(mut facts, _)| {
+                facts.sort_unstable();
+                facts
+            })
+            .collect();
+        out.sort();
+        out
+    }
+}
+
+/// The landmark-count heuristic.
+pub struct LandmarkCount {
+    task: Arc<Task>,
+    graph: LandmarkGraph,
+    cost: Vec<Cost>,
+    words: usize,
+    reached: Vec<u64>,
+    has_reached: Vec<bool>,
+    pending: Option<(StateId, StateId)>,
+    preferred: bool,
+}
+
+impl LandmarkCount {
+    /// Generates the landmarks of `task`. With `preferred`, applicable achievers of
+    /// the landmarks to achieve next are preferred operators (LAMA itself does not use
+    /// them: `lmcount(pref=false)`).
+    pub fn new(task: Arc<Task>, cost_type: CostType, preferred: bool) -> Self {
+        let graph = LandmarkGraph::generate(&task);
+        let cost = graph
+            .landmarks
+            .iter()
+            .map(|l| match cost_type {
+                CostType::One => 1,
+                _ => l
+                    .achievers
+                    .iter()
+                    .map(|&o| cost_type.cost(&task, &task.operators[o as usize]))
+                    .min()
+                    .unwrap_or(0),
+            })
+            .collect();
+        let words = graph.landmarks.len().div_ceil(64).max(1);
+        LandmarkCount {
+            task,
+            graph,
+            cost,
+            words,
+            reached: Vec::new(),
+            has_reached: Vec::new(),
+            pending: None,
+            preferred,
+        }
+    }
+
+    /// The landmark graph.
+    pub fn graph(&self) -> &LandmarkGraph {
+        &self.graph
+    }
+
+    fn slot(&mut self, id: StateId) -> usize {
+        let i = id as usize;
+        if self.has_reached.len() <= i {
+            self.has_reached.resize(i + 1, false);
+            self.reached.resize((i + 1) * self.words, 0);
+        }
+        i * self.words
+    }
+
+    fn holds(&self, l: usize, state: &[u64]) -> bool {
+        let r = &self.graph.relaxation;
+        self.graph.landmarks[l]
+            .facts
+            .iter()
+            .any(|&f| r.holds(f, state))
+    }
+}
+
+impl Heuristic for LandmarkCount {
+    fn name(&self) -> &'static str {
+        "lmcount"
+    }
+
+    fn has_preferred(&self) -> bool {
+        self.preferred
+    }
+
+    fn notify_transition(&mut self, parent: StateId, _op: OpId, child: StateId) {
+        self.pending = Some((parent, child));
+    }
+
+    fn evaluate(
+        &mut self,
+        state: &[u64],
+        id: StateId,
+        preferred: Option<&mut Vec<OpId>>,
+    ) -> Option<Cost> {
+        let n = self.graph.landmarks.len();
+        let at = self.slot(id);
+        let w = self.words;
+        if let Some((parent, child)) = self.pending.take() {
+            if child == id
+                && self
+                    .has_reached
+                    .get(parent as usize)
+                    .copied()
+                    .unwrap_or(false)
+            {
+                let p = parent as usize * w;
+                for k in 0..w {
+                    self.reached[at + k] |= self.reached[p + k];
+                }
+            }
+        }
+        for l in 0..n {
+            if self.holds(l, state) {
+                self.reached[at..at + w].set_bit(l as u32);
+            }
+        }
+        self.has_reached[id as usize] = true;
+        let reached = self.reached[at..at + w].to_vec();
+        let mut h = 0;
+        let mut interesting = Vec::new();
+        for l in 0..n {
+            let lm = &self.graph.landmarks[l];
+            if !reached.bit(l as u32) {
+                h += self.cost[l];
+                if lm.parents.iter().all(|&p| reached.bit(p)) {
+                    interesting.push(l);
+                }
+            } else if !self.holds(l, state)
+                && (lm.goal || lm.children.iter().any(|&c| !reached.bit(c)))
+            {
+                h += self.cost[l];
+                interesting.push(l);
+            }
+        }
+        if let Some(pref) = preferred {
+            for l in interesting {
+                for &o in &self.graph.landmarks[l].achievers {
+                    if applicable(&self.task.operators[o as usize], state) {
+                        pref.push(o);
+                    }
+                }
+            }
+        }
+        Some(h)
+    }
+}
+
+/// `on` for `(on a b)`.
+fn predicate_of(name: &str) -> &str {
+    name.trim_start_matches('(')
+        .split([' ', ')'])
+        .next()
+        .unwrap_or("")
+}

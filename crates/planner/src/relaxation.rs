@@ -1,0 +1,232 @@
+//! The delete relaxation shared by the relaxed heuristics and the landmark generator:
+//! unary operators (one per add effect), with negative conditions made positive.
+//!
+//! A fact `f` that some condition requires to be false gets a *complement* fact `¬f`,
+//! true in a state exactly when `f` is false. For a basic fact, `¬f` is added by the
+//! operators that delete `f`. For a derived fact, `¬f` holds when every rule for `f`
+//! has a false body literal, so its rules are the products of the negated body literals
+//! (as Fast Downward's negated axioms); when that product is too large or `f` is
+//! defined recursively, `¬f` is treated as always reachable, which keeps the relaxation
+//! an over-approximation (no false dead ends).
+
+use crate::state::Bits;
+use crate::task::{FactId, OpId, Task};
+use rustc_hash::FxHashMap;
+
+/// Above this many negated rules for one derived fact, its complement is free.
+const MAX_NEGATED_RULES: usize = 64;
+
+/// A unary relaxed operator.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Unary {
+    /// Preconditions (facts and complements).
+    pub pre: Vec<FactId>,
+    /// The fact or complement it adds.
+    pub eff: FactId,
+    /// The operator it comes from; `None` for axioms and negated axioms.
+    pub op: Option<OpId>,
+}
+
+/// The relaxed task.
+#[derive(Clone, Debug, Default)]
+pub struct Relaxation {
+    n_basic: usize,
+    /// Base fact of each complement (complement `k` is fact `n_basic + k`).
+    complement_of: Vec<FactId>,
+    comp: FxHashMap<FactId, FactId>,
+    /// Unary operators.
+    pub unary: Vec<Unary>,
+    /// Goal facts and complements.
+    pub goal: Vec<FactId>,
+}
+
+impl Relaxation {
+    /// Builds the relaxation of `task`.
+    pub fn new(task: &Task) -> Self {
+        let mut r = Relaxation {
+            n_basic: task.num_facts(),
+            ..Self::default()
+        };
+        let mut needed: Vec<FactId> = Vec::new();
+        for op in &task.operators {
+            needed.extend(&op.pre_neg);
+            op.cond.iter().for_each(|c| needed.extend(&c.pre_neg));
+        }
+        task.axioms.iter().for_each(|a| needed.extend(&a.body_neg));
+        needed.extend(&task.goal_neg);
+        let mut queue: Vec<FactId> = Vec::new();
+        for f in needed {
+            r.complement(f, &mut queue);
+        }
+        r.positive_unary(task, &mut queue);
+        let layer = derived_layers(task);
+        while let Some(f) = queue.pop() {
+            r.complement_rules(task, f, &layer, &mut queue);
+        }
+        r.goal = task.goal.clone();
+        r.goal
+            .extend(task.goal_neg.clone().into_iter().map(|f| r.comp[&f]));
+        r.goal.sort_unstable();
+        r.goal.dedup();
+        r
+    }
+
+    /// The complement of `f`, created (and queued for its rules) on first use.
+    fn complement(&mut self, f: FactId, queue: &mut Vec<FactId>) -> FactId {
+        if let Some(&c) = self.comp.get(&f) {
+            return c;
+        }
+        let c = (self.n_basic + self.complement_of.len()) as FactId;
+        self.complement_of.push(f);
+        self.comp.insert(f, c);
+        queue.push(f);
+        c
+    }
+
+    fn with_complements(
+        &mut self,
+        pos: &[FactId],
+        neg: &[FactId],
+        queue: &mut Vec<FactId>,
+    ) -> Vec<FactId> {
+        let mut pre = pos.to_vec();
+        for &f in neg {
+            pre.push(self.complement(f, queue));
+        }
+        pre.sort_unstable();
+        pre.dedup();
+        pre
+    }
+
+    fn push(&mut self, pre: Vec<FactId>, eff: FactId, op: Option<OpId>) {
+        if !pre.contains(&eff) {
+            self.unary.push(Unary { pre, eff, op });
+        }
+    }
+
+    fn positive_unary(&mut self, task: &Task, queue: &mut Vec<FactId>) {
+        for (i, op) in task.operators.iter().enumerate() {
+            let base = self.with_complements(&op.pre, &op.pre_neg, queue);
+            for &a in &op.add {
+                self.push(base.clone(), a, Some(i as OpId));
+            }
+            for c in op.cond.iter().filter(|c| c.add) {
+                let mut pre = self.with_complements(&c.pre, &c.pre_neg, queue);
+                pre.extend(&base);
+                pre.sort_unstable();
+                pre.dedup();
+                self.push(pre, c.fact, Some(i as OpId));
+            }
+        }
+        for ax in &task.axioms {
+            let pre = self.with_complements(&ax.body, &ax.body_neg, queue);
+            self.push(pre, ax.head, None);
+        }
+    }
+
+    /// The rules that add the complement of `f`.
+    fn complement_rules(&mut self, task: &Task, f: FactId, layer: &[u32], queue: &mut Vec<FactId>) {
+        let c = self.comp[&f];
+        if !task.derived[f as usize] {
+            for (i, op) in task.operators.iter().enumerate() {
+                if op.del.contains(&f) {
+                    let pre = self.with_complements(&op.pre, &op.pre_neg, queue);
+                    self.push(pre, c, Some(i as OpId));
+                }
+                for ce in op.cond.iter().filter(|ce| !ce.add && ce.fact == f) {
+                    let mut pre = self.with_complements(&op.pre, &op.pre_neg, queue);
+                    pre.extend(self.with_complements(&ce.pre, &ce.pre_neg, queue));
+                    pre.sort_unstable();
+                    pre.dedup();
+                    self.push(pre, c, Some(i as OpId));
+                }
+            }
+            return;
+        }
+        let rules: Vec<&crate::task::Axiom> = task.axioms.iter().filter(|a| a.head == f).collect();
+        let recursive = rules.iter().any(|a| {
+            a.body
+                .iter()
+                .any(|&b| task.derived[b as usize] && layer[b as usize] == layer[f as usize])
+        });
+        let size = rules.iter().try_fold(1usize, |acc, a| {
+            acc.checked_mul(a.body.len() + a.body_neg.len())
+        });
+        if recursive || size.is_none_or(|s| s > MAX_NEGATED_RULES) {
+            self.push(Vec::new(), c, None);
+            return;
+        }
+        // One negated literal per rule, in every combination.
+        let mut combos: Vec<Vec<FactId>> = vec![Vec::new()];
+        for a in rules {
+            let mut options: Vec<FactId> =
+                a.body.iter().map(|&b| self.complement(b, queue)).collect();
+            options.extend(&a.body_neg);
+            combos = combos
+                .iter()
+                .flat_map(|prefix| {
+                    options
+                        .iter()
+                        .map(move |&o| [prefix.as_slice(), &[o]].concat())
+                })
+                .collect();
+        }
+        for mut pre in combos {
+            pre.sort_unstable();
+            pre.dedup();
+            self.push(pre, c, None);
+        }
+    }
+
+    /// Number of facts including complements.
+    pub fn num_facts(&self) -> usize {
+        self.n_basic + self.complement_of.len()
+    }
+
+    /// Whether fact or complement `f` holds in `state`.
+    #[inline]
+    pub fn holds(&self, f: FactId, state: &[u64]) -> bool {
+        match (f as usize).checked_sub(self.n_basic) {
+            None => state.bit(f),
+            Some(k) => !state.bit(self.complement_of[k]),
+        }
+    }
+
+    /// Calls `visit` with every fact and complement that holds in `state`.
+    pub fn for_each_true(&self, state: &[u64], mut visit: impl FnMut(FactId)) {
+        for (wi, &word) in state.iter().enumerate() {
+            let mut w = word;
+            while w != 0 {
+                let f = (wi as u32) * 64 + w.trailing_zeros();
+                w &= w - 1;
+                if (f as usize) < self.n_basic {
+                    visit(f);
+                }
+            }
+        }
+        for (k, &f) in self.complement_of.iter().enumerate() {
+            if !state.bit(f) {
+                visit((self.n_basic + k) as FactId);
+            }
+        }
+    }
+
+    /// A name for fact or complement `f`.
+    pub fn fact_name<'t>(&self, task: &'t Task, f: FactId) -> std::borrow::Cow<'t, str> {
+        match (f as usize).checked_sub(self.n_basic) {
+            None => task.facts[f as usize].as_str().into(),
+            Some(k) => format!("(not {})", task.facts[self.complement_of[k] as usize]).into(),
+        }
+    }
+}
+
+/// The axiom layer of every derived fact (0 for basic facts).
+fn derived_layers(task: &Task) -> Vec<u32> {
+    let mut layer = vec![0u32; task.num_facts()];
+    for (k, w) in task.axiom_layers.windows(2).enumerate() {
+        for a in &task.axioms[w[0]..w[1]] {
+            layer[a.head as usize] = k as u32;
+        }
+    }
+    layer
+}
