@@ -302,17 +302,47 @@ impl<'a> World<'a> {
         }
         let mut full = state.clone();
         for stratum in self.strata() {
-            loop {
-                let mut by_pred: HashMap<&str, Vec<&Vec<String>>> = HashMap::default();
-                for (p, args) in &full {
-                    by_pred.entry(p.as_str()).or_default().push(args);
-                }
-                let mut added = Vec::new();
-                for ax in stratum.iter().map(|&i| &self.domain.axioms[i]) {
+            self.stratum_fixpoint(&stratum, &mut full);
+        }
+        std::borrow::Cow::Owned(full)
+    }
+
+    /// Semi-naive evaluation of one stratum: after a first full round, each round
+    /// joins at least one atom of the stratum's own predicates against the facts the
+    /// previous round derived (one pass per such atom occurrence).
+    fn stratum_fixpoint(&self, stratum: &[usize], full: &mut FactSet<Fact>) {
+        let axioms: Vec<&pddl::Axiom> = stratum.iter().map(|&i| &self.domain.axioms[i]).collect();
+        let own: Vec<&str> = axioms.iter().map(|a| a.head.name.as_str()).collect();
+        let occurrences: Vec<HashMap<*const pddl::Atom, usize>> = axioms
+            .iter()
+            .map(|a| {
+                let mut occ = HashMap::default();
+                number_atoms(&a.body, &own, &mut occ);
+                occ
+            })
+            .collect();
+        let mut delta: FactSet<Fact> = FactSet::default();
+        let mut first = true;
+        loop {
+            let all = Index::new(full.iter());
+            let old = Index::new(full.iter().filter(|f| !delta.contains(*f)));
+            let new = Index::new(delta.iter());
+            let mut added: FactSet<Fact> = FactSet::default();
+            for (ax, occ) in axioms.iter().zip(&occurrences) {
+                let passes: Vec<Option<usize>> = if first {
+                    vec![None]
+                } else {
+                    (0..occ.len()).map(Some).collect()
+                };
+                for pass in passes {
                     let q = Query {
                         w: self,
-                        state: &full,
-                        by_pred: &by_pred,
+                        state: full,
+                        all: &all,
+                        old: &old,
+                        new: &new,
+                        occurrences: occ,
+                        pass,
                     };
                     q.solutions(&ax.body, &mut HashMap::default(), &mut |b| {
                         let Some(args) = ax
@@ -333,18 +363,20 @@ impl<'a> World<'a> {
                         {
                             let fact = (ax.head.name.clone(), args);
                             if !full.contains(&fact) {
-                                added.push(fact);
+                                added.insert(fact);
                             }
                         }
                     });
                 }
-                if added.is_empty() {
-                    break;
-                }
-                full.extend(added);
             }
+            if added.is_empty() {
+                return;
+            }
+            drop((all, old, new));
+            full.extend(added.iter().cloned());
+            delta = added;
+            first = false;
         }
-        std::borrow::Cow::Owned(full)
     }
 
     fn each_binding(
@@ -489,14 +521,26 @@ type Bindings = HashMap<String, String>;
 struct Query<'q, 'a> {
     w: &'q World<'a>,
     state: &'q FactSet<Fact>,
-    by_pred: &'q HashMap<&'q str, Vec<&'q Vec<String>>>,
+    /// Facts: all, all but the last round's, the last round's.
+    all: &'q Index<'q>,
+    old: &'q Index<'q>,
+    new: &'q Index<'q>,
+    /// Occurrence number of each atom of the stratum's own predicates.
+    occurrences: &'q HashMap<*const pddl::Atom, usize>,
+    /// `Some(k)`: occurrence k matches only new facts, earlier ones only old facts.
+    pass: Option<usize>,
 }
 
 impl Query<'_, '_> {
-    fn solutions(&self, f: &Formula, b: &mut Bindings, out: &mut dyn FnMut(&Bindings)) {
+    fn solutions(&self, f: &Formula, b: &mut Bindings, out: &mut dyn FnMut(&mut Bindings)) {
         match f {
             Formula::Atom(a) => {
-                for args in self.by_pred.get(a.predicate.as_str()).into_iter().flatten() {
+                let source = match (self.pass, self.occurrences.get(&(a as *const pddl::Atom))) {
+                    (Some(k), Some(&i)) if i < k => self.old,
+                    (Some(k), Some(&i)) if i == k => self.new,
+                    _ => self.all,
+                };
+                for args in source.candidates(a, b) {
                     let mut bound = Vec::new();
                     let ok = a.args.iter().zip(args.iter()).all(|(t, o)| match t {
                         Term::Const(c) => c == o,
@@ -540,18 +584,31 @@ impl Query<'_, '_> {
             Formula::Exists(vs, body) => {
                 let saved: Vec<Option<String>> = vs.iter().map(|v| b.remove(&v.name)).collect();
                 self.solutions(body, b, &mut |bb| {
-                    if vs.iter().all(|v| {
+                    let typed = vs.iter().all(|v| {
                         bb.get(&v.name)
                             .is_some_and(|o| self.w.has_type(o, &v.types))
-                    }) {
-                        let mut projected = bb.clone();
-                        for (v, s) in vs.iter().zip(&saved) {
-                            match s {
-                                Some(x) => projected.insert(v.name.clone(), x.clone()),
-                                None => projected.remove(&v.name),
-                            };
+                    });
+                    if !typed {
+                        return;
+                    }
+                    // Hide the quantified variables, show the outer ones, continue, undo.
+                    let inner: Vec<Option<String>> =
+                        vs.iter().map(|v| bb.remove(&v.name)).collect();
+                    for (v, s) in vs.iter().zip(&saved) {
+                        if let Some(x) = s {
+                            bb.insert(v.name.clone(), x.clone());
                         }
-                        out(&projected);
+                    }
+                    out(bb);
+                    for (v, s) in vs.iter().zip(&saved) {
+                        if s.is_some() {
+                            bb.remove(&v.name);
+                        }
+                    }
+                    for (v, i) in vs.iter().zip(inner) {
+                        if let Some(x) = i {
+                            bb.insert(v.name.clone(), x);
+                        }
                     }
                 });
                 for (v, s) in vs.iter().zip(saved) {
@@ -564,18 +621,16 @@ impl Query<'_, '_> {
         }
     }
 
-    fn conjunction(&self, cs: &[&Formula], b: &mut Bindings, out: &mut dyn FnMut(&Bindings)) {
+    fn conjunction(&self, cs: &[&Formula], b: &mut Bindings, out: &mut dyn FnMut(&mut Bindings)) {
         let Some((first, rest)) = cs.split_first() else {
             return out(b);
         };
-        self.solutions(first, b, &mut |bb| {
-            self.conjunction(rest, &mut bb.clone(), out)
-        });
+        self.solutions(first, b, &mut |bb| self.conjunction(rest, bb, out));
     }
 
     /// A condition that cannot generate bindings: its unbound free variables range
     /// over all objects, then it is evaluated.
-    fn filter(&self, f: &Formula, b: &mut Bindings, out: &mut dyn FnMut(&Bindings)) {
+    fn filter(&self, f: &Formula, b: &mut Bindings, out: &mut dyn FnMut(&mut Bindings)) {
         let mut free = Vec::new();
         free_vars(f, &mut Vec::new(), &mut free);
         let unbound: Vec<String> = free.into_iter().filter(|v| !b.contains_key(v)).collect();
@@ -587,7 +642,7 @@ impl Query<'_, '_> {
         f: &Formula,
         vars: &[String],
         b: &mut Bindings,
-        out: &mut dyn FnMut(&Bindings),
+        out: &mut dyn FnMut(&mut Bindings),
     ) {
         let Some((v, rest)) = vars.split_first() else {
             if self.w.holds(f, self.state, b) {
@@ -640,6 +695,83 @@ fn free_vars(f: &Formula, bound: &mut Vec<String>, out: &mut Vec<String>) {
             bound.extend(vs.iter().map(|v| v.name.clone()));
             free_vars(c, bound, out);
             bound.truncate(n);
+        }
+    }
+}
+
+/// Numbers the atoms of predicates in `own` in `f`, in syntactic order.
+fn number_atoms(f: &Formula, own: &[&str], out: &mut HashMap<*const pddl::Atom, usize>) {
+    match f {
+        Formula::Atom(a) if own.contains(&a.predicate.as_str()) => {
+            let n = out.len();
+            out.insert(a as *const pddl::Atom, n);
+        }
+        Formula::Not(c) => number_atoms(c, own, out),
+        Formula::And(cs) | Formula::Or(cs) => cs.iter().for_each(|c| number_atoms(c, own, out)),
+        Formula::Imply(a, b) => {
+            number_atoms(a, own, out);
+            number_atoms(b, own, out);
+        }
+        Formula::Exists(_, c) | Formula::Forall(_, c) => number_atoms(c, own, out),
+        _ => {}
+    }
+}
+
+/// Facts of a state by predicate, with an index per argument position.
+struct Index<'f> {
+    facts: HashMap<&'f str, Vec<&'f [String]>>,
+    by_arg: HashMap<&'f str, Vec<HashMap<&'f str, Vec<u32>>>>,
+}
+
+impl<'f> Index<'f> {
+    fn new(facts: impl Iterator<Item = &'f Fact>) -> Self {
+        let mut idx = Index {
+            facts: HashMap::default(),
+            by_arg: HashMap::default(),
+        };
+        for (p, args) in facts {
+            let list = idx.facts.entry(p.as_str()).or_default();
+            let i = list.len() as u32;
+            list.push(args.as_slice());
+            let positions = idx
+                .by_arg
+                .entry(p.as_str())
+                .or_insert_with(|| vec![HashMap::default(); args.len()]);
+            for (pos, a) in args.iter().enumerate() {
+                positions[pos].entry(a.as_str()).or_default().push(i);
+            }
+        }
+        idx
+    }
+
+    /// Facts of `a`'s predicate that agree with its constants and bound variables on
+    /// the most selective argument.
+    fn candidates<'s>(
+        &'s self,
+        a: &pddl::Atom,
+        b: &Bindings,
+    ) -> Box<dyn Iterator<Item = &'f [String]> + 's> {
+        let Some(list) = self.facts.get(a.predicate.as_str()) else {
+            return Box::new(std::iter::empty());
+        };
+        let positions = &self.by_arg[a.predicate.as_str()];
+        let mut best: Option<&Vec<u32>> = None;
+        for (pos, t) in a.args.iter().enumerate() {
+            let value = match t {
+                Term::Const(c) => Some(c.as_str()),
+                Term::Var(v) => b.get(v).map(String::as_str),
+            };
+            if let Some(v) = value {
+                match positions[pos].get(v) {
+                    None => return Box::new(std::iter::empty()),
+                    Some(ids) if best.is_none_or(|b| ids.len() < b.len()) => best = Some(ids),
+                    _ => {}
+                }
+            }
+        }
+        match best {
+            Some(ids) => Box::new(ids.iter().map(move |&i| list[i as usize])),
+            None => Box::new(list.iter().copied()),
         }
     }
 }
