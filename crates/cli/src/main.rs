@@ -5,6 +5,7 @@
 //! 10 proven unsolvable; 11 budget exhausted (time, expansions or memory);
 //! 12 a plan failed validation.
 
+mod belief_plots;
 mod plan;
 
 use clap::{Parser, Subcommand};
@@ -45,6 +46,8 @@ enum Command {
     Validate(plan::ValidateArgs),
     /// List the planner's search presets.
     Presets,
+    /// Draw the belief model's figures (co-location factors, particles after a failed detect).
+    BeliefPlots(belief_plots::PlotArgs),
 }
 
 fn main() -> ExitCode {
@@ -52,6 +55,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Plan(args) => plan::plan(args),
         Command::Validate(args) => plan::validate(args),
+        Command::BeliefPlots(args) => belief_plots::run(args),
         Command::Presets => {
             for (name, about) in planner::PRESETS {
                 println!("{name:16} {about}");

@@ -1,0 +1,194 @@
+//! Rasterisation of a [`Canvas`] into RGB pixels and PNG encoding.
+
+use crate::{Anchor, Canvas, Color, Shape};
+
+struct Pixels {
+    w: usize,
+    h: usize,
+    data: Vec<u8>,
+}
+
+impl Pixels {
+    fn blend(&mut self, x: i64, y: i64, c: Color) {
+        if x < 0 || y < 0 || x as usize >= self.w || y as usize >= self.h {
+            return;
+        }
+        let i = (y as usize * self.w + x as usize) * 3;
+        let a = c.a as u32;
+        for (k, v) in [c.r, c.g, c.b].into_iter().enumerate() {
+            let old = self.data[i + k] as u32;
+            self.data[i + k] = ((v as u32 * a + old * (255 - a)) / 255) as u8;
+        }
+    }
+
+    fn fill_rect(&mut self, x0: f64, y0: f64, x1: f64, y1: f64, c: Color) {
+        let (xa, xb) = (x0.min(x1).round() as i64, x0.max(x1).round() as i64);
+        let (ya, yb) = (y0.min(y1).round() as i64, y0.max(y1).round() as i64);
+        for y in ya.max(0)..yb.min(self.h as i64) {
+            for x in xa.max(0)..xb.min(self.w as i64) {
+                self.blend(x, y, c);
+            }
+        }
+    }
+
+    fn line(&mut self, x1: f64, y1: f64, x2: f64, y2: f64, c: Color, width: f64) {
+        let len = ((x2 - x1).powi(2) + (y2 - y1).powi(2)).sqrt();
+        let steps = (len * 2.0).ceil().max(1.0) as usize;
+        let r = (width / 2.0).max(0.5);
+        let mut last = (i64::MIN, i64::MIN);
+        for i in 0..=steps {
+            let t = i as f64 / steps as f64;
+            let (x, y) = (x1 + (x2 - x1) * t, y1 + (y2 - y1) * t);
+            let key = (x.round() as i64, y.round() as i64);
+            if key == last {
+                continue;
+            }
+            last = key;
+            self.disc(x, y, r, c);
+        }
+    }
+
+    fn disc(&mut self, cx: f64, cy: f64, r: f64, c: Color) {
+        let (x0, x1) = ((cx - r).floor() as i64, (cx + r).ceil() as i64);
+        let (y0, y1) = ((cy - r).floor() as i64, (cy + r).ceil() as i64);
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let (dx, dy) = (x as f64 + 0.5 - cx, y as f64 + 0.5 - cy);
+                if dx * dx + dy * dy <= r * r {
+                    self.blend(x, y, c);
+                }
+            }
+        }
+    }
+
+    fn polygon(&mut self, pts: &[(f64, f64)], c: Color) {
+        if pts.len() < 3 {
+            return;
+        }
+        let ymin = pts
+            .iter()
+            .map(|p| p.1)
+            .fold(f64::MAX, f64::min)
+            .floor()
+            .max(0.0) as i64;
+        let ymax = pts
+            .iter()
+            .map(|p| p.1)
+            .fold(f64::MIN, f64::max)
+            .ceil()
+            .min(self.h as f64) as i64;
+        for y in ymin..ymax {
+            let yc = y as f64 + 0.5;
+            let mut xs: Vec<f64> = Vec::new();
+            for i in 0..pts.len() {
+                let (a, b) = (pts[i], pts[(i + 1) % pts.len()]);
+                if (a.1 <= yc && b.1 > yc) || (b.1 <= yc && a.1 > yc) {
+                    xs.push(a.0 + (yc - a.1) / (b.1 - a.1) * (b.0 - a.0));
+                }
+            }
+            xs.sort_by(|a, b| a.total_cmp(b));
+            for pair in xs.chunks(2) {
+                if let [l, r] = pair {
+                    for x in (l.round() as i64)..(r.round() as i64) {
+                        self.blend(x, y, c);
+                    }
+                }
+            }
+        }
+    }
+
+    fn text(&mut self, x: f64, y: f64, size: f64, c: Color, text: &str, anchor: Anchor) {
+        let scale = (size / 8.0).max(1.0).round() as i64;
+        let advance = 8 * scale;
+        let width = advance * text.chars().count() as i64;
+        let x0 = match anchor {
+            Anchor::Start => x.round() as i64,
+            Anchor::Middle => x.round() as i64 - width / 2,
+            Anchor::End => x.round() as i64 - width,
+        };
+        let top = y.round() as i64 - 7 * scale;
+        for (i, ch) in text.chars().enumerate() {
+            let glyph = font8x8::legacy::BASIC_LEGACY
+                .get(ch as usize)
+                .copied()
+                .unwrap_or([0; 8]);
+            for (row, bits) in glyph.iter().enumerate() {
+                for col in 0..8 {
+                    if bits >> col & 1 == 1 {
+                        for dy in 0..scale {
+                            for dx in 0..scale {
+                                self.blend(
+                                    x0 + i as i64 * advance + col * scale + dx,
+                                    top + row as i64 * scale + dy,
+                                    c,
+                                );
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Renders and encodes as PNG.
+pub fn render(canvas: &Canvas) -> Vec<u8> {
+    let (w, h) = (canvas.width as usize, canvas.height as usize);
+    let bg = canvas.background;
+    let mut px = Pixels {
+        w,
+        h,
+        data: [bg.r, bg.g, bg.b].repeat(w * h),
+    };
+    for shape in &canvas.shapes {
+        match shape {
+            Shape::Rect {
+                x,
+                y,
+                w,
+                h,
+                fill,
+                stroke,
+            } => {
+                if let Some(c) = fill {
+                    px.fill_rect(*x, *y, x + w, y + h, *c);
+                }
+                if let Some((c, sw)) = stroke {
+                    let pts = [(*x, *y), (x + w, *y), (x + w, y + h), (*x, y + h), (*x, *y)];
+                    for p in pts.windows(2) {
+                        px.line(p[0].0, p[0].1, p[1].0, p[1].1, *c, *sw);
+                    }
+                }
+            }
+            Shape::Line {
+                x1,
+                y1,
+                x2,
+                y2,
+                color,
+                width,
+            } => px.line(*x1, *y1, *x2, *y2, *color, *width),
+            Shape::Circle { cx, cy, r, fill } => px.disc(*cx, *cy, *r, *fill),
+            Shape::Polygon { points, fill } => px.polygon(points, *fill),
+            Shape::Text {
+                x,
+                y,
+                size,
+                color,
+                text,
+                anchor,
+            } => px.text(*x, *y, *size, *color, text, *anchor),
+        }
+    }
+    let mut out = Vec::new();
+    {
+        let mut enc = png::Encoder::new(&mut out, w as u32, h as u32);
+        enc.set_color(png::ColorType::Rgb);
+        enc.set_depth(png::BitDepth::Eight);
+        let mut writer = enc.write_header().expect("writing to memory");
+        writer
+            .write_image_data(&px.data)
+            .expect("writing to memory");
+    }
+    out
+}
