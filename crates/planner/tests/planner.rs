@@ -230,3 +230,30 @@ fn landmarks_of_a_corridor_are_ordered_towards_the_goal() {
     let mut lm = planner::heuristics::LandmarkCount::new(task.clone(), CostType::One, false);
     assert_eq!(lm.evaluate(&initial_state(&task), 0, None), Some(2));
 }
+
+#[test]
+fn validator_evaluates_derived_predicates_through_negation() {
+    let (d, p) = parse(
+        SWITCHES,
+        "(define (problem p) (:domain sw) (:objects a b - switch)
+        (:init (= (price a) 2) (= (price b) 3)) (:goal (all-on)) (:metric minimize (total-cost)))",
+    );
+    let step = |s: &str| planner::PlanStep {
+        action: "flip".into(),
+        args: vec![s.into()],
+    };
+    let err = planner::validate(&d, &p, &[step("a")]).unwrap_err();
+    assert_eq!(
+        err.step, 2,
+        "one switch is still off, so (all-on) does not hold: {err}"
+    );
+    assert_eq!(
+        planner::validate(&d, &p, &[step("a"), step("b")]).unwrap(),
+        7.0
+    );
+    let all = planner::PlanStep {
+        action: "flip-all".into(),
+        args: vec![],
+    };
+    assert_eq!(planner::validate(&d, &p, &[all]).unwrap(), 100.0);
+}

@@ -2,6 +2,8 @@
 //! formulas, quantifiers and derived predicates directly on sets of ground atoms, so it
 //! shares no code with the grounder whose output it checks.
 
+mod derived;
+
 use pddl::ast::{Domain, Effect, Formula, InitFact, NumExpr, Problem, Term};
 use rustc_hash::{FxHashMap as HashMap, FxHashSet as FactSet};
 
@@ -78,6 +80,8 @@ struct World<'a> {
     objects: Vec<(String, Vec<String>)>,
     /// Each object's declared types and all their ancestors.
     object_types: HashMap<String, Vec<String>>,
+    /// Compiled axioms, when the domain has derived predicates.
+    derived: Option<derived::Derived>,
     functions: HashMap<(String, Vec<String>), f64>,
 }
 
@@ -216,12 +220,17 @@ impl<'a> World<'a> {
                 (n.clone(), all)
             })
             .collect();
-        World {
+        let mut w = World {
             domain,
             objects,
             object_types,
             functions,
+            derived: None,
+        };
+        if !domain.axioms.is_empty() {
+            w.derived = Some(derived::Derived::new(domain, &w.object_types, &w.strata()));
         }
+        w
     }
 
     fn has_type(&self, obj: &str, types: &[String]) -> bool {
@@ -297,86 +306,12 @@ impl<'a> World<'a> {
     /// bodies are answered as queries (atoms bind variables from matching facts), so
     /// the cost follows the facts, not all combinations of objects.
     fn with_derived<'s>(&self, state: &'s FactSet<Fact>) -> std::borrow::Cow<'s, FactSet<Fact>> {
-        if self.domain.axioms.is_empty() {
+        let Some(d) = &self.derived else {
             return std::borrow::Cow::Borrowed(state);
-        }
+        };
         let mut full = state.clone();
-        for stratum in self.strata() {
-            self.stratum_fixpoint(&stratum, &mut full);
-        }
+        full.extend(d.derive(state.iter().map(|(p, a)| (p.as_str(), a.as_slice()))));
         std::borrow::Cow::Owned(full)
-    }
-
-    /// Semi-naive evaluation of one stratum: after a first full round, each round
-    /// joins at least one atom of the stratum's own predicates against the facts the
-    /// previous round derived (one pass per such atom occurrence).
-    fn stratum_fixpoint(&self, stratum: &[usize], full: &mut FactSet<Fact>) {
-        let axioms: Vec<&pddl::Axiom> = stratum.iter().map(|&i| &self.domain.axioms[i]).collect();
-        let own: Vec<&str> = axioms.iter().map(|a| a.head.name.as_str()).collect();
-        let occurrences: Vec<HashMap<*const pddl::Atom, usize>> = axioms
-            .iter()
-            .map(|a| {
-                let mut occ = HashMap::default();
-                number_atoms(&a.body, &own, &mut occ);
-                occ
-            })
-            .collect();
-        let mut delta: FactSet<Fact> = FactSet::default();
-        let mut first = true;
-        loop {
-            let all = Index::new(full.iter());
-            let old = Index::new(full.iter().filter(|f| !delta.contains(*f)));
-            let new = Index::new(delta.iter());
-            let mut added: FactSet<Fact> = FactSet::default();
-            for (ax, occ) in axioms.iter().zip(&occurrences) {
-                let passes: Vec<Option<usize>> = if first {
-                    vec![None]
-                } else {
-                    (0..occ.len()).map(Some).collect()
-                };
-                for pass in passes {
-                    let q = Query {
-                        w: self,
-                        state: full,
-                        all: &all,
-                        old: &old,
-                        new: &new,
-                        occurrences: occ,
-                        pass,
-                    };
-                    q.solutions(&ax.body, &mut HashMap::default(), &mut |b| {
-                        let Some(args) = ax
-                            .head
-                            .params
-                            .iter()
-                            .map(|p| b.get(&p.name).cloned())
-                            .collect::<Option<Vec<_>>>()
-                        else {
-                            return;
-                        };
-                        if ax
-                            .head
-                            .params
-                            .iter()
-                            .zip(&args)
-                            .all(|(p, a)| self.has_type(a, &p.types))
-                        {
-                            let fact = (ax.head.name.clone(), args);
-                            if !full.contains(&fact) {
-                                added.insert(fact);
-                            }
-                        }
-                    });
-                }
-            }
-            if added.is_empty() {
-                return;
-            }
-            drop((all, old, new));
-            full.extend(added.iter().cloned());
-            delta = added;
-            first = false;
-        }
     }
 
     fn each_binding(
@@ -511,267 +446,5 @@ fn uses<'f>(f: &'f Formula, neg: bool, out: &mut dyn FnMut(&'f str, bool)) {
             uses(c, neg, out);
         }
         Formula::Exists(_, c) | Formula::Forall(_, c) => uses(c, neg, out),
-    }
-}
-
-type Bindings = HashMap<String, String>;
-
-/// Answers a formula as a query over one state: enumerates the bindings of its free
-/// variables that make it true.
-struct Query<'q, 'a> {
-    w: &'q World<'a>,
-    state: &'q FactSet<Fact>,
-    /// Facts: all, all but the last round's, the last round's.
-    all: &'q Index<'q>,
-    old: &'q Index<'q>,
-    new: &'q Index<'q>,
-    /// Occurrence number of each atom of the stratum's own predicates.
-    occurrences: &'q HashMap<*const pddl::Atom, usize>,
-    /// `Some(k)`: occurrence k matches only new facts, earlier ones only old facts.
-    pass: Option<usize>,
-}
-
-impl Query<'_, '_> {
-    fn solutions(&self, f: &Formula, b: &mut Bindings, out: &mut dyn FnMut(&mut Bindings)) {
-        match f {
-            Formula::Atom(a) => {
-                let source = match (self.pass, self.occurrences.get(&(a as *const pddl::Atom))) {
-                    (Some(k), Some(&i)) if i < k => self.old,
-                    (Some(k), Some(&i)) if i == k => self.new,
-                    _ => self.all,
-                };
-                for args in source.candidates(a, b) {
-                    let mut bound = Vec::new();
-                    let ok = a.args.iter().zip(args.iter()).all(|(t, o)| match t {
-                        Term::Const(c) => c == o,
-                        Term::Var(v) => match b.get(v) {
-                            Some(x) => x == o,
-                            None => {
-                                b.insert(v.clone(), o.clone());
-                                bound.push(v.clone());
-                                true
-                            }
-                        },
-                    });
-                    if ok {
-                        out(b);
-                    }
-                    for v in bound {
-                        b.remove(&v);
-                    }
-                }
-            }
-            Formula::And(cs) => {
-                let mut order: Vec<&Formula> = cs.iter().filter(|c| generates(c)).collect();
-                order.extend(cs.iter().filter(|c| !generates(c)));
-                self.conjunction(&order, b, out);
-            }
-            Formula::Or(cs) => cs.iter().for_each(|c| self.solutions(c, b, out)),
-            Formula::Equals(x, y, _) => {
-                let value = |t: &Term, b: &Bindings| match t {
-                    Term::Const(c) => Some(c.clone()),
-                    Term::Var(v) => b.get(v).cloned(),
-                };
-                match (value(x, b), value(y, b), x, y) {
-                    (Some(vx), None, _, Term::Var(v)) | (None, Some(vx), Term::Var(v), _) => {
-                        b.insert(v.clone(), vx);
-                        out(b);
-                        b.remove(v);
-                    }
-                    _ => self.filter(f, b, out),
-                }
-            }
-            Formula::Exists(vs, body) => {
-                let saved: Vec<Option<String>> = vs.iter().map(|v| b.remove(&v.name)).collect();
-                self.solutions(body, b, &mut |bb| {
-                    let typed = vs.iter().all(|v| {
-                        bb.get(&v.name)
-                            .is_some_and(|o| self.w.has_type(o, &v.types))
-                    });
-                    if !typed {
-                        return;
-                    }
-                    // Hide the quantified variables, show the outer ones, continue, undo.
-                    let inner: Vec<Option<String>> =
-                        vs.iter().map(|v| bb.remove(&v.name)).collect();
-                    for (v, s) in vs.iter().zip(&saved) {
-                        if let Some(x) = s {
-                            bb.insert(v.name.clone(), x.clone());
-                        }
-                    }
-                    out(bb);
-                    for (v, s) in vs.iter().zip(&saved) {
-                        if s.is_some() {
-                            bb.remove(&v.name);
-                        }
-                    }
-                    for (v, i) in vs.iter().zip(inner) {
-                        if let Some(x) = i {
-                            bb.insert(v.name.clone(), x);
-                        }
-                    }
-                });
-                for (v, s) in vs.iter().zip(saved) {
-                    if let Some(x) = s {
-                        b.insert(v.name.clone(), x);
-                    }
-                }
-            }
-            _ => self.filter(f, b, out),
-        }
-    }
-
-    fn conjunction(&self, cs: &[&Formula], b: &mut Bindings, out: &mut dyn FnMut(&mut Bindings)) {
-        let Some((first, rest)) = cs.split_first() else {
-            return out(b);
-        };
-        self.solutions(first, b, &mut |bb| self.conjunction(rest, bb, out));
-    }
-
-    /// A condition that cannot generate bindings: its unbound free variables range
-    /// over all objects, then it is evaluated.
-    fn filter(&self, f: &Formula, b: &mut Bindings, out: &mut dyn FnMut(&mut Bindings)) {
-        let mut free = Vec::new();
-        free_vars(f, &mut Vec::new(), &mut free);
-        let unbound: Vec<String> = free.into_iter().filter(|v| !b.contains_key(v)).collect();
-        self.enumerate(f, &unbound, b, out);
-    }
-
-    fn enumerate(
-        &self,
-        f: &Formula,
-        vars: &[String],
-        b: &mut Bindings,
-        out: &mut dyn FnMut(&mut Bindings),
-    ) {
-        let Some((v, rest)) = vars.split_first() else {
-            if self.w.holds(f, self.state, b) {
-                out(b);
-            }
-            return;
-        };
-        for (o, _) in &self.w.objects {
-            b.insert(v.clone(), o.clone());
-            self.enumerate(f, rest, b, out);
-        }
-        b.remove(v);
-    }
-}
-
-fn generates(f: &Formula) -> bool {
-    matches!(
-        f,
-        Formula::Atom(_)
-            | Formula::And(_)
-            | Formula::Or(_)
-            | Formula::Exists(..)
-            | Formula::Equals(..)
-    )
-}
-
-fn free_vars(f: &Formula, bound: &mut Vec<String>, out: &mut Vec<String>) {
-    let term = |t: &Term, bound: &Vec<String>, out: &mut Vec<String>| {
-        if let Term::Var(v) = t {
-            if !bound.contains(v) && !out.contains(v) {
-                out.push(v.clone());
-            }
-        }
-    };
-    match f {
-        Formula::True => {}
-        Formula::Atom(a) => a.args.iter().for_each(|t| term(t, bound, out)),
-        Formula::Equals(x, y, _) => {
-            term(x, bound, out);
-            term(y, bound, out);
-        }
-        Formula::Not(c) => free_vars(c, bound, out),
-        Formula::And(cs) | Formula::Or(cs) => cs.iter().for_each(|c| free_vars(c, bound, out)),
-        Formula::Imply(x, y) => {
-            free_vars(x, bound, out);
-            free_vars(y, bound, out);
-        }
-        Formula::Exists(vs, c) | Formula::Forall(vs, c) => {
-            let n = bound.len();
-            bound.extend(vs.iter().map(|v| v.name.clone()));
-            free_vars(c, bound, out);
-            bound.truncate(n);
-        }
-    }
-}
-
-/// Numbers the atoms of predicates in `own` in `f`, in syntactic order.
-fn number_atoms(f: &Formula, own: &[&str], out: &mut HashMap<*const pddl::Atom, usize>) {
-    match f {
-        Formula::Atom(a) if own.contains(&a.predicate.as_str()) => {
-            let n = out.len();
-            out.insert(a as *const pddl::Atom, n);
-        }
-        Formula::Not(c) => number_atoms(c, own, out),
-        Formula::And(cs) | Formula::Or(cs) => cs.iter().for_each(|c| number_atoms(c, own, out)),
-        Formula::Imply(a, b) => {
-            number_atoms(a, own, out);
-            number_atoms(b, own, out);
-        }
-        Formula::Exists(_, c) | Formula::Forall(_, c) => number_atoms(c, own, out),
-        _ => {}
-    }
-}
-
-/// Facts of a state by predicate, with an index per argument position.
-struct Index<'f> {
-    facts: HashMap<&'f str, Vec<&'f [String]>>,
-    by_arg: HashMap<&'f str, Vec<HashMap<&'f str, Vec<u32>>>>,
-}
-
-impl<'f> Index<'f> {
-    fn new(facts: impl Iterator<Item = &'f Fact>) -> Self {
-        let mut idx = Index {
-            facts: HashMap::default(),
-            by_arg: HashMap::default(),
-        };
-        for (p, args) in facts {
-            let list = idx.facts.entry(p.as_str()).or_default();
-            let i = list.len() as u32;
-            list.push(args.as_slice());
-            let positions = idx
-                .by_arg
-                .entry(p.as_str())
-                .or_insert_with(|| vec![HashMap::default(); args.len()]);
-            for (pos, a) in args.iter().enumerate() {
-                positions[pos].entry(a.as_str()).or_default().push(i);
-            }
-        }
-        idx
-    }
-
-    /// Facts of `a`'s predicate that agree with its constants and bound variables on
-    /// the most selective argument.
-    fn candidates<'s>(
-        &'s self,
-        a: &pddl::Atom,
-        b: &Bindings,
-    ) -> Box<dyn Iterator<Item = &'f [String]> + 's> {
-        let Some(list) = self.facts.get(a.predicate.as_str()) else {
-            return Box::new(std::iter::empty());
-        };
-        let positions = &self.by_arg[a.predicate.as_str()];
-        let mut best: Option<&Vec<u32>> = None;
-        for (pos, t) in a.args.iter().enumerate() {
-            let value = match t {
-                Term::Const(c) => Some(c.as_str()),
-                Term::Var(v) => b.get(v).map(String::as_str),
-            };
-            if let Some(v) = value {
-                match positions[pos].get(v) {
-                    None => return Box::new(std::iter::empty()),
-                    Some(ids) if best.is_none_or(|b| ids.len() < b.len()) => best = Some(ids),
-                    _ => {}
-                }
-            }
-        }
-        match best {
-            Some(ids) => Box::new(ids.iter().map(move |&i| list[i as usize])),
-            None => Box::new(list.iter().copied()),
-        }
     }
 }
