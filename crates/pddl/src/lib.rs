@@ -1,6 +1,6 @@
 //! The PDDL front end of cocotamp.
 //!
-//! It reads domain and problem files (STRIPS, typing, ADL, derived predicates, action
+//! It reads domain, problem and PDDLStream stream files (STRIPS, typing, ADL, derived predicates, action
 //! costs) into a typed AST and checks them: undeclared predicates, wrong arities,
 //! unbound variables, unknown types or objects and unsupported requirements are errors
 //! that name `file:line:column`, show the line and say what was expected.
@@ -26,12 +26,14 @@ mod parse;
 mod problem;
 pub mod sexpr;
 pub mod source;
+mod stream;
 
 pub use ast::*;
 pub use domain::{parse_domain, SUPPORTED_REQUIREMENTS};
 pub use error::{Error, ParseError};
 pub use problem::parse_problem;
 pub use source::{Location, Source, Span};
+pub use stream::{parse_streams, FunctionDecl, PredicateDecl, StreamDecl, StreamFile};
 
 /// Reads and parses a domain file.
 pub fn read_domain(path: impl AsRef<std::path::Path>) -> Result<Domain, Error> {
@@ -51,4 +53,17 @@ pub fn read_problem(path: impl AsRef<std::path::Path>, domain: &Domain) -> Resul
         source,
     })?;
     Ok(parse_problem(&src, domain)?)
+}
+
+/// Reads and parses a stream file against `domain`.
+pub fn read_streams(
+    path: impl AsRef<std::path::Path>,
+    domain: &Domain,
+) -> Result<StreamFile, Error> {
+    let path = path.as_ref();
+    let src = Source::from_file(path).map_err(|source| Error::Io {
+        path: path.display().to_string(),
+        source,
+    })?;
+    Ok(parse_streams(&src, domain)?)
 }

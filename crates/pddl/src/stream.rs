@@ -1,0 +1,412 @@
+//! Parsing of PDDLStream stream files, `(define (stream NAME) ...)`, checked against a
+//! domain: `:stream` (inputs, domain, fluents, outputs, certified), `:function`,
+//! `:predicate` and `:rule`. The rules PDDLStream applies are errors here, each at its
+//! place: inputs and outputs are distinct `?`-variables, every domain parameter is an
+//! input, every certified parameter is an input or an output, constants are domain
+//! constants, and every predicate and function is declared with the arity used. The
+//! abbreviated keywords of the CoCo-TAMP appendix (`:inp`, `:dom`, `:out`, `:cert`)
+//! are accepted too.
+
+use crate::ast::*;
+use crate::error::Result;
+use crate::parse::{describe, Ctx, Vocabulary};
+use crate::sexpr::{self, SExpr};
+use crate::source::{Source, Span};
+
+/// A conditional sampler: given inputs satisfying `domain`, it produces outputs that
+/// satisfy `certified`. No outputs makes it a test.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StreamDecl {
+    /// Stream name.
+    pub name: String,
+    /// Input variables.
+    pub inputs: Vec<String>,
+    /// Conjunction the inputs must satisfy.
+    pub domain: Vec<Atom>,
+    /// Predicates whose current facts the sampler also receives.
+    pub fluents: Vec<String>,
+    /// Output variables.
+    pub outputs: Vec<String>,
+    /// Facts the stream certifies for its inputs and outputs.
+    pub certified: Vec<Atom>,
+    /// Where the stream's name was written.
+    pub span: Span,
+}
+
+impl StreamDecl {
+    /// Whether the stream is a test (no outputs).
+    pub fn is_test(&self) -> bool {
+        self.outputs.is_empty()
+    }
+}
+
+/// A cost function `(:function (Name ?x ?y) (and domain))`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FunctionDecl {
+    /// Function name (declared in the domain's `:functions`).
+    pub name: String,
+    /// Parameters.
+    pub params: Vec<String>,
+    /// Conjunction under which the function is defined.
+    pub domain: Vec<Atom>,
+    /// Where it was written.
+    pub span: Span,
+}
+
+/// An external predicate `(:predicate (Name ?x) (and domain))`: a test that may be used
+/// negated, optimistically false.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PredicateDecl {
+    /// Predicate name (declared in the domain's `:predicates`).
+    pub name: String,
+    /// Parameters.
+    pub params: Vec<String>,
+    /// Conjunction under which it is evaluated.
+    pub domain: Vec<Atom>,
+    /// Where it was written.
+    pub span: Span,
+}
+
+/// A parsed stream file.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct StreamFile {
+    /// The file's name.
+    pub name: String,
+    /// Streams and tests.
+    pub streams: Vec<StreamDecl>,
+    /// Cost functions.
+    pub functions: Vec<FunctionDecl>,
+    /// External predicates.
+    pub predicates: Vec<PredicateDecl>,
+    /// Inference rules: tests that always hold.
+    pub rules: Vec<StreamDecl>,
+}
+
+/// Parses and checks a stream file against `domain`.
+pub fn parse_streams(src: &Source, domain: &Domain) -> Result<StreamFile> {
+    let root = sexpr::read_one(src)?;
+    let ctx = Ctx::new(src, Vocabulary::of_domain(domain));
+    let items = ctx.section(&root, "define")?;
+    let Some(first) = items.first() else {
+        return ctx.err(root.span(), "expected `(stream NAME)` after `define`");
+    };
+    let header = ctx.section(first, "stream")?;
+    if header.len() != 1 {
+        return ctx.err(first.span(), "expected `(stream NAME)`");
+    }
+    let mut file = StreamFile {
+        name: ctx.symbol(&header[0], "a stream file name")?.to_string(),
+        ..Default::default()
+    };
+    let mut names: Vec<(String, Span)> = Vec::new();
+    for e in &items[1..] {
+        let list = ctx.list(
+            e,
+            "`(:stream ...)`, `(:function ...)`, `(:predicate ...)` or `(:rule ...)`",
+        )?;
+        let head = list.first().map(|h| (h.as_atom(), h.span()));
+        match head {
+            Some((Some(":stream"), _)) => {
+                let s = stream(&ctx, e, list, false)?;
+                unique(&ctx, &mut names, &s.name, s.span)?;
+                file.streams.push(s);
+            }
+            Some((Some(":rule"), _)) => file.rules.push(stream(&ctx, e, list, true)?),
+            Some((Some(":function"), _)) => file.functions.push(function(&ctx, e, list)?),
+            Some((Some(":predicate"), _)) => file.predicates.push(predicate(&ctx, e, list)?),
+            Some((Some(":optimizer"), span)) => return ctx.err(
+                span,
+                "`:optimizer` is not supported (it needs a commercial solver in PDDLStream too)",
+            ),
+            Some((_, span)) => {
+                return ctx.err(
+                    span,
+                    format!(
+                        "expected `:stream`, `:function`, `:predicate` or `:rule`, found {}",
+                        describe(&list[0])
+                    ),
+                )
+            }
+            None => return ctx.err(e.span(), "expected a stream declaration, found `()`"),
+        }
+    }
+    Ok(file)
+}
+
+fn unique(ctx: &Ctx, names: &mut Vec<(String, Span)>, name: &str, span: Span) -> Result<()> {
+    if names.iter().any(|(n, _)| n == name) {
+        return ctx.err(span, format!("stream `{name}` is declared twice"));
+    }
+    names.push((name.to_string(), span));
+    Ok(())
+}
+
+fn variables(ctx: &Ctx, e: &SExpr, what: &str, taken: &[String]) -> Result<Vec<String>> {
+    let items = ctx.list(e, &format!("a list of {what} `(?a ?b)`"))?;
+    let mut out: Vec<String> = Vec::new();
+    for v in items {
+        let name = ctx.atom(v, "a variable `?name`")?;
+        if !name.starts_with('?') || name.len() < 2 {
+            return ctx.err(
+                v.span(),
+                format!("expected a variable `?name` among the {what}, found `{name}`"),
+            );
+        }
+        if out.iter().chain(taken).any(|x| x == name) {
+            return ctx.err(
+                v.span(),
+                format!("variable `{name}` appears twice among the inputs and outputs"),
+            );
+        }
+        out.push(name.to_string());
+    }
+    Ok(out)
+}
+
+/// A conjunction of atoms over `scope` (`(and a b)`, a single atom, or `()`).
+fn conjunction(ctx: &Ctx, e: &SExpr, scope: &[String], what: &str) -> Result<Vec<Atom>> {
+    let items = ctx.list(e, &format!("the {what}: a conjunction of atoms"))?;
+    let atoms: &[SExpr] = match items.first() {
+        None => &[],
+        Some(h) if h.is_atom("and") => &items[1..],
+        Some(h)
+            if h.is_atom("or")
+                || h.is_atom("not")
+                || h.is_atom("forall")
+                || h.is_atom("exists") =>
+        {
+            return ctx.err(
+                h.span(),
+                format!(
+                    "the {what} must be a conjunction of atoms, found `{}`",
+                    h.as_atom().unwrap_or("")
+                ),
+            )
+        }
+        Some(_) => std::slice::from_ref(e),
+    };
+    atoms.iter().map(|a| ctx.atom_formula(a, scope)).collect()
+}
+
+fn keyed<'e>(ctx: &Ctx, list: &'e [SExpr]) -> Result<Vec<(&'e str, Span, &'e SExpr)>> {
+    let mut out = Vec::new();
+    let mut rest = list.iter();
+    while let Some(k) = rest.next() {
+        let key = ctx.atom(k, "a keyword such as `:inputs`")?;
+        let Some(v) = rest.next() else {
+            return ctx.err(k.span(), format!("expected a value after `{key}`"));
+        };
+        let canonical = match key {
+            ":inputs" | ":inp" => ":inputs",
+            ":domain" | ":dom" => ":domain",
+            ":outputs" | ":out" => ":outputs",
+            ":certified" | ":cert" => ":certified",
+            ":fluents" => ":fluents",
+            _ => {
+                return ctx.err(
+                    k.span(),
+                    format!("expected `:inputs`, `:domain`, `:fluents`, `:outputs` or `:certified`, found `{key}`"),
+                )
+            }
+        };
+        if out.iter().any(|(c, _, _)| *c == canonical) {
+            return ctx.err(k.span(), format!("`{canonical}` is given twice"));
+        }
+        out.push((canonical, k.span(), v));
+    }
+    Ok(out)
+}
+
+fn stream(ctx: &Ctx, whole: &SExpr, list: &[SExpr], rule: bool) -> Result<StreamDecl> {
+    let (name, name_span, rest) = if rule {
+        (
+            format!("rule@{}", whole.span().start),
+            whole.span(),
+            &list[1..],
+        )
+    } else {
+        let Some(n) = list.get(1) else {
+            return ctx.err(whole.span(), "expected a stream name after `:stream`");
+        };
+        (
+            ctx.symbol(n, "a stream name")?.to_string(),
+            n.span(),
+            &list[2..],
+        )
+    };
+    let fields = keyed(ctx, rest)?;
+    let get = |k: &str| {
+        fields
+            .iter()
+            .find(|(c, _, _)| *c == k)
+            .map(|(_, s, v)| (*s, *v))
+    };
+    let inputs = match get(":inputs") {
+        Some((_, v)) => variables(ctx, v, "inputs", &[])?,
+        None => Vec::new(),
+    };
+    let outputs = match get(":outputs") {
+        Some((s, v)) if rule => {
+            return ctx.err(
+                s,
+                format!("a `:rule` has no outputs, found {}", describe(v)),
+            )
+        }
+        Some((_, v)) => variables(ctx, v, "outputs", &inputs)?,
+        None => Vec::new(),
+    };
+    let domain = match get(":domain") {
+        Some((_, v)) => conjunction(ctx, v, &inputs, "domain")
+            .map_err(|e| domain_scope_error(ctx, e, &outputs))?,
+        None => Vec::new(),
+    };
+    let mut scope = inputs.clone();
+    scope.extend(outputs.iter().cloned());
+    let certified = match get(":certified") {
+        Some((_, v)) => conjunction(ctx, v, &scope, "certified facts")?,
+        None => Vec::new(),
+    };
+    let fluents = match get(":fluents") {
+        Some((_, v)) => ctx
+            .list(v, "a list of predicate names")?
+            .iter()
+            .map(|p| {
+                let name = ctx.symbol(p, "a predicate name")?;
+                if !ctx.vocab.predicates.contains_key(name) {
+                    return ctx.err(
+                        p.span(),
+                        format!("unknown predicate `{name}` in `:fluents`"),
+                    );
+                }
+                Ok(name.to_string())
+            })
+            .collect::<Result<_>>()?,
+        None => Vec::new(),
+    };
+    if !rule && certified.is_empty() && outputs.is_empty() && domain.is_empty() {
+        return ctx.err(name_span, format!("stream `{name}` certifies nothing"));
+    }
+    Ok(StreamDecl {
+        name,
+        inputs,
+        domain,
+        fluents,
+        outputs,
+        certified,
+        span: name_span,
+    })
+}
+
+/// An output used in the domain: say so, rather than "not bound".
+fn domain_scope_error(ctx: &Ctx, e: crate::ParseError, outputs: &[String]) -> crate::ParseError {
+    match outputs
+        .iter()
+        .find(|o| e.message.contains(&format!("`{o}` is not bound")))
+    {
+        Some(o) => crate::ParseError {
+            message: format!(
+                "domain parameter `{o}` is an output: every domain parameter must be an input"
+            ),
+            ..e
+        },
+        None => {
+            let _ = ctx;
+            e
+        }
+    }
+}
+
+fn head(ctx: &Ctx, e: &SExpr, what: &str) -> Result<(String, Vec<String>, Span)> {
+    let items = ctx.list(e, &format!("`({what} ?x ...)`"))?;
+    let Some(h) = items.first() else {
+        return ctx.err(e.span(), format!("expected `({what} ?x ...)`, found `()`"));
+    };
+    let name = ctx.symbol(h, what)?.to_string();
+    let params = items[1..]
+        .iter()
+        .map(|v| match v.as_atom() {
+            Some(a) if a.starts_with('?') => Ok(a.to_string()),
+            _ => ctx.err(
+                v.span(),
+                format!("expected a variable, found {}", describe(v)),
+            ),
+        })
+        .collect::<Result<Vec<_>>>()?;
+    Ok((name, params, e.span()))
+}
+
+fn function(ctx: &Ctx, whole: &SExpr, list: &[SExpr]) -> Result<FunctionDecl> {
+    if list.len() < 2 || list.len() > 3 {
+        return ctx.err(
+            whole.span(),
+            "expected `(:function (Name ?x ...) (and domain...))`",
+        );
+    }
+    let (name, params, span) = head(ctx, &list[1], "a function name")?;
+    match ctx.vocab.functions.get(&name) {
+        None => {
+            return ctx.err(
+                span,
+                format!("function `{name}` is not declared in the domain's `:functions`"),
+            )
+        }
+        Some(&n) if n != params.len() => {
+            return ctx.err(
+                span,
+                format!(
+                    "function `{name}` takes {n} argument(s), found {}",
+                    params.len()
+                ),
+            )
+        }
+        _ => {}
+    }
+    let domain = match list.get(2) {
+        Some(d) => conjunction(ctx, d, &params, "function's domain")?,
+        None => Vec::new(),
+    };
+    Ok(FunctionDecl {
+        name,
+        params,
+        domain,
+        span,
+    })
+}
+
+fn predicate(ctx: &Ctx, whole: &SExpr, list: &[SExpr]) -> Result<PredicateDecl> {
+    if list.len() < 2 || list.len() > 3 {
+        return ctx.err(
+            whole.span(),
+            "expected `(:predicate (Name ?x ...) (and domain...))`",
+        );
+    }
+    let (name, params, span) = head(ctx, &list[1], "a predicate name")?;
+    match ctx.vocab.predicates.get(&name) {
+        None => {
+            return ctx.err(
+                span,
+                format!("predicate `{name}` is not declared in the domain's `:predicates`"),
+            )
+        }
+        Some(&n) if n != params.len() => {
+            return ctx.err(
+                span,
+                format!(
+                    "predicate `{name}` takes {n} argument(s), found {}",
+                    params.len()
+                ),
+            )
+        }
+        _ => {}
+    }
+    let domain = match list.get(2) {
+        Some(d) => conjunction(ctx, d, &params, "predicate's domain")?,
+        None => Vec::new(),
+    };
+    Ok(PredicateDecl {
+        name,
+        params,
+        domain,
+        span,
+    })
+}

@@ -1,0 +1,114 @@
+//! Stream files: the PDDLStream syntax (and the appendix's abbreviations) parse, and
+//! PDDLStream's validation rules are located errors.
+
+use pddl::{parse_domain, parse_streams, Source};
+
+const DOMAIN: &str = "(define (domain tamp)
+  (:predicates (BConf ?q) (BTraj ?t) (BaseMotion ?q1 ?t ?q2) (AtBConf ?q)
+               (IsItem ?o) (IsSurf ?s) (PoseB ?o ?p ?s) (Vis ?o ?p ?bq ?hq ?ht) (Collides ?t))
+  (:functions (Distance ?q1 ?q2))
+  (:action move :parameters (?q1 ?t ?q2)
+    :precondition (and (AtBConf ?q1) (BaseMotion ?q1 ?t ?q2) (not (Collides ?t)))
+    :effect (and (AtBConf ?q2) (not (AtBConf ?q1)) (increase (total-cost) (Distance ?q1 ?q2)))))";
+
+fn domain() -> pddl::Domain {
+    parse_domain(&Source::new(
+        "domain.pddl",
+        DOMAIN.replace(
+            "(:functions (Distance",
+            "(:functions (total-cost) (Distance",
+        ),
+    ))
+    .unwrap()
+}
+
+fn parse(text: &str) -> Result<pddl::StreamFile, pddl::ParseError> {
+    parse_streams(&Source::new("stream.pddl", text), &domain())
+}
+
+#[test]
+fn parses_streams_functions_predicates_and_rules() {
+    let f = parse(
+        "(define (stream tamp)
+          (:stream motion :inputs (?q1 ?q2) :domain (and (BConf ?q1) (BConf ?q2))
+             :fluents (AtBConf) :outputs (?t) :certified (and (BTraj ?t) (BaseMotion ?q1 ?t ?q2)))
+          (:stream sample-PoseB :inp (?o ?s) :dom (and (IsItem ?o) (IsSurf ?s)) :out (?pb)
+             :cert (and (PoseB ?o ?pb ?s)))
+          (:stream inverse-visibility :inp (?o ?pb ?s) :dom (and (IsItem ?o) (IsSurf ?s) (PoseB ?o ?pb ?s))
+             :out (?hq ?ht ?bq) :cert (and (Vis ?o ?pb ?bq ?hq ?ht) (BConf ?bq)))
+          (:stream test-free :inputs (?t) :domain (BTraj ?t) :certified ())
+          (:function (Distance ?q1 ?q2) (and (BConf ?q1) (BConf ?q2)))
+          (:predicate (Collides ?t) (and (BTraj ?t)))
+          (:rule :inputs (?q) :domain (AtBConf ?q) :certified (BConf ?q)))",
+    )
+    .unwrap();
+    assert_eq!(f.streams.len(), 4);
+    assert_eq!(f.streams[0].fluents, vec!["atbconf"]);
+    assert_eq!(f.streams[1].outputs, vec!["?pb"]);
+    assert!(f.streams[3].is_test());
+    assert_eq!(f.functions[0].name, "distance");
+    assert_eq!(f.predicates[0].name, "collides");
+    assert_eq!(f.rules.len(), 1);
+}
+
+fn err(text: &str) -> pddl::ParseError {
+    parse(&format!("(define (stream s)\n{text})")).unwrap_err()
+}
+
+#[test]
+fn domain_parameters_must_be_inputs() {
+    let e = err(" (:stream s :inputs (?a) :domain (and (BConf ?a) (BTraj ?t)) :outputs (?t) :certified (BTraj ?t))");
+    assert_eq!((e.location.line, e.location.column), (2, 57));
+    assert!(e.message.contains("`?t` is an output"), "{}", e.message);
+}
+
+#[test]
+fn certified_parameters_must_be_inputs_or_outputs() {
+    let e = err(" (:stream s :inputs (?a) :domain (BConf ?a) :outputs (?t) :certified (BaseMotion ?a ?t ?b))");
+    assert!(e.message.contains("`?b` is not bound"), "{}", e.message);
+}
+
+#[test]
+fn inputs_and_outputs_are_distinct_variables() {
+    let e =
+        err(" (:stream s :inputs (?a ?a) :domain (BConf ?a) :outputs (?t) :certified (BTraj ?t))");
+    assert!(e.message.contains("appears twice"), "{}", e.message);
+    let e = err(" (:stream s :inputs (?a) :domain (BConf ?a) :outputs (?a) :certified (BTraj ?a))");
+    assert!(e.message.contains("appears twice"), "{}", e.message);
+    let e = err(" (:stream s :inputs (a) :domain (BConf a) :certified (BConf a))");
+    assert!(e.message.contains("expected a variable"), "{}", e.message);
+}
+
+#[test]
+fn arities_predicates_and_constants_are_checked() {
+    let e =
+        err(" (:stream s :inputs (?a) :domain (BConf ?a ?a) :outputs (?t) :certified (BTraj ?t))");
+    assert!(
+        e.message.contains("takes 1 argument(s), found 2"),
+        "{}",
+        e.message
+    );
+    let e = err(" (:stream s :inputs (?a) :domain (BConf ?a) :outputs (?t) :certified (Traj ?t))");
+    assert!(
+        e.message.contains("unknown predicate `traj`"),
+        "{}",
+        e.message
+    );
+    let e = err(" (:stream s :inputs (?a) :domain (BConf ?a) :outputs (?t) :certified (BaseMotion ?a ?t home))");
+    assert!(
+        e.message.contains("unknown constant or object `home`"),
+        "{}",
+        e.message
+    );
+    let e = err(" (:function (Length ?t) (BTraj ?t))");
+    assert!(
+        e.message
+            .contains("not declared in the domain's `:functions`"),
+        "{}",
+        e.message
+    );
+    let e = err(" (:stream s :inputs (?a) :domain (or (BConf ?a)) :certified (BConf ?a))");
+    assert!(e.message.contains("conjunction of atoms"), "{}", e.message);
+    let e = err(" (:stream s :inputs (?a) :domainx (BConf ?a))");
+    assert!(e.message.contains("found `:domainx`"), "{}", e.message);
+}
