@@ -1,0 +1,133 @@
+//! The map from the stream file's names to code, checked as a whole before any search.
+
+use crate::sampler::{CostFn, PredicateFn, StreamImpl};
+use pddl::StreamFile;
+use std::collections::BTreeMap;
+use std::fmt;
+
+/// Stream, function and predicate implementations by name.
+#[derive(Default)]
+pub struct StreamMap {
+    pub(crate) streams: BTreeMap<String, Box<dyn StreamImpl>>,
+    pub(crate) functions: BTreeMap<String, CostFn>,
+    pub(crate) predicates: BTreeMap<String, PredicateFn>,
+}
+
+/// Everything wrong with a binding, found at once.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub struct BindingError {
+    /// One line per problem.
+    pub problems: Vec<String>,
+}
+
+impl fmt::Display for BindingError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(f, "the stream bindings do not match the stream file:")?;
+        for p in &self.problems {
+            writeln!(f, "  - {p}")?;
+        }
+        Ok(())
+    }
+}
+
+impl StreamMap {
+    /// An empty map.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Binds stream `name`.
+    pub fn stream(mut self, name: &str, imp: Box<dyn StreamImpl>) -> Self {
+        self.streams.insert(name.to_lowercase(), imp);
+        self
+    }
+
+    /// Binds cost function `name`.
+    pub fn function(
+        mut self,
+        name: &str,
+        f: impl Fn(&[crate::Value]) -> f64 + Send + Sync + 'static,
+    ) -> Self {
+        self.functions.insert(name.to_lowercase(), Box::new(f));
+        self
+    }
+
+    /// Binds external predicate `name`.
+    pub fn predicate(
+        mut self,
+        name: &str,
+        f: impl Fn(&[crate::Value]) -> bool + Send + Sync + 'static,
+    ) -> Self {
+        self.predicates.insert(name.to_lowercase(), Box::new(f));
+        self
+    }
+
+    /// Checks the map against a stream file: every declared name bound, no extra
+    /// names, arities equal.
+    pub fn check(&self, file: &StreamFile) -> Result<(), BindingError> {
+        let mut problems = Vec::new();
+        for s in &file.streams {
+            match self.streams.get(&s.name) {
+                None => problems.push(format!("stream `{}` has no implementation", s.name)),
+                Some(imp) => {
+                    let (i, o) = imp.arity();
+                    if (i, o) != (s.inputs.len(), s.outputs.len()) {
+                        problems.push(format!(
+                            "stream `{}` takes {} input(s) and produces {} output(s), but its implementation takes {i} and produces {o}",
+                            s.name,
+                            s.inputs.len(),
+                            s.outputs.len()
+                        ));
+                    }
+                }
+            }
+        }
+        for name in self.streams.keys() {
+            if !file.streams.iter().any(|s| &s.name == name) {
+                problems.push(format!(
+                    "implementation `{name}` matches no stream of the file"
+                ));
+            }
+        }
+        let declared_fns: Vec<&str> = file.functions.iter().map(|f| f.name.as_str()).collect();
+        missing_and_extra(
+            &mut problems,
+            "function",
+            &declared_fns,
+            self.functions.keys(),
+        );
+        let declared_preds: Vec<&str> = file.predicates.iter().map(|p| p.name.as_str()).collect();
+        missing_and_extra(
+            &mut problems,
+            "predicate",
+            &declared_preds,
+            self.predicates.keys(),
+        );
+        if problems.is_empty() {
+            Ok(())
+        } else {
+            Err(BindingError { problems })
+        }
+    }
+}
+
+fn missing_and_extra<'a>(
+    problems: &mut Vec<String>,
+    what: &str,
+    declared: &[&str],
+    bound: impl Iterator<Item = &'a String>,
+) {
+    let bound: Vec<&String> = bound.collect();
+    for d in declared {
+        if !bound.iter().any(|b| b == d) {
+            problems.push(format!("{what} `{d}` has no implementation"));
+        }
+    }
+    for b in bound {
+        if !declared.contains(&b.as_str()) {
+            problems.push(format!(
+                "implementation `{b}` matches no {what} of the file"
+            ));
+        }
+    }
+}

@@ -1,0 +1,61 @@
+//! PDDLStream in Rust. A stream problem is a PDDL domain, a stream file whose streams
+//! are bound to Rust code (samplers, generators, tests, cost functions), objects with
+//! opaque values, initial facts and a goal. The algorithms interleave calling streams
+//! (which certify facts about new objects) with classical planning on the facts.
+//!
+//! ```
+//! use streams::{from_fn, solve_incremental, Options, Outcome, StreamMap, StreamProblem, Value};
+//! let domain = pddl::parse_domain(&pddl::Source::new("d", "(define (domain line)
+//!   (:predicates (conf ?q) (step ?a ?b) (at ?q))
+//!   (:action move :parameters (?a ?b) :precondition (and (at ?a) (step ?a ?b))
+//!      :effect (and (at ?b) (not (at ?a)))))")).unwrap();
+//! let file = pddl::parse_streams(&pddl::Source::new("s", "(define (stream line)
+//!   (:stream next :inputs (?a) :domain (conf ?a) :outputs (?b)
+//!      :certified (and (conf ?b) (step ?a ?b))))"), &domain).unwrap();
+//! let map = StreamMap::new().stream("next", from_fn::<1, 1>(|[a]| {
+//!     let x = *a.get::<i64>()?;
+//!     (x < 10).then(|| [Value::new(x + 1)])
+//! }));
+//! let mut p = StreamProblem::new(domain, file);
+//! let q0 = p.object("q0", Value::new(0i64));
+//! let q3 = p.object("q3", Value::new(3i64));
+//! p.init("conf", &[q0]).unwrap();
+//! p.init("at", &[q0]).unwrap();
+//! p.goal_facts(&[("at", &[q3])]).unwrap();
+//! let report = solve_incremental(&mut p, &map, &Options::default()).unwrap();
+//! let Outcome::Solved(plan) = &report.outcome else { panic!("{:?}", report.outcome) };
+//! assert_eq!(plan.steps.len(), 3);
+//! ```
+
+mod bindings;
+mod incremental;
+mod problem;
+mod report;
+mod sampler;
+mod store;
+mod value;
+
+pub use bindings::{BindingError, StreamMap};
+pub use incremental::{solve_incremental, Options};
+pub use problem::{Fact, ProblemError, StreamProblem};
+pub use report::{Outcome, Plan, Report, Stats, Step};
+pub use sampler::{
+    from_fn, from_gen_fn, from_sampler, from_test, CostFn, Fluents, Generator, Outputs,
+    PredicateFn, StreamImpl,
+};
+pub use value::{Object, ObjectId, ObjectTable, Value, ValueLike};
+
+/// Errors that stop a solve before or outside the search.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SolveError {
+    /// The bindings do not match the stream file.
+    #[error(transparent)]
+    Binding(#[from] BindingError),
+    /// The problem is malformed.
+    #[error(transparent)]
+    Problem(#[from] ProblemError),
+    /// The classical planner rejected the task.
+    #[error(transparent)]
+    Planner(#[from] planner::PlanError),
+}

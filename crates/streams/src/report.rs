@@ -1,0 +1,111 @@
+//! What a solve returns: the plan with per-action costs, or why there is none, with
+//! statistics on every stream.
+
+use crate::value::{ObjectId, ObjectTable};
+use std::collections::BTreeMap;
+use std::fmt;
+use std::time::Duration;
+
+/// One action of a plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Step {
+    /// Action name.
+    pub action: String,
+    /// Arguments.
+    pub args: Vec<ObjectId>,
+    /// This action's cost (every `increase` summed).
+    pub cost: f64,
+}
+
+/// A plan.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    /// Actions in order.
+    pub steps: Vec<Step>,
+    /// Total cost.
+    pub cost: f64,
+}
+
+impl Plan {
+    /// The plan in IPC syntax with costs, using object names.
+    pub fn display(&self, objects: &ObjectTable) -> String {
+        let mut s = String::new();
+        for st in &self.steps {
+            let args: Vec<&str> = st
+                .args
+                .iter()
+                .map(|&o| objects.get(o).name.as_str())
+                .collect();
+            s.push_str(&format!(
+                "({} {}) ; cost {}\n",
+                st.action,
+                args.join(" "),
+                st.cost
+            ));
+        }
+        s.push_str(&format!("; total cost = {}\n", self.cost));
+        s
+    }
+}
+
+/// How a solve ended.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Outcome {
+    /// A plan whose every stream fact was certified by a real call.
+    Solved(Plan),
+    /// Every stream instance is exhausted and no plan exists.
+    Infeasible,
+    /// The complexity limit was reached.
+    LevelLimit,
+    /// The time limit was reached.
+    Timeout,
+}
+
+/// Counters of a solve.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Stats {
+    /// Complexity levels processed.
+    pub levels: u32,
+    /// Classical searches run.
+    pub searches: u32,
+    /// Time in classical search.
+    pub search_time: Duration,
+    /// (calls, failed calls) per stream.
+    pub calls: BTreeMap<String, (u32, u32)>,
+    /// Stream errors and panics, with their inputs.
+    pub errors: Vec<String>,
+    /// Facts certified (initial ones included).
+    pub facts: usize,
+    /// Objects known.
+    pub objects: usize,
+}
+
+/// The result of a solve.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Report {
+    /// How it ended.
+    pub outcome: Outcome,
+    /// Statistics.
+    pub stats: Stats,
+}
+
+impl fmt::Display for Stats {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        writeln!(
+            f,
+            "{} level(s), {} search(es) in {:.3}s, {} facts over {} objects",
+            self.levels,
+            self.searches,
+            self.search_time.as_secs_f64(),
+            self.facts,
+            self.objects
+        )?;
+        for (name, (calls, failed)) in &self.calls {
+            writeln!(f, "  stream {name}: {calls} call(s), {failed} failed")?;
+        }
+        for e in &self.errors {
+            writeln!(f, "  error: {e}")?;
+        }
+        Ok(())
+    }
+}
