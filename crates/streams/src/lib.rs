@@ -32,6 +32,7 @@ mod incremental;
 mod problem;
 mod report;
 mod sampler;
+mod session;
 mod store;
 mod value;
 

@@ -1,0 +1,324 @@
+//! The state shared by the stream algorithms: certified facts, stream instances with
+//! their generators, evaluated costs and predicates, statistics; and the translation of
+//! facts into a classical planning problem.
+
+use crate::bindings::StreamMap;
+use crate::incremental::Options;
+use crate::problem::{Fact, StreamProblem};
+use crate::report::{Outcome, Plan, Report, Stats, Step};
+use crate::store::{ground, FactStore};
+use crate::value::ObjectId;
+use crate::SolveError;
+use pddl::ast::{InitFact, Metric, Problem, Term, Typed};
+use planner::Budget;
+use rustc_hash::FxHashMap;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::time::Instant;
+
+/// A stream applied to one input tuple.
+pub(crate) struct Instance {
+    pub stream: usize,
+    pub inputs: Vec<ObjectId>,
+    generator: Option<Box<dyn crate::sampler::Generator>>,
+    pub complexity: u32,
+    pub calls: u32,
+    pub exhausted: bool,
+}
+
+/// One solve's state.
+pub(crate) struct Session<'p> {
+    pub problem: &'p mut StreamProblem,
+    pub map: &'p StreamMap,
+    pub options: &'p Options,
+    pub facts: FactStore,
+    pub instances: Vec<Instance>,
+    pub known: FxHashMap<(usize, Vec<ObjectId>), usize>,
+    pub values: FxHashMap<(String, Vec<ObjectId>), f64>,
+    pub stats: Stats,
+}
+
+impl<'p> Session<'p> {
+    /// A session over the problem's initial facts, after checking the bindings.
+    pub fn new(problem: &'p mut StreamProblem, map: &'p StreamMap, options: &'p Options) -> Result<Self, SolveError> {
+        map.check(&problem.streams)?;
+        problem.check_constants()?;
+        let mut facts = FactStore::default();
+        for f in problem.init.clone() {
+            facts.add(f, 0);
+        }
+        Ok(Session { problem, map, options, facts, instances: Vec::new(), known: FxHashMap::default(), values: FxHashMap::default(), stats: Stats::default() })
+    }
+
+    /// Instantiates and calls streams until no instance of complexity ≤ `level` is left
+    /// uncalled; returns the number of calls.
+    pub fn sample_level(&mut self, level: u32, start: Instant) -> usize {
+        let mut calls = 0;
+        loop {
+            self.instantiate();
+            let ready: Vec<usize> = (0..self.instances.len())
+                .filter(|&i| {
+                    !self.instances[i].exhausted
+                        && self.instances[i].complexity + self.instances[i].calls <= level
+                })
+                .collect();
+            if ready.is_empty() || start.elapsed() >= self.options.time_limit {
+                return calls;
+            }
+            for i in ready {
+                self.call(i);
+                calls += 1;
+            }
+        }
+    }
+
+    pub fn instantiate(&mut self) {
+        for (si, s) in self.problem.streams.streams.iter().enumerate() {
+            for (inputs, cx) in self
+                .facts
+                .bindings(&s.inputs, &s.domain, &self.problem.objects)
+            {
+                if self.known.contains_key(&(si, inputs.clone())) {
+                    continue;
+                }
+                self.known
+                    .insert((si, inputs.clone()), self.instances.len());
+                self.instances.push(Instance {
+                    stream: si,
+                    inputs,
+                    generator: None,
+                    complexity: cx,
+                    calls: 0,
+                    exhausted: false,
+                });
+            }
+        }
+    }
+
+    pub fn call(&mut self, i: usize) {
+        let decl = &self.problem.streams.streams[self.instances[i].stream];
+        let imp = &self.map.streams[&decl.name];
+        let inst = &mut self.instances[i];
+        let values: Vec<crate::Value> = inst
+            .inputs
+            .iter()
+            .map(|&o| self.problem.objects.get(o).value.clone())
+            .collect();
+        let generator = &mut inst.generator;
+        let result = catch_unwind(AssertUnwindSafe(|| {
+            generator
+                .get_or_insert_with(|| imp.start(&values, &[]))
+                .next()
+        }));
+        inst.calls += 1;
+        inst.exhausted = inst.generator.as_ref().is_none_or(|g| g.exhausted());
+        let entry = self.stats.calls.entry(decl.name.clone()).or_default();
+        entry.0 += 1;
+        let outputs = match result {
+            Ok(Ok(o)) => o,
+            Ok(Err(msg)) => return self.failure(i, format!("failed: {msg}")),
+            Err(panic) => {
+                let msg = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_default();
+                inst.exhausted = true;
+                return self.failure(i, format!("panicked: {msg}"));
+            }
+        };
+        if outputs.is_empty() {
+            self.stats.calls.get_mut(&decl.name).expect("entry").1 += 1;
+        }
+        let complexity = inst.complexity + inst.calls;
+        let inputs = inst.inputs.clone();
+        for out in outputs {
+            if out.len() != decl.outputs.len() {
+                return self.failure(
+                    i,
+                    format!(
+                        "returned {} output(s), expected {}",
+                        out.len(),
+                        decl.outputs.len()
+                    ),
+                );
+            }
+            let mut binding = inputs.clone();
+            binding.extend(out.into_iter().map(|v| self.problem.objects.intern(v)));
+            let vars: Vec<String> = decl.inputs.iter().chain(&decl.outputs).cloned().collect();
+            for atom in &decl.certified {
+                let fact = ground(atom, &vars, &binding, &self.problem.objects);
+                self.facts.add(fact, complexity);
+            }
+        }
+    }
+
+    pub fn failure(&mut self, i: usize, what: String) {
+        let inst = &self.instances[i];
+        let decl = &self.problem.streams.streams[inst.stream];
+        let names: Vec<String> = inst
+            .inputs
+            .iter()
+            .map(|&o| {
+                format!(
+                    "{} = {:?}",
+                    self.problem.objects.get(o).name,
+                    self.problem.objects.get(o).value
+                )
+            })
+            .collect();
+        self.stats.calls.entry(decl.name.clone()).or_default().1 += 1;
+        self.stats.errors.push(format!(
+            "stream `{}` on ({}) {what}",
+            decl.name,
+            names.join(", ")
+        ));
+    }
+
+    pub fn evaluate_functions_and_predicates(&mut self) {
+        let objects = &self.problem.objects;
+        for f in &self.problem.streams.functions {
+            for (args, _) in self.facts.bindings(&f.params, &f.domain, objects) {
+                let key = (f.name.clone(), args);
+                if self.values.contains_key(&key) {
+                    continue;
+                }
+                let vals: Vec<crate::Value> = key
+                    .1
+                    .iter()
+                    .map(|&o| objects.get(o).value.clone())
+                    .collect();
+                let v = catch_unwind(AssertUnwindSafe(|| (self.map.functions[&f.name])(&vals)))
+                    .unwrap_or(f64::NAN);
+                if !(v.is_finite() && v >= 0.0) {
+                    self.stats.errors.push(format!(
+                        "function `{}` gave {v} (costs must be finite and non-negative)",
+                        f.name
+                    ));
+                    continue;
+                }
+                self.values.insert(key, v);
+            }
+        }
+        let mut new_facts: Vec<Fact> = Vec::new();
+        for p in &self.problem.streams.predicates {
+            for (args, _) in self.facts.bindings(&p.params, &p.domain, objects) {
+                let vals: Vec<crate::Value> =
+                    args.iter().map(|&o| objects.get(o).value.clone()).collect();
+                if catch_unwind(AssertUnwindSafe(|| (self.map.predicates[&p.name])(&vals)))
+                    .unwrap_or(false)
+                {
+                    new_facts.push((p.name.clone(), args));
+                }
+            }
+        }
+        for f in new_facts {
+            self.facts.add(f, 0);
+        }
+    }
+
+    /// The classical problem over every fact so far.
+    pub fn pddl_problem(&self) -> Problem {
+        let objects = &self.problem.objects;
+        let name = |o: ObjectId| Term::Const(objects.get(o).name.clone());
+        let constants: Vec<&str> = self
+            .problem
+            .domain
+            .constants
+            .iter()
+            .map(|c| c.name.as_str())
+            .collect();
+        let mut init: Vec<InitFact> = self
+            .facts
+            .iter()
+            .map(|((p, args), _)| {
+                InitFact::Atom(pddl::Atom {
+                    predicate: p.clone(),
+                    args: args.iter().map(|&o| name(o)).collect(),
+                    span: pddl::Span::default(),
+                })
+            })
+            .collect();
+        init.extend(self.values.iter().map(|((f, args), &v)| {
+            InitFact::Function(
+                pddl::FunctionTerm {
+                    name: f.clone(),
+                    args: args.iter().map(|&o| name(o)).collect(),
+                    span: pddl::Span::default(),
+                },
+                v,
+            )
+        }));
+        Problem {
+            name: format!("{}-streams", self.problem.domain.name),
+            domain: self.problem.domain.name.clone(),
+            objects: (0..objects.len() as ObjectId)
+                .map(|o| objects.get(o).name.clone())
+                .filter(|n| !constants.contains(&n.as_str()))
+                .map(|n| Typed {
+                    name: n,
+                    types: vec!["object".into()],
+                    span: pddl::Span::default(),
+                })
+                .collect(),
+            init,
+            goal: self.problem.goal.clone(),
+            metric: self
+                .problem
+                .domain
+                .has_action_costs()
+                .then_some(Metric::MinimizeTotalCost),
+        }
+    }
+
+    pub fn search(&mut self, start: Instant) -> Result<Option<Plan>, SolveError> {
+        let t = Instant::now();
+        let problem = self.pddl_problem();
+        let budget = Budget {
+            time: Some(self.options.time_limit.saturating_sub(start.elapsed())),
+            ..Budget::default()
+        };
+        let result = planner::solve(
+            &self.problem.domain,
+            &problem,
+            &self.options.search,
+            &budget,
+        );
+        self.stats.searches += 1;
+        self.stats.search_time += t.elapsed();
+        let r = match result {
+            Ok(r) => r,
+            Err(planner::PlanError::MissingFunctionValue(f)) => {
+                self.stats.errors.push(format!(
+                    "no value yet for cost `{f}`; its function's domain does not hold"
+                ));
+                return Ok(None);
+            }
+            Err(e) => return Err(e.into()),
+        };
+        let planner::Outcome::Solved { plan, cost } = r.outcome else {
+            return Ok(None);
+        };
+        let objects = &self.problem.objects;
+        let steps = plan
+            .iter()
+            .zip(&r.step_costs)
+            .map(|(s, &c)| Step {
+                action: s.action.clone(),
+                args: s
+                    .args
+                    .iter()
+                    .map(|a| objects.by_name(a).expect("planner objects are ours"))
+                    .collect(),
+                cost: c,
+            })
+            .collect();
+        Ok(Some(Plan { steps, cost }))
+    }
+
+    pub fn report(self, outcome: Outcome) -> Report {
+        let mut stats = self.stats;
+        stats.facts = self.facts.len();
+        stats.objects = self.problem.objects.len();
+        Report { outcome, stats }
+    }
+}
