@@ -69,4 +69,3 @@ pub fn solve_incremental(
     }
     Ok(run.report(Outcome::LevelLimit))
 }
-

@@ -28,6 +28,7 @@
 //! ```
 
 mod bindings;
+mod focused;
 mod incremental;
 mod problem;
 mod report;
@@ -37,6 +38,7 @@ mod store;
 mod value;
 
 pub use bindings::{BindingError, StreamMap};
+pub use focused::solve_focused;
 pub use incremental::{solve_incremental, Options};
 pub use problem::{Fact, ProblemError, StreamProblem};
 pub use report::{Outcome, Plan, Report, Stats, Step};

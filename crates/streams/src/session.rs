@@ -15,6 +15,21 @@ use rustc_hash::FxHashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::Instant;
 
+/// Optimistic additions to the classical problem.
+#[derive(Clone, Debug, Default)]
+pub(crate) struct Extra {
+    pub objects: Vec<String>,
+    pub facts: Vec<(String, Vec<String>)>,
+    pub values: Vec<(String, Vec<String>, f64)>,
+}
+
+/// A classical plan in object names.
+pub(crate) struct RawPlan {
+    pub steps: Vec<planner::PlanStep>,
+    pub step_costs: Vec<f64>,
+    pub cost: f64,
+}
+
 /// A stream applied to one input tuple.
 pub(crate) struct Instance {
     pub stream: usize,
@@ -39,14 +54,27 @@ pub(crate) struct Session<'p> {
 
 impl<'p> Session<'p> {
     /// A session over the problem's initial facts, after checking the bindings.
-    pub fn new(problem: &'p mut StreamProblem, map: &'p StreamMap, options: &'p Options) -> Result<Self, SolveError> {
+    pub fn new(
+        problem: &'p mut StreamProblem,
+        map: &'p StreamMap,
+        options: &'p Options,
+    ) -> Result<Self, SolveError> {
         map.check(&problem.streams)?;
         problem.check_constants()?;
         let mut facts = FactStore::default();
         for f in problem.init.clone() {
             facts.add(f, 0);
         }
-        Ok(Session { problem, map, options, facts, instances: Vec::new(), known: FxHashMap::default(), values: FxHashMap::default(), stats: Stats::default() })
+        Ok(Session {
+            problem,
+            map,
+            options,
+            facts,
+            instances: Vec::new(),
+            known: FxHashMap::default(),
+            values: FxHashMap::default(),
+            stats: Stats::default(),
+        })
     }
 
     /// Instantiates and calls streams until no instance of complexity ≤ `level` is left
@@ -94,7 +122,8 @@ impl<'p> Session<'p> {
         }
     }
 
-    pub fn call(&mut self, i: usize) {
+    /// Calls instance `i` once; returns the output tuples it produced (as objects).
+    pub fn call(&mut self, i: usize) -> Vec<Vec<ObjectId>> {
         let decl = &self.problem.streams.streams[self.instances[i].stream];
         let imp = &self.map.streams[&decl.name];
         let inst = &mut self.instances[i];
@@ -115,7 +144,10 @@ impl<'p> Session<'p> {
         entry.0 += 1;
         let outputs = match result {
             Ok(Ok(o)) => o,
-            Ok(Err(msg)) => return self.failure(i, format!("failed: {msg}")),
+            Ok(Err(msg)) => {
+                self.failure(i, format!("failed: {msg}"));
+                return Vec::new();
+            }
             Err(panic) => {
                 let msg = panic
                     .downcast_ref::<&str>()
@@ -123,7 +155,8 @@ impl<'p> Session<'p> {
                     .or_else(|| panic.downcast_ref::<String>().cloned())
                     .unwrap_or_default();
                 inst.exhausted = true;
-                return self.failure(i, format!("panicked: {msg}"));
+                self.failure(i, format!("panicked: {msg}"));
+                return Vec::new();
             }
         };
         if outputs.is_empty() {
@@ -131,25 +164,49 @@ impl<'p> Session<'p> {
         }
         let complexity = inst.complexity + inst.calls;
         let inputs = inst.inputs.clone();
+        let mut produced = Vec::new();
         for out in outputs {
             if out.len() != decl.outputs.len() {
-                return self.failure(
-                    i,
-                    format!(
-                        "returned {} output(s), expected {}",
-                        out.len(),
-                        decl.outputs.len()
-                    ),
+                let msg = format!(
+                    "returned {} output(s), expected {}",
+                    out.len(),
+                    decl.outputs.len()
                 );
+                self.failure(i, msg);
+                return produced;
             }
+            let outs: Vec<ObjectId> = out
+                .into_iter()
+                .map(|v| self.problem.objects.intern(v))
+                .collect();
             let mut binding = inputs.clone();
-            binding.extend(out.into_iter().map(|v| self.problem.objects.intern(v)));
+            binding.extend(&outs);
             let vars: Vec<String> = decl.inputs.iter().chain(&decl.outputs).cloned().collect();
             for atom in &decl.certified {
                 let fact = ground(atom, &vars, &binding, &self.problem.objects);
                 self.facts.add(fact, complexity);
             }
+            produced.push(outs);
         }
+        produced
+    }
+
+    /// The instance of stream `stream` on `inputs`, created if new.
+    pub fn instance(&mut self, stream: usize, inputs: Vec<ObjectId>, complexity: u32) -> usize {
+        if let Some(&i) = self.known.get(&(stream, inputs.clone())) {
+            return i;
+        }
+        self.known
+            .insert((stream, inputs.clone()), self.instances.len());
+        self.instances.push(Instance {
+            stream,
+            inputs,
+            generator: None,
+            complexity,
+            calls: 0,
+            exhausted: false,
+        });
+        self.instances.len() - 1
     }
 
     pub fn failure(&mut self, i: usize, what: String) {
@@ -217,9 +274,28 @@ impl<'p> Session<'p> {
     }
 
     /// The classical problem over every fact so far.
-    pub fn pddl_problem(&self) -> Problem {
+    /// The classical problem over every real fact, plus `extra` (optimistic) objects,
+    /// facts and cost values.
+    pub fn pddl_problem(&self, extra: Option<&Extra>) -> Problem {
         let objects = &self.problem.objects;
-        let name = |o: ObjectId| Term::Const(objects.get(o).name.clone());
+        let name = |o: ObjectId| objects.get(o).name.clone();
+        let atom = |p: &str, args: Vec<String>| {
+            InitFact::Atom(pddl::Atom {
+                predicate: p.to_string(),
+                args: args.into_iter().map(Term::Const).collect(),
+                span: pddl::Span::default(),
+            })
+        };
+        let value = |f: &str, args: Vec<String>, v: f64| {
+            InitFact::Function(
+                pddl::FunctionTerm {
+                    name: f.to_string(),
+                    args: args.into_iter().map(Term::Const).collect(),
+                    span: pddl::Span::default(),
+                },
+                v,
+            )
+        };
         let constants: Vec<&str> = self
             .problem
             .domain
@@ -230,30 +306,31 @@ impl<'p> Session<'p> {
         let mut init: Vec<InitFact> = self
             .facts
             .iter()
-            .map(|((p, args), _)| {
-                InitFact::Atom(pddl::Atom {
-                    predicate: p.clone(),
-                    args: args.iter().map(|&o| name(o)).collect(),
-                    span: pddl::Span::default(),
-                })
-            })
+            .map(|((p, args), _)| atom(p, args.iter().map(|&o| name(o)).collect()))
             .collect();
-        init.extend(self.values.iter().map(|((f, args), &v)| {
-            InitFact::Function(
-                pddl::FunctionTerm {
-                    name: f.clone(),
-                    args: args.iter().map(|&o| name(o)).collect(),
-                    span: pddl::Span::default(),
-                },
-                v,
-            )
-        }));
+        init.extend(
+            self.values
+                .iter()
+                .map(|((f, args), &v)| value(f, args.iter().map(|&o| name(o)).collect(), v)),
+        );
+        let mut names: Vec<String> = (0..objects.len() as ObjectId)
+            .map(name)
+            .filter(|n| !constants.contains(&n.as_str()))
+            .collect();
+        if let Some(x) = extra {
+            names.extend(x.objects.iter().cloned());
+            init.extend(x.facts.iter().map(|(p, args)| atom(p, args.clone())));
+            init.extend(
+                x.values
+                    .iter()
+                    .map(|(f, args, v)| value(f, args.clone(), *v)),
+            );
+        }
         Problem {
             name: format!("{}-streams", self.problem.domain.name),
             domain: self.problem.domain.name.clone(),
-            objects: (0..objects.len() as ObjectId)
-                .map(|o| objects.get(o).name.clone())
-                .filter(|n| !constants.contains(&n.as_str()))
+            objects: names
+                .into_iter()
                 .map(|n| Typed {
                     name: n,
                     types: vec!["object".into()],
@@ -270,9 +347,14 @@ impl<'p> Session<'p> {
         }
     }
 
-    pub fn search(&mut self, start: Instant) -> Result<Option<Plan>, SolveError> {
+    /// Searches the classical problem (with `extra` facts); the plan in object names.
+    pub fn search_raw(
+        &mut self,
+        start: Instant,
+        extra: Option<&Extra>,
+    ) -> Result<Option<RawPlan>, SolveError> {
         let t = Instant::now();
-        let problem = self.pddl_problem();
+        let problem = self.pddl_problem(extra);
         let budget = Budget {
             time: Some(self.options.time_limit.saturating_sub(start.elapsed())),
             ..Budget::default()
@@ -298,21 +380,44 @@ impl<'p> Session<'p> {
         let planner::Outcome::Solved { plan, cost } = r.outcome else {
             return Ok(None);
         };
+        Ok(Some(RawPlan {
+            steps: plan,
+            step_costs: r.step_costs,
+            cost,
+        }))
+    }
+
+    /// Searches on real facts only.
+    pub fn search(&mut self, start: Instant) -> Result<Option<Plan>, SolveError> {
+        Ok(self
+            .search_raw(start, None)?
+            .and_then(|raw| self.to_plan(&raw)))
+    }
+
+    /// A plan over real objects, or `None` if it names an optimistic one.
+    pub fn to_plan(&self, raw: &RawPlan) -> Option<Plan> {
         let objects = &self.problem.objects;
-        let steps = plan
+        let steps = raw
+            .steps
             .iter()
-            .zip(&r.step_costs)
-            .map(|(s, &c)| Step {
-                action: s.action.clone(),
-                args: s
+            .zip(&raw.step_costs)
+            .map(|(s, &c)| {
+                let args = s
                     .args
                     .iter()
-                    .map(|a| objects.by_name(a).expect("planner objects are ours"))
-                    .collect(),
-                cost: c,
+                    .map(|a| objects.by_name(a))
+                    .collect::<Option<Vec<_>>>()?;
+                Some(Step {
+                    action: s.action.clone(),
+                    args,
+                    cost: c,
+                })
             })
-            .collect();
-        Ok(Some(Plan { steps, cost }))
+            .collect::<Option<Vec<_>>>()?;
+        Some(Plan {
+            steps,
+            cost: raw.cost,
+        })
     }
 
     pub fn report(self, outcome: Outcome) -> Report {

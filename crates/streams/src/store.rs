@@ -7,7 +7,7 @@ use pddl::ast::{Atom, Term};
 use rustc_hash::FxHashMap;
 
 /// Facts reached so far: complexity per fact, facts by predicate in insertion order.
-#[derive(Default)]
+#[derive(Default, Clone)]
 pub struct FactStore {
     complexity: FxHashMap<Fact, u32>,
     by_pred: FxHashMap<String, Vec<Vec<ObjectId>>>,

@@ -1,0 +1,334 @@
+//! The focused algorithm with optimistic objects (PDDLStream's `focused` / `binding`).
+//!
+//! Instead of calling every stream, each stream instance whose domain holds in the
+//! real-or-optimistic facts is given *optimistic* output objects (one tuple per
+//! instance, stable across iterations) and its certified facts hold optimistically, up
+//! to the complexity limit. The classical planner searches this optimistic task
+//! (unevaluated costs count 0). The optimistic facts the plan uses, and recursively the
+//! optimistic facts their instances need, form the *stream plan*; it is evaluated in
+//! order, real outputs are bound to the optimistic objects downstream, and every
+//! instance called is disabled until the complexity limit rises. A plan that needs no
+//! optimistic fact is a solution. When the optimistic task has no plan, the limit rises
+//! and disabled instances are enabled again; when nothing was disabled and nothing was
+//! cut off by the limit, the problem is infeasible.
+
+use crate::bindings::StreamMap;
+use crate::incremental::Options;
+use crate::problem::{Fact, StreamProblem};
+use crate::report::{Outcome, Report};
+use crate::session::{Extra, RawPlan, Session};
+use crate::store::{ground, FactStore};
+use crate::value::ObjectId;
+use crate::SolveError;
+use pddl::ast::{Formula, Term};
+use rustc_hash::{FxHashMap, FxHashSet};
+use std::time::Instant;
+
+/// Optimistic objects have ids from here on.
+const OPT: ObjectId = 1 << 30;
+
+struct Achiever {
+    stream: usize,
+    inputs: Vec<ObjectId>,
+    outputs: Vec<ObjectId>,
+    complexity: u32,
+}
+
+/// One optimistic exploration.
+struct Optimistic {
+    store: FactStore,
+    achiever: FxHashMap<Fact, usize>,
+    achievers: Vec<Achiever>,
+    /// Whether the complexity limit cut something off.
+    limited: bool,
+}
+
+/// Solves a stream problem with the focused algorithm.
+pub fn solve_focused(
+    problem: &mut StreamProblem,
+    map: &StreamMap,
+    options: &Options,
+) -> Result<Report, SolveError> {
+    let start = Instant::now();
+    let mut f = Focused {
+        s: Session::new(problem, map, options)?,
+        outputs: FxHashMap::default(),
+        names: Vec::new(),
+        disabled: FxHashSet::default(),
+    };
+    let mut level = 0;
+    loop {
+        if start.elapsed() >= options.time_limit {
+            return Ok(f.s.report(Outcome::Timeout));
+        }
+        f.s.stats.levels = f.s.stats.levels.max(level + 1);
+        f.s.instantiate();
+        f.s.evaluate_functions_and_predicates();
+        let o = f.explore(level);
+        let extra = f.extra(&o);
+        let Some(raw) = f.s.search_raw(start, Some(&extra))? else {
+            if options.verbose {
+                eprintln!(
+                    "level {level}: no optimistic plan ({} optimistic facts, {} disabled)",
+                    extra.facts.len(),
+                    f.disabled.len()
+                );
+            }
+            if f.disabled.is_empty() && !o.limited {
+                return Ok(f.s.report(Outcome::Infeasible));
+            }
+            if level >= options.max_level {
+                return Ok(f.s.report(Outcome::LevelLimit));
+            }
+            level += 1;
+            f.disabled.clear();
+            continue;
+        };
+        let stream_plan = f.stream_plan(&o, &raw);
+        if stream_plan.is_empty() {
+            if let Some(plan) = f.s.to_plan(&raw) {
+                return Ok(f.s.report(Outcome::Solved(plan)));
+            }
+        }
+        if options.verbose {
+            eprintln!(
+                "level {level}: optimistic plan of {} steps needs {} stream call(s)",
+                raw.steps.len(),
+                stream_plan.len()
+            );
+        }
+        f.evaluate(&o, &stream_plan);
+    }
+}
+
+struct Focused<'p> {
+    s: Session<'p>,
+    /// Optimistic outputs per (stream, inputs), stable across explorations.
+    outputs: FxHashMap<(usize, Vec<ObjectId>), Vec<ObjectId>>,
+    names: Vec<String>,
+    disabled: FxHashSet<usize>,
+}
+
+impl Focused<'_> {
+    fn name(&self, o: ObjectId) -> String {
+        if o >= OPT {
+            self.names[(o - OPT) as usize].clone()
+        } else {
+            self.s.problem.objects.get(o).name.clone()
+        }
+    }
+
+    fn explore(&mut self, level: u32) -> Optimistic {
+        let mut o = Optimistic {
+            store: self.s.facts.clone(),
+            achiever: FxHashMap::default(),
+            achievers: Vec::new(),
+            limited: false,
+        };
+        let mut seen: FxHashSet<(usize, Vec<ObjectId>)> = FxHashSet::default();
+        loop {
+            let mut changed = false;
+            for si in 0..self.s.problem.streams.streams.len() {
+                let decl = &self.s.problem.streams.streams[si];
+                for (inputs, cx) in
+                    o.store
+                        .bindings(&decl.inputs, &decl.domain, &self.s.problem.objects)
+                {
+                    if inputs.iter().all(|&x| x < OPT) {
+                        if let Some(&ri) = self.s.known.get(&(si, inputs.clone())) {
+                            if self.disabled.contains(&ri) || self.s.instances[ri].exhausted {
+                                continue;
+                            }
+                        }
+                    }
+                    if cx + 1 > level {
+                        o.limited = true;
+                        continue;
+                    }
+                    if !seen.insert((si, inputs.clone())) {
+                        continue;
+                    }
+                    let n_out = decl.outputs.len();
+                    let names = &mut self.names;
+                    let outputs = self
+                        .outputs
+                        .entry((si, inputs.clone()))
+                        .or_insert_with(|| {
+                            (0..n_out)
+                                .map(|_| {
+                                    names.push(format!("#o{}", names.len()));
+                                    OPT + names.len() as ObjectId - 1
+                                })
+                                .collect()
+                        })
+                        .clone();
+                    let vars: Vec<String> =
+                        decl.inputs.iter().chain(&decl.outputs).cloned().collect();
+                    let binding: Vec<ObjectId> = inputs.iter().chain(&outputs).copied().collect();
+                    let idx = o.achievers.len();
+                    for atom in &decl.certified {
+                        let fact = ground(atom, &vars, &binding, &self.s.problem.objects);
+                        if o.store.add(fact.clone(), cx + 1) {
+                            o.achiever.insert(fact, idx);
+                            changed = true;
+                        }
+                    }
+                    o.achievers.push(Achiever {
+                        stream: si,
+                        inputs,
+                        outputs,
+                        complexity: cx,
+                    });
+                }
+            }
+            if !changed {
+                return o;
+            }
+        }
+    }
+
+    /// The optimistic facts, objects and (zero) costs to add to the classical problem.
+    fn extra(&self, o: &Optimistic) -> Extra {
+        let mut extra = Extra {
+            objects: self.names.clone(),
+            ..Extra::default()
+        };
+        for ((p, args), _) in o.store.iter() {
+            if o.achiever.contains_key(&(p.clone(), args.clone())) {
+                extra
+                    .facts
+                    .push((p.clone(), args.iter().map(|&a| self.name(a)).collect()));
+            }
+        }
+        for f in &self.s.problem.streams.functions {
+            for (args, _) in o
+                .store
+                .bindings(&f.params, &f.domain, &self.s.problem.objects)
+            {
+                if !self.s.values.contains_key(&(f.name.clone(), args.clone())) {
+                    extra.values.push((
+                        f.name.clone(),
+                        args.iter().map(|&a| self.name(a)).collect(),
+                        0.0,
+                    ));
+                }
+            }
+        }
+        extra
+    }
+
+    /// The achievers of the optimistic facts the plan and the goal need, in order.
+    fn stream_plan(&self, o: &Optimistic, raw: &RawPlan) -> Vec<usize> {
+        let ids: FxHashMap<String, ObjectId> = (0..self.names.len() as ObjectId)
+            .map(|k| (self.names[k as usize].clone(), OPT + k))
+            .chain(
+                (0..self.s.problem.objects.len() as ObjectId)
+                    .map(|k| (self.s.problem.objects.get(k).name.clone(), k)),
+            )
+            .collect();
+        let mut needed: Vec<Fact> = Vec::new();
+        let domain = &self.s.problem.domain;
+        for step in &raw.steps {
+            let Some(action) = domain.actions.iter().find(|a| a.name == step.action) else {
+                continue;
+            };
+            let binding: FxHashMap<&str, ObjectId> = action
+                .params
+                .iter()
+                .zip(&step.args)
+                .filter_map(|(p, a)| Some((p.name.as_str(), *ids.get(a)?)))
+                .collect();
+            atoms(&action.precondition, &binding, &ids, &mut needed);
+        }
+        atoms(
+            &self.s.problem.goal,
+            &FxHashMap::default(),
+            &ids,
+            &mut needed,
+        );
+        let mut plan: FxHashSet<usize> = FxHashSet::default();
+        while let Some(f) = needed.pop() {
+            let Some(&a) = o.achiever.get(&f) else {
+                continue;
+            };
+            if !plan.insert(a) {
+                continue;
+            }
+            let ach = &o.achievers[a];
+            let decl = &self.s.problem.streams.streams[ach.stream];
+            for atom in &decl.domain {
+                needed.push(ground(
+                    atom,
+                    &decl.inputs,
+                    &ach.inputs,
+                    &self.s.problem.objects,
+                ));
+            }
+        }
+        let mut plan: Vec<usize> = plan.into_iter().collect();
+        plan.sort_unstable();
+        plan
+    }
+
+    /// Calls the stream plan's instances in order, binding optimistic objects to real
+    /// ones; stops at the first failure. Every instance called is disabled.
+    fn evaluate(&mut self, o: &Optimistic, plan: &[usize]) {
+        let mut bound: FxHashMap<ObjectId, ObjectId> = FxHashMap::default();
+        for &a in plan {
+            let ach = &o.achievers[a];
+            let Some(inputs) = ach
+                .inputs
+                .iter()
+                .map(|&x| {
+                    if x < OPT {
+                        Some(x)
+                    } else {
+                        bound.get(&x).copied()
+                    }
+                })
+                .collect::<Option<Vec<_>>>()
+            else {
+                return;
+            };
+            let ri = self.s.instance(ach.stream, inputs, ach.complexity);
+            if self.disabled.contains(&ri) || self.s.instances[ri].exhausted {
+                return;
+            }
+            self.disabled.insert(ri);
+            let produced = self.s.call(ri);
+            let Some(first) = produced.first() else {
+                return;
+            };
+            for (&opt, &real) in ach.outputs.iter().zip(first) {
+                bound.insert(opt, real);
+            }
+        }
+    }
+}
+
+/// The ground atoms of a condition whose arguments are all known.
+fn atoms(
+    f: &Formula,
+    b: &FxHashMap<&str, ObjectId>,
+    ids: &FxHashMap<String, ObjectId>,
+    out: &mut Vec<Fact>,
+) {
+    match f {
+        Formula::Atom(a) => {
+            let args = a.args.iter().map(|t| match t {
+                Term::Var(v) => b.get(v.as_str()).copied(),
+                Term::Const(c) => ids.get(c).copied(),
+            });
+            if let Some(args) = args.collect::<Option<Vec<_>>>() {
+                out.push((a.predicate.clone(), args));
+            }
+        }
+        Formula::Not(c) | Formula::Exists(_, c) | Formula::Forall(_, c) => atoms(c, b, ids, out),
+        Formula::And(cs) | Formula::Or(cs) => cs.iter().for_each(|c| atoms(c, b, ids, out)),
+        Formula::Imply(x, y) => {
+            atoms(x, b, ids, out);
+            atoms(y, b, ids, out);
+        }
+        Formula::True | Formula::Equals(..) => {}
+    }
+}

@@ -1,0 +1,194 @@
+//! The incremental and focused algorithms on small line worlds: plans with per-action
+//! costs, bindings checked as a whole, failing and panicking streams reported,
+//! infeasibility detected.
+
+use streams::*;
+
+type Solver = fn(&mut StreamProblem, &StreamMap, &Options) -> Result<Report, SolveError>;
+const SOLVERS: [(&str, Solver); 2] = [
+    ("incremental", solve_incremental),
+    ("focused", solve_focused),
+];
+
+const DOMAIN: &str = "(define (domain line)
+  (:requirements :action-costs)
+  (:predicates (conf ?q) (step ?a ?b) (at ?q) (blocked ?q))
+  (:functions (total-cost) (dist ?a ?b))
+  (:action move :parameters (?a ?b) :precondition (and (at ?a) (step ?a ?b) (not (blocked ?b)))
+     :effect (and (at ?b) (not (at ?a)) (increase (total-cost) (dist ?a ?b)) (increase (total-cost) 1))))";
+
+/// Configurations 0..=4 are given; `adjacent` tests which steps exist.
+const TESTS: &str = "(define (stream line)
+  (:stream adjacent :inputs (?a ?b) :domain (and (conf ?a) (conf ?b)) :certified (step ?a ?b))
+  (:function (dist ?a ?b) (and (conf ?a) (conf ?b)))
+  (:predicate (blocked ?q) (conf ?q)))";
+
+/// Only the start is given; `next` produces the configurations.
+const GENERATOR: &str = "(define (stream line)
+  (:stream next :inputs (?a) :domain (conf ?a) :outputs (?b) :certified (and (conf ?b) (step ?a ?b)))
+  (:function (dist ?a ?b) (and (conf ?a) (conf ?b)))
+  (:predicate (blocked ?q) (conf ?q)))";
+
+fn int(v: &Value) -> i64 {
+    *v.get::<i64>().unwrap()
+}
+
+fn problem(streams: &str, given: i64, goal: i64) -> StreamProblem {
+    let d = pddl::parse_domain(&pddl::Source::new("d.pddl", DOMAIN)).unwrap();
+    let f = pddl::parse_streams(&pddl::Source::new("s.pddl", streams), &d).unwrap();
+    let mut p = StreamProblem::new(d, f);
+    let mut ids = Vec::new();
+    for q in 0..=given {
+        let id = p.object(&format!("q{q}"), Value::new(q));
+        p.init("conf", &[id]).unwrap();
+        ids.push(id);
+    }
+    p.init("at", &[ids[0]]).unwrap();
+    let g = p.object(&format!("q{goal}"), Value::new(goal));
+    p.goal_facts(&[("at", &[g])]).unwrap();
+    p
+}
+
+fn common(map: StreamMap, blocked: i64) -> StreamMap {
+    map.function("dist", |v| (int(&v[0]) - int(&v[1])).abs() as f64 * 2.0)
+        .predicate("blocked", move |v| int(&v[0]) == blocked)
+}
+
+fn adjacent(blocked: i64) -> StreamMap {
+    common(
+        StreamMap::new().stream("adjacent", from_test::<2>(|[a, b]| int(b) - int(a) == 1)),
+        blocked,
+    )
+}
+
+#[test]
+fn both_algorithms_plan_with_summed_per_action_costs() {
+    for (algo, solve) in SOLVERS {
+        let mut p = problem(TESTS, 4, 3);
+        let r = solve(&mut p, &adjacent(-1), &Options::default()).unwrap();
+        let Outcome::Solved(plan) = &r.outcome else {
+            panic!("{algo}: {:?}", r.outcome)
+        };
+        assert_eq!(plan.steps.len(), 3, "{algo}");
+        assert!(
+            plan.steps.iter().all(|s| s.cost == 3.0),
+            "{algo}: dist 2 + 1 per step: {plan:?}"
+        );
+        assert_eq!(plan.cost, 9.0, "{algo}");
+        assert!(
+            plan.display(&p.objects).contains("(move q0 q1) ; cost 3"),
+            "{algo}"
+        );
+    }
+}
+
+#[test]
+fn focused_calls_only_the_streams_its_plans_need() {
+    let mut calls = Vec::new();
+    for (_, solve) in SOLVERS {
+        let mut p = problem(TESTS, 4, 3);
+        let r = solve(&mut p, &adjacent(-1), &Options::default()).unwrap();
+        calls.push(r.stats.calls["adjacent"].0);
+    }
+    assert_eq!(
+        calls[0], 25,
+        "incremental tests every pair of the 5 configurations"
+    );
+    assert!(calls[1] < calls[0], "focused tested {} pairs", calls[1]);
+}
+
+#[test]
+fn incremental_plans_over_generated_values() {
+    let mut p = problem(GENERATOR, 0, 3);
+    let next = StreamMap::new().stream(
+        "next",
+        from_fn::<1, 1>(|[a]| (int(a) < 10).then(|| [Value::new(int(a) + 1)])),
+    );
+    let r = solve_incremental(&mut p, &common(next, -1), &Options::default()).unwrap();
+    let Outcome::Solved(plan) = &r.outcome else {
+        panic!("{:?}", r.outcome)
+    };
+    assert_eq!(plan.steps.len(), 3);
+    assert_eq!(r.stats.calls["next"].0, 3);
+}
+
+#[test]
+fn both_algorithms_prove_infeasibility() {
+    for (algo, solve) in SOLVERS {
+        // Configuration 2 is blocked and every path passes it.
+        let mut p = problem(TESTS, 4, 3);
+        let r = solve(&mut p, &adjacent(2), &Options::default()).unwrap();
+        assert_eq!(r.outcome, Outcome::Infeasible, "{algo}");
+    }
+    let mut p = problem(GENERATOR, 0, 5);
+    let next = StreamMap::new().stream(
+        "next",
+        from_fn::<1, 1>(|[a]| (int(a) < 3).then(|| [Value::new(int(a) + 1)])),
+    );
+    let r = solve_incremental(&mut p, &common(next, -1), &Options::default()).unwrap();
+    assert_eq!(r.outcome, Outcome::Infeasible);
+}
+
+#[test]
+fn binding_errors_list_every_problem_at_once() {
+    let mut p = problem(TESTS, 2, 1);
+    let bad = StreamMap::new()
+        .stream("adjacent", from_fn::<1, 1>(|_| None))
+        .stream("extra", from_test::<1>(|_| true))
+        .function("dist", |_| 0.0);
+    for (_, solve) in SOLVERS {
+        let Err(SolveError::Binding(e)) = solve(&mut p, &bad, &Options::default()) else {
+            panic!()
+        };
+        assert_eq!(e.problems.len(), 3, "{e}");
+        let text = e.to_string();
+        assert!(
+            text.contains("stream `adjacent` takes 2 input(s) and produces 0"),
+            "{text}"
+        );
+        assert!(
+            text.contains("implementation `extra` matches no stream"),
+            "{text}"
+        );
+        assert!(
+            text.contains("predicate `blocked` has no implementation"),
+            "{text}"
+        );
+    }
+}
+
+#[test]
+fn a_panicking_stream_is_reported_and_the_search_carries_on() {
+    let flaky = || {
+        common(
+            StreamMap::new().stream(
+                "adjacent",
+                from_test::<2>(|[a, b]| {
+                    assert!(int(a) != 1 || int(b) != 2, "cannot test 1 -> 2");
+                    int(b) - int(a) == 1
+                }),
+            ),
+            -1,
+        )
+    };
+    for (algo, solve) in SOLVERS {
+        let mut p = problem(TESTS, 4, 1);
+        let r = solve(&mut p, &flaky(), &Options::default()).unwrap();
+        assert!(
+            matches!(r.outcome, Outcome::Solved(_)),
+            "{algo}: {:?}",
+            r.outcome
+        );
+        let mut p = problem(TESTS, 4, 3);
+        let r = solve(&mut p, &flaky(), &Options::default()).unwrap();
+        assert_eq!(r.outcome, Outcome::Infeasible, "{algo}");
+        assert!(
+            r.stats
+                .errors
+                .iter()
+                .any(|e| e.contains("panicked: cannot test 1 -> 2") && e.contains("q1 = 1")),
+            "{algo}: {:?}",
+            r.stats.errors
+        );
+    }
+}
