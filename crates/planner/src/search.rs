@@ -153,8 +153,41 @@ impl SearchSpace {
     }
 }
 
-/// One queue of an [`Alternation`]: min-heap on (key, tie, insertion order).
-type Queue<T> = BinaryHeap<Reverse<(Cost, Cost, u64, T)>>;
+/// One queue of an [`Alternation`].
+enum Queue<T> {
+    /// Min-heap on (key, tie, insertion order).
+    Heap(BinaryHeap<Reverse<(Cost, Cost, u64, T)>>),
+    /// FIFO buckets per key, no tie key: compact entries for lazy search, where the
+    /// queues hold every generated successor.
+    Buckets(
+        std::collections::BTreeMap<Cost, std::collections::VecDeque<T>>,
+        usize,
+    ),
+}
+
+impl<T: Ord> Queue<T> {
+    fn len(&self) -> usize {
+        match self {
+            Queue::Heap(h) => h.len(),
+            Queue::Buckets(_, n) => *n,
+        }
+    }
+
+    fn pop(&mut self) -> Option<T> {
+        match self {
+            Queue::Heap(h) => h.pop().map(|Reverse((_, _, _, t))| t),
+            Queue::Buckets(b, n) => {
+                let mut first = b.first_entry()?;
+                let t = first.get_mut().pop_front();
+                if first.get().is_empty() {
+                    first.remove();
+                }
+                *n -= 1;
+                t
+            }
+        }
+    }
+}
 
 /// Several priority queues used in turn, with boosts for preferred queues when the
 /// search makes progress (Fast Downward's alternation open list).
@@ -167,9 +200,18 @@ pub struct Alternation<T: Ord> {
 
 impl<T: Ord + Copy> Alternation<T> {
     /// Queues; `preferred_only[i]` marks queues that receive only preferred entries.
-    pub fn new(preferred_only: Vec<bool>) -> Self {
+    /// With `fifo_buckets`, queues ignore the tie key and keep entries compactly in
+    /// first-in first-out buckets per key.
+    pub fn new(preferred_only: Vec<bool>, fifo_buckets: bool) -> Self {
+        let queue = || {
+            if fifo_buckets {
+                Queue::Buckets(Default::default(), 0)
+            } else {
+                Queue::Heap(BinaryHeap::new())
+            }
+        };
         Alternation {
-            queues: preferred_only.iter().map(|_| BinaryHeap::new()).collect(),
+            queues: preferred_only.iter().map(|_| queue()).collect(),
             priority: vec![0; preferred_only.len()],
             preferred_only,
             seq: 0,
@@ -179,7 +221,13 @@ impl<T: Ord + Copy> Alternation<T> {
     /// Pushes an entry into queue `q` with primary and secondary keys.
     pub fn push(&mut self, q: usize, key: Cost, tie: Cost, item: T) {
         self.seq += 1;
-        self.queues[q].push(Reverse((key, tie, self.seq, item)));
+        match &mut self.queues[q] {
+            Queue::Heap(h) => h.push(Reverse((key, tie, self.seq, item))),
+            Queue::Buckets(b, n) => {
+                b.entry(key).or_default().push_back(item);
+                *n += 1;
+            }
+        }
     }
 
     /// Whether queue `q` takes only preferred entries.
@@ -200,10 +248,10 @@ impl<T: Ord + Copy> Alternation<T> {
     /// Pops from the non-empty queue with the lowest priority counter.
     pub fn pop(&mut self) -> Option<T> {
         let q = (0..self.queues.len())
-            .filter(|&q| !self.queues[q].is_empty())
+            .filter(|&q| self.queues[q].len() > 0)
             .min_by_key(|&q| (self.priority[q], q))?;
         self.priority[q] += 1;
-        self.queues[q].pop().map(|Reverse((_, _, _, t))| t)
+        self.queues[q].pop()
     }
 
     /// Favours the preferred queues for the next `amount` pops.
@@ -217,6 +265,6 @@ impl<T: Ord + Copy> Alternation<T> {
 
     /// Total queued entries.
     pub fn entries(&self) -> usize {
-        self.queues.iter().map(BinaryHeap::len).sum()
+        self.queues.iter().map(Queue::len).sum()
     }
 }

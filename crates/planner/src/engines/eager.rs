@@ -50,7 +50,7 @@ impl EagerSearch {
             space,
             best: vec![Cost::MAX; heuristics.len()],
             heuristics,
-            open: Alternation::new(queues),
+            open: Alternation::new(queues, false),
             weight,
             use_preferred,
             h: Vec::new(),

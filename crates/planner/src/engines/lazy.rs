@@ -53,7 +53,7 @@ impl LazySearch {
             space,
             best: vec![Cost::MAX; heuristics.len()],
             heuristics,
-            open: Alternation::new(queues),
+            open: Alternation::new(queues, true),
             weight,
             cost_type,
             use_preferred,
@@ -139,6 +139,6 @@ impl SearchEngine for LazySearch {
     }
 
     fn memory_bytes(&self) -> usize {
-        self.core.reg.memory_bytes() + self.space.memory_bytes() + self.open.entries() * 32
+        self.core.reg.memory_bytes() + self.space.memory_bytes() + self.open.entries() * 8
     }
 }
