@@ -6,6 +6,7 @@
 //! 12 a plan failed validation.
 
 mod belief_plots;
+mod example;
 mod plan;
 
 use clap::{Parser, Subcommand};
@@ -46,6 +47,8 @@ enum Command {
     Validate(plan::ValidateArgs),
     /// List the planner's search presets.
     Presets,
+    /// Run an example of the stream planner (`cocotamp example list` lists them).
+    Example(example::ExampleArgs),
     /// Draw the belief model's figures (co-location factors, particles after a failed detect).
     BeliefPlots(belief_plots::PlotArgs),
 }
@@ -56,6 +59,7 @@ fn main() -> ExitCode {
         Command::Plan(args) => plan::plan(args),
         Command::Validate(args) => plan::validate(args),
         Command::BeliefPlots(args) => belief_plots::run(args),
+        Command::Example(args) => example::run(args),
         Command::Presets => {
             for (name, about) in planner::PRESETS {
                 println!("{name:16} {about}");

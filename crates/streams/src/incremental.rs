@@ -12,7 +12,8 @@ use std::time::{Duration, Instant};
 /// Options of the stream algorithms.
 #[derive(Clone, Debug)]
 pub struct Options {
-    /// The classical planner's configuration.
+    /// The classical planner's configuration (default: A* with h_FF, cost-sensitive,
+    /// as PDDLStream's `ff-astar`).
     pub search: SearchConfig,
     /// Wall-clock limit for the whole solve.
     pub time_limit: Duration,
@@ -25,7 +26,7 @@ pub struct Options {
 impl Default for Options {
     fn default() -> Self {
         Options {
-            search: SearchConfig::preset("default").expect("preset"),
+            search: SearchConfig::preset("astar-ff").expect("preset"),
             time_limit: Duration::from_secs(60),
             max_level: 20,
             verbose: false,

@@ -48,6 +48,12 @@ impl Plan {
     }
 }
 
+/// A cost with at most four decimals and no trailing zeros.
+fn tidy(x: f64) -> String {
+    let s = format!("{x:.4}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
 /// How a solve ended.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Outcome {

@@ -1,0 +1,87 @@
+//! `cocotamp example`: the stream planner's example problems.
+
+use crate::exit;
+use anyhow::{bail, Result};
+use clap::{Args, ValueEnum};
+use std::time::{Duration, Instant};
+use streams::{Options, Outcome};
+
+/// Which stream algorithm.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum Algorithm {
+    /// Call every stream up to a complexity level, plan on real facts.
+    Incremental,
+    /// Plan with optimistic stream outputs, then evaluate the streams the plan needs.
+    Focused,
+}
+
+/// Arguments of `cocotamp example`.
+#[derive(Args)]
+pub struct ExampleArgs {
+    /// Example name, or `list`.
+    name: String,
+    /// Seed of the example's samplers.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Stream algorithm.
+    #[arg(long, value_enum, default_value_t = Algorithm::Focused)]
+    algorithm: Algorithm,
+    /// Time limit in seconds.
+    #[arg(long, default_value_t = 60.0)]
+    time_limit: f64,
+    /// Show the search / sampling interleaving.
+    #[arg(long)]
+    verbose: bool,
+}
+
+/// Runs `cocotamp example`.
+pub fn run(args: ExampleArgs) -> Result<u8> {
+    if args.name == "list" {
+        for e in stream_examples::EXAMPLES {
+            println!("{:10} {}", e.name, e.about);
+        }
+        return Ok(exit::OK);
+    }
+    let Some(entry) = stream_examples::find(&args.name) else {
+        let names: Vec<&str> = stream_examples::EXAMPLES.iter().map(|e| e.name).collect();
+        bail!(
+            "unknown example `{}`: expected one of {} (or `list`)",
+            args.name,
+            names.join(", ")
+        );
+    };
+    let mut ex = (entry.build)(args.seed);
+    let options = Options {
+        time_limit: Duration::from_secs_f64(args.time_limit),
+        verbose: args.verbose,
+        ..Options::default()
+    };
+    let t = Instant::now();
+    let report = match args.algorithm {
+        Algorithm::Incremental => streams::solve_incremental(&mut ex.problem, &ex.map, &options)?,
+        Algorithm::Focused => streams::solve_focused(&mut ex.problem, &ex.map, &options)?,
+    };
+    let elapsed = t.elapsed().as_secs_f64();
+    eprint!("{}", report.stats);
+    let code = match &report.outcome {
+        Outcome::Solved(plan) => {
+            print!("{}", plan.display(&ex.problem.objects));
+            eprintln!("solved in {elapsed:.3}s ({:?})", args.algorithm);
+            exit::OK
+        }
+        Outcome::Infeasible => {
+            eprintln!(
+                "infeasible: every stream instance is exhausted and no plan exists ({elapsed:.3}s)"
+            );
+            exit::UNSOLVABLE
+        }
+        Outcome::LevelLimit | Outcome::Timeout => {
+            eprintln!(
+                "no plan within the limits ({:?}, {elapsed:.3}s)",
+                report.outcome
+            );
+            exit::BUDGET
+        }
+    };
+    Ok(code)
+}

@@ -1,0 +1,3 @@
+(define (stream blocks-streams)
+  (:stream placeable :inputs (?x ?y) :domain (and (block ?x) (block ?y))
+    :certified (placeable ?x ?y)))

@@ -1,0 +1,5 @@
+(define (stream belief-search)
+  (:stream sample-view :inputs (?r) :domain (room ?r) :outputs (?q)
+    :certified (and (conf ?q) (view ?r ?q)))
+  (:function (MoveCost ?q1 ?q2) (and (conf ?q1) (conf ?q2)))
+  (:function (DetectCost ?o ?r) (and (item ?o) (room ?r))))

@@ -1,0 +1,47 @@
+//! Example stream problems, each a real `domain.pddl` and `stream.pddl` (in `pddl/`)
+//! with Rust stream implementations, runnable as `cocotamp example NAME`.
+
+mod blocks;
+mod search;
+
+use streams::{StreamMap, StreamProblem};
+
+/// A built example: the problem and its stream bindings.
+pub struct Example {
+    /// The problem.
+    pub problem: StreamProblem,
+    /// The bindings.
+    pub map: StreamMap,
+}
+
+/// An example's name, description and builder (from a seed).
+pub struct Entry {
+    /// Name on the command line.
+    pub name: &'static str,
+    /// One line about it.
+    pub about: &'static str,
+    /// Builds it.
+    pub build: fn(u64) -> Example,
+}
+
+/// Every example.
+pub const EXAMPLES: &[Entry] = &[
+    Entry { name: "blocks", about: "blocksworld whose stacking relation is certified by a trivial test stream", build: blocks::build },
+    Entry { name: "search", about: "find an object in an uncertain room: detect costs 1/p, sampled viewpoints, move costs 1 + distance", build: search::build },
+];
+
+/// The example called `name`.
+pub fn find(name: &str) -> Option<&'static Entry> {
+    EXAMPLES.iter().find(|e| e.name == name)
+}
+
+fn parse(domain: &str, streams: &str, name: &str) -> (pddl::Domain, pddl::StreamFile) {
+    let d = pddl::parse_domain(&pddl::Source::new(format!("{name}/domain.pddl"), domain))
+        .expect("shipped domain parses");
+    let s = pddl::parse_streams(
+        &pddl::Source::new(format!("{name}/stream.pddl"), streams),
+        &d,
+    )
+    .expect("shipped streams parse");
+    (d, s)
+}

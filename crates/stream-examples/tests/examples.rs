@@ -1,0 +1,54 @@
+//! Every example solves with both algorithms, deterministically per seed.
+
+use streams::{solve_focused, solve_incremental, Options, Outcome, Plan};
+
+fn solve(name: &str, seed: u64, focused: bool) -> (Plan, String) {
+    let mut ex = (stream_examples::find(name).unwrap().build)(seed);
+    let r = if focused {
+        solve_focused(&mut ex.problem, &ex.map, &Options::default())
+    } else {
+        solve_incremental(&mut ex.problem, &ex.map, &Options::default())
+    }
+    .unwrap();
+    assert!(r.stats.errors.is_empty(), "{name}: {:?}", r.stats.errors);
+    match r.outcome {
+        Outcome::Solved(plan) => {
+            let text = plan.display(&ex.problem.objects);
+            (plan, text)
+        }
+        other => panic!("{name}: {other:?}"),
+    }
+}
+
+#[test]
+fn every_example_solves_with_both_algorithms_and_the_same_seed_gives_the_same_plan() {
+    for e in stream_examples::EXAMPLES {
+        for focused in [false, true] {
+            let (_, a) = solve(e.name, 7, focused);
+            let (_, b) = solve(e.name, 7, focused);
+            assert_eq!(a, b, "{} (focused: {focused})", e.name);
+        }
+    }
+}
+
+#[test]
+fn blocks_builds_the_tower() {
+    let (plan, text) = solve("blocks", 0, true);
+    assert_eq!(plan.steps.len(), 8, "{text}");
+    assert!(
+        text.ends_with("(stack a b) ; cost 1\n; total cost = 8\n"),
+        "{text}"
+    );
+}
+
+#[test]
+fn search_detects_where_move_plus_detect_cost_is_lowest() {
+    // Kitchen: p = 0.6 but 8 m away; living room: p = 0.3 at 6 m; bathroom: p = 0.1.
+    for focused in [false, true] {
+        let (plan, text) = solve("search", 0, focused);
+        assert_eq!(plan.steps.len(), 2, "{text}");
+        assert!(text.contains("(detect apple living_room"), "{text}");
+        // Fractional costs are kept to 1/1000, as PDDLStream scales them for Fast Downward.
+        assert!((plan.steps[1].cost - 1.0 / 0.3).abs() < 1e-3, "{text}");
+    }
+}
