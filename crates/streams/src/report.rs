@@ -40,10 +40,10 @@ impl Plan {
                 "({} {}) ; cost {}\n",
                 st.action,
                 args.join(" "),
-                st.cost
+                tidy(st.cost)
             ));
         }
-        s.push_str(&format!("; total cost = {}\n", self.cost));
+        s.push_str(&format!("; total cost = {}\n", tidy(self.cost)));
         s
     }
 }
