@@ -7,6 +7,7 @@
 
 mod belief_plots;
 mod example;
+mod housekeep;
 mod plan;
 
 use clap::{Parser, Subcommand};
@@ -49,6 +50,8 @@ enum Command {
     Presets,
     /// Run an example of the stream planner (`cocotamp example list` lists them).
     Example(example::ExampleArgs),
+    /// Show the Housekeep placement values of an object (in a room).
+    Housekeep(housekeep::HousekeepArgs),
     /// Draw the belief model's figures (co-location factors, particles after a failed detect).
     BeliefPlots(belief_plots::PlotArgs),
 }
@@ -60,6 +63,7 @@ fn main() -> ExitCode {
         Command::Validate(args) => plan::validate(args),
         Command::BeliefPlots(args) => belief_plots::run(args),
         Command::Example(args) => example::run(args),
+        Command::Housekeep(args) => housekeep::run(args),
         Command::Presets => {
             for (name, about) in planner::PRESETS {
                 println!("{name:16} {about}");
