@@ -7,6 +7,7 @@
 
 mod belief_plots;
 mod example;
+mod household;
 mod housekeep;
 mod plan;
 
@@ -50,6 +51,8 @@ enum Command {
     Presets,
     /// Run an example of the stream planner (`cocotamp example list` lists them).
     Example(example::ExampleArgs),
+    /// Generate a household from (layout, seed) and print or save it.
+    Household(household::HouseholdArgs),
     /// Show the Housekeep placement values of an object (in a room).
     Housekeep(housekeep::HousekeepArgs),
     /// Draw the belief model's figures (co-location factors, particles after a failed detect).
@@ -64,6 +67,7 @@ fn main() -> ExitCode {
         Command::BeliefPlots(args) => belief_plots::run(args),
         Command::Example(args) => example::run(args),
         Command::Housekeep(args) => housekeep::run(args),
+        Command::Household(args) => household::run(args),
         Command::Presets => {
             for (name, about) in planner::PRESETS {
                 println!("{name:16} {about}");

@@ -6,13 +6,13 @@
 //! incorrect rank k (the incorrect list runs from least to most likely) scores
 //! −N + k − 1; implausible (0) scores 0. A receptacle that more than half of the
 //! annotators call implausible is dropped for that object in that room. The scores
-//! are summed over the annotators (S in [−10N, 10N]) and normalised to [0, 1] per
-//! (room, object) over the kept receptacles, min-max: v = (S − S_min) / (S_max − S_min),
-//! so the object's best receptacle in that room has v = 1 and its worst kept one v = 0
-//! (all kept receptacles get 1 when their scores tie). Distributions are the values of
-//! the kept entries renormalised to sum to one: over receptacles for an object in a
-//! room (the oracle prior), and over objects for a receptacle in a room (for placing
-//! objects when generating households).
+//! are summed over the annotators (S in [−10N, 10N]), organised Room → Surface →
+//! Object, and normalised to [0, 1] per (room, receptacle) over the objects kept there,
+//! min-max: v = (S − S_min) / (S_max − S_min), so the object people most agree belongs
+//! on that receptacle has v = 1 and the least 0 (all get 1 when their scores tie).
+//! Distributions are the values of the kept entries renormalised to sum to one: over
+//! objects for a receptacle in a room (for placing objects when generating
+//! households), and over receptacles for an object in a room (the oracle prior).
 
 use std::collections::BTreeMap;
 
@@ -43,8 +43,8 @@ pub struct Entry {
     pub implausible: usize,
     /// Whether more than half said implausible (the entry is dropped).
     pub dropped: bool,
-    /// v in [0, 1]: min-max normalised S over the object's kept receptacles in the room
-    /// (0 for a dropped entry).
+    /// v in [0, 1]: S min-max normalised over the objects kept on this receptacle in
+    /// this room (0 for a dropped entry).
     pub value: f64,
 }
 
@@ -192,18 +192,18 @@ impl Housekeep {
     }
 }
 
-/// Min-max normalisation of each object's kept scores over the room's receptacles.
+/// Min-max normalisation of each receptacle's kept scores over its objects.
 fn normalize_room(room: &mut BTreeMap<String, BTreeMap<String, Entry>>) {
-    let mut range: BTreeMap<String, (i32, i32)> = BTreeMap::new();
-    for objs in room.values() {
-        for (o, e) in objs.iter().filter(|(_, e)| !e.dropped) {
-            let r = range.entry(o.clone()).or_insert((e.score, e.score));
-            *r = (r.0.min(e.score), r.1.max(e.score));
-        }
-    }
     for objs in room.values_mut() {
-        for (o, e) in objs.iter_mut().filter(|(_, e)| !e.dropped) {
-            let (lo, hi) = range[o];
+        let kept: Vec<i32> = objs
+            .values()
+            .filter(|e| !e.dropped)
+            .map(|e| e.score)
+            .collect();
+        let (Some(&lo), Some(&hi)) = (kept.iter().min(), kept.iter().max()) else {
+            continue;
+        };
+        for e in objs.values_mut().filter(|e| !e.dropped) {
             e.value = if hi > lo {
                 (e.score - lo) as f64 / (hi - lo) as f64
             } else {
@@ -244,9 +244,26 @@ mod tests {
         let counter = h.entry("kitchen", "counter", "toaster").unwrap();
         assert_eq!(counter.score, 72);
         assert!(!counter.dropped);
-        // top_cabinet: 1,0,4,0,4,4,3,1,-1,3 -> 16+0+13+0+13+13+14+16-16+14 = 83, the best.
+        // top_cabinet: 1,0,4,0,4,4,3,1,-1,3 -> 16+0+13+0+13+13+14+16-16+14 = 83.
         let top = h.entry("kitchen", "top_cabinet", "toaster").unwrap();
-        assert_eq!((top.score, top.value), (83, 1.0));
+        assert_eq!(top.score, 83);
+        // v is min-max over the objects kept on the kitchen counter.
+        let kept: Vec<i32> = h
+            .objects()
+            .iter()
+            .filter_map(|o| h.entry("kitchen", "counter", o))
+            .filter(|e| !e.dropped)
+            .map(|e| e.score)
+            .collect();
+        let (lo, hi) = (*kept.iter().min().unwrap(), *kept.iter().max().unwrap());
+        assert!((counter.value - (72 - lo) as f64 / (hi - lo) as f64).abs() < 1e-12);
+        let best_on_counter = h.object_distribution("kitchen", "counter")[0].0;
+        assert_eq!(
+            h.entry("kitchen", "counter", best_on_counter)
+                .unwrap()
+                .score,
+            hi
+        );
         // carpet: six annotators said implausible, more than half: dropped.
         let carpet = h.entry("kitchen", "carpet", "toaster").unwrap();
         assert_eq!(carpet.implausible, 6);
@@ -254,18 +271,11 @@ mod tests {
         let dist = h.surface_distribution("kitchen", "toaster");
         assert!(dist.iter().all(|(r, _)| *r != "carpet"));
         assert!((dist.iter().map(|x| x.1).sum::<f64>() - 1.0).abs() < 1e-12);
-        assert_eq!(dist[0].0, "top_cabinet", "{dist:?}");
-        // The worst kept receptacle has value 0, so it gets probability 0.
-        let worst = dist.last().unwrap();
-        assert_eq!(worst.1, 0.0, "{dist:?}");
-        let lo = h
-            .receptacles("kitchen")
-            .filter_map(|r| h.entry("kitchen", r, "toaster"))
-            .filter(|e| !e.dropped)
-            .map(|e| e.score)
-            .min()
-            .unwrap();
-        assert!((counter.value - (72 - lo) as f64 / (83 - lo) as f64).abs() < 1e-12);
+        let value = |r: &str| h.entry("kitchen", r, "toaster").unwrap().value;
+        let total: f64 = dist.iter().map(|(r, _)| value(r)).sum();
+        assert!(dist
+            .iter()
+            .all(|(r, p)| (p - value(r) / total).abs() < 1e-12));
     }
 
     #[test]

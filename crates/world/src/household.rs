@@ -1,0 +1,524 @@
+//! Households generated from the Housekeep data (the seed's appendix I; SPEC section 2).
+//!
+//! A layout names R rooms and S surfaces per room. Generation from (layout, seed) picks
+//! R distinct room types, S distinct receptacle types per room (each with objects that
+//! may be placed on it), then `objects_per_surface` objects per surface sampled from
+//! p(object | room, receptacle) — or uniformly from all object types in the
+//! *randomized* mode of the seed's figure 10. Object types are distinct within a
+//! household, so the target is unambiguous. The target is one placed object and the
+//! goal a different surface, both uniform. The geometry follows the authors' scenes:
+//! 7.5 m × 12 m rooms on a 4 × 2 grid, surfaces 2.8 m × 0.7 m × 0.7 m at y offsets
+//! ±1.25 m and ±3.75 m from the room's centre, two 0.07 m occluders standing near each
+//! surface's ends, 7 cm objects in up to 8 slots per surface.
+
+use crate::housekeep::Housekeep;
+use rand::seq::{IndexedRandom, SliceRandom};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+/// Rooms and surfaces per room.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Layout {
+    /// Number of rooms (at most 8, the grid).
+    pub rooms: usize,
+    /// Surfaces per room (at most 4).
+    pub surfaces_per_room: usize,
+}
+
+impl Layout {
+    /// The paper's six layouts, as rooms / total surfaces.
+    pub const PAPER: [Layout; 6] = [
+        Layout {
+            rooms: 4,
+            surfaces_per_room: 2,
+        },
+        Layout {
+            rooms: 4,
+            surfaces_per_room: 4,
+        },
+        Layout {
+            rooms: 6,
+            surfaces_per_room: 2,
+        },
+        Layout {
+            rooms: 6,
+            surfaces_per_room: 4,
+        },
+        Layout {
+            rooms: 8,
+            surfaces_per_room: 2,
+        },
+        Layout {
+            rooms: 8,
+            surfaces_per_room: 4,
+        },
+    ];
+
+    /// Parses `R/T` (rooms / total surfaces, as the paper names layouts: `6/12`).
+    pub fn parse(s: &str) -> Result<Layout, String> {
+        let (r, t) = s
+            .split_once('/')
+            .ok_or_else(|| format!("layout `{s}`: expected ROOMS/SURFACES such as 6/12"))?;
+        let r: usize = r
+            .trim()
+            .parse()
+            .map_err(|_| format!("layout `{s}`: rooms must be a number"))?;
+        let t: usize = t
+            .trim()
+            .parse()
+            .map_err(|_| format!("layout `{s}`: surfaces must be a number"))?;
+        if r == 0 || r > GRID.len() {
+            return Err(format!(
+                "layout `{s}`: 1 to {} rooms fit the grid",
+                GRID.len()
+            ));
+        }
+        if t % r != 0 || t / r == 0 || t / r > OFFSETS.len() {
+            return Err(format!(
+                "layout `{s}`: the surfaces must be 1 to {} per room, the same in every room",
+                OFFSETS.len()
+            ));
+        }
+        Ok(Layout {
+            rooms: r,
+            surfaces_per_room: t / r,
+        })
+    }
+}
+
+impl std::fmt::Display for Layout {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}/{}", self.rooms, self.rooms * self.surfaces_per_room)
+    }
+}
+
+/// How objects are placed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Placement {
+    /// From the Housekeep placement probabilities.
+    #[default]
+    Commonsense,
+    /// Uniformly at random over all object types (the seed's figure 10).
+    Randomized,
+}
+
+/// Generation parameters.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GenerationParams {
+    /// Rooms and surfaces.
+    pub layout: Layout,
+    /// Objects per surface (2 in the authors' code).
+    pub objects_per_surface: usize,
+    /// Placement mode.
+    pub placement: Placement,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// Room centres on the 4 × 2 grid, filled row by row.
+const GRID: [(f64, f64); 8] = [
+    (-11.25, -6.0),
+    (-3.75, -6.0),
+    (3.75, -6.0),
+    (11.25, -6.0),
+    (-11.25, 6.0),
+    (-3.75, 6.0),
+    (3.75, 6.0),
+    (11.25, 6.0),
+];
+/// Surface y offsets from the room centre.
+const OFFSETS: [f64; 4] = [-3.75, 3.75, -1.25, 1.25];
+/// Room size (x, y), metres.
+pub const ROOM_SIZE: (f64, f64) = (7.5, 12.0);
+/// Surface size (x, y, height), metres.
+pub const SURFACE_SIZE: (f64, f64, f64) = (2.8, 0.7, 0.7);
+/// Occluder size (x, y, height), metres.
+pub const OCCLUDER_SIZE: (f64, f64, f64) = (0.07, 0.7, 0.7);
+/// Object edge, metres.
+pub const OBJECT_SIZE: f64 = 0.07;
+/// Placement slots per surface.
+pub const SLOTS: usize = 8;
+
+/// An axis-aligned box: centre and full extents.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Aabb {
+    /// Centre (x, y, z).
+    pub center: [f64; 3],
+    /// Full size (x, y, z).
+    pub size: [f64; 3],
+}
+
+/// A placed object.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PlacedObject {
+    /// Object type (also its name: types are distinct in a household).
+    pub name: String,
+    /// Its box.
+    pub pose: Aabb,
+}
+
+/// A surface with its occluders and objects.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Surface {
+    /// Unique name, `<room>/<receptacle>`.
+    pub name: String,
+    /// Receptacle type.
+    pub kind: String,
+    /// The surface's box.
+    pub body: Aabb,
+    /// Occluders standing on it.
+    pub occluders: Vec<Aabb>,
+    /// Objects on it.
+    pub objects: Vec<PlacedObject>,
+}
+
+/// A room.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Room {
+    /// Room type (also its name: types are distinct in a household).
+    pub name: String,
+    /// Floor centre (x, y).
+    pub center: [f64; 2],
+    /// Floor size (x, y).
+    pub size: [f64; 2],
+    /// Surfaces.
+    pub surfaces: Vec<Surface>,
+}
+
+/// A household: what the robot searches.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Household {
+    /// Schema version of this file format.
+    pub schema: u32,
+    /// How it was generated.
+    pub params: GenerationParams,
+    /// Rooms.
+    pub rooms: Vec<Room>,
+    /// The object to fetch.
+    pub target: String,
+    /// The surface to put it on (`<room>/<receptacle>`).
+    pub goal_surface: String,
+}
+
+/// Why a household could not be generated.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("cannot generate a {layout} household: {reason}")]
+pub struct GenerationError {
+    /// The layout asked for.
+    pub layout: String,
+    /// Why.
+    pub reason: String,
+}
+
+impl Household {
+    /// Generates a household.
+    pub fn generate(
+        data: &Housekeep,
+        params: &GenerationParams,
+    ) -> Result<Household, GenerationError> {
+        let err = |reason: String| GenerationError {
+            layout: params.layout.to_string(),
+            reason,
+        };
+        let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+        let all_objects = data.objects();
+        let candidates: Vec<&str> = data
+            .rooms()
+            .filter(|r| {
+                data.receptacles(r)
+                    .filter(|rec| !data.object_distribution(r, rec).is_empty())
+                    .count()
+                    >= params.layout.surfaces_per_room
+            })
+            .collect();
+        if candidates.len() < params.layout.rooms {
+            return Err(err(format!(
+                "only {} room types have {} receptacles with objects",
+                candidates.len(),
+                params.layout.surfaces_per_room
+            )));
+        }
+        let room_types: Vec<&str> = candidates
+            .choose_multiple(&mut rng, params.layout.rooms)
+            .copied()
+            .collect();
+        let mut used: Vec<String> = Vec::new();
+        let mut rooms = Vec::new();
+        for (ri, &room) in room_types.iter().enumerate() {
+            let recs: Vec<&str> = data
+                .receptacles(room)
+                .filter(|rec| !data.object_distribution(room, rec).is_empty())
+                .collect();
+            let chosen: Vec<&str> = recs
+                .choose_multiple(&mut rng, params.layout.surfaces_per_room)
+                .copied()
+                .collect();
+            let center = GRID[ri];
+            let mut surfaces = Vec::new();
+            for (si, &rec) in chosen.iter().enumerate() {
+                let body = Aabb {
+                    center: [center.0, center.1 + OFFSETS[si], SURFACE_SIZE.2 / 2.0],
+                    size: [SURFACE_SIZE.0, SURFACE_SIZE.1, SURFACE_SIZE.2],
+                };
+                let mut names = Vec::new();
+                for _ in 0..params.objects_per_surface.min(SLOTS) {
+                    let pick = match params.placement {
+                        Placement::Commonsense => {
+                            sample_weighted(&data.object_distribution(room, rec), &used, &mut rng)
+                        }
+                        Placement::Randomized => all_objects
+                            .iter()
+                            .filter(|o| !used.iter().any(|u| u == *o))
+                            .copied()
+                            .collect::<Vec<_>>()
+                            .choose(&mut rng)
+                            .map(|s| s.to_string()),
+                    };
+                    let Some(name) = pick else { break };
+                    used.push(name.clone());
+                    names.push(name);
+                }
+                surfaces.push(Surface {
+                    name: format!("{room}/{rec}"),
+                    kind: rec.to_string(),
+                    occluders: occluders(&body),
+                    objects: place(&body, names, &mut rng),
+                    body,
+                });
+            }
+            rooms.push(Room {
+                name: room.to_string(),
+                center: [center.0, center.1],
+                size: [ROOM_SIZE.0, ROOM_SIZE.1],
+                surfaces,
+            });
+        }
+        let placed: Vec<(&str, &str)> = rooms
+            .iter()
+            .flat_map(|r| {
+                r.surfaces.iter().flat_map(|s| {
+                    s.objects
+                        .iter()
+                        .map(move |o| (o.name.as_str(), s.name.as_str()))
+                })
+            })
+            .collect();
+        let &(target, home) = placed
+            .choose(&mut rng)
+            .ok_or_else(|| err("no object could be placed".into()))?;
+        let others: Vec<&str> = rooms
+            .iter()
+            .flat_map(|r| r.surfaces.iter().map(|s| s.name.as_str()))
+            .filter(|s| *s != home)
+            .collect();
+        let goal = others
+            .choose(&mut rng)
+            .ok_or_else(|| err("a goal surface other than the target's is needed".into()))?;
+        Ok(Household {
+            schema: 1,
+            params: params.clone(),
+            target: target.to_string(),
+            goal_surface: goal.to_string(),
+            rooms,
+        })
+    }
+
+    /// The household as pretty JSON.
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("households serialise")
+    }
+
+    /// Reads a household from JSON.
+    pub fn from_json(text: &str) -> Result<Household, serde_json::Error> {
+        serde_json::from_str(text)
+    }
+
+    /// The surface called `name`.
+    pub fn surface(&self, name: &str) -> Option<&Surface> {
+        self.rooms
+            .iter()
+            .flat_map(|r| &r.surfaces)
+            .find(|s| s.name == name)
+    }
+
+    /// The surface an object is on.
+    pub fn surface_of(&self, object: &str) -> Option<&Surface> {
+        self.rooms
+            .iter()
+            .flat_map(|r| &r.surfaces)
+            .find(|s| s.objects.iter().any(|o| o.name == object))
+    }
+}
+
+/// Draws one object from a distribution, skipping those already used.
+fn sample_weighted(dist: &[(&str, f64)], used: &[String], rng: &mut ChaCha8Rng) -> Option<String> {
+    let free: Vec<(&str, f64)> = dist
+        .iter()
+        .filter(|(o, p)| *p > 0.0 && !used.iter().any(|u| u == o))
+        .copied()
+        .collect();
+    let total: f64 = free.iter().map(|x| x.1).sum();
+    if total <= 0.0 {
+        return None;
+    }
+    let mut u = rng.random_range(0.0..total);
+    for (o, p) in &free {
+        if u < *p {
+            return Some(o.to_string());
+        }
+        u -= p;
+    }
+    free.last().map(|x| x.0.to_string())
+}
+
+/// Two thin boxes standing near the surface's ends.
+fn occluders(body: &Aabb) -> Vec<Aabb> {
+    let top = body.center[2] + body.size[2] / 2.0;
+    let dx = body.size[0] / 2.0 - 0.35;
+    [-dx, dx]
+        .iter()
+        .map(|&d| Aabb {
+            center: [
+                body.center[0] + d,
+                body.center[1],
+                top + OCCLUDER_SIZE.2 / 2.0,
+            ],
+            size: [OCCLUDER_SIZE.0, OCCLUDER_SIZE.1, OCCLUDER_SIZE.2],
+        })
+        .collect()
+}
+
+/// Puts objects in distinct slots along the surface.
+fn place(body: &Aabb, names: Vec<String>, rng: &mut ChaCha8Rng) -> Vec<PlacedObject> {
+    let mut slots: Vec<usize> = (0..SLOTS).collect();
+    slots.shuffle(rng);
+    let top = body.center[2] + body.size[2] / 2.0;
+    let usable = body.size[0] - 0.2;
+    names
+        .into_iter()
+        .zip(slots)
+        .map(|(name, slot)| {
+            let x = body.center[0] - usable / 2.0 + usable * (slot as f64 + 0.5) / SLOTS as f64;
+            let y = body.center[1] + rng.random_range(-0.2..0.2);
+            PlacedObject {
+                name,
+                pose: Aabb {
+                    center: [x, y, top + OBJECT_SIZE / 2.0],
+                    size: [OBJECT_SIZE; 3],
+                },
+            }
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn params(layout: &str, seed: u64, placement: Placement) -> GenerationParams {
+        GenerationParams {
+            layout: Layout::parse(layout).unwrap(),
+            objects_per_surface: 2,
+            placement,
+            seed,
+        }
+    }
+
+    #[test]
+    fn layouts_parse_as_the_paper_names_them() {
+        assert_eq!(
+            Layout::parse("6/12").unwrap(),
+            Layout {
+                rooms: 6,
+                surfaces_per_room: 2
+            }
+        );
+        assert_eq!(Layout::parse("8/32").unwrap().to_string(), "8/32");
+        assert!(Layout::parse("9/18").is_err());
+        assert!(Layout::parse("4/10").is_err());
+        assert!(Layout::parse("six").is_err());
+    }
+
+    #[test]
+    fn every_paper_layout_generates_with_distinct_types_and_a_valid_goal() {
+        let data = Housekeep::embedded();
+        for layout in Layout::PAPER {
+            for seed in 0..5 {
+                for placement in [Placement::Commonsense, Placement::Randomized] {
+                    let h = Household::generate(
+                        &data,
+                        &GenerationParams {
+                            layout,
+                            objects_per_surface: 2,
+                            placement,
+                            seed,
+                        },
+                    )
+                    .unwrap();
+                    assert_eq!(h.rooms.len(), layout.rooms);
+                    let mut rooms: Vec<&str> = h.rooms.iter().map(|r| r.name.as_str()).collect();
+                    rooms.dedup();
+                    assert_eq!(rooms.len(), layout.rooms);
+                    let objects: Vec<&str> = h
+                        .rooms
+                        .iter()
+                        .flat_map(|r| {
+                            r.surfaces
+                                .iter()
+                                .flat_map(|s| s.objects.iter().map(|o| o.name.as_str()))
+                        })
+                        .collect();
+                    let mut unique = objects.clone();
+                    unique.sort_unstable();
+                    unique.dedup();
+                    assert_eq!(unique.len(), objects.len(), "object types are distinct");
+                    assert!(h.surface_of(&h.target).is_some());
+                    assert_ne!(h.surface_of(&h.target).unwrap().name, h.goal_surface);
+                    assert!(h.surface(&h.goal_surface).is_some());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn same_seed_same_household_and_json_round_trips() {
+        let data = Housekeep::embedded();
+        let a = Household::generate(&data, &params("6/12", 3, Placement::Commonsense)).unwrap();
+        let b = Household::generate(&data, &params("6/12", 3, Placement::Commonsense)).unwrap();
+        assert_eq!(a.to_json(), b.to_json());
+        let c = Household::generate(&data, &params("6/12", 4, Placement::Commonsense)).unwrap();
+        assert_ne!(a, c);
+        assert_eq!(Household::from_json(&a.to_json()).unwrap(), a);
+    }
+
+    #[test]
+    fn commonsense_placements_follow_the_placement_values() {
+        let data = Housekeep::embedded();
+        let (mut score_common, mut score_random) = (0.0, 0.0);
+        for seed in 0..20 {
+            for (placement, acc) in [
+                (Placement::Commonsense, &mut score_common),
+                (Placement::Randomized, &mut score_random),
+            ] {
+                let h = Household::generate(&data, &params("4/8", seed, placement)).unwrap();
+                for r in &h.rooms {
+                    for s in &r.surfaces {
+                        for o in &s.objects {
+                            *acc += data
+                                .entry(&r.name, &s.kind, &o.name)
+                                .map_or(0.0, |e| e.score as f64);
+                        }
+                    }
+                }
+            }
+        }
+        // Summed annotator scores of the placements: people agree with the commonsense
+        // ones and disagree with random ones.
+        assert!(
+            score_common > 0.0 && score_random < score_common / 2.0,
+            "{score_common} vs {score_random}"
+        );
+    }
+}
