@@ -59,7 +59,21 @@ enum Command {
     BeliefPlots(belief_plots::PlotArgs),
 }
 
+/// Ends quietly when standard output is closed early (`cocotamp ... | head`), as
+/// command-line tools do, instead of reporting a panic.
+fn exit_quietly_on_broken_pipe() {
+    let default = std::panic::take_hook();
+    std::panic::set_hook(Box::new(move |info| {
+        let msg = info.payload().downcast_ref::<String>().map(String::as_str).or_else(|| info.payload().downcast_ref::<&str>().copied());
+        if msg.is_some_and(|m| m.contains("Broken pipe")) {
+            std::process::exit(0);
+        }
+        default(info);
+    }));
+}
+
 fn main() -> ExitCode {
+    exit_quietly_on_broken_pipe();
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Plan(args) => plan::plan(args),
