@@ -335,26 +335,43 @@ fn head(ctx: &Ctx, e: &SExpr, what: &str) -> Result<(String, Vec<String>, Span)>
     Ok((name, params, e.span()))
 }
 
-fn function(ctx: &Ctx, whole: &SExpr, list: &[SExpr]) -> Result<FunctionDecl> {
+/// `(:function (Name ?x ...) domain)` or `(:predicate ...)`: a declared name of the
+/// right arity with a conjunctive domain over its parameters.
+fn external(
+    ctx: &Ctx,
+    whole: &SExpr,
+    list: &[SExpr],
+    function: bool,
+) -> Result<(String, Vec<String>, Vec<Atom>, Span)> {
+    let (kind, section) = if function {
+        ("function", ":functions")
+    } else {
+        ("predicate", ":predicates")
+    };
     if list.len() < 2 || list.len() > 3 {
         return ctx.err(
             whole.span(),
-            "expected `(:function (Name ?x ...) (and domain...))`",
+            format!("expected `(:{kind} (Name ?x ...) (and domain...))`"),
         );
     }
-    let (name, params, span) = head(ctx, &list[1], "a function name")?;
-    match ctx.vocab.functions.get(&name) {
+    let (name, params, span) = head(ctx, &list[1], &format!("a {kind} name"))?;
+    let declared = if function {
+        &ctx.vocab.functions
+    } else {
+        &ctx.vocab.predicates
+    };
+    match declared.get(&name) {
         None => {
             return ctx.err(
                 span,
-                format!("function `{name}` is not declared in the domain's `:functions`"),
+                format!("{kind} `{name}` is not declared in the domain's `{section}`"),
             )
         }
         Some(&n) if n != params.len() => {
             return ctx.err(
                 span,
                 format!(
-                    "function `{name}` takes {n} argument(s), found {}",
+                    "{kind} `{name}` takes {n} argument(s), found {}",
                     params.len()
                 ),
             )
@@ -362,9 +379,14 @@ fn function(ctx: &Ctx, whole: &SExpr, list: &[SExpr]) -> Result<FunctionDecl> {
         _ => {}
     }
     let domain = match list.get(2) {
-        Some(d) => conjunction(ctx, d, &params, "function's domain")?,
+        Some(d) => conjunction(ctx, d, &params, &format!("{kind}'s domain"))?,
         None => Vec::new(),
     };
+    Ok((name, params, domain, span))
+}
+
+fn function(ctx: &Ctx, whole: &SExpr, list: &[SExpr]) -> Result<FunctionDecl> {
+    let (name, params, domain, span) = external(ctx, whole, list, true)?;
     Ok(FunctionDecl {
         name,
         params,
@@ -374,35 +396,7 @@ fn function(ctx: &Ctx, whole: &SExpr, list: &[SExpr]) -> Result<FunctionDecl> {
 }
 
 fn predicate(ctx: &Ctx, whole: &SExpr, list: &[SExpr]) -> Result<PredicateDecl> {
-    if list.len() < 2 || list.len() > 3 {
-        return ctx.err(
-            whole.span(),
-            "expected `(:predicate (Name ?x ...) (and domain...))`",
-        );
-    }
-    let (name, params, span) = head(ctx, &list[1], "a predicate name")?;
-    match ctx.vocab.predicates.get(&name) {
-        None => {
-            return ctx.err(
-                span,
-                format!("predicate `{name}` is not declared in the domain's `:predicates`"),
-            )
-        }
-        Some(&n) if n != params.len() => {
-            return ctx.err(
-                span,
-                format!(
-                    "predicate `{name}` takes {n} argument(s), found {}",
-                    params.len()
-                ),
-            )
-        }
-        _ => {}
-    }
-    let domain = match list.get(2) {
-        Some(d) => conjunction(ctx, d, &params, "predicate's domain")?,
-        None => Vec::new(),
-    };
+    let (name, params, domain, span) = external(ctx, whole, list, false)?;
     Ok(PredicateDecl {
         name,
         params,

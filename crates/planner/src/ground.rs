@@ -5,7 +5,7 @@
 //! away, and negative conditions on facts that are never reached are dropped.
 
 use crate::error::PlanError;
-use crate::normalize::{cond_vars, Arg, Cond, CostExpr, Lit, NormTask, ObjId, PredId};
+use crate::normalize::{cond_vars, extend_vars, Arg, Cond, CostExpr, Lit, NormTask, ObjId, PredId};
 use crate::task::{self, Cost, FactId, Task};
 use rustc_hash::{FxHashMap, FxHashSet};
 
@@ -154,7 +154,7 @@ impl<'a> Grounder<'a> {
         for (ai, a) in task.actions.iter().enumerate() {
             for (ci, clause) in a.clauses.iter().enumerate() {
                 let mut needed: Vec<u16> = (0..a.n_params as u16).collect();
-                extend_unique(&mut needed, clause.iter().flat_map(cond_vars));
+                extend_vars(&mut needed, clause.iter().flat_map(cond_vars));
                 let (body, filters) = self.split(clause);
                 let produces = a
                     .effects
@@ -178,8 +178,8 @@ impl<'a> Grounder<'a> {
                         continue;
                     }
                     let mut needed = needed.clone();
-                    extend_unique(&mut needed, e.vars.iter().copied());
-                    extend_unique(&mut needed, e.conds.iter().flat_map(cond_vars));
+                    extend_vars(&mut needed, e.vars.iter().copied());
+                    extend_vars(&mut needed, e.conds.iter().flat_map(cond_vars));
                     let (eb, ef) = self.split(&e.conds);
                     self.rules.push(Rule {
                         head: Head::Effect {
@@ -203,7 +203,7 @@ impl<'a> Grounder<'a> {
         for (ri, ax) in task.axioms.iter().enumerate() {
             let arity = task.preds[ax.pred as usize].arity as u16;
             let mut needed: Vec<u16> = (0..arity).collect();
-            extend_unique(&mut needed, ax.body.iter().flat_map(cond_vars));
+            extend_vars(&mut needed, ax.body.iter().flat_map(cond_vars));
             let (body, filters) = self.split(&ax.body);
             self.rules.push(Rule {
                 head: Head::Axiom { rule: ri },
@@ -380,14 +380,6 @@ impl<'a> Grounder<'a> {
                 let args: Vec<ObjId> = l.args.iter().map(|a| resolve(*a, binding)).collect();
                 self.rels[l.pred as usize].ids.contains_key(args.as_slice()) != l.neg
             }
-        }
-    }
-}
-
-fn extend_unique(v: &mut Vec<u16>, items: impl IntoIterator<Item = u16>) {
-    for x in items {
-        if !v.contains(&x) {
-            v.push(x);
         }
     }
 }
@@ -604,7 +596,7 @@ impl Builder<'_, '_> {
             };
             let a = &t.actions[action];
             let mut clause_needed: Vec<u16> = (0..a.n_params as u16).collect();
-            extend_unique(
+            extend_vars(
                 &mut clause_needed,
                 a.clauses[clause].iter().flat_map(cond_vars),
             );

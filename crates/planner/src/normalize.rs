@@ -507,25 +507,7 @@ impl Normalizer {
             derived: true,
         });
         for clause in clauses {
-            let mut map: Vec<u16> = free.clone();
-            for c in &clause {
-                for v in cond_vars(c) {
-                    if !map.contains(&v) {
-                        map.push(v);
-                    }
-                }
-            }
-            let remap = |a: Arg| match a {
-                Arg::Var(v) => Arg::Var(map.iter().position(|&m| m == v).expect("mapped") as u16),
-                o => o,
-            };
-            let body = clause.iter().map(|c| remap_cond(c, &remap)).collect();
-            let var_types = map.iter().map(|&v| scope.var_types[v as usize]).collect();
-            self.axioms.push(AxiomRule {
-                pred,
-                var_types,
-                body,
-            });
+            self.push_rule(pred, &free, &clause, scope);
         }
         Cond::Lit(Lit {
             pred,
@@ -659,25 +641,28 @@ impl Normalizer {
         let pred = self.pred_index[&ax.head.name];
         let arity = ax.head.params.len();
         let body = self.nnf(&ax.body, false, &mut scope);
+        let head: Vec<u16> = (0..arity as u16).collect();
         for clause in self.clauses(body, &scope) {
-            let mut map: Vec<u16> = (0..arity as u16).collect();
-            for v in clause.iter().flat_map(cond_vars) {
-                if !map.contains(&v) {
-                    map.push(v);
-                }
-            }
-            let remap = |a: Arg| match a {
-                Arg::Var(v) => Arg::Var(map.iter().position(|&m| m == v).expect("mapped") as u16),
-                o => o,
-            };
-            let body = clause.iter().map(|c| remap_cond(c, &remap)).collect();
-            let var_types = map.iter().map(|&v| scope.var_types[v as usize]).collect();
-            self.axioms.push(AxiomRule {
-                pred,
-                var_types,
-                body,
-            });
+            self.push_rule(pred, &head, &clause, &scope);
         }
+    }
+
+    /// Adds the rule `pred(head) :- clause`, renumbering the variables compactly: the
+    /// head's first, then the clause's others in order of appearance.
+    fn push_rule(&mut self, pred: PredId, head: &[u16], clause: &[Cond], scope: &Scope) {
+        let mut map: Vec<u16> = head.to_vec();
+        extend_vars(&mut map, clause.iter().flat_map(cond_vars));
+        let remap = |a: Arg| match a {
+            Arg::Var(v) => Arg::Var(map.iter().position(|&m| m == v).expect("mapped") as u16),
+            o => o,
+        };
+        let body = clause.iter().map(|c| remap_cond(c, &remap)).collect();
+        let var_types = map.iter().map(|&v| scope.var_types[v as usize]).collect();
+        self.axioms.push(AxiomRule {
+            pred,
+            var_types,
+            body,
+        });
     }
 
     fn goal(&mut self, goal: &Formula) -> Vec<Lit> {
@@ -705,6 +690,15 @@ impl Normalizer {
         };
         self.preds[l.pred as usize].name = "goal@".into();
         vec![l]
+    }
+}
+
+/// Appends the items not yet in `v`, keeping order.
+pub(crate) fn extend_vars(v: &mut Vec<u16>, items: impl IntoIterator<Item = u16>) {
+    for x in items {
+        if !v.contains(&x) {
+            v.push(x);
+        }
     }
 }
 
