@@ -107,31 +107,27 @@ impl SearchConfig {
     /// Builds the engine for `task`.
     pub fn build(&self, task: Arc<Task>) -> Box<dyn SearchEngine> {
         let succ = Arc::new(SuccessorGenerator::new(&task));
+        let (SearchConfig::Lazy {
+            heuristics,
+            preferred,
+            weight,
+            cost_type,
+        }
+        | SearchConfig::Eager {
+            heuristics,
+            preferred,
+            weight,
+            cost_type,
+        }) = self;
+        let hs = heuristics
+            .iter()
+            .map(|&k| make(k, &task, *cost_type))
+            .collect();
         match self {
-            SearchConfig::Lazy {
-                heuristics,
-                preferred,
-                weight,
-                cost_type,
-            } => {
-                let hs = heuristics
-                    .iter()
-                    .map(|&k| make(k, &task, *cost_type))
-                    .collect();
-                Box::new(LazySearch::new(
-                    task, succ, hs, *preferred, *weight, *cost_type, 1000,
-                ))
-            }
-            SearchConfig::Eager {
-                heuristics,
-                preferred,
-                weight,
-                cost_type,
-            } => {
-                let hs = heuristics
-                    .iter()
-                    .map(|&k| make(k, &task, *cost_type))
-                    .collect();
+            SearchConfig::Lazy { .. } => Box::new(LazySearch::new(
+                task, succ, hs, *preferred, *weight, *cost_type, 1000,
+            )),
+            SearchConfig::Eager { .. } => {
                 Box::new(EagerSearch::new(task, succ, hs, *preferred, *weight))
             }
         }
