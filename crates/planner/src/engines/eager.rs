@@ -1,11 +1,11 @@
 //! Eager best-first search: A*, weighted A* and greedy best-first search. Successors are
 //! evaluated when generated; a cheaper path to a known state re-opens it (A*, WA*).
 
-use super::Core;
+use super::{Core, Start};
 use crate::heuristic::Heuristic;
 use crate::search::{Alternation, SearchEngine, SearchSpace, Stats, Step};
 use crate::successor::{is_goal, SuccessorGenerator};
-use crate::task::{Cost, OpId, Task};
+use crate::task::{Cost, Task};
 use std::sync::Arc;
 
 const DEAD: Cost = Cost::MAX;
@@ -35,16 +35,14 @@ impl EagerSearch {
         use_preferred: bool,
         weight: Option<Cost>,
     ) -> Self {
-        let use_preferred = use_preferred && heuristics.iter().any(|h| h.has_preferred());
-        let mut queues: Vec<bool> = heuristics.iter().map(|_| false).collect();
-        if use_preferred {
-            queues.extend(heuristics.iter().map(|_| true));
-        }
         let mut heuristics = heuristics;
-        let mut core = Core::new(task, succ);
-        let init = core.initial(&mut heuristics);
-        let mut space = SearchSpace::default();
-        space.set(init, u32::MAX, OpId::MAX, 0);
+        let Start {
+            core,
+            space,
+            init,
+            queues,
+            use_preferred,
+        } = Start::new(task, succ, &mut heuristics, use_preferred);
         let mut s = EagerSearch {
             core,
             space,

@@ -3,7 +3,7 @@
 //! Several heuristics and preferred-operator queues are used in alternation, with a
 //! boost for the preferred queues whenever a heuristic reaches a new best value.
 
-use super::Core;
+use super::{Core, Start};
 use crate::heuristic::{CostType, Heuristic};
 use crate::search::{Alternation, SearchEngine, SearchSpace, Stats, Step};
 use crate::successor::{is_goal, SuccessorGenerator};
@@ -38,16 +38,14 @@ impl LazySearch {
         cost_type: CostType,
         boost: i64,
     ) -> Self {
-        let use_preferred = use_preferred && heuristics.iter().any(|h| h.has_preferred());
-        let mut queues: Vec<bool> = heuristics.iter().map(|_| false).collect();
-        if use_preferred {
-            queues.extend(heuristics.iter().map(|_| true));
-        }
         let mut heuristics = heuristics;
-        let mut core = Core::new(task, succ);
-        let init = core.initial(&mut heuristics);
-        let mut space = SearchSpace::default();
-        space.set(init, u32::MAX, OpId::MAX, 0);
+        let Start {
+            core,
+            space,
+            init,
+            queues,
+            use_preferred,
+        } = Start::new(task, succ, &mut heuristics, use_preferred);
         LazySearch {
             core,
             space,

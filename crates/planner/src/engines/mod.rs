@@ -12,6 +12,43 @@ use crate::successor::SuccessorGenerator;
 use crate::task::{Cost, OpId, Task};
 use std::sync::Arc;
 
+/// What both engines set up the same way: the core with the initial state registered,
+/// its search-space entry, and the queue layout (one queue per heuristic, plus one
+/// preferred-only queue per heuristic when some heuristic gives preferred operators).
+pub(crate) struct Start {
+    pub core: Core,
+    pub space: crate::search::SearchSpace,
+    pub init: u32,
+    pub queues: Vec<bool>,
+    pub use_preferred: bool,
+}
+
+impl Start {
+    pub fn new(
+        task: Arc<Task>,
+        succ: Arc<SuccessorGenerator>,
+        heuristics: &mut [Box<dyn Heuristic>],
+        use_preferred: bool,
+    ) -> Self {
+        let use_preferred = use_preferred && heuristics.iter().any(|h| h.has_preferred());
+        let mut queues: Vec<bool> = heuristics.iter().map(|_| false).collect();
+        if use_preferred {
+            queues.extend(heuristics.iter().map(|_| true));
+        }
+        let mut core = Core::new(task, succ);
+        let init = core.initial(heuristics);
+        let mut space = crate::search::SearchSpace::default();
+        space.set(init, u32::MAX, OpId::MAX, 0);
+        Start {
+            core,
+            space,
+            init,
+            queues,
+            use_preferred,
+        }
+    }
+}
+
 /// What every engine holds: the task, successor generation, and the state registry.
 pub(crate) struct Core {
     pub task: Arc<Task>,
