@@ -129,6 +129,12 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
         }
         Outcome::Unsolvable => {
             eprintln!("no plan: the task is proven unsolvable");
+            if !r.unreachable_goals.is_empty() {
+                eprintln!(
+                    "relaxed-unreachable goals: {}",
+                    r.unreachable_goals.join(" ")
+                );
+            }
             exit::UNSOLVABLE
         }
         Outcome::BudgetExhausted(e) => {

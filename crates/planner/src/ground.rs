@@ -475,23 +475,37 @@ impl Builder<'_, '_> {
         init.sort_unstable();
         let mut goal = Vec::new();
         let mut goal_neg = Vec::new();
-        let mut goal_reachable = true;
+        let mut unreachable_goals = Vec::new();
         for l in &t.goal {
             let args: Vec<ObjId> = l.args.iter().map(|a| resolve(*a, &[])).collect();
             let reached = self.g.rels[l.pred as usize]
                 .ids
                 .contains_key(args.as_slice());
+            let name = || {
+                let atom = fact_name(
+                    &t.preds[l.pred as usize].name,
+                    args.iter().map(|&o| t.objects[o as usize].as_str()),
+                );
+                if l.neg {
+                    format!("(not {atom})")
+                } else {
+                    atom
+                }
+            };
             if self.g.static_preds[l.pred as usize] {
-                goal_reachable &= reached != l.neg;
+                if reached == l.neg {
+                    unreachable_goals.push(name());
+                }
                 continue;
             }
             match (self.fact(l, &[]), l.neg) {
                 (Some(f), false) => goal.push(f),
                 (Some(f), true) => goal_neg.push(f),
-                (None, false) => goal_reachable = false,
+                (None, false) => unreachable_goals.push(name()),
                 (None, true) => {}
             }
         }
+        let goal_reachable = unreachable_goals.is_empty();
         let scale: Cost = if costs_integral { 1 } else { 1000 };
         let operators = ops
             .into_iter()
@@ -511,6 +525,7 @@ impl Builder<'_, '_> {
             goal,
             goal_neg,
             goal_reachable,
+            unreachable_goals,
             operators,
             axioms,
             axiom_layers,

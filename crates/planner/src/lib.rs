@@ -75,6 +75,9 @@ pub struct PlanResult {
     pub task_size: (usize, usize, usize),
     /// Per-step costs of the plan (task units).
     pub step_costs: Vec<f64>,
+    /// Goal literals proven unreachable by relaxed reachability (empty unless the
+    /// outcome is unsolvable for that reason).
+    pub unreachable_goals: Vec<String>,
 }
 
 /// Grounds a parsed domain and problem.
@@ -133,6 +136,7 @@ pub fn solve(
         search_time,
         task_size,
         step_costs,
+        unreachable_goals: task.unreachable_goals.clone(),
     })
 }
 

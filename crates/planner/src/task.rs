@@ -66,6 +66,9 @@ pub struct Task {
     pub goal_neg: Vec<FactId>,
     /// False when relaxed reachability already proves the goal unreachable.
     pub goal_reachable: bool,
+    /// The goal literals that relaxed reachability proves unreachable (a derived goal
+    /// from a complex goal formula appears as `(goal@)`).
+    pub unreachable_goals: Vec<String>,
     /// Operators.
     pub operators: Vec<Operator>,
     /// Axioms, sorted by stratum.

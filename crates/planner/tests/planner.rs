@@ -257,3 +257,23 @@ fn validator_evaluates_derived_predicates_through_negation() {
     };
     assert_eq!(planner::validate(&d, &p, &[all]).unwrap(), 100.0);
 }
+
+#[test]
+fn names_relaxed_unreachable_goals() {
+    let (d, p) = parse(
+        "(define (domain walk) (:predicates (at ?x) (link ?x ?y))
+           (:action go :parameters (?a ?b) :precondition (and (at ?a) (link ?a ?b))
+              :effect (and (at ?b) (not (at ?a)))))",
+        "(define (problem w) (:domain walk) (:objects a b c)
+           (:init (at a) (link a b)) (:goal (and (at b) (at c) (link b c))))",
+    );
+    let r = solve(
+        &d,
+        &p,
+        &SearchConfig::preset("default").unwrap(),
+        &Budget::default(),
+    )
+    .unwrap();
+    assert_eq!(r.outcome, Outcome::Unsolvable);
+    assert_eq!(r.unreachable_goals, vec!["(at c)", "(link b c)"]);
+}

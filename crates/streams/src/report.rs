@@ -84,6 +84,9 @@ pub struct Stats {
     pub facts: usize,
     /// Objects known.
     pub objects: usize,
+    /// Goal literals the last search proved relaxed-unreachable (with optimistic
+    /// stream outputs, for the focused algorithm).
+    pub unreachable_goals: Vec<String>,
 }
 
 /// The result of a solve.
@@ -111,6 +114,13 @@ impl fmt::Display for Stats {
         }
         for e in &self.errors {
             writeln!(f, "  error: {e}")?;
+        }
+        if !self.unreachable_goals.is_empty() {
+            writeln!(
+                f,
+                "  relaxed-unreachable goals: {}",
+                self.unreachable_goals.join(" ")
+            )?;
         }
         Ok(())
     }

@@ -377,6 +377,7 @@ impl<'p> Session<'p> {
             }
             Err(e) => return Err(e.into()),
         };
+        self.stats.unreachable_goals = r.unreachable_goals.clone();
         let planner::Outcome::Solved { plan, cost } = r.outcome else {
             return Ok(None);
         };

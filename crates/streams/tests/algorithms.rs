@@ -130,6 +130,30 @@ fn both_algorithms_prove_infeasibility() {
 }
 
 #[test]
+fn infeasibility_names_the_unreachable_goal() {
+    for (algo, solve) in SOLVERS {
+        // Configuration 3 cannot be reached: `adjacent` rejects 2 -> 3.
+        let mut p = problem(TESTS, 4, 3);
+        let map = common(
+            StreamMap::new().stream(
+                "adjacent",
+                from_test::<2>(|[a, b]| int(b) - int(a) == 1 && int(b) != 3),
+            ),
+            -1,
+        );
+        let r = solve(&mut p, &map, &Options::default()).unwrap();
+        assert_eq!(r.outcome, Outcome::Infeasible, "{algo}");
+        assert_eq!(r.stats.unreachable_goals, vec!["(at q3)"], "{algo}");
+        assert!(
+            r.stats
+                .to_string()
+                .contains("relaxed-unreachable goals: (at q3)"),
+            "{algo}"
+        );
+    }
+}
+
+#[test]
 fn binding_errors_list_every_problem_at_once() {
     let mut p = problem(TESTS, 2, 1);
     let bad = StreamMap::new()
