@@ -28,7 +28,10 @@ use std::time::Instant;
 const OPT: ObjectId = 1 << 30;
 
 struct Achiever {
+    /// The stream's index, or the rule's for a rule application.
     stream: usize,
+    /// Whether this is a `:rule` application (nothing to call).
+    rule: bool,
     inputs: Vec<ObjectId>,
     outputs: Vec<ObjectId>,
     complexity: u32,
@@ -63,6 +66,7 @@ pub fn solve_focused(
         }
         f.s.stats.levels = f.s.stats.levels.max(level + 1);
         f.s.instantiate();
+        f.s.apply_rules();
         f.s.evaluate_functions_and_predicates();
         let o = f.explore(level);
         let extra = f.extra(&o);
@@ -175,16 +179,50 @@ impl Focused<'_> {
                     }
                     o.achievers.push(Achiever {
                         stream: si,
+                        rule: false,
                         inputs,
                         outputs,
                         complexity: cx,
                     });
                 }
             }
+            changed |= self.apply_rules_optimistically(&mut o);
             if !changed {
                 return o;
             }
         }
+    }
+
+    /// Applies the rules to the optimistic facts, recording each application.
+    fn apply_rules_optimistically(&self, o: &mut Optimistic) -> bool {
+        let mut changed = false;
+        for (ri, rule) in self.s.problem.streams.rules.iter().enumerate() {
+            for (inputs, cx) in
+                o.store
+                    .bindings(&rule.inputs, &rule.domain, &self.s.problem.objects)
+            {
+                let idx = o.achievers.len();
+                let mut used = false;
+                for atom in &rule.certified {
+                    let fact = ground(atom, &rule.inputs, &inputs, &self.s.problem.objects);
+                    if o.store.add(fact.clone(), cx) {
+                        o.achiever.insert(fact, idx);
+                        used = true;
+                    }
+                }
+                if used {
+                    o.achievers.push(Achiever {
+                        stream: ri,
+                        rule: true,
+                        inputs,
+                        outputs: Vec::new(),
+                        complexity: cx,
+                    });
+                    changed = true;
+                }
+            }
+        }
+        changed
     }
 
     /// The optimistic facts, objects and (zero) costs to add to the classical problem.
@@ -255,7 +293,12 @@ impl Focused<'_> {
                 continue;
             }
             let ach = &o.achievers[a];
-            let decl = &self.s.problem.streams.streams[ach.stream];
+            let files = &self.s.problem.streams;
+            let decl = if ach.rule {
+                &files.rules[ach.stream]
+            } else {
+                &files.streams[ach.stream]
+            };
             for atom in &decl.domain {
                 needed.push(ground(
                     atom,
@@ -265,7 +308,7 @@ impl Focused<'_> {
                 ));
             }
         }
-        let mut plan: Vec<usize> = plan.into_iter().collect();
+        let mut plan: Vec<usize> = plan.into_iter().filter(|&a| !o.achievers[a].rule).collect();
         plan.sort_unstable();
         plan
     }

@@ -45,6 +45,7 @@ pub fn solve_incremental(
     for level in 0..=options.max_level {
         run.stats.levels = level + 1;
         let called = run.sample_level(level, start);
+        run.apply_rules();
         run.evaluate_functions_and_predicates();
         if start.elapsed() >= options.time_limit {
             return Ok(run.report(Outcome::Timeout));

@@ -122,6 +122,28 @@ impl<'p> Session<'p> {
         }
     }
 
+    /// Applies the `:rule`s (tests that always hold) to the real facts until nothing
+    /// new follows; derived facts take the complexity of the facts they follow from.
+    pub fn apply_rules(&mut self) {
+        loop {
+            let mut changed = false;
+            for rule in &self.problem.streams.rules {
+                for (inputs, cx) in
+                    self.facts
+                        .bindings(&rule.inputs, &rule.domain, &self.problem.objects)
+                {
+                    for atom in &rule.certified {
+                        let fact = ground(atom, &rule.inputs, &inputs, &self.problem.objects);
+                        changed |= self.facts.add(fact, cx);
+                    }
+                }
+            }
+            if !changed {
+                return;
+            }
+        }
+    }
+
     /// Calls instance `i` once; returns the output tuples it produced (as objects).
     pub fn call(&mut self, i: usize) -> Vec<Vec<ObjectId>> {
         let decl = &self.problem.streams.streams[self.instances[i].stream];

@@ -130,6 +130,32 @@ fn both_algorithms_prove_infeasibility() {
 }
 
 #[test]
+fn rules_certify_facts_for_free() {
+    // `reach` follows from `step` by a rule; the goal asks for `reach`.
+    const RULES: &str = "(define (stream line)
+      (:stream adjacent :inputs (?a ?b) :domain (and (conf ?a) (conf ?b)) :certified (step ?a ?b))
+      (:rule :inputs (?a ?b) :domain (step ?a ?b) :certified (blocked ?b))
+      (:function (dist ?a ?b) (and (conf ?a) (conf ?b))))";
+    for (algo, solve) in SOLVERS {
+        let mut p = problem(RULES, 2, 2);
+        p.goal_facts(&[("blocked", &[p.objects.by_name("q2").unwrap()])])
+            .unwrap();
+        let map = StreamMap::new()
+            .stream("adjacent", from_test::<2>(|[a, b]| int(b) - int(a) == 1))
+            .function("dist", |_| 0.0);
+        let r = solve(&mut p, &map, &Options::default()).unwrap();
+        let Outcome::Solved(plan) = &r.outcome else {
+            panic!("{algo}: {:?}", r.outcome)
+        };
+        assert!(
+            plan.steps.is_empty(),
+            "{algo}: the rule alone reaches the goal once step(q1, q2) is certified"
+        );
+        assert!(r.stats.calls["adjacent"].0 >= 1, "{algo}");
+    }
+}
+
+#[test]
 fn infeasibility_names_the_unreachable_goal() {
     for (algo, solve) in SOLVERS {
         // Configuration 3 cannot be reached: `adjacent` rejects 2 -> 3.
