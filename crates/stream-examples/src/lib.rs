@@ -3,6 +3,7 @@
 
 mod blocks;
 mod search;
+mod tamp;
 
 use streams::{StreamMap, StreamProblem};
 
@@ -27,6 +28,7 @@ pub struct Entry {
 /// Every example.
 pub const EXAMPLES: &[Entry] = &[
     Entry { name: "blocks", about: "blocksworld whose stacking relation is certified by a trivial test stream", build: blocks::build },
+    Entry { name: "tamp", about: "continuous 1-D TAMP: sampled placements, IK, motions and collision tests; a block in the goal region must be moved first", build: tamp::build },
     Entry { name: "search", about: "find an object in an uncertain room: detect costs 1/p, sampled viewpoints, move costs 1 + distance", build: search::build },
 ];
 

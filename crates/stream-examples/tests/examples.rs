@@ -52,3 +52,21 @@ fn search_detects_where_move_plus_detect_cost_is_lowest() {
         assert!((plan.steps[1].cost - 1.0 / 0.3).abs() < 1e-3, "{text}");
     }
 }
+
+#[test]
+fn tamp_moves_the_blocking_block_first() {
+    // Regression: the focused algorithm once ignored the collision tests hidden under
+    // the derived `Unsafe` and placed `a` onto `b`; plans are now also replayed on the
+    // certified facts before they are reported.
+    for focused in [false, true] {
+        let (plan, text) = solve("tamp", 0, focused);
+        let picks: Vec<&str> = text.lines().filter(|l| l.starts_with("(pick")).collect();
+        assert_eq!(picks.len(), 2, "{text}");
+        assert!(
+            picks[0].starts_with("(pick b"),
+            "b is in the way and moves first: {text}"
+        );
+        assert!(text.contains("(place a "), "{text}");
+        assert_eq!(plan.steps.len(), 8, "{text}");
+    }
+}

@@ -266,6 +266,11 @@ impl Focused<'_> {
             .collect();
         let mut needed: Vec<Fact> = Vec::new();
         let domain = &self.s.problem.domain;
+        let needs = Needs {
+            domain,
+            ids: &ids,
+            optimistic: &o.achiever,
+        };
         for step in &raw.steps {
             let Some(action) = domain.actions.iter().find(|a| a.name == step.action) else {
                 continue;
@@ -276,14 +281,9 @@ impl Focused<'_> {
                 .zip(&step.args)
                 .filter_map(|(p, a)| Some((p.name.as_str(), *ids.get(a)?)))
                 .collect();
-            atoms(&action.precondition, &binding, &ids, &mut needed);
+            needs.atoms(&action.precondition, &binding, 0, &mut needed);
         }
-        atoms(
-            &self.s.problem.goal,
-            &FxHashMap::default(),
-            &ids,
-            &mut needed,
-        );
+        needs.atoms(&self.s.problem.goal, &FxHashMap::default(), 0, &mut needed);
         let mut plan: FxHashSet<usize> = FxHashSet::default();
         while let Some(f) = needed.pop() {
             let Some(&a) = o.achiever.get(&f) else {
@@ -349,29 +349,71 @@ impl Focused<'_> {
     }
 }
 
-/// The ground atoms of a condition whose arguments are all known.
-fn atoms(
-    f: &Formula,
-    b: &FxHashMap<&str, ObjectId>,
-    ids: &FxHashMap<String, ObjectId>,
-    out: &mut Vec<Fact>,
-) {
-    match f {
-        Formula::Atom(a) => {
-            let args = a.args.iter().map(|t| match t {
-                Term::Var(v) => b.get(v.as_str()).copied(),
-                Term::Const(c) => ids.get(c).copied(),
-            });
-            if let Some(args) = args.collect::<Option<Vec<_>>>() {
-                out.push((a.predicate.clone(), args));
+/// What the facts a condition mentions need: its atoms with their known arguments;
+/// atoms of derived predicates are expanded into their rules' bodies, and an atom with
+/// an unknown argument (under a quantifier) stands for every optimistic fact it
+/// matches.
+struct Needs<'a> {
+    domain: &'a pddl::Domain,
+    ids: &'a FxHashMap<String, ObjectId>,
+    optimistic: &'a FxHashMap<Fact, usize>,
+}
+
+impl Needs<'_> {
+    fn atoms(&self, f: &Formula, b: &FxHashMap<&str, ObjectId>, depth: usize, out: &mut Vec<Fact>) {
+        match f {
+            Formula::Atom(a) => {
+                let args: Vec<Option<ObjectId>> = a
+                    .args
+                    .iter()
+                    .map(|t| match t {
+                        Term::Var(v) => b.get(v.as_str()).copied(),
+                        Term::Const(c) => self.ids.get(c).copied(),
+                    })
+                    .collect();
+                let rules: Vec<&pddl::Axiom> = self
+                    .domain
+                    .axioms
+                    .iter()
+                    .filter(|x| x.head.name == a.predicate)
+                    .collect();
+                if !rules.is_empty() {
+                    if depth < 8 {
+                        for rule in rules {
+                            let inner: FxHashMap<&str, ObjectId> = rule
+                                .head
+                                .params
+                                .iter()
+                                .zip(&args)
+                                .filter_map(|(p, v)| Some((p.name.as_str(), (*v)?)))
+                                .collect();
+                            self.atoms(&rule.body, &inner, depth + 1, out);
+                        }
+                    }
+                } else if let Some(ground) = args.iter().copied().collect::<Option<Vec<_>>>() {
+                    out.push((a.predicate.clone(), ground));
+                } else {
+                    let matches = |f: &&Fact| {
+                        f.0 == a.predicate
+                            && f.1
+                                .iter()
+                                .zip(&args)
+                                .all(|(x, y)| y.is_none_or(|y| *x == y))
+                    };
+                    out.extend(self.optimistic.keys().filter(matches).cloned());
+                }
             }
+            Formula::Not(c) | Formula::Exists(_, c) | Formula::Forall(_, c) => {
+                self.atoms(c, b, depth, out)
+            }
+            Formula::And(cs) | Formula::Or(cs) => {
+                cs.iter().for_each(|c| self.atoms(c, b, depth, out))
+            }
+            Formula::Imply(x, y) => {
+                self.atoms(x, b, depth, out);
+                self.atoms(y, b, depth, out);
+            }
+            Formula::True | Formula::Equals(..) => {}
         }
-        Formula::Not(c) | Formula::Exists(_, c) | Formula::Forall(_, c) => atoms(c, b, ids, out),
-        Formula::And(cs) | Formula::Or(cs) => cs.iter().for_each(|c| atoms(c, b, ids, out)),
-        Formula::Imply(x, y) => {
-            atoms(x, b, ids, out);
-            atoms(y, b, ids, out);
-        }
-        Formula::True | Formula::Equals(..) => {}
     }
 }

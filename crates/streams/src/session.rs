@@ -417,8 +417,23 @@ impl<'p> Session<'p> {
             .and_then(|raw| self.to_plan(&raw)))
     }
 
-    /// A plan over real objects, or `None` if it names an optimistic one.
-    pub fn to_plan(&self, raw: &RawPlan) -> Option<Plan> {
+    /// A plan over real objects, replayed by the validator on the real facts, or
+    /// `None` if it names an optimistic object or does not replay (then the reason is
+    /// recorded among the errors).
+    pub fn to_plan(&mut self, raw: &RawPlan) -> Option<Plan> {
+        let plan = self.real_plan(raw)?;
+        match planner::validate(&self.problem.domain, &self.pddl_problem(None), &raw.steps) {
+            Ok(_) => Some(plan),
+            Err(e) => {
+                self.stats
+                    .errors
+                    .push(format!("a plan failed validation on the real facts: {e}"));
+                None
+            }
+        }
+    }
+
+    fn real_plan(&self, raw: &RawPlan) -> Option<Plan> {
         let objects = &self.problem.objects;
         let steps = raw
             .steps
