@@ -90,7 +90,7 @@ pub fn solve_focused(
         };
         let stream_plan = f.stream_plan(&o, &raw);
         if stream_plan.is_empty() {
-            if let Some(plan) = f.s.to_plan(&raw) {
+            if let Some(plan) = f.s.checked_plan(&raw) {
                 return Ok(f.s.report(Outcome::Solved(plan)));
             }
         }

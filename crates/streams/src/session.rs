@@ -414,13 +414,13 @@ impl<'p> Session<'p> {
     pub fn search(&mut self, start: Instant) -> Result<Option<Plan>, SolveError> {
         Ok(self
             .search_raw(start, None)?
-            .and_then(|raw| self.to_plan(&raw)))
+            .and_then(|raw| self.checked_plan(&raw)))
     }
 
     /// A plan over real objects, replayed by the validator on the real facts, or
     /// `None` if it names an optimistic object or does not replay (then the reason is
     /// recorded among the errors).
-    pub fn to_plan(&mut self, raw: &RawPlan) -> Option<Plan> {
+    pub fn checked_plan(&mut self, raw: &RawPlan) -> Option<Plan> {
         let plan = self.real_plan(raw)?;
         match planner::validate(&self.problem.domain, &self.pddl_problem(None), &raw.steps) {
             Ok(_) => Some(plan),
