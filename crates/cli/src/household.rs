@@ -24,6 +24,9 @@ pub struct HouseholdArgs {
     /// Write the household as JSON here.
     #[arg(short, long)]
     output: Option<PathBuf>,
+    /// Draw the household top-down (PNG, or SVG by the extension).
+    #[arg(long)]
+    render: Option<PathBuf>,
 }
 
 /// Runs `cocotamp household`.
@@ -49,6 +52,12 @@ pub fn run(args: HouseholdArgs) -> Result<u8> {
             let objects: Vec<&str> = s.objects.iter().map(|o| o.name.as_str()).collect();
             println!("    {:24} {}", s.kind, objects.join(", "));
         }
+    }
+    if let Some(path) = &args.render {
+        world::render::render(&h)
+            .save(path)
+            .with_context(|| format!("cannot write {}", path.display()))?;
+        println!("drew {}", path.display());
     }
     if let Some(path) = &args.output {
         std::fs::write(path, h.to_json())

@@ -5,6 +5,7 @@
 
 pub mod household;
 pub mod housekeep;
+pub mod render;
 
 pub use household::{GenerationParams, Household, Layout, Placement};
 pub use housekeep::Housekeep;
