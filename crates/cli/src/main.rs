@@ -10,6 +10,7 @@ mod example;
 mod household;
 mod housekeep;
 mod plan;
+mod render;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -53,6 +54,8 @@ enum Command {
     Example(example::ExampleArgs),
     /// Generate a household from (layout, seed) and print or save it.
     Household(household::HouseholdArgs),
+    /// Draw a household top-down (PNG or SVG).
+    Render(render::RenderArgs),
     /// Show the Housekeep placement values of an object (in a room).
     Housekeep(housekeep::HousekeepArgs),
     /// Draw the belief model's figures (co-location factors, particles after a failed detect).
@@ -86,6 +89,7 @@ fn main() -> ExitCode {
         Command::Example(args) => example::run(args),
         Command::Housekeep(args) => housekeep::run(args),
         Command::Household(args) => household::run(args),
+        Command::Render(args) => render::run(args),
         Command::Presets => {
             for (name, about) in planner::PRESETS {
                 println!("{name:16} {about}");

@@ -1,0 +1,63 @@
+//! `cocotamp render`: draw a generated household top-down.
+
+use crate::exit;
+use anyhow::{Context, Result};
+use clap::Args;
+use std::path::PathBuf;
+use world::{GenerationParams, Household, Housekeep, Layout, Placement};
+
+/// Arguments of `cocotamp render`.
+#[derive(Args)]
+pub struct RenderArgs {
+    /// Rooms / surfaces: 4/8, 4/16, 6/12, 6/24, 8/16, 8/32, or any R/(R·S).
+    #[arg(long, default_value = "6/12", value_parser = Layout::parse)]
+    layout: Layout,
+    /// Seed.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Place objects uniformly at random.
+    #[arg(long)]
+    randomized: bool,
+    /// Read the household from this JSON file instead of generating it.
+    #[arg(long, conflicts_with_all = ["layout", "seed", "randomized"])]
+    household: Option<PathBuf>,
+    /// Output image: PNG, or SVG by the extension.
+    #[arg(short, long, default_value = "house.png")]
+    output: PathBuf,
+}
+
+/// Runs `cocotamp render`.
+pub fn run(args: RenderArgs) -> Result<u8> {
+    let h = match &args.household {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            Household::from_json(&text)
+                .with_context(|| format!("{} is not a household file", path.display()))?
+        }
+        None => {
+            let placement = if args.randomized {
+                Placement::Randomized
+            } else {
+                Placement::Commonsense
+            };
+            let params = GenerationParams {
+                layout: args.layout,
+                objects_per_surface: 2,
+                placement,
+                seed: args.seed,
+            };
+            Household::generate(&Housekeep::embedded(), &params)?
+        }
+    };
+    world::render::render(&h)
+        .save(&args.output)
+        .with_context(|| format!("cannot write {}", args.output.display()))?;
+    println!(
+        "drew {}: fetch {} to {}",
+        args.output.display(),
+        h.target,
+        h.goal_surface
+    );
+    Ok(exit::OK)
+}
