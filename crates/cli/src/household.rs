@@ -6,9 +6,9 @@ use clap::Args;
 use std::path::PathBuf;
 use world::{GenerationParams, Household, Housekeep, Layout, Placement};
 
-/// Arguments of `cocotamp household`.
+/// How to generate a household (shared by `household` and `render`).
 #[derive(Args)]
-pub struct HouseholdArgs {
+pub struct GenerateArgs {
     /// Rooms / surfaces, as the paper names layouts: 4/8, 4/16, 6/12, 6/24, 8/16, 8/32.
     #[arg(long, default_value = "6/12", value_parser = Layout::parse)]
     layout: Layout,
@@ -21,6 +21,34 @@ pub struct HouseholdArgs {
     /// Objects per surface.
     #[arg(long, default_value_t = 2)]
     objects_per_surface: usize,
+}
+
+impl GenerateArgs {
+    /// The generation parameters.
+    pub fn params(&self) -> GenerationParams {
+        GenerationParams {
+            layout: self.layout,
+            objects_per_surface: self.objects_per_surface,
+            placement: if self.randomized {
+                Placement::Randomized
+            } else {
+                Placement::Commonsense
+            },
+            seed: self.seed,
+        }
+    }
+
+    /// Generates the household.
+    pub fn generate(&self) -> Result<Household> {
+        Ok(Household::generate(&Housekeep::embedded(), &self.params())?)
+    }
+}
+
+/// Arguments of `cocotamp household`.
+#[derive(Args)]
+pub struct HouseholdArgs {
+    #[command(flatten)]
+    generate: GenerateArgs,
     /// Write the household as JSON here.
     #[arg(short, long)]
     output: Option<PathBuf>,
@@ -31,17 +59,8 @@ pub struct HouseholdArgs {
 
 /// Runs `cocotamp household`.
 pub fn run(args: HouseholdArgs) -> Result<u8> {
-    let params = GenerationParams {
-        layout: args.layout,
-        objects_per_surface: args.objects_per_surface,
-        placement: if args.randomized {
-            Placement::Randomized
-        } else {
-            Placement::Commonsense
-        },
-        seed: args.seed,
-    };
-    let h = Household::generate(&Housekeep::embedded(), &params)?;
+    let params = args.generate.params();
+    let h = args.generate.generate()?;
     println!(
         "household {} seed {} ({:?} placement): fetch `{}` and put it on `{}`",
         params.layout, params.seed, params.placement, h.target, h.goal_surface

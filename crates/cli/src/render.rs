@@ -4,20 +4,13 @@ use crate::exit;
 use anyhow::{Context, Result};
 use clap::Args;
 use std::path::PathBuf;
-use world::{GenerationParams, Household, Housekeep, Layout, Placement};
+use world::Household;
 
 /// Arguments of `cocotamp render`.
 #[derive(Args)]
 pub struct RenderArgs {
-    /// Rooms / surfaces: 4/8, 4/16, 6/12, 6/24, 8/16, 8/32, or any R/(R·S).
-    #[arg(long, default_value = "6/12", value_parser = Layout::parse)]
-    layout: Layout,
-    /// Seed.
-    #[arg(long, default_value_t = 0)]
-    seed: u64,
-    /// Place objects uniformly at random.
-    #[arg(long)]
-    randomized: bool,
+    #[command(flatten)]
+    generate: crate::household::GenerateArgs,
     /// Read the household from this JSON file instead of generating it.
     #[arg(long, conflicts_with_all = ["layout", "seed", "randomized"])]
     household: Option<PathBuf>,
@@ -35,20 +28,7 @@ pub fn run(args: RenderArgs) -> Result<u8> {
             Household::from_json(&text)
                 .with_context(|| format!("{} is not a household file", path.display()))?
         }
-        None => {
-            let placement = if args.randomized {
-                Placement::Randomized
-            } else {
-                Placement::Commonsense
-            };
-            let params = GenerationParams {
-                layout: args.layout,
-                objects_per_surface: 2,
-                placement,
-                seed: args.seed,
-            };
-            Household::generate(&Housekeep::embedded(), &params)?
-        }
+        None => args.generate.generate()?,
     };
     world::render::render(&h)
         .save(&args.output)
