@@ -34,7 +34,8 @@ impl Pixels {
     fn line(&mut self, x1: f64, y1: f64, x2: f64, y2: f64, c: Color, width: f64) {
         let len = ((x2 - x1).powi(2) + (y2 - y1).powi(2)).sqrt();
         let steps = (len * 2.0).ceil().max(1.0) as usize;
-        let r = (width / 2.0).max(0.5);
+        // At least 0.75 px so that a thin line on a pixel boundary keeps its pixels.
+        let r = (width / 2.0).max(0.75);
         let mut last = (i64::MIN, i64::MIN);
         for i in 0..=steps {
             let t = i as f64 / steps as f64;
@@ -54,7 +55,9 @@ impl Pixels {
         for y in y0..=y1 {
             for x in x0..=x1 {
                 let (dx, dy) = (x as f64 + 0.5 - cx, y as f64 + 0.5 - cy);
-                if dx * dx + dy * dy <= r * r {
+                // Strict, so pixels merely tangent to the disc are not painted: along a
+                // line they would come and go with the stamps' sub-pixel positions.
+                if dx * dx + dy * dy < r * r - 1e-9 {
                     self.blend(x, y, c);
                 }
             }
