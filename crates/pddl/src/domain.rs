@@ -27,19 +27,11 @@ pub const SUPPORTED_REQUIREMENTS: &[&str] = &[
 pub fn parse_domain(src: &Source) -> Result<Domain> {
     let root = sexpr::read_one(src)?;
     let mut ctx = Ctx::new(src, Vocabulary::default());
-    let items = ctx.section(&root, "define")?;
-    let Some(first) = items.first() else {
-        return ctx.err(root.span(), "expected `(domain NAME)` after `define`");
-    };
-    let header = ctx.section(first, "domain")?;
-    if header.len() != 1 {
-        return ctx.err(first.span(), "expected `(domain NAME)`");
-    }
+    let (name, sections) = ctx.define(&root, "domain")?;
     let mut domain = Domain {
-        name: ctx.symbol(&header[0], "a domain name")?.to_string(),
+        name,
         ..Domain::default()
     };
-    let sections = &items[1..];
     declarations(&mut ctx, sections, &mut domain)?;
     for s in sections {
         let list = ctx.list(s, "a domain section such as `(:action ...)`")?;

@@ -97,6 +97,25 @@ impl<'a> Ctx<'a> {
         }
     }
 
+    /// `(define (KIND NAME) sections...)`: the name and the sections.
+    pub fn define<'e>(&self, root: &'e SExpr, kind: &str) -> Result<(String, &'e [SExpr])> {
+        let items = self.section(root, "define")?;
+        let Some(first) = items.first() else {
+            return self.err(
+                root.span(),
+                format!("expected `({kind} NAME)` after `define`"),
+            );
+        };
+        let header = self.section(first, kind)?;
+        if header.len() != 1 {
+            return self.err(first.span(), format!("expected `({kind} NAME)`"));
+        }
+        let name = self
+            .symbol(&header[0], &format!("a {kind} name"))?
+            .to_string();
+        Ok((name, &items[1..]))
+    }
+
     /// `a b - t c - (either t1 t2) d`; `vars` says whether names must be `?variables`.
     pub fn typed_list(&self, items: &[SExpr], vars: bool) -> Result<Vec<Typed>> {
         let mut out = Vec::new();

@@ -10,23 +10,16 @@ use crate::source::Source;
 pub fn parse_problem(src: &Source, domain: &Domain) -> Result<Problem> {
     let root = sexpr::read_one(src)?;
     let mut ctx = Ctx::new(src, Vocabulary::of_domain(domain));
-    let items = ctx.section(&root, "define")?;
-    let Some(first) = items.first() else {
-        return ctx.err(root.span(), "expected `(problem NAME)` after `define`");
-    };
-    let header = ctx.section(first, "problem")?;
-    if header.len() != 1 {
-        return ctx.err(first.span(), "expected `(problem NAME)`");
-    }
+    let (name, sections) = ctx.define(&root, "problem")?;
     let mut problem = Problem {
-        name: ctx.symbol(&header[0], "a problem name")?.to_string(),
+        name,
         goal: Formula::True,
         ..Problem::default()
     };
     let mut goal = None;
     let mut init = None;
     // Objects first: init and goal refer to them.
-    for s in &items[1..] {
+    for s in sections {
         let list = ctx.list(s, "a problem section such as `(:init ...)`")?;
         match list.first().and_then(SExpr::as_atom) {
             Some(":domain") => {

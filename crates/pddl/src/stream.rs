@@ -86,20 +86,13 @@ pub struct StreamFile {
 pub fn parse_streams(src: &Source, domain: &Domain) -> Result<StreamFile> {
     let root = sexpr::read_one(src)?;
     let ctx = Ctx::new(src, Vocabulary::of_domain(domain));
-    let items = ctx.section(&root, "define")?;
-    let Some(first) = items.first() else {
-        return ctx.err(root.span(), "expected `(stream NAME)` after `define`");
-    };
-    let header = ctx.section(first, "stream")?;
-    if header.len() != 1 {
-        return ctx.err(first.span(), "expected `(stream NAME)`");
-    }
+    let (name, sections) = ctx.define(&root, "stream")?;
     let mut file = StreamFile {
-        name: ctx.symbol(&header[0], "a stream file name")?.to_string(),
+        name,
         ..Default::default()
     };
     let mut names: Vec<(String, Span)> = Vec::new();
-    for e in &items[1..] {
+    for e in sections {
         let list = ctx.list(
             e,
             "`(:stream ...)`, `(:function ...)`, `(:predicate ...)` or `(:rule ...)`",
