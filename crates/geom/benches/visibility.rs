@@ -51,7 +51,7 @@ fn visibility(c: &mut Criterion) {
     c.bench_function("visibility/9000_points", |b| {
         b.iter(|| {
             out.clear();
-            s.visible_batch(&cam, black_box(&points), Some(table), &mut out);
+            s.visible_batch(&cam, black_box(&points), &[table], &mut out);
             out.iter().filter(|&&v| v).count()
         })
     });

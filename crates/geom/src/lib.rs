@@ -8,8 +8,8 @@
 //! let table = scene.add_box([0.0, 0.0, 0.35], [2.8, 0.7, 0.7]);
 //! scene.add_box([0.0, 0.0, 1.05], [0.07, 0.7, 0.7]); // an occluder in the middle
 //! let cam = Camera::looking_at([0.0, -1.5, 1.3], [0.0, 0.0, 0.7]);
-//! assert!(scene.visible(&cam, [0.3, 0.0, 0.735], Some(table)));
-//! assert!(!scene.visible(&cam, [0.8, 0.0, 0.735], Some(table))); // outside the 45° field
+//! assert!(scene.visible(&cam, [0.3, 0.0, 0.735], &[table]));
+//! assert!(!scene.visible(&cam, [0.8, 0.0, 0.735], &[table])); // outside the 45° field
 //! assert!(scene.collides_disc([0.0, 0.5], 0.35, (0.0, 1.5)));
 //! ```
 
@@ -27,6 +27,8 @@ pub struct Scene {
     poses: Vec<Pose>,
     /// (min, max) corners, for cheap rejection.
     bounds: Vec<([f64; 3], [f64; 3])>,
+    /// Bodies taken out of the scene (a held object) are kept but ignored.
+    active: Vec<bool>,
 }
 
 impl Scene {
@@ -35,21 +37,32 @@ impl Scene {
         let half = [size[0] / 2.0, size[1] / 2.0, size[2] / 2.0];
         self.shapes
             .push(Cuboid::new(Vector::new(half[0], half[1], half[2])));
-        self.poses
-            .push(Pose::translation(center[0], center[1], center[2]));
-        self.bounds.push((
-            [
-                center[0] - half[0],
-                center[1] - half[1],
-                center[2] - half[2],
-            ],
-            [
-                center[0] + half[0],
-                center[1] + half[1],
-                center[2] + half[2],
-            ],
-        ));
-        self.shapes.len() - 1
+        self.poses.push(Pose::translation(0.0, 0.0, 0.0));
+        self.bounds.push(([0.0; 3], [0.0; 3]));
+        self.active.push(true);
+        let id = self.shapes.len() - 1;
+        self.set_center(id, center);
+        id
+    }
+
+    /// Moves body `id` so that its centre is `center`.
+    pub fn set_center(&mut self, id: BodyId, center: [f64; 3]) {
+        let h = self.shapes[id].half_extents;
+        self.poses[id] = Pose::translation(center[0], center[1], center[2]);
+        self.bounds[id] = (
+            [center[0] - h.x, center[1] - h.y, center[2] - h.z],
+            [center[0] + h.x, center[1] + h.y, center[2] + h.z],
+        );
+    }
+
+    /// Takes body `id` out of (false) or back into (true) every query.
+    pub fn set_active(&mut self, id: BodyId, active: bool) {
+        self.active[id] = active;
+    }
+
+    /// The (min, max) corners of body `id`.
+    pub fn bounds(&self, id: BodyId) -> ([f64; 3], [f64; 3]) {
+        self.bounds[id]
     }
 
     /// Number of bodies.
@@ -65,8 +78,8 @@ impl Scene {
     /// Whether a vertical cylinder (a robot footprint at `xy` with `radius`, spanning
     /// heights `z`) touches any body.
     pub fn collides_disc(&self, xy: [f64; 2], radius: f64, z: (f64, f64)) -> bool {
-        self.bounds.iter().any(|(lo, hi)| {
-            if z.1 < lo[2] || z.0 > hi[2] {
+        self.bounds.iter().zip(&self.active).any(|((lo, hi), &on)| {
+            if !on || z.1 < lo[2] || z.0 > hi[2] {
                 return false;
             }
             let dx = (lo[0] - xy[0]).max(0.0).max(xy[0] - hi[0]);
@@ -79,8 +92,24 @@ impl Scene {
     pub fn collides_box(&self, center: [f64; 3], size: [f64; 3], ignore: &[BodyId]) -> bool {
         let q = Cuboid::new(Vector::new(size[0] / 2.0, size[1] / 2.0, size[2] / 2.0));
         let qp = Pose::translation(center[0], center[1], center[2]);
+        let (lo, hi) = (
+            [
+                center[0] - size[0] / 2.0,
+                center[1] - size[1] / 2.0,
+                center[2] - size[2] / 2.0,
+            ],
+            [
+                center[0] + size[0] / 2.0,
+                center[1] + size[1] / 2.0,
+                center[2] + size[2] / 2.0,
+            ],
+        );
         (0..self.shapes.len())
-            .filter(|b| !ignore.contains(b))
+            .filter(|&b| self.active[b] && !ignore.contains(&b))
+            .filter(|&b| {
+                let (blo, bhi) = &self.bounds[b];
+                (0..3).all(|k| lo[k] <= bhi[k] && blo[k] <= hi[k])
+            })
             .any(|b| {
                 parry3d_f64::query::intersection_test(&qp, &q, &self.poses[b], &self.shapes[b])
                     .is_ok_and(|i| i.intersecting)
@@ -93,7 +122,7 @@ impl Scene {
         &self,
         from: [f64; 3],
         to: [f64; 3],
-        ignore: Option<BodyId>,
+        ignore: &[BodyId],
     ) -> Option<(BodyId, f64)> {
         let d = [to[0] - from[0], to[1] - from[1], to[2] - from[2]];
         let ray = Ray::new(
@@ -102,7 +131,10 @@ impl Scene {
         );
         let mut best: Option<(BodyId, f64)> = None;
         for b in 0..self.shapes.len() {
-            if Some(b) == ignore || !segment_meets_bounds(from, d, &self.bounds[b]) {
+            if ignore.contains(&b)
+                || !self.active[b]
+                || !segment_meets_bounds(from, d, &self.bounds[b])
+            {
                 continue;
             }
             if let Some(t) = self.shapes[b].cast_ray(&self.poses[b], &ray, 1.0, true) {
@@ -115,11 +147,12 @@ impl Scene {
     }
 
     /// Whether `camera` sees `point`: inside its frustum, within range, and nothing but
-    /// `support` (the body the point rests on) between them.
-    pub fn visible(&self, camera: &Camera, point: [f64; 3], support: Option<BodyId>) -> bool {
+    /// the bodies in `ignore` (the surface the point rests on, the object it is the
+    /// centre of) between them.
+    pub fn visible(&self, camera: &Camera, point: [f64; 3], ignore: &[BodyId]) -> bool {
         camera.in_view(point)
             && self
-                .first_hit(camera.position, point, support)
+                .first_hit(camera.position, point, ignore)
                 .is_none_or(|(_, t)| t >= 1.0 - 1e-9)
     }
 
@@ -128,12 +161,14 @@ impl Scene {
         &self,
         camera: &Camera,
         points: &[[f64; 3]],
-        support: Option<BodyId>,
+        ignore: &[BodyId],
         out: &mut Vec<bool>,
     ) {
         let near: Vec<BodyId> = (0..self.len())
             .filter(|&b| {
-                Some(b) != support && box_distance(camera.position, &self.bounds[b]) <= camera.range
+                !ignore.contains(&b)
+                    && self.active[b]
+                    && box_distance(camera.position, &self.bounds[b]) <= camera.range
             })
             .collect();
         out.extend(points.iter().map(|&p| {
@@ -264,17 +299,17 @@ mod tests {
     fn occluder_hides_what_is_behind_it() {
         let (s, t) = table_scene();
         let cam = Camera::looking_at([0.3, -1.6, 1.3], [0.6, 0.0, 0.7]);
-        assert!(s.visible(&cam, [0.6, 0.0, 0.735], Some(t)));
+        assert!(s.visible(&cam, [0.6, 0.0, 0.735], &[t]));
         assert!(
-            !s.visible(&cam, [1.3, 0.2, 0.735], Some(t)),
+            !s.visible(&cam, [1.3, 0.2, 0.735], &[t]),
             "behind the occluder"
         );
         // A point on the top face: the surface itself blocks it unless it is named.
-        assert!(!s.visible(&cam, [0.6, 0.0, 0.699], None));
-        assert!(s.visible(&cam, [0.6, 0.0, 0.699], Some(t)));
+        assert!(!s.visible(&cam, [0.6, 0.0, 0.699], &[]));
+        assert!(s.visible(&cam, [0.6, 0.0, 0.699], &[t]));
         let pts = [[0.6, 0.0, 0.735], [1.3, 0.2, 0.735], [5.0, 0.0, 0.735]];
         let mut out = Vec::new();
-        s.visible_batch(&cam, &pts, Some(t), &mut out);
+        s.visible_batch(&cam, &pts, &[t], &mut out);
         assert_eq!(out, vec![true, false, false]);
     }
 
@@ -304,6 +339,26 @@ mod tests {
         );
     }
 
+    #[test]
+    fn moved_and_inactive_bodies() {
+        let (mut s, t) = table_scene();
+        let cube = s.add_box([0.0, 0.0, 0.735], [0.07, 0.07, 0.07]);
+        assert!(s.collides_box([0.0, 0.0, 0.735], [0.02, 0.02, 0.02], &[t]));
+        s.set_active(cube, false);
+        assert!(!s.collides_box([0.0, 0.0, 0.735], [0.02, 0.02, 0.02], &[t]));
+        s.set_active(cube, true);
+        s.set_center(cube, [0.5, 0.0, 0.735]);
+        assert!(!s.collides_box([0.0, 0.0, 0.735], [0.02, 0.02, 0.02], &[t]));
+        assert!(s.collides_box([0.5, 0.0, 0.735], [0.02, 0.02, 0.02], &[t]));
+        assert!((s.bounds(cube).0[0] - 0.465).abs() < 1e-12);
+        let cam = Camera::looking_at([0.5, -1.5, 1.3], [0.5, 0.0, 0.7]);
+        assert_eq!(
+            s.first_hit(cam.position, [0.5, 0.0, 0.735], &[t])
+                .map(|h| h.0),
+            Some(cube)
+        );
+    }
+
     proptest::proptest! {
         #[test]
         fn collision_is_symmetric(x in -2.0..2.0f64, y in -2.0..2.0f64, w in 0.05..1.0f64) {
@@ -320,8 +375,8 @@ mod tests {
             let s = Scene::default();
             let cam = Camera::looking_at([0.0, 0.0, 1.0], [1.0, 0.0, 1.0]);
             let (near, far) = if d1 < d2 { (d1, d2) } else { (d2, d1) };
-            if s.visible(&cam, [far, 0.0, 1.0], None) {
-                prop_assert!(s.visible(&cam, [near, 0.0, 1.0], None));
+            if s.visible(&cam, [far, 0.0, 1.0], &[]) {
+                prop_assert!(s.visible(&cam, [near, 0.0, 1.0], &[]));
             }
         }
     }

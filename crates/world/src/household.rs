@@ -343,6 +343,13 @@ impl Household {
             .find(|s| s.name == name)
     }
 
+    /// Where the robot starts: the centre of the first room, facing +x (a free spot
+    /// in every layout: the surfaces leave the room's centre line clear).
+    pub fn start_config(&self) -> crate::robot::Config {
+        let c = self.rooms[0].center;
+        crate::robot::Config::new(c[0], c[1], 0.0)
+    }
+
     /// The surface an object is on.
     pub fn surface_of(&self, object: &str) -> Option<&Surface> {
         self.rooms

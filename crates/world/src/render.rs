@@ -1,9 +1,22 @@
-//! Top-down drawings of a household, as in the seed's figure 2: room floors labelled
-//! with their type, surfaces (blue) labelled, occluders (yellow), objects (grey), the
-//! target (red) and the goal surface (green outline).
+//! Top-down drawings of a household, as in the seed's figure 2: walls with doorways,
+//! room floors labelled with their type, surfaces (blue) labelled, occluders (yellow),
+//! objects (grey), the target (red), the goal surface (green outline), and optionally
+//! the robot with its camera's field of view and a base path.
 
+use crate::architecture::Architecture;
 use crate::household::{Aabb, Household};
+use crate::motion::Path;
+use crate::robot::{Config, RobotModel};
 use canvas::{Anchor, Canvas, Color};
+
+/// What to draw over the household.
+#[derive(Clone, Debug, Default)]
+pub struct Overlay<'a> {
+    /// The robot: base configuration, camera pan (world frame, radians) and model.
+    pub robot: Option<(Config, f64, &'a RobotModel)>,
+    /// A base path.
+    pub path: Option<&'a Path>,
+}
 
 /// Pixels per metre.
 const SCALE: f64 = 36.0;
@@ -30,6 +43,11 @@ impl View {
 
 /// Draws `h` top-down.
 pub fn render(h: &Household) -> Canvas {
+    render_with(h, &Overlay::default())
+}
+
+/// Draws `h` top-down with an overlay.
+pub fn render_with(h: &Household, overlay: &Overlay) -> Canvas {
     let xs = h
         .rooms
         .iter()
@@ -49,12 +67,7 @@ pub fn render(h: &Household) -> Canvas {
             center: [room.center[0], room.center[1], 0.0],
             size: [room.size[0], room.size[1], 0.0],
         };
-        v.rect(
-            &mut c,
-            &floor,
-            Some(Color::rgb(245, 240, 230)),
-            Some((Color::rgb(60, 60, 60), 3.0)),
-        );
+        v.rect(&mut c, &floor, Some(Color::rgb(245, 240, 230)), None);
         let (lx, ly) = v.px(room.center[0], room.center[1] + room.size[1] / 2.0 - 0.4);
         c.text_anchored(lx, ly, 8.0, Color::BLACK, &room.name, Anchor::Middle);
         for s in &room.surfaces {
@@ -92,6 +105,15 @@ pub fn render(h: &Household) -> Canvas {
             c.text_anchored(sx, sy, 8.0, Color::rgb(30, 60, 140), &label, Anchor::Middle);
         }
     }
+    for w in &Architecture::of(h).walls {
+        v.rect(&mut c, w, Some(Color::rgb(60, 60, 60)), None);
+    }
+    if let Some(path) = overlay.path {
+        draw_path(&mut c, &v, path);
+    }
+    if let Some((q, pan, model)) = overlay.robot {
+        draw_robot(&mut c, &v, &q, pan, model);
+    }
     c.text(
         MARGIN,
         ht as f64 - 8.0,
@@ -103,6 +125,41 @@ pub fn render(h: &Household) -> Canvas {
         ),
     );
     c
+}
+
+fn draw_path(c: &mut Canvas, v: &View, path: &Path) {
+    let color = Color::rgb(200, 40, 160);
+    for w in path.configs.windows(2) {
+        let (x0, y0) = v.px(w[0].x, w[0].y);
+        let (x1, y1) = v.px(w[1].x, w[1].y);
+        c.line(x0, y0, x1, y1, color, 2.0);
+    }
+    for q in &path.configs {
+        let (x, y) = v.px(q.x, q.y);
+        c.circle(x, y, 2.5, color);
+    }
+}
+
+fn draw_robot(c: &mut Canvas, v: &View, q: &Config, pan: f64, model: &RobotModel) {
+    let (x, y) = v.px(q.x, q.y);
+    // The camera's horizontal field of view, to its range.
+    let half = 22.5f64.to_radians();
+    let mut cone = vec![(x, y)];
+    for i in 0..=8 {
+        let a = pan - half + 2.0 * half * i as f64 / 8.0;
+        cone.push(v.px(q.x + 2.5 * a.cos(), q.y + 2.5 * a.sin()));
+    }
+    cone.push((x, y));
+    let orange = Color::rgb(240, 120, 20);
+    for w in cone.windows(2) {
+        c.line(w[0].0, w[0].1, w[1].0, w[1].1, orange, 1.5);
+    }
+    c.circle(x, y, model.radius * SCALE, Color::rgb(40, 40, 40));
+    let (hx, hy) = v.px(
+        q.x + model.radius * q.theta.cos(),
+        q.y + model.radius * q.theta.sin(),
+    );
+    c.line(x, y, hx, hy, Color::WHITE, 2.0);
 }
 
 #[cfg(test)]
