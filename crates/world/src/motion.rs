@@ -39,7 +39,7 @@ impl Default for MotionParams {
             theta_weight: 0.3,
             max_samples: 20_000,
             doorway_bias: 0.2,
-            shortcut_attempts: 100,
+            shortcut_attempts: 200,
         }
     }
 }
@@ -210,17 +210,53 @@ impl BaseSpace<'_> {
         )
     }
 
+    /// Random shortcuts, alternately between two waypoints and between two points
+    /// anywhere on the path (which pulls it taut around corners).
     fn shortcut(&self, path: &mut Vec<Config>, rng: &mut ChaCha8Rng) {
-        for _ in 0..self.params.shortcut_attempts {
+        for k in 0..self.params.shortcut_attempts {
             if path.len() < 3 {
                 return;
             }
-            let i = rng.random_range(0..path.len() - 2);
-            let j = rng.random_range(i + 2..path.len());
-            if self.edge_valid(&path[i], &path[j]) {
-                path.drain(i + 1..j);
+            if k % 2 == 0 {
+                let i = rng.random_range(0..path.len() - 2);
+                let j = rng.random_range(i + 2..path.len());
+                if self.edge_valid(&path[i], &path[j]) {
+                    path.drain(i + 1..j);
+                }
+                continue;
+            }
+            let cum: Vec<f64> = std::iter::once(0.0)
+                .chain(path.windows(2).scan(0.0, |acc, w| {
+                    *acc += self.distance(&w[0], &w[1]);
+                    Some(*acc)
+                }))
+                .collect();
+            let total = *cum.last().expect("non-empty");
+            let (mut t1, mut t2) = (rng.random_range(0.0..total), rng.random_range(0.0..total));
+            if t1 > t2 {
+                std::mem::swap(&mut t1, &mut t2);
+            }
+            let at = |t: f64| {
+                let i = cum.partition_point(|&c| c <= t).clamp(1, path.len() - 1);
+                let seg = cum[i] - cum[i - 1];
+                let f = if seg > 0.0 {
+                    (t - cum[i - 1]) / seg
+                } else {
+                    0.0
+                };
+                (i, lerp(&path[i - 1], &path[i], f))
+            };
+            let ((i, a), (j, b)) = (at(t1), at(t2));
+            // Sub-edges are checked again: their samples differ from the edge's.
+            if j > i
+                && self.edge_valid(&a, &b)
+                && self.edge_valid(&path[i - 1], &a)
+                && self.edge_valid(&b, &path[j])
+            {
+                path.splice(i..j, [a, b]);
             }
         }
+        path.dedup_by(|b, a| self.distance(a, b) < 1e-9);
     }
 }
 
