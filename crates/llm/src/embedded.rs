@@ -1,0 +1,317 @@
+//! The embedded backend: a GGUF model run in-process on the CPU with candle's
+//! quantized Qwen2 and Llama implementations, the tokenizer built from the file's own
+//! metadata (or a `tokenizer.json` beside it) and the file's own chat template.
+//!
+//! candle was chosen over llama.cpp bindings because it is pure Rust (no C++ build,
+//! no AMX crash) and its Q4_K kernels are fast; BENCHMARKS.md compares it with
+//! llama.cpp on the same file.
+
+use crate::template::ChatTemplate;
+use crate::tokenizer::{self, meta_str, meta_u32};
+use crate::{Chat, Generation, LanguageModel, LlmError};
+use candle_core::quantized::gguf_file;
+use candle_core::{Device, Tensor};
+use candle_transformers::models::{quantized_llama, quantized_qwen2};
+use rand::{Rng, SeedableRng};
+use sha2::{Digest, Sha256};
+use std::io::Read;
+use std::path::{Path, PathBuf};
+use tokenizers::Tokenizer;
+
+enum Weights {
+    Qwen2(quantized_qwen2::ModelWeights),
+    Llama(quantized_llama::ModelWeights),
+}
+
+impl Weights {
+    fn forward(&mut self, x: &Tensor, pos: usize) -> candle_core::Result<Tensor> {
+        match self {
+            Weights::Qwen2(m) => m.forward(x, pos),
+            Weights::Llama(m) => m.forward(x, pos),
+        }
+    }
+}
+
+/// A GGUF model on the CPU.
+pub struct EmbeddedModel {
+    weights: Weights,
+    tokenizer: Tokenizer,
+    template: ChatTemplate,
+    stop: Vec<u32>,
+    name: String,
+    sha256: String,
+    pool: rayon::ThreadPool,
+    device: Device,
+}
+
+/// Options of [`EmbeddedModel::load`].
+#[derive(Clone, Debug)]
+pub struct LoadOptions {
+    /// CPU threads (on two shared cores one thread was fastest here).
+    pub threads: usize,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        LoadOptions { threads: 1 }
+    }
+}
+
+impl EmbeddedModel {
+    /// Loads a GGUF file (qwen2 or llama architecture).
+    pub fn load(path: &Path, options: &LoadOptions) -> Result<EmbeddedModel, LlmError> {
+        let err = |message: String| LlmError::Model {
+            model: path.display().to_string(),
+            message,
+        };
+        if !path.exists() {
+            return Err(LlmError::MissingModel {
+                path: path.display().to_string(),
+                fetch: "scripts/fetch-models".into(),
+            });
+        }
+        let sha256 = file_sha256(path).map_err(|e| err(e.to_string()))?;
+        let mut file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
+        let ct = gguf_file::Content::read(&mut file)
+            .map_err(|e| err(format!("not a GGUF file: {e}")))?;
+        let arch = meta_str(&ct, "general.architecture").unwrap_or_default();
+        let tokenizer = match sibling_tokenizer(path) {
+            Some(t) => Tokenizer::from_file(&t).map_err(|e| err(format!("{}: {e}", t.display())))?,
+            None => tokenizer::from_gguf(&ct).map_err(err)?,
+        };
+        let token = |key: &str| {
+            meta_u32(&ct, key)
+                .and_then(|id| tokenizer.id_to_token(id))
+                .unwrap_or_default()
+        };
+        let (bos, eos) = (token("tokenizer.ggml.bos_token_id"), token("tokenizer.ggml.eos_token_id"));
+        let template = ChatTemplate::new(meta_str(&ct, "tokenizer.chat_template"), bos, eos.clone())
+            .map_err(err)?;
+        let mut stop: Vec<u32> = ["<|im_end|>", "<|endoftext|>", eos.as_str()]
+            .iter()
+            .filter_map(|t| tokenizer.token_to_id(t))
+            .collect();
+        stop.dedup();
+        let name = meta_str(&ct, "general.name").unwrap_or_else(|| arch.clone());
+        let device = Device::Cpu;
+        let weights = match arch.as_str() {
+            "qwen2" => Weights::Qwen2(
+                quantized_qwen2::ModelWeights::from_gguf(ct, &mut file, &device)
+                    .map_err(|e| err(e.to_string()))?,
+            ),
+            "llama" => Weights::Llama(
+                quantized_llama::ModelWeights::from_gguf(ct, &mut file, &device)
+                    .map_err(|e| err(e.to_string()))?,
+            ),
+            other => {
+                return Err(err(format!(
+                    "architecture `{other}` is not supported (qwen2 and llama are)"
+                )))
+            }
+        };
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(options.threads.max(1))
+            .build()
+            .map_err(|e| err(e.to_string()))?;
+        Ok(EmbeddedModel {
+            weights,
+            tokenizer,
+            template,
+            stop,
+            name,
+            sha256,
+            pool,
+            device,
+        })
+    }
+
+    /// The model's name from its metadata.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The prompt's token ids.
+    pub fn encode(&self, text: &str) -> Result<Vec<u32>, LlmError> {
+        self.tokenizer
+            .encode(text, false)
+            .map(|e| e.get_ids().to_vec())
+            .map_err(|e| self.err(format!("tokenizing: {e}")))
+    }
+
+    /// The text of token ids.
+    pub fn decode(&self, ids: &[u32]) -> Result<String, LlmError> {
+        self.tokenizer
+            .decode(ids, true)
+            .map_err(|e| self.err(format!("detokenizing: {e}")))
+    }
+
+    fn err(&self, message: String) -> LlmError {
+        LlmError::Model {
+            model: self.name.clone(),
+            message,
+        }
+    }
+
+    fn prompt_ids(&self, chat: &Chat) -> Result<Vec<u32>, LlmError> {
+        let text = self.template.render(chat).map_err(|e| self.err(e))?;
+        self.encode(&text)
+    }
+
+    /// Log-softmax of the next-token logits after feeding `tokens` at `pos`.
+    fn step(&mut self, tokens: &[u32], pos: usize) -> Result<Vec<f32>, LlmError> {
+        let device = self.device.clone();
+        let weights = &mut self.weights;
+        let out = self.pool.install(|| -> candle_core::Result<Vec<f32>> {
+            let x = Tensor::new(tokens, &device)?.unsqueeze(0)?;
+            let logits = weights.forward(&x, pos)?.squeeze(0)?;
+            let logits = logits.to_dtype(candle_core::DType::F32)?;
+            candle_nn::ops::log_softmax(&logits, 0)?.to_vec1::<f32>()
+        });
+        out.map_err(|e| self.err(format!("forward pass: {e}")))
+    }
+
+    /// The single token that `text` is, or an error naming it.
+    fn single_token(&self, text: &str) -> Result<u32, LlmError> {
+        let ids = self.encode(text)?;
+        match ids[..] {
+            [id] => Ok(id),
+            _ => Err(self.err(format!(
+                "candidate `{text}` is {} tokens, not one",
+                ids.len()
+            ))),
+        }
+    }
+}
+
+impl LanguageModel for EmbeddedModel {
+    fn model_id(&self) -> String {
+        format!("embedded:sha256:{}", self.sha256)
+    }
+
+    fn next_token_logprobs(
+        &mut self,
+        chat: &Chat,
+        candidates: &[String],
+    ) -> Result<Vec<f64>, LlmError> {
+        let ids: Vec<u32> = candidates
+            .iter()
+            .map(|c| self.single_token(c))
+            .collect::<Result<_, _>>()?;
+        let prompt = self.prompt_ids(chat)?;
+        let lp = self.step(&prompt, 0)?;
+        Ok(ids.iter().map(|&i| lp[i as usize] as f64).collect())
+    }
+
+    fn continuation_logprobs(
+        &mut self,
+        chat: &Chat,
+        continuations: &[String],
+    ) -> Result<Vec<f64>, LlmError> {
+        let prompt_text = self.template.render(chat).map_err(|e| self.err(e))?;
+        let prompt = self.encode(&prompt_text)?;
+        let mut out = Vec::with_capacity(continuations.len());
+        for c in continuations {
+            // Tokenize prompt and continuation together so that merges across the
+            // boundary match what the model saw in training; score the tokens past
+            // the prompt's.
+            let all = self.encode(&(prompt_text.clone() + c))?;
+            let shared = prompt.iter().zip(&all).take_while(|(a, b)| a == b).count();
+            if shared == 0 || shared == all.len() {
+                return Err(self.err(format!("continuation `{c}` adds no tokens")));
+            }
+            let mut lp = self.step(&all[..shared], 0)?;
+            let mut total = 0.0;
+            for (k, &tok) in all[shared..].iter().enumerate() {
+                total += lp[tok as usize] as f64;
+                if shared + k + 1 < all.len() {
+                    lp = self.step(&[tok], shared + k)?;
+                }
+            }
+            out.push(total);
+        }
+        Ok(out)
+    }
+
+    fn generate(&mut self, chat: &Chat, params: &Generation) -> Result<String, LlmError> {
+        let prompt = self.prompt_ids(chat)?;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(params.seed);
+        let mut lp = self.step(&prompt, 0)?;
+        let mut out = Vec::new();
+        for k in 0..params.max_tokens {
+            let tok = pick(&lp, params.temperature, &mut rng);
+            if self.stop.contains(&tok) {
+                break;
+            }
+            out.push(tok);
+            lp = self.step(&[tok], prompt.len() + k)?;
+        }
+        self.decode(&out)
+    }
+}
+
+/// Greedy (temperature 0) or sampled choice from log-probabilities.
+fn pick(lp: &[f32], temperature: f64, rng: &mut rand_chacha::ChaCha8Rng) -> u32 {
+    if temperature <= 0.0 {
+        let mut best = 0;
+        for (i, &v) in lp.iter().enumerate() {
+            if v > lp[best] {
+                best = i;
+            }
+        }
+        return best as u32;
+    }
+    let w: Vec<f64> = lp
+        .iter()
+        .map(|&v| ((v as f64) / temperature).exp())
+        .collect();
+    let total: f64 = w.iter().sum();
+    let mut u = rng.random_range(0.0..total);
+    for (i, x) in w.iter().enumerate() {
+        if u < *x {
+            return i as u32;
+        }
+        u -= x;
+    }
+    (w.len() - 1) as u32
+}
+
+fn sibling_tokenizer(path: &Path) -> Option<PathBuf> {
+    let t = path.with_file_name("tokenizer.json");
+    t.exists().then_some(t)
+}
+
+/// SHA-256 of a file, remembered in `<file>.sha256` (with its size and modification
+/// time) so that large models are hashed once.
+pub fn file_sha256(path: &Path) -> std::io::Result<String> {
+    let meta = std::fs::metadata(path)?;
+    let stamp = format!(
+        "{} {}",
+        meta.len(),
+        meta.modified()?
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_nanos())
+            .unwrap_or(0)
+    );
+    let side = PathBuf::from(format!("{}.sha256", path.display()));
+    if let Ok(text) = std::fs::read_to_string(&side) {
+        if let Some((hash, s)) = text.trim().split_once(' ') {
+            if s == stamp && hash.len() == 64 {
+                return Ok(hash.to_string());
+            }
+        }
+    }
+    let mut f = std::fs::File::open(path)?;
+    let mut h = Sha256::new();
+    let mut buf = vec![0u8; 1 << 20];
+    loop {
+        let n = f.read(&mut buf)?;
+        if n == 0 {
+            break;
+        }
+        h.update(&buf[..n]);
+    }
+    let hash: String = h.finalize().iter().map(|b| format!("{b:02x}")).collect();
+    // Best effort: a read-only models folder just means hashing again next time.
+    let _ = std::fs::write(&side, format!("{hash} {stamp}\n"));
+    Ok(hash)
+}

@@ -1,0 +1,61 @@
+//! The embedded backend on the real models (skipped, with a note, when
+//! `scripts/fetch-models` has not been run; `.ci/run` runs it).
+
+use llm::embedded::{EmbeddedModel, LoadOptions};
+use llm::{Chat, Generation, LanguageModel};
+use std::path::PathBuf;
+
+fn model(file: &str) -> Option<EmbeddedModel> {
+    let path: PathBuf = llm::models_dir().join(file);
+    if !path.exists() {
+        eprintln!("skipping: {} absent (scripts/fetch-models)", path.display());
+        return None;
+    }
+    Some(EmbeddedModel::load(&path, &LoadOptions::default()).unwrap())
+}
+
+const QWEN: &str = "qwen2.5-coder-1.5b-instruct-q4_k_m.gguf";
+const SMOLLM: &str = "SmolLM2-135M-Instruct.Q4_1.gguf";
+
+#[test]
+fn qwen_tokenizer_matches_the_reference_ids() {
+    let Some(m) = model(QWEN) else { return };
+    // Ids from Qwen2.5's own tokenizer.json.
+    assert_eq!(m.encode("Hello world").unwrap(), vec![9707, 1879]);
+    assert_eq!(
+        m.encode("<|im_start|>user\n").unwrap(),
+        vec![151644, 872, 198]
+    );
+    assert_eq!(m.encode("123").unwrap(), vec![16, 17, 18]);
+    assert_eq!(m.decode(&[9707, 1879]).unwrap(), "Hello world");
+}
+
+#[test]
+fn qwen_answers_a_household_question() {
+    let Some(mut m) = model(QWEN) else { return };
+    let chat = Chat::user(
+        "Given a toaster is in the kitchen, predict the location of a toaster.\n\
+         (A) bathtub\n(B) counter\n(C) bed\n(D) sofa\n\
+         Return the letter that represents the location:",
+    )
+    .with_prefix("The answer is (");
+    let letters: Vec<String> = ["A", "B", "C", "D"].map(String::from).to_vec();
+    let lp = m.next_token_logprobs(&chat, &letters).unwrap();
+    let best = (0..4).max_by(|&a, &b| lp[a].total_cmp(&lp[b])).unwrap();
+    assert_eq!(best, 1, "{lp:?}");
+    assert!(lp.iter().all(|&x| x <= 0.0));
+    let text = m
+        .generate(&Chat::user("Say just: hello"), &Generation { max_tokens: 8, ..Generation::default() })
+        .unwrap();
+    assert!(text.to_lowercase().contains("hello"), "{text}");
+}
+
+#[test]
+fn smollm_runs_and_scores_continuations() {
+    let Some(mut m) = model(SMOLLM) else { return };
+    let chat = Chat::user("Complete the sentence.").with_prefix("A toaster in a kitchen is usually found on the");
+    let lp = m
+        .continuation_logprobs(&chat, &[" counter".into(), " bathtub".into()])
+        .unwrap();
+    assert!(lp[0] > lp[1], "{lp:?}");
+}
