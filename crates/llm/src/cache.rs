@@ -1,1 +1,310 @@
-//! cache
+//! A persistent answer cache in SQLite: every answer keyed by backend and model
+//! (the model id includes the file's SHA-256), the kind of query, the prompt and the
+//! decoding parameters. WAL journaling with synchronous commits makes it safe for
+//! several processes at once and leaves it intact after a crash mid-write (a killed
+//! writer loses at most the answer it was writing); an offline mode replays answers
+//! and errors on anything not cached.
+
+use crate::{Chat, Embedder, Generation, LanguageModel, LlmError};
+use rusqlite::{params, Connection, OptionalExtension};
+use serde::{de::DeserializeOwned, Serialize};
+use sha2::{Digest, Sha256};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// The answer cache.
+pub struct AnswerCache {
+    conn: Connection,
+    path: PathBuf,
+}
+
+impl AnswerCache {
+    /// Opens (creating if needed) the cache at `path`.
+    pub fn open(path: &Path) -> Result<AnswerCache, LlmError> {
+        let err = |e: rusqlite::Error| LlmError::Cache {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        };
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir).map_err(|e| LlmError::Cache {
+                path: path.display().to_string(),
+                message: e.to_string(),
+            })?;
+        }
+        let conn = Connection::open(path).map_err(err)?;
+        conn.busy_timeout(Duration::from_secs(30)).map_err(err)?;
+        conn.pragma_update(None, "journal_mode", "WAL")
+            .map_err(err)?;
+        conn.pragma_update(None, "synchronous", "FULL")
+            .map_err(err)?;
+        conn.execute_batch(
+            "CREATE TABLE IF NOT EXISTS answers (
+                key TEXT PRIMARY KEY,
+                model TEXT NOT NULL,
+                kind TEXT NOT NULL,
+                request TEXT NOT NULL,
+                response TEXT NOT NULL
+            )",
+        )
+        .map_err(err)?;
+        Ok(AnswerCache {
+            conn,
+            path: path.to_path_buf(),
+        })
+    }
+
+    fn err(&self, message: impl ToString) -> LlmError {
+        LlmError::Cache {
+            path: self.path.display().to_string(),
+            message: message.to_string(),
+        }
+    }
+
+    /// The key of a query: SHA-256 over model, kind and request.
+    pub fn key(model: &str, kind: &str, request: &str) -> String {
+        let mut h = Sha256::new();
+        for part in [model, kind, request] {
+            h.update((part.len() as u64).to_le_bytes());
+            h.update(part.as_bytes());
+        }
+        h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+    }
+
+    /// The cached answer, if any.
+    pub fn get<T: DeserializeOwned>(&self, key: &str) -> Result<Option<T>, LlmError> {
+        let text: Option<String> = self
+            .conn
+            .query_row(
+                "SELECT response FROM answers WHERE key = ?1",
+                params![key],
+                |r| r.get(0),
+            )
+            .optional()
+            .map_err(|e| self.err(e))?;
+        text.map(|t| serde_json::from_str(&t).map_err(|e| self.err(format!("entry {key}: {e}"))))
+            .transpose()
+    }
+
+    /// Stores an answer (the first one stored for a key wins).
+    pub fn put<T: Serialize>(
+        &self,
+        key: &str,
+        model: &str,
+        kind: &str,
+        request: &str,
+        answer: &T,
+    ) -> Result<(), LlmError> {
+        let response = serde_json::to_string(answer).map_err(|e| self.err(e))?;
+        self.conn
+            .execute(
+                "INSERT OR IGNORE INTO answers (key, model, kind, request, response) VALUES (?1, ?2, ?3, ?4, ?5)",
+                params![key, model, kind, request, response],
+            )
+            .map_err(|e| self.err(e))?;
+        Ok(())
+    }
+
+    /// Number of cached answers.
+    pub fn len(&self) -> Result<usize, LlmError> {
+        self.conn
+            .query_row("SELECT COUNT(*) FROM answers", [], |r| r.get::<_, i64>(0))
+            .map(|n| n as usize)
+            .map_err(|e| self.err(e))
+    }
+
+    /// Whether the cache is empty.
+    pub fn is_empty(&self) -> Result<bool, LlmError> {
+        Ok(self.len()? == 0)
+    }
+
+    /// SQLite's integrity check ("ok" when sound).
+    pub fn integrity(&self) -> Result<String, LlmError> {
+        self.conn
+            .query_row("PRAGMA integrity_check", [], |r| r.get(0))
+            .map_err(|e| self.err(e))
+    }
+}
+
+/// A model whose answers go through an [`AnswerCache`]. With `offline`, answers not
+/// in the cache are errors instead of queries.
+pub struct Cached<M> {
+    inner: Option<M>,
+    model_id: String,
+    cache: AnswerCache,
+}
+
+impl<M> Cached<M> {
+    /// Wraps `inner`.
+    pub fn new(inner: M, model_id: String, cache: AnswerCache) -> Cached<M> {
+        Cached {
+            inner: Some(inner),
+            model_id,
+            cache,
+        }
+    }
+
+    /// Replays `model_id`'s cached answers only.
+    pub fn offline(model_id: String, cache: AnswerCache) -> Cached<M> {
+        Cached {
+            inner: None,
+            model_id,
+            cache,
+        }
+    }
+
+    /// The cache.
+    pub fn cache(&self) -> &AnswerCache {
+        &self.cache
+    }
+
+    fn through<Q: Serialize, T: Serialize + DeserializeOwned>(
+        &mut self,
+        kind: &str,
+        query: &Q,
+        ask: impl FnOnce(&mut M) -> Result<T, LlmError>,
+    ) -> Result<T, LlmError> {
+        let request = serde_json::to_string(query).map_err(|e| self.cache.err(e))?;
+        let key = AnswerCache::key(&self.model_id, kind, &request);
+        if let Some(hit) = self.cache.get(&key)? {
+            return Ok(hit);
+        }
+        let Some(inner) = self.inner.as_mut() else {
+            return Err(LlmError::BadAnswer {
+                prompt_id: key[..16].to_string(),
+                message: format!("not in the cache and the cache is offline ({kind})"),
+            });
+        };
+        let answer = ask(inner)?;
+        self.cache
+            .put(&key, &self.model_id, kind, &request, &answer)?;
+        Ok(answer)
+    }
+}
+
+impl<M: LanguageModel> LanguageModel for Cached<M> {
+    fn model_id(&self) -> String {
+        self.model_id.clone()
+    }
+
+    fn next_token_logprobs(
+        &mut self,
+        chat: &Chat,
+        candidates: &[String],
+    ) -> Result<Vec<f64>, LlmError> {
+        self.through("next_token", &(chat, candidates), |m| {
+            m.next_token_logprobs(chat, candidates)
+        })
+    }
+
+    fn continuation_logprobs(
+        &mut self,
+        chat: &Chat,
+        continuations: &[String],
+    ) -> Result<Vec<f64>, LlmError> {
+        self.through("continuation", &(chat, continuations), |m| {
+            m.continuation_logprobs(chat, continuations)
+        })
+    }
+
+    fn generate(&mut self, chat: &Chat, params: &Generation) -> Result<String, LlmError> {
+        self.through("generate", &(chat, params), |m| m.generate(chat, params))
+    }
+}
+
+/// An embedder whose answers go through an [`AnswerCache`].
+pub struct CachedEmbedder<E> {
+    inner: Cached<E>,
+}
+
+impl<E> CachedEmbedder<E> {
+    /// Wraps `inner`.
+    pub fn new(inner: E, model_id: String, cache: AnswerCache) -> CachedEmbedder<E> {
+        CachedEmbedder {
+            inner: Cached::new(inner, model_id, cache),
+        }
+    }
+}
+
+impl<E: Embedder> Embedder for CachedEmbedder<E> {
+    fn model_id(&self) -> String {
+        self.inner.model_id.clone()
+    }
+
+    fn embed(&mut self, texts: &[String]) -> Result<Vec<Vec<f32>>, LlmError> {
+        texts
+            .iter()
+            .map(|t| {
+                self.inner.through("embed", t, |e| {
+                    Ok(e.embed(std::slice::from_ref(t))?.remove(0))
+                })
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A model that counts its calls (a fake inside a unit test of the cache).
+    struct Counting(usize);
+
+    impl LanguageModel for Counting {
+        fn model_id(&self) -> String {
+            "counting".into()
+        }
+        fn next_token_logprobs(&mut self, _: &Chat, c: &[String]) -> Result<Vec<f64>, LlmError> {
+            self.0 += 1;
+            Ok(c.iter().map(|s| -(s.len() as f64) / 3.0).collect())
+        }
+        fn continuation_logprobs(&mut self, _: &Chat, c: &[String]) -> Result<Vec<f64>, LlmError> {
+            self.0 += 1;
+            Ok(vec![0.1; c.len()])
+        }
+        fn generate(&mut self, chat: &Chat, _: &Generation) -> Result<String, LlmError> {
+            self.0 += 1;
+            Ok(chat.user.to_uppercase())
+        }
+    }
+
+    #[test]
+    fn answers_are_cached_bit_exactly_and_replayed_offline() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("cache.sqlite");
+        let mut m = Cached::new(
+            Counting(0),
+            "counting".into(),
+            AnswerCache::open(&path).unwrap(),
+        );
+        let chat = Chat::user("where is the toaster");
+        let c = vec!["A".to_string(), "BB".to_string()];
+        let first = m.next_token_logprobs(&chat, &c).unwrap();
+        let again = m.next_token_logprobs(&chat, &c).unwrap();
+        assert_eq!(first, again);
+        assert_eq!(first[1].to_bits(), (-2.0f64 / 3.0).to_bits());
+        assert_eq!(m.inner.as_ref().unwrap().0, 1);
+        m.generate(&chat, &Generation::default()).unwrap();
+        m.generate(
+            &chat,
+            &Generation {
+                seed: 1,
+                ..Generation::default()
+            },
+        )
+        .unwrap();
+        assert_eq!(
+            m.inner.as_ref().unwrap().0,
+            3,
+            "decoding parameters are part of the key"
+        );
+        drop(m);
+        let mut off: Cached<Counting> =
+            Cached::offline("counting".into(), AnswerCache::open(&path).unwrap());
+        assert_eq!(off.next_token_logprobs(&chat, &c).unwrap(), first);
+        let miss = off
+            .next_token_logprobs(&Chat::user("other"), &c)
+            .unwrap_err();
+        assert!(miss.to_string().contains("not in the cache"), "{miss}");
+        assert_eq!(off.cache().len().unwrap(), 3);
+    }
+}

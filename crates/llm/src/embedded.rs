@@ -76,7 +76,9 @@ impl EmbeddedModel {
             .map_err(|e| err(format!("not a GGUF file: {e}")))?;
         let arch = meta_str(&ct, "general.architecture").unwrap_or_default();
         let tokenizer = match sibling_tokenizer(path) {
-            Some(t) => Tokenizer::from_file(&t).map_err(|e| err(format!("{}: {e}", t.display())))?,
+            Some(t) => {
+                Tokenizer::from_file(&t).map_err(|e| err(format!("{}: {e}", t.display())))?
+            }
             None => tokenizer::from_gguf(&ct).map_err(err)?,
         };
         let token = |key: &str| {
@@ -84,9 +86,13 @@ impl EmbeddedModel {
                 .and_then(|id| tokenizer.id_to_token(id))
                 .unwrap_or_default()
         };
-        let (bos, eos) = (token("tokenizer.ggml.bos_token_id"), token("tokenizer.ggml.eos_token_id"));
-        let template = ChatTemplate::new(meta_str(&ct, "tokenizer.chat_template"), bos, eos.clone())
-            .map_err(err)?;
+        let (bos, eos) = (
+            token("tokenizer.ggml.bos_token_id"),
+            token("tokenizer.ggml.eos_token_id"),
+        );
+        let template =
+            ChatTemplate::new(meta_str(&ct, "tokenizer.chat_template"), bos, eos.clone())
+                .map_err(err)?;
         let mut stop: Vec<u32> = ["<|im_end|>", "<|endoftext|>", eos.as_str()]
             .iter()
             .filter_map(|t| tokenizer.token_to_id(t))
@@ -168,6 +174,17 @@ impl EmbeddedModel {
             candle_nn::ops::log_softmax(&logits, 0)?.to_vec1::<f32>()
         });
         out.map_err(|e| self.err(format!("forward pass: {e}")))
+    }
+
+    /// Log-probabilities of every next token after `chat`.
+    pub fn next_token_distribution(&mut self, chat: &Chat) -> Result<Vec<f32>, LlmError> {
+        let prompt = self.prompt_ids(chat)?;
+        self.step(&prompt, 0)
+    }
+
+    /// The text of one token.
+    pub fn token_text(&self, id: u32) -> String {
+        self.tokenizer.decode(&[id], false).unwrap_or_default()
     }
 
     /// The single token that `text` is, or an error naming it.

@@ -11,14 +11,14 @@
 //! [`prior`] builds the MCQA and cloze priors, with position debiasing; [`prompts`]
 //! holds every prompt.
 
-// pub mod cache;
+pub mod cache;
 pub mod embedded;
 // pub mod eval;
-// pub mod http;
-// pub mod minilm;
-// pub mod prior;
-// pub mod prompts;
-// pub mod server;
+pub mod http;
+pub mod minilm;
+pub mod prior;
+pub mod prompts;
+pub mod server;
 mod template;
 mod tokenizer;
 
@@ -144,8 +144,11 @@ pub trait LanguageModel {
     /// Log-probabilities of each candidate as the next token after `chat` (each
     /// candidate a string that is one token, such as a letter), over the full
     /// vocabulary, not renormalised.
-    fn next_token_logprobs(&mut self, chat: &Chat, candidates: &[String])
-        -> Result<Vec<f64>, LlmError>;
+    fn next_token_logprobs(
+        &mut self,
+        chat: &Chat,
+        candidates: &[String],
+    ) -> Result<Vec<f64>, LlmError>;
 
     /// Log-likelihood of each continuation text after `chat`'s assistant prefix.
     fn continuation_logprobs(

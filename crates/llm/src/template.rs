@@ -19,9 +19,15 @@ impl ChatTemplate {
     pub fn new(source: Option<String>, bos: String, eos: String) -> Result<ChatTemplate, String> {
         let mut env = Environment::new();
         env.set_unknown_method_callback(minijinja_contrib::pycompat::unknown_method_callback);
-        env.add_function("raise_exception", |msg: String| -> Result<String, minijinja::Error> {
-            Err(minijinja::Error::new(minijinja::ErrorKind::InvalidOperation, msg))
-        });
+        env.add_function(
+            "raise_exception",
+            |msg: String| -> Result<String, minijinja::Error> {
+                Err(minijinja::Error::new(
+                    minijinja::ErrorKind::InvalidOperation,
+                    msg,
+                ))
+            },
+        );
         env.add_template_owned("chat", source.unwrap_or_else(|| CHATML.to_string()))
             .map_err(|e| format!("the chat template does not compile: {e}"))?;
         Ok(ChatTemplate { env, bos, eos })
@@ -55,7 +61,9 @@ mod tests {
     #[test]
     fn chatml_with_system_and_prefix() {
         let t = ChatTemplate::new(None, String::new(), String::new()).unwrap();
-        let chat = Chat::user("Where?").with_system("Be brief.").with_prefix("The answer is (");
+        let chat = Chat::user("Where?")
+            .with_system("Be brief.")
+            .with_prefix("The answer is (");
         assert_eq!(
             t.render(&chat).unwrap(),
             "<|im_start|>system\nBe brief.<|im_end|>\n<|im_start|>user\nWhere?<|im_end|>\n<|im_start|>assistant\nThe answer is ("
@@ -70,6 +78,9 @@ mod tests {
             String::new(),
         )
         .unwrap();
-        assert!(t.render(&Chat::user("x")).unwrap_err().contains("no system role"));
+        assert!(t
+            .render(&Chat::user("x"))
+            .unwrap_err()
+            .contains("no system role"));
     }
 }

@@ -68,9 +68,7 @@ pub fn from_gguf(ct: &Content) -> Result<Tokenizer, String> {
         })
         .collect();
     let pre = meta_str(ct, "tokenizer.ggml.pre").unwrap_or_default();
-    let byte_level = |regex: bool| {
-        json!({"type": "ByteLevel", "add_prefix_space": false, "trim_offsets": false, "use_regex": regex})
-    };
+    let byte_level = |regex: bool| json!({"type": "ByteLevel", "add_prefix_space": false, "trim_offsets": false, "use_regex": regex});
     let pre_tokenizer = match pre.as_str() {
         "qwen2" => json!({"type": "Sequence", "pretokenizers": [
             {"type": "Split", "pattern": {"Regex": QWEN2_SPLIT}, "behavior": "Isolated", "invert": false},

@@ -45,7 +45,13 @@ fn qwen_answers_a_household_question() {
     assert_eq!(best, 1, "{lp:?}");
     assert!(lp.iter().all(|&x| x <= 0.0));
     let text = m
-        .generate(&Chat::user("Say just: hello"), &Generation { max_tokens: 8, ..Generation::default() })
+        .generate(
+            &Chat::user("Say just: hello"),
+            &Generation {
+                max_tokens: 8,
+                ..Generation::default()
+            },
+        )
         .unwrap();
     assert!(text.to_lowercase().contains("hello"), "{text}");
 }
@@ -53,9 +59,41 @@ fn qwen_answers_a_household_question() {
 #[test]
 fn smollm_runs_and_scores_continuations() {
     let Some(mut m) = model(SMOLLM) else { return };
-    let chat = Chat::user("Complete the sentence.").with_prefix("A toaster in a kitchen is usually found on the");
+    let chat = Chat::user("Complete the sentence.")
+        .with_prefix("A toaster in a kitchen is usually found on the");
     let lp = m
         .continuation_logprobs(&chat, &[" counter".into(), " bathtub".into()])
         .unwrap();
     assert!(lp[0] > lp[1], "{lp:?}");
+}
+
+#[test]
+fn minilm_embeddings_are_unit_length_and_meaningful() {
+    use llm::Embedder;
+    let dir = llm::models_dir().join("all-MiniLM-L6-v2");
+    if !dir.join("model.safetensors").exists() {
+        eprintln!("skipping: {} absent (scripts/fetch-models)", dir.display());
+        return;
+    }
+    let mut m = llm::minilm::MiniLm::load(&dir).unwrap();
+    let texts: Vec<String> = [
+        "A toaster toasts slices of bread.",
+        "A bread maker bakes loaves of bread.",
+        "A shampoo cleans hair in the shower.",
+    ]
+    .map(String::from)
+    .to_vec();
+    let e = m.embed(&texts).unwrap();
+    assert_eq!(e.len(), 3);
+    assert_eq!(e[0].len(), 384);
+    for v in &e {
+        let n: f32 = v.iter().map(|x| x * x).sum();
+        assert!((n - 1.0).abs() < 1e-4);
+    }
+    let near = llm::cosine(&e[0], &e[1]);
+    let far = llm::cosine(&e[0], &e[2]);
+    assert!(near > far + 0.1, "{near} vs {far}");
+    // Batched and single embeddings agree (padding is masked out).
+    let single = m.embed(&texts[2..]).unwrap();
+    assert!(llm::cosine(&single[0], &e[2]) > 0.9999);
 }
