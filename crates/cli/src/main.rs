@@ -9,7 +9,9 @@ mod belief_plots;
 mod example;
 mod household;
 mod housekeep;
+mod llm;
 mod plan;
+mod questions;
 mod render;
 
 use clap::{Parser, Subcommand};
@@ -58,6 +60,8 @@ enum Command {
     Render(render::RenderArgs),
     /// Show the Housekeep placement values of an object (in a room).
     Housekeep(housekeep::HousekeepArgs),
+    /// Ask a language model: priors, descriptions, toggler, evaluation, serving.
+    Llm(llm::LlmArgs),
     /// Draw the belief model's figures (co-location factors, particles after a failed detect).
     BeliefPlots(belief_plots::PlotArgs),
 }
@@ -90,6 +94,7 @@ fn main() -> ExitCode {
         Command::Housekeep(args) => housekeep::run(args),
         Command::Household(args) => household::run(args),
         Command::Render(args) => render::run(args),
+        Command::Llm(args) => llm::run(args),
         Command::Presets => {
             for (name, about) in planner::PRESETS {
                 println!("{name:16} {about}");
@@ -106,6 +111,7 @@ fn main() -> ExitCode {
                     || c.downcast_ref::<pddl::ParseError>().is_some()
                     || c.downcast_ref::<planner::PlanError>().is_some()
                     || c.downcast_ref::<std::io::Error>().is_some()
+                    || c.downcast_ref::<::llm::LlmError>().is_some()
             });
             ExitCode::from(if input { exit::INPUT } else { exit::INTERNAL })
         }

@@ -158,7 +158,8 @@ impl EmbeddedModel {
         }
     }
 
-    fn prompt_ids(&self, chat: &Chat) -> Result<Vec<u32>, LlmError> {
+    /// The token ids of `chat` rendered with the model's chat template.
+    pub fn chat_ids(&self, chat: &Chat) -> Result<Vec<u32>, LlmError> {
         let text = self.template.render(chat).map_err(|e| self.err(e))?;
         self.encode(&text)
     }
@@ -178,7 +179,7 @@ impl EmbeddedModel {
 
     /// Log-probabilities of every next token after `chat`.
     pub fn next_token_distribution(&mut self, chat: &Chat) -> Result<Vec<f32>, LlmError> {
-        let prompt = self.prompt_ids(chat)?;
+        let prompt = self.chat_ids(chat)?;
         self.step(&prompt, 0)
     }
 
@@ -214,7 +215,7 @@ impl LanguageModel for EmbeddedModel {
             .iter()
             .map(|c| self.single_token(c))
             .collect::<Result<_, _>>()?;
-        let prompt = self.prompt_ids(chat)?;
+        let prompt = self.chat_ids(chat)?;
         let lp = self.step(&prompt, 0)?;
         Ok(ids.iter().map(|&i| lp[i as usize] as f64).collect())
     }
@@ -250,7 +251,7 @@ impl LanguageModel for EmbeddedModel {
     }
 
     fn generate(&mut self, chat: &Chat, params: &Generation) -> Result<String, LlmError> {
-        let prompt = self.prompt_ids(chat)?;
+        let prompt = self.chat_ids(chat)?;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(params.seed);
         let mut lp = self.step(&prompt, 0)?;
         let mut out = Vec::new();

@@ -13,7 +13,7 @@
 
 pub mod cache;
 pub mod embedded;
-// pub mod eval;
+pub mod eval;
 pub mod http;
 pub mod minilm;
 pub mod prior;

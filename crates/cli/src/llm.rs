@@ -1,0 +1,580 @@
+//! `cocotamp llm`: priors, descriptions and the toggler from a language model, its
+//! evaluation on Housekeep questions, and an OpenAI-compatible server.
+
+use crate::exit;
+use anyhow::{bail, Context, Result};
+use clap::{Args, Subcommand};
+use llm::cache::{AnswerCache, Cached, CachedEmbedder};
+use llm::embedded::{EmbeddedModel, LoadOptions};
+use llm::http::{HttpConfig, OpenAiClient};
+use llm::prior::{PriorMethod, PriorParams};
+use llm::{Embedder, LanguageModel};
+use std::io::Write;
+use std::path::PathBuf;
+use world::Housekeep;
+
+/// The default embedded model (fetched by `scripts/fetch-models`).
+pub const DEFAULT_GGUF: &str = "qwen2.5-coder-1.5b-instruct-q4_k_m.gguf";
+/// The other installable GGUF model.
+pub const SMALL_GGUF: &str = "SmolLM2-135M-Instruct.Q4_1.gguf";
+/// The embedding model's folder.
+pub const MINILM_DIR: &str = "all-MiniLM-L6-v2";
+
+/// Which model answers, and through which cache.
+#[derive(Args, Clone, Debug)]
+pub struct BackendArgs {
+    /// A GGUF file to run in-process (default: models/qwen2.5-coder-1.5b-instruct-q4_k_m.gguf).
+    #[arg(long, conflicts_with = "server")]
+    pub model: Option<PathBuf>,
+    /// An OpenAI-compatible server's base URL, e.g. https://api.openai.com/v1 (env OPENAI_BASE_URL).
+    #[arg(long, env = "OPENAI_BASE_URL")]
+    pub server: Option<String>,
+    /// The model name sent to the server.
+    #[arg(long, default_value = "gpt-4o")]
+    pub server_model: String,
+    /// The embedding model name sent to the server.
+    #[arg(long, default_value = "text-embedding-3-small")]
+    pub server_embedding_model: String,
+    /// Do not send the answer's beginning as a final assistant message (for APIs that
+    /// do not continue one).
+    #[arg(long)]
+    pub no_prefill: bool,
+    /// Request timeout, seconds.
+    #[arg(long, default_value_t = 60)]
+    pub timeout: u64,
+    /// CPU threads of the embedded model.
+    #[arg(long, default_value_t = 1)]
+    pub threads: usize,
+    /// The answer cache (default: models/answers.sqlite; env COCOTAMP_CACHE).
+    #[arg(long, env = "COCOTAMP_CACHE")]
+    pub cache: Option<PathBuf>,
+    /// Only replay cached answers.
+    #[arg(long)]
+    pub offline: bool,
+}
+
+impl BackendArgs {
+    fn cache(&self) -> Result<AnswerCache> {
+        let path = self
+            .cache
+            .clone()
+            .unwrap_or_else(|| llm::models_dir().join("answers.sqlite"));
+        Ok(AnswerCache::open(&path)?)
+    }
+
+    fn http(&self, url: &str) -> OpenAiClient {
+        let mut c = HttpConfig::new(url, &self.server_model);
+        c.embedding_model = self.server_embedding_model.clone();
+        c.prefill = !self.no_prefill;
+        c.timeout = std::time::Duration::from_secs(self.timeout);
+        OpenAiClient::new(c)
+    }
+
+    /// The GGUF path to load.
+    pub fn gguf(&self) -> PathBuf {
+        self.model
+            .clone()
+            .unwrap_or_else(|| llm::models_dir().join(DEFAULT_GGUF))
+    }
+
+    /// Whether answers come from a server.
+    pub fn is_http(&self) -> bool {
+        self.server.is_some()
+    }
+
+    /// The language model, behind the cache.
+    pub fn language_model(&self) -> Result<Box<dyn LanguageModel>> {
+        let cache = self.cache()?;
+        if let Some(url) = &self.server {
+            let c = self.http(url);
+            let id = LanguageModel::model_id(&c);
+            return Ok(Box::new(if self.offline {
+                Cached::offline(id, cache)
+            } else {
+                Cached::new(c, id, cache)
+            }));
+        }
+        let path = self.gguf();
+        if self.offline {
+            let sha = llm::embedded::file_sha256(&path)
+                .with_context(|| format!("cannot identify {}", path.display()))?;
+            return Ok(Box::new(Cached::<EmbeddedModel>::offline(
+                format!("embedded:sha256:{sha}"),
+                cache,
+            )));
+        }
+        let m = EmbeddedModel::load(
+            &path,
+            &LoadOptions {
+                threads: self.threads,
+            },
+        )?;
+        let id = m.model_id();
+        Ok(Box::new(Cached::new(m, id, cache)))
+    }
+
+    /// The embedder, behind the cache.
+    pub fn embedder(&self) -> Result<Box<dyn Embedder>> {
+        let cache = self.cache()?;
+        if let Some(url) = &self.server {
+            let c = self.http(url);
+            let id = Embedder::model_id(&c);
+            return Ok(Box::new(CachedEmbedder::new(c, id, cache)));
+        }
+        let m = llm::minilm::MiniLm::load(&llm::models_dir().join(MINILM_DIR))?;
+        let id = m.model_id();
+        Ok(Box::new(CachedEmbedder::new(m, id, cache)))
+    }
+
+    /// The prior method `auto` stands for: MCQA for servers, the measured best for
+    /// the embedded model (see BENCHMARKS.md).
+    pub fn resolve(&self, m: Method) -> PriorMethod {
+        match m {
+            Method::Mcqa => PriorMethod::Mcqa,
+            Method::Cloze => PriorMethod::Cloze,
+            Method::Auto => PriorMethod::Mcqa,
+        }
+    }
+}
+
+/// How to read a prior.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Method {
+    /// MCQA for servers and for the default embedded model.
+    Auto,
+    /// Letter MCQA (seed appendix B).
+    Mcqa,
+    /// Option likelihood in a cloze sentence.
+    Cloze,
+}
+
+/// Arguments of `cocotamp llm`.
+#[derive(Args)]
+pub struct LlmArgs {
+    #[command(subcommand)]
+    command: LlmCommand,
+}
+
+#[derive(Subcommand)]
+enum LlmCommand {
+    /// A prior over a room's surfaces (with --room) or over rooms.
+    Mcqa(McqaArgs),
+    /// Raw and debiased MCQA accuracy, cloze accuracy and letter bias on Housekeep questions.
+    Eval(EvalArgs),
+    /// The three-sentence description of an object class (seed appendix E).
+    Describe(ObjectArgs),
+    /// Whether a class is spread throughout a house: p(True) (seed appendix G).
+    Toggler(ObjectArgs),
+    /// Cosine similarity of two classes' description embeddings.
+    Similarity(PairArgs),
+    /// Serve the embedded model with an OpenAI-compatible API.
+    Serve(ServeArgs),
+    /// Precompute priors, descriptions, similarities and toggler answers for a
+    /// vocabulary into a JSON table (resumable: answers go through the cache).
+    Precompute(PrecomputeArgs),
+}
+
+/// Arguments of `cocotamp llm precompute`.
+#[derive(Args)]
+struct PrecomputeArgs {
+    /// Output table (JSON), written atomically.
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Object classes (comma-separated); default: every Housekeep object.
+    #[arg(long, value_delimiter = ',')]
+    objects: Vec<String>,
+    /// Room types (comma-separated); default: every Housekeep room.
+    #[arg(long, value_delimiter = ',')]
+    rooms: Vec<String>,
+    /// How to read the priors.
+    #[arg(long, value_enum, default_value = "auto")]
+    method: Method,
+    /// Rotations for MCQA debiasing (0 = all).
+    #[arg(long, default_value_t = 4)]
+    rotations: usize,
+    #[command(flatten)]
+    backend: BackendArgs,
+}
+
+/// Arguments of `cocotamp llm mcqa`.
+#[derive(Args)]
+struct McqaArgs {
+    /// Object class, e.g. toaster.
+    #[arg(long)]
+    object: String,
+    /// Room type: ask over its surfaces; without it, ask over rooms.
+    #[arg(long)]
+    room: Option<String>,
+    /// Options (comma-separated); default: the room's Housekeep receptacles, or every
+    /// Housekeep room type.
+    #[arg(long, value_delimiter = ',')]
+    options: Vec<String>,
+    /// How to read the prior.
+    #[arg(long, value_enum, default_value = "auto")]
+    method: Method,
+    /// Cyclic rotations averaged (0 = all).
+    #[arg(long, default_value_t = 0)]
+    rotations: usize,
+    #[command(flatten)]
+    backend: BackendArgs,
+}
+
+/// Arguments of `cocotamp llm eval`.
+#[derive(Args)]
+struct EvalArgs {
+    /// Questions of each kind (surfaces, rooms).
+    #[arg(long, default_value_t = 15)]
+    questions: usize,
+    /// Seed of the question set.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Rotations for debiasing (0 = all four).
+    #[arg(long, default_value_t = 0)]
+    rotations: usize,
+    /// Evaluate these GGUF files; default: every installed one.
+    #[arg(long = "gguf")]
+    ggufs: Vec<PathBuf>,
+    /// Skip cloze scoring.
+    #[arg(long)]
+    no_cloze: bool,
+    #[command(flatten)]
+    backend: BackendArgs,
+}
+
+#[derive(Args)]
+struct ObjectArgs {
+    /// Object class.
+    object: String,
+    #[command(flatten)]
+    backend: BackendArgs,
+}
+
+#[derive(Args)]
+struct PairArgs {
+    /// First class.
+    a: String,
+    /// Second class.
+    b: String,
+    #[command(flatten)]
+    backend: BackendArgs,
+}
+
+#[derive(Args)]
+struct ServeArgs {
+    /// Address to listen on.
+    #[arg(long, default_value = "127.0.0.1:8080")]
+    addr: String,
+    /// Do not load the embedding model.
+    #[arg(long)]
+    no_embedder: bool,
+    #[command(flatten)]
+    backend: BackendArgs,
+}
+
+/// Runs `cocotamp llm`.
+pub fn run(args: LlmArgs) -> Result<u8> {
+    match args.command {
+        LlmCommand::Mcqa(a) => mcqa(a),
+        LlmCommand::Eval(a) => eval(a),
+        LlmCommand::Describe(a) => {
+            let mut m = a.backend.language_model()?;
+            println!("{}", describe(m.as_mut(), &a.object)?);
+            Ok(exit::OK)
+        }
+        LlmCommand::Toggler(a) => {
+            let mut m = a.backend.language_model()?;
+            let p = llm::prior::spread_probability(m.as_mut(), &a.object)?;
+            println!(
+                "p(True: {} is spread throughout a house) = {p:.3}",
+                a.object
+            );
+            Ok(exit::OK)
+        }
+        LlmCommand::Similarity(a) => similarity(a),
+        LlmCommand::Serve(a) => serve(a),
+        LlmCommand::Precompute(a) => precompute(a),
+    }
+}
+
+/// The description of a class (greedy, 96 tokens).
+pub fn describe(m: &mut dyn LanguageModel, object: &str) -> Result<String> {
+    Ok(m.generate(
+        &llm::prompts::description(object),
+        &llm::Generation::default(),
+    )?
+    .trim()
+    .to_string())
+}
+
+fn mcqa(a: McqaArgs) -> Result<u8> {
+    let h = Housekeep::embedded();
+    let options = if !a.options.is_empty() {
+        a.options.clone()
+    } else if let Some(room) = &a.room {
+        let recs: Vec<String> = h.receptacles(room).map(String::from).collect();
+        if recs.is_empty() {
+            let rooms: Vec<&str> = h.rooms().collect();
+            bail!(
+                "unknown room `{room}`: expected one of {} (or give --options)",
+                rooms.join(", ")
+            );
+        }
+        recs
+    } else {
+        h.rooms().map(String::from).collect()
+    };
+    let params = PriorParams {
+        method: a.backend.resolve(a.method),
+        rotations: a.rotations,
+        ..PriorParams::default()
+    };
+    let mut m = a.backend.language_model()?;
+    let prior = match &a.room {
+        Some(room) => llm::prior::surface_prior(m.as_mut(), &a.object, room, &options, &params)?,
+        None => llm::prior::room_prior(m.as_mut(), &a.object, &options, &params)?,
+    };
+    let place = a
+        .room
+        .as_deref()
+        .map_or("a house".to_string(), |r| format!("the {r}"));
+    println!(
+        "p(location | {} in {place}) by {:?}, {} rotation(s), floor {}:",
+        a.object,
+        params.method,
+        prior.argmax_positions.len(),
+        params.floor
+    );
+    let mut order: Vec<usize> = (0..options.len()).collect();
+    order.sort_by(|&x, &y| prior.probs[y].total_cmp(&prior.probs[x]));
+    for i in order {
+        println!(
+            "  {:18} {:.3}  {}   (one pass {:.3})",
+            options[i],
+            prior.probs[i],
+            bar(prior.probs[i]),
+            prior.raw[i]
+        );
+    }
+    Ok(exit::OK)
+}
+
+fn bar(p: f64) -> String {
+    "#".repeat((p * 40.0).round() as usize)
+}
+
+fn installed_ggufs() -> Vec<PathBuf> {
+    [DEFAULT_GGUF, SMALL_GGUF]
+        .iter()
+        .map(|f| llm::models_dir().join(f))
+        .filter(|p| p.exists())
+        .collect()
+}
+
+fn eval(a: EvalArgs) -> Result<u8> {
+    let h = Housekeep::embedded();
+    let (surfaces, rooms) = crate::questions::build(&h, a.questions, a.seed);
+    let backends: Vec<(String, BackendArgs)> = if a.backend.is_http() {
+        vec![(a.backend.server_model.clone(), a.backend.clone())]
+    } else {
+        let files = if a.ggufs.is_empty() {
+            installed_ggufs()
+        } else {
+            a.ggufs.clone()
+        };
+        if files.is_empty() {
+            bail!(
+                "no GGUF model is installed in {}; run scripts/fetch-models",
+                llm::models_dir().display()
+            );
+        }
+        files
+            .into_iter()
+            .map(|f| {
+                let name = f
+                    .file_name()
+                    .map(|n| n.to_string_lossy().into_owned())
+                    .unwrap_or_default();
+                (
+                    name,
+                    BackendArgs {
+                        model: Some(f),
+                        ..a.backend.clone()
+                    },
+                )
+            })
+            .collect()
+    };
+    println!(
+        "{} surface and {} room questions (seed {}), 4 options each; chance 25 %",
+        surfaces.len(),
+        rooms.len(),
+        a.seed
+    );
+    for (name, backend) in backends {
+        let mut m = backend.language_model()?;
+        let cloze = !a.no_cloze && !backend.is_http();
+        for (kind, qs) in [("surfaces", &surfaces), ("rooms", &rooms)] {
+            let mut progress = |i: usize| {
+                eprint!("\r{name} {kind}: {i}/{}", qs.len());
+                let _ = std::io::stderr().flush();
+            };
+            let r = llm::eval::evaluate(m.as_mut(), qs, a.rotations, cloze, &mut progress)?;
+            eprintln!();
+            let pct = |k: usize| 100.0 * k as f64 / r.questions.max(1) as f64;
+            let letters: Vec<String> = r
+                .raw_letters
+                .iter()
+                .enumerate()
+                .map(|(i, n)| format!("{}:{n}", llm::prompts::letter(i)))
+                .collect();
+            println!(
+                "{name:40} {kind:8}  raw {}/{} ({:.0} %)  debiased {}/{} ({:.0} %)  cloze {}  raw letters {}",
+                r.raw_correct,
+                r.questions,
+                pct(r.raw_correct),
+                r.debiased_correct,
+                r.questions,
+                pct(r.debiased_correct),
+                r.cloze_correct.map_or("-".into(), |c| format!("{c}/{} ({:.0} %)", r.questions, pct(c))),
+                letters.join(" ")
+            );
+        }
+    }
+    Ok(exit::OK)
+}
+
+fn similarity(a: PairArgs) -> Result<u8> {
+    let mut m = a.backend.language_model()?;
+    let (da, db) = (describe(m.as_mut(), &a.a)?, describe(m.as_mut(), &a.b)?);
+    let mut e = a.backend.embedder()?;
+    let v = e.embed(&[da.clone(), db.clone()])?;
+    println!("{}: {da}\n{}: {db}", a.a, a.b);
+    println!(
+        "cosine similarity of the descriptions: {:.3}",
+        llm::cosine(&v[0], &v[1])
+    );
+    Ok(exit::OK)
+}
+
+fn serve(a: ServeArgs) -> Result<u8> {
+    if a.backend.is_http() {
+        bail!("serve runs the embedded model; --server does not apply");
+    }
+    let path = a.backend.gguf();
+    let m = EmbeddedModel::load(
+        &path,
+        &LoadOptions {
+            threads: a.backend.threads,
+        },
+    )?;
+    let e: Option<Box<dyn Embedder + Send>> = if a.no_embedder {
+        None
+    } else {
+        Some(Box::new(llm::minilm::MiniLm::load(
+            &llm::models_dir().join(MINILM_DIR),
+        )?))
+    };
+    let server = llm::server::Server::bind(&a.addr, m, e)?;
+    println!(
+        "serving {} at http://{}/v1 (Ctrl-C stops)",
+        path.display(),
+        server.addr()
+    );
+    server.run(llm::server::Server::stop_handle());
+    Ok(exit::OK)
+}
+
+/// A progress line on stderr.
+fn progress(what: &str, done: usize, total: usize) {
+    let width = 30;
+    let filled = (done * width).checked_div(total).unwrap_or(width);
+    eprint!(
+        "\r[{}{}] {done}/{total} {what}   ",
+        "#".repeat(filled),
+        " ".repeat(width - filled)
+    );
+    let _ = std::io::stderr().flush();
+    if done == total {
+        eprintln!();
+    }
+}
+
+fn precompute(a: PrecomputeArgs) -> Result<u8> {
+    let h = Housekeep::embedded();
+    let objects: Vec<String> = if a.objects.is_empty() {
+        h.objects().into_iter().map(String::from).collect()
+    } else {
+        a.objects.clone()
+    };
+    let rooms: Vec<String> = if a.rooms.is_empty() {
+        h.rooms().map(String::from).collect()
+    } else {
+        a.rooms.clone()
+    };
+    let params = PriorParams {
+        method: a.backend.resolve(a.method),
+        rotations: a.rotations,
+        ..PriorParams::default()
+    };
+    let mut m = a.backend.language_model()?;
+    let mut table = serde_json::json!({
+        "model": m.model_id(),
+        "params": params,
+        "objects": objects,
+        "rooms": rooms,
+    });
+    let mut room_priors = serde_json::Map::new();
+    for (i, o) in objects.iter().enumerate() {
+        let p = llm::prior::room_prior(m.as_mut(), o, &rooms, &params)?;
+        room_priors.insert(o.clone(), serde_json::json!(p.probs));
+        progress("room priors", i + 1, objects.len());
+    }
+    table["room_priors"] = room_priors.into();
+    let mut surface_priors = serde_json::Map::new();
+    let pairs: Vec<(&String, &String)> = rooms
+        .iter()
+        .flat_map(|r| objects.iter().map(move |o| (r, o)))
+        .collect();
+    for (i, (r, o)) in pairs.iter().enumerate() {
+        let recs: Vec<String> = h.receptacles(r).map(String::from).collect();
+        let p = llm::prior::surface_prior(m.as_mut(), o, r, &recs, &params)?;
+        let entry = surface_priors
+            .entry(r.to_string())
+            .or_insert_with(|| serde_json::json!({"receptacles": recs, "objects": {}}));
+        entry["objects"][o.as_str()] = serde_json::json!(p.probs);
+        progress("surface priors", i + 1, pairs.len());
+    }
+    table["surface_priors"] = surface_priors.into();
+    let mut descriptions = Vec::new();
+    let mut toggler = serde_json::Map::new();
+    for (i, o) in objects.iter().enumerate() {
+        descriptions.push(describe(m.as_mut(), o)?);
+        toggler.insert(
+            o.clone(),
+            llm::prior::spread_probability(m.as_mut(), o)?.into(),
+        );
+        progress("descriptions and toggler", i + 1, objects.len());
+    }
+    let mut e = a.backend.embedder()?;
+    let vectors = e.embed(&descriptions)?;
+    let similarity: Vec<Vec<f64>> = vectors
+        .iter()
+        .map(|x| vectors.iter().map(|y| llm::cosine(x, y)).collect())
+        .collect();
+    table["embedder"] = e.model_id().into();
+    table["descriptions"] = serde_json::json!(descriptions);
+    table["toggler"] = toggler.into();
+    table["similarity"] = serde_json::json!(similarity);
+    let tmp = a.output.with_extension("json.partial");
+    std::fs::write(&tmp, serde_json::to_string_pretty(&table)?)
+        .with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::rename(&tmp, &a.output)
+        .with_context(|| format!("cannot write {}", a.output.display()))?;
+    println!(
+        "wrote {} ({} objects, {} rooms)",
+        a.output.display(),
+        objects.len(),
+        rooms.len()
+    );
+    Ok(exit::OK)
+}

@@ -1,0 +1,109 @@
+//! Embedded backend benchmark: load time, one MCQA question (about 80 prompt tokens:
+//! wall and CPU time), generation tokens per second, MiniLM latency (one sentence, a
+//! batch of 100), peak memory. `cargo bench -p llm --bench llm -- [GGUF] [THREADS]`
+//! (default: models/qwen2.5-coder-1.5b-instruct-q4_k_m.gguf, 1 thread). Prints one
+//! JSON line for scripts/bench-llm.
+
+use llm::embedded::{EmbeddedModel, LoadOptions};
+use llm::{Embedder, Generation, LanguageModel};
+use std::time::Instant;
+
+fn cpu_seconds() -> f64 {
+    // utime + stime of this process, from /proc (clock ticks of 1/100 s).
+    let stat = std::fs::read_to_string("/proc/self/stat").unwrap_or_default();
+    let fields: Vec<&str> = stat
+        .rsplit_once(')')
+        .map(|(_, r)| r.split_whitespace().collect())
+        .unwrap_or_default();
+    let tick = |i: usize| {
+        fields
+            .get(i)
+            .and_then(|v| v.parse::<f64>().ok())
+            .unwrap_or(0.0)
+    };
+    (tick(11) + tick(12)) / 100.0
+}
+
+fn peak_rss_mb() -> f64 {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    status
+        .lines()
+        .find(|l| l.starts_with("VmHWM:"))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|kb| kb.parse::<f64>().ok())
+        .map_or(0.0, |kb| kb / 1024.0)
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "--bench")
+        .collect();
+    let path = args
+        .first()
+        .map(Into::into)
+        .unwrap_or_else(|| llm::models_dir().join("qwen2.5-coder-1.5b-instruct-q4_k_m.gguf"));
+    let threads: usize = args.get(1).and_then(|t| t.parse().ok()).unwrap_or(1);
+    let t = Instant::now();
+    let mut m = EmbeddedModel::load(&path, &LoadOptions { threads }).expect("model loads");
+    let load = t.elapsed().as_secs_f64();
+    let surfaces: Vec<String> = ["counter", "sink", "bottom cabinet", "table"]
+        .map(String::from)
+        .to_vec();
+    let chat = llm::prompts::surface_question("toaster", "kitchen", &surfaces);
+    let prompt_ids = m.chat_ids(&chat).expect("prompt");
+    let gen_prompt_ids = m
+        .chat_ids(&llm::prompts::description("toaster"))
+        .expect("prompt");
+    let letters: Vec<String> = ["A", "B", "C", "D"].map(String::from).to_vec();
+    // Warm-up, then the median of 5.
+    m.next_token_logprobs(&chat, &letters).expect("query");
+    let mut wall = Vec::new();
+    let mut cpu = Vec::new();
+    for _ in 0..5 {
+        let (t, c) = (Instant::now(), cpu_seconds());
+        m.next_token_logprobs(&chat, &letters).expect("query");
+        wall.push(t.elapsed().as_secs_f64());
+        cpu.push(cpu_seconds() - c);
+    }
+    wall.sort_by(f64::total_cmp);
+    cpu.sort_by(f64::total_cmp);
+    let g = Generation {
+        max_tokens: 64,
+        ..Generation::default()
+    };
+    let t = Instant::now();
+    let text = m
+        .generate(&llm::prompts::description("toaster"), &g)
+        .expect("generate");
+    let gen_s = t.elapsed().as_secs_f64();
+    let gen_tokens = m.encode(&text).map(|v| v.len()).unwrap_or(0);
+    let mut emb = serde_json::Value::Null;
+    let minilm = llm::models_dir().join("all-MiniLM-L6-v2");
+    if minilm.join("model.safetensors").exists() {
+        let mut e = llm::minilm::MiniLm::load(&minilm).expect("minilm");
+        let one = vec!["A toaster is used to toast bread.".to_string()];
+        e.embed(&one).expect("embed");
+        let t = Instant::now();
+        for _ in 0..10 {
+            e.embed(&one).expect("embed");
+        }
+        let single = t.elapsed().as_secs_f64() / 10.0;
+        let batch: Vec<String> = (0..100)
+            .map(|i| format!("Object number {i} is commonly used in a kitchen to prepare food."))
+            .collect();
+        let t = Instant::now();
+        e.embed(&batch).expect("embed");
+        emb = serde_json::json!({"one_ms": single * 1e3, "batch100_ms": t.elapsed().as_secs_f64() * 1e3});
+    }
+    println!(
+        "{}",
+        serde_json::json!({
+            "backend": "candle", "model": path.display().to_string(), "threads": threads,
+            "load_s": load, "prompt_tokens": prompt_ids.len(), "prompt_ids": prompt_ids, "gen_prompt_ids": gen_prompt_ids,
+            "mcqa_wall_s": wall[2], "mcqa_cpu_s": cpu[2],
+            "gen_tokens": gen_tokens, "gen_tokens_per_s": gen_tokens as f64 / gen_s,
+            "embedding": emb, "peak_rss_mb": peak_rss_mb(),
+        })
+    );
+}
