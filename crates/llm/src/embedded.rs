@@ -24,6 +24,15 @@ enum Weights {
 }
 
 impl Weights {
+    /// A copy sharing the weights with its own key/value cache, where the model
+    /// allows it (candle's quantized Llama is `Clone`, its Qwen2 is not).
+    fn snapshot(&self) -> Option<Weights> {
+        match self {
+            Weights::Qwen2(_) => None,
+            Weights::Llama(m) => Some(Weights::Llama(m.clone())),
+        }
+    }
+
     fn forward(&mut self, x: &Tensor, pos: usize) -> candle_core::Result<Tensor> {
         match self {
             Weights::Qwen2(m) => m.forward(x, pos),
@@ -227,21 +236,42 @@ impl LanguageModel for EmbeddedModel {
     ) -> Result<Vec<f64>, LlmError> {
         let prompt_text = self.template.render(chat).map_err(|e| self.err(e))?;
         let prompt = self.encode(&prompt_text)?;
-        let mut out = Vec::with_capacity(continuations.len());
+        // Tokenize prompt and continuation together so that merges across the
+        // boundary match what the model saw in training, and score the tokens past
+        // the part shared with the bare prompt. Where the model can be copied, the
+        // part every continuation shares is run once and each continuation goes on
+        // from a copy of that state (weights shared, key/value cache copied).
+        let mut all = Vec::with_capacity(continuations.len());
         for c in continuations {
-            // Tokenize prompt and continuation together so that merges across the
-            // boundary match what the model saw in training; score the tokens past
-            // the prompt's.
-            let all = self.encode(&(prompt_text.clone() + c))?;
-            let shared = prompt.iter().zip(&all).take_while(|(a, b)| a == b).count();
-            if shared == 0 || shared == all.len() {
+            let ids = self.encode(&(prompt_text.clone() + c))?;
+            let shared = prompt.iter().zip(&ids).take_while(|(a, b)| a == b).count();
+            if shared == 0 || shared == ids.len() {
                 return Err(self.err(format!("continuation `{c}` adds no tokens")));
             }
-            let mut lp = self.step(&all[..shared], 0)?;
+            all.push((ids, shared));
+        }
+        let common = all.iter().map(|(_, s)| *s).min().unwrap_or(0);
+        let first = match self.weights.snapshot() {
+            Some(_) => self.step(&prompt[..common], 0)?,
+            None => Vec::new(),
+        };
+        let snapshot = self.weights.snapshot();
+        let mut out = Vec::with_capacity(all.len());
+        for (ids, shared) in &all {
+            let (mut lp, start) = match &snapshot {
+                Some(w) => {
+                    self.weights = w.snapshot().expect("snapshots copy");
+                    (first.clone(), common)
+                }
+                None => (self.step(&ids[..*shared], 0)?, *shared),
+            };
+            for (k, &tok) in ids[start..*shared].iter().enumerate() {
+                lp = self.step(&[tok], start + k)?;
+            }
             let mut total = 0.0;
-            for (k, &tok) in all[shared..].iter().enumerate() {
+            for (k, &tok) in ids[*shared..].iter().enumerate() {
                 total += lp[tok as usize] as f64;
-                if shared + k + 1 < all.len() {
+                if shared + k + 1 < ids.len() {
                     lp = self.step(&[tok], shared + k)?;
                 }
             }

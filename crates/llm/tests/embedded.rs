@@ -65,6 +65,11 @@ fn smollm_runs_and_scores_continuations() {
         .continuation_logprobs(&chat, &[" counter".into(), " bathtub".into()])
         .unwrap();
     assert!(lp[0] > lp[1], "{lp:?}");
+    // Each continuation is scored from its own copy of the shared prompt state.
+    let alone = m
+        .continuation_logprobs(&chat, &[" bathtub".into()])
+        .unwrap();
+    assert!((alone[0] - lp[1]).abs() < 1e-4, "{alone:?} vs {lp:?}");
 }
 
 #[test]
