@@ -212,8 +212,9 @@ struct McqaArgs {
     /// How to read the prior.
     #[arg(long, value_enum, default_value = "auto")]
     method: Method,
-    /// Cyclic rotations averaged (0 = all).
-    #[arg(long, default_value_t = 0)]
+    /// Cyclic rotations averaged, spread evenly over the options (0 = all; each is
+    /// one query).
+    #[arg(long, default_value_t = 4)]
     rotations: usize,
     #[command(flatten)]
     backend: BackendArgs,

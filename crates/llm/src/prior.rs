@@ -1,7 +1,8 @@
 //! Priors from a model. MCQA (the seed's appendix B): the probability of each option
 //! letter at the next token, p(o) ∝ max(p_letter(o), floor). Small models favour a
 //! letter position, so the question can be asked over cyclic rotations of the option
-//! list and each option's floored, normalised probability averaged over them
+//! list (r rotations shift it by ⌊k·n/r⌋, k < r, so that every position is visited
+//! when r = n) and each option's floored, normalised probability averaged over them
 //! (rotation debiasing; 1 rotation is the paper's single question). Cloze: the
 //! log-likelihood of each option completing a sentence, softmax-normalised over the
 //! options, then floored the same way.
@@ -105,7 +106,9 @@ pub fn mcqa(
     let mut raw = Vec::new();
     let mut positions = Vec::new();
     for r in 0..rotations {
-        let order: Vec<usize> = (0..n).map(|k| (k + r) % n).collect();
+        // Shifts spread evenly over the list: all n when rotations = n.
+        let shift = r * n / rotations;
+        let order: Vec<usize> = (0..n).map(|k| (k + shift) % n).collect();
         let shown: Vec<String> = order.iter().map(|&i| options[i].clone()).collect();
         let lp = model.next_token_logprobs(&ask(&shown), &letters)?;
         let p: Vec<f64> = lp.iter().map(|x| x.exp()).collect();
@@ -267,6 +270,22 @@ mod tests {
         assert!((all.probs.iter().sum::<f64>() - 1.0).abs() < 1e-12);
         assert_eq!(all.argmax_positions, vec![0, 0, 0, 0]);
         assert_eq!(all.raw, raw.probs);
+    }
+
+    #[test]
+    fn fewer_rotations_are_spread_over_the_list() {
+        let opts: Vec<String> = (0..8).map(|i| format!("o{i}")).collect();
+        let two = PriorParams {
+            rotations: 2,
+            ..PriorParams::default()
+        };
+        let p = surface_prior(&mut Biased, "x", "y", &opts, &two).unwrap();
+        // The first letter's favourite was o0, then o4.
+        let mut top: Vec<usize> = (0..8).collect();
+        top.sort_by(|&a, &b| p.probs[b].total_cmp(&p.probs[a]));
+        let mut first_two = top[..2].to_vec();
+        first_two.sort_unstable();
+        assert_eq!(first_two, vec![0, 4]);
     }
 
     #[test]
