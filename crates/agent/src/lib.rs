@@ -1,0 +1,16 @@
+//! The CoCo-TAMP agent (SPEC section 6; the seed's appendix A). This first part ships
+//! the household domain and stream files, read by the general planner; the streams
+//! over the world crate and the replanning executive build on them.
+
+/// The household domain (`pddl/domain.pddl`).
+pub const DOMAIN: &str = include_str!("../pddl/domain.pddl");
+/// The household streams (`pddl/stream.pddl`).
+pub const STREAMS: &str = include_str!("../pddl/stream.pddl");
+
+/// The parsed domain and stream files (they are part of the program: a parse error is
+/// a bug, reported with its location).
+pub fn domain() -> Result<(pddl::Domain, pddl::StreamFile), pddl::ParseError> {
+    let d = pddl::parse_domain(&pddl::Source::new("agent/pddl/domain.pddl", DOMAIN))?;
+    let s = pddl::parse_streams(&pddl::Source::new("agent/pddl/stream.pddl", STREAMS), &d)?;
+    Ok((d, s))
+}
