@@ -1,6 +1,9 @@
-//! The CoCo-TAMP agent (SPEC section 6; the seed's appendix A). This first part ships
-//! the household domain and stream files, read by the general planner; the streams
-//! over the world crate and the replanning executive build on them.
+//! The CoCo-TAMP agent (SPEC section 6; the seed's appendix A). So far: the household
+//! domain and stream files, read by the general planner, and the samplers behind the
+//! streams over the world crate ([`samplers`]); the stream bindings, belief facts and
+//! the replanning executive build on them.
+
+pub mod samplers;
 
 /// The household domain (`pddl/domain.pddl`).
 pub const DOMAIN: &str = include_str!("../pddl/domain.pddl");

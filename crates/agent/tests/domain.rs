@@ -1,7 +1,8 @@
 //! The household domain and stream files, solved by the stream planner on a toy
 //! world with one-dimensional geometry: two surfaces in two rooms, the target's
-//! location uncertain, belief 0.95 on the farther surface. Checks the domain's logic — detect before
-//! pick, pick before place, the cheaper detect first — before the world is wired in.
+//! location uncertain, belief 0.95 on the farther surface. Checks the domain's logic
+//! (detect before pick, pick before place, the cheaper detect first) before the world
+//! is wired in.
 
 use streams::{
     from_fn, solve_focused, solve_incremental, Options, Outcome, StreamMap, StreamProblem, Value,
@@ -19,8 +20,10 @@ enum V {
     Traj(i64, i64),
 }
 
-const SURFACES: [(&str, &str, i64, f64); 2] =
-    [("table", "kitchen", 40, 0.05), ("desk", "office", -30, 0.95)];
+const SURFACES: [(&str, &str, i64, f64); 2] = [
+    ("table", "kitchen", 40, 0.05),
+    ("desk", "office", -30, 0.95),
+];
 
 fn surface_x(i: usize) -> i64 {
     SURFACES[i].2
