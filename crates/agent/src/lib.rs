@@ -3,6 +3,7 @@
 //! streams over the world crate ([`samplers`]); the stream bindings, belief facts and
 //! the replanning executive build on them.
 
+pub mod bindings;
 pub mod samplers;
 
 /// The household domain (`pddl/domain.pddl`).
