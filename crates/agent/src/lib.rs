@@ -1,9 +1,11 @@
-//! The CoCo-TAMP agent (SPEC section 6; the seed's appendix A). So far: the household
-//! domain and stream files, read by the general planner, and the samplers behind the
-//! streams over the world crate ([`samplers`]); the stream bindings, belief facts and
-//! the replanning executive build on them.
+//! The CoCo-TAMP agent (SPEC section 6; the seed's appendix A): the household domain
+//! and stream files, read by the general planner; the samplers behind the streams over
+//! the world crate ([`samplers`]); the streams bound to them and the planning problem
+//! built from the robot's knowledge and belief ([`bindings`]); and the replanning
+//! executive that runs an episode in the simulator ([`executive`]).
 
 pub mod bindings;
+pub mod executive;
 pub mod samplers;
 
 /// The household domain (`pddl/domain.pddl`).

@@ -1,0 +1,461 @@
+//! The replanning executive (SPEC section 6): plan with the stream planner from what
+//! the robot believes; execute up to and including the first `detect`; feed the
+//! observation to the belief; replan; stop when the target is on the goal surface in
+//! the true world (success), when the planner finds no plan (failure), or at the
+//! replan cap. A failed command (a collision, an unreachable pick) also ends the
+//! plan and triggers a replan. Planning time is measured; execution time is the
+//! simulator's clock.
+
+use crate::bindings::{self, Knowledge, TargetState, Val};
+use belief::{BeliefParams, CoDetection, Observation, Region, RoomLayout, TargetBelief};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::sync::Arc;
+use std::time::Instant;
+use streams::{solve_focused, Options, Outcome};
+use world::household::OBJECT_SIZE;
+use world::{HouseScene, Household, MotionParams, SimParams, Simulator};
+
+/// Initial beliefs: bel(room) and bel(surface | room), as weights in the household's
+/// room and surface order.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Priors {
+    /// Over rooms.
+    pub rooms: Vec<f64>,
+    /// Over each room's surfaces.
+    pub surfaces: Vec<Vec<f64>>,
+}
+
+impl Priors {
+    /// Uniform priors (the baseline).
+    pub fn uniform(h: &Household) -> Priors {
+        Priors {
+            rooms: vec![1.0; h.rooms.len()],
+            surfaces: h
+                .rooms
+                .iter()
+                .map(|r| vec![1.0; r.surfaces.len()])
+                .collect(),
+        }
+    }
+}
+
+/// Parameters of an episode.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeParams {
+    /// Seed of everything random in the episode.
+    pub seed: u64,
+    /// Replans before giving up.
+    pub max_replans: usize,
+    /// Candidate poses offered per surface.
+    pub candidates: usize,
+    /// The belief's parameters.
+    pub belief: BeliefParams,
+    /// The simulator's parameters (its seed is derived from `seed`).
+    pub sim: SimParams,
+    /// Base motion planning.
+    pub motion: MotionParams,
+    /// Seconds per plan.
+    pub plan_time_limit: f64,
+}
+
+impl Default for EpisodeParams {
+    fn default() -> Self {
+        EpisodeParams {
+            seed: 0,
+            max_replans: 100,
+            candidates: 3,
+            belief: BeliefParams {
+                particles: belief::ParticleParams {
+                    count: 2000,
+                    ..belief::ParticleParams::default()
+                },
+                ..BeliefParams::default()
+            },
+            sim: SimParams::default(),
+            motion: MotionParams::default(),
+            plan_time_limit: 30.0,
+        }
+    }
+}
+
+/// One executed step.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct StepRecord {
+    /// Action name.
+    pub action: String,
+    /// What it did or saw.
+    pub detail: String,
+    /// Simulated seconds.
+    pub duration: f64,
+}
+
+/// How an episode went.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EpisodeRecord {
+    /// Whether the target ended on the goal surface.
+    pub success: bool,
+    /// Why not, when it failed.
+    pub failure: Option<String>,
+    /// Plans made after the first.
+    pub replans: usize,
+    /// Detect actions executed.
+    pub detects: usize,
+    /// Wall-clock planning time, seconds.
+    pub planning_time: f64,
+    /// Simulated execution time, seconds.
+    pub execution_time: f64,
+    /// Distance driven, metres.
+    pub base_distance: f64,
+    /// Every executed step.
+    pub steps: Vec<StepRecord>,
+}
+
+/// The similarity of the target to a co-detected class, mapped to a co-location
+/// strength s (none: co-detections are not used).
+pub type Strength<'a> = Option<&'a dyn Fn(&str) -> f64>;
+
+fn layout(h: &Household) -> Vec<RoomLayout> {
+    h.rooms
+        .iter()
+        .map(|r| RoomLayout {
+            name: r.name.clone(),
+            surfaces: r
+                .surfaces
+                .iter()
+                .map(|s| {
+                    let (c, z) = (s.body.center, s.body.size);
+                    let region = Region::inset(
+                        [c[0] - z[0] / 2.0, c[1] - z[1] / 2.0],
+                        [c[0] + z[0] / 2.0, c[1] + z[1] / 2.0],
+                        c[2] + z[2] / 2.0 + OBJECT_SIZE / 2.0,
+                        OBJECT_SIZE / 2.0,
+                    );
+                    (s.name.clone(), region)
+                })
+                .collect(),
+        })
+        .collect()
+}
+
+/// The household as the robot knows it: everything but the target.
+fn known(h: &Household) -> Household {
+    let mut k = h.clone();
+    for s in k.rooms.iter_mut().flat_map(|r| &mut r.surfaces) {
+        s.objects.retain(|o| o.name != h.target);
+    }
+    k
+}
+
+struct Run<'a> {
+    h: &'a Household,
+    params: &'a EpisodeParams,
+    sim: Simulator,
+    belief: TargetBelief,
+    state: TargetState,
+    record: EpisodeRecord,
+    rng: ChaCha8Rng,
+    index: BTreeMap<String, (usize, usize)>,
+    knowledge_scene: HouseScene,
+    strength: Strength<'a>,
+}
+
+/// Runs one episode in household `h` from `priors`.
+pub fn run_episode(
+    h: &Household,
+    priors: &Priors,
+    params: &EpisodeParams,
+    strength: Strength,
+) -> EpisodeRecord {
+    let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+    let lay = layout(h);
+    let belief = match TargetBelief::new(
+        &h.target,
+        &lay,
+        &priors.rooms,
+        &priors.surfaces,
+        &params.belief,
+        &mut rng,
+    ) {
+        Ok(b) => b,
+        Err(e) => return failed(format!("bad priors: {e}")),
+    };
+    let sim_params = SimParams {
+        seed: params.seed.wrapping_add(1),
+        ..params.sim.clone()
+    };
+    let index = h
+        .rooms
+        .iter()
+        .enumerate()
+        .flat_map(|(ri, r)| {
+            r.surfaces
+                .iter()
+                .enumerate()
+                .map(move |(si, s)| (s.name.clone(), (ri, si)))
+        })
+        .collect();
+    let mut run = Run {
+        h,
+        params,
+        sim: Simulator::new(h.clone(), h.start_config(), sim_params),
+        belief,
+        state: TargetState::Uncertain,
+        record: failed(String::new()),
+        rng,
+        index,
+        knowledge_scene: HouseScene::new(&known(h)),
+        strength,
+    };
+    run.record.failure = None;
+    run.go();
+    run.record
+}
+
+fn failed(why: String) -> EpisodeRecord {
+    EpisodeRecord {
+        success: false,
+        failure: Some(why),
+        replans: 0,
+        detects: 0,
+        planning_time: 0.0,
+        execution_time: 0.0,
+        base_distance: 0.0,
+        steps: Vec::new(),
+    }
+}
+
+impl Run<'_> {
+    fn go(&mut self) {
+        for plan_no in 0..=self.params.max_replans {
+            self.record.replans = plan_no;
+            match self.plan_and_execute() {
+                Ok(true) => {
+                    self.record.success = true;
+                    break;
+                }
+                Ok(false) => {}
+                Err(why) => {
+                    self.record.failure = Some(why);
+                    break;
+                }
+            }
+            if plan_no == self.params.max_replans {
+                self.record.failure =
+                    Some(format!("replan cap of {} reached", self.params.max_replans));
+            }
+        }
+        self.record.execution_time = self.sim.clock();
+    }
+
+    fn knowledge(&mut self) -> Knowledge {
+        let mut candidates = BTreeMap::new();
+        let mut detect_cost = BTreeMap::new();
+        for (name, &(r, s)) in &self.index {
+            let p = self.belief.particles(r, s);
+            let mut c: Vec<[f64; 3]> = (0..self.params.candidates)
+                .map(|_| p.best_candidate(&mut self.rng))
+                .collect();
+            c.dedup();
+            candidates.insert(name.clone(), c);
+            detect_cost.insert(
+                name.clone(),
+                self.belief.detect_cost(r, s, &self.params.belief),
+            );
+        }
+        Knowledge {
+            scene: self.knowledge_scene.clone(),
+            model: self.params.sim.robot.clone(),
+            motion: self.params.motion.clone(),
+            candidates,
+            detect_cost,
+            seed: rand::Rng::random(&mut self.rng),
+        }
+    }
+
+    /// One plan and its execution; true on success.
+    fn plan_and_execute(&mut self) -> Result<bool, String> {
+        let k = Arc::new(self.knowledge());
+        let mut problem =
+            bindings::problem(self.h, &self.h.target, &self.state, &self.sim.config());
+        let map = bindings::stream_map(k);
+        let options = Options {
+            time_limit: std::time::Duration::from_secs_f64(self.params.plan_time_limit),
+            ..Options::default()
+        };
+        let t = Instant::now();
+        let report = solve_focused(&mut problem, &map, &options).map_err(|e| e.to_string())?;
+        self.record.planning_time += t.elapsed().as_secs_f64();
+        let Outcome::Solved(plan) = report.outcome else {
+            return Err(format!("no plan: {:?}", report.outcome));
+        };
+        for step in &plan.steps {
+            let args: Vec<Val> = step
+                .args
+                .iter()
+                .map(|&o| {
+                    problem
+                        .objects
+                        .get(o)
+                        .value
+                        .get::<Val>()
+                        .cloned()
+                        .expect("household values")
+                })
+                .collect();
+            match self.execute(&step.action, &args)? {
+                Next::Continue => {}
+                Next::Replan => return Ok(false),
+                Next::Done => return Ok(true),
+            }
+        }
+        Ok(self.goal_holds())
+    }
+
+    fn goal_holds(&self) -> bool {
+        self.sim
+            .household()
+            .surface_of(&self.h.target)
+            .is_some_and(|s| s.name == self.h.goal_surface)
+            && self.sim.held().is_none()
+    }
+
+    fn log(&mut self, action: &str, detail: String, duration: f64) {
+        self.record.steps.push(StepRecord {
+            action: action.to_string(),
+            detail,
+            duration,
+        });
+    }
+
+    fn execute(&mut self, action: &str, args: &[Val]) -> Result<Next, String> {
+        match action {
+            "move_base" => {
+                let path = args[1].as_path().ok_or("a move without a path")?;
+                match self.sim.move_along(&path, &self.params.motion) {
+                    Ok(t) => {
+                        self.record.base_distance += path.length();
+                        self.log(action, format!("{:.1} m", path.length()), t);
+                        Ok(Next::Continue)
+                    }
+                    Err(e) => {
+                        self.log(action, format!("failed: {e}"), 0.0);
+                        Ok(Next::Replan)
+                    }
+                }
+            }
+            "detect" => self.detect(args),
+            "pick" => match self.sim.pick(&self.h.target) {
+                Ok(t) => {
+                    self.state = TargetState::Held;
+                    self.log(action, self.h.target.clone(), t);
+                    Ok(Next::Continue)
+                }
+                Err(e) => {
+                    // Most likely a false detection: forget the location.
+                    self.log(action, format!("failed: {e}"), 0.0);
+                    self.state = TargetState::Uncertain;
+                    Ok(Next::Replan)
+                }
+            },
+            "place" => {
+                let pose = args[1].as_pose().ok_or("a place without a pose")?;
+                let surface = args[4]
+                    .as_name()
+                    .ok_or("a place without a surface")?
+                    .to_string();
+                match self.sim.place(&self.h.target, &surface, [pose[0], pose[1]]) {
+                    Ok(t) => {
+                        self.state = TargetState::Located(pose, surface.clone());
+                        self.log(action, surface, t);
+                        Ok(if self.goal_holds() {
+                            Next::Done
+                        } else {
+                            Next::Continue
+                        })
+                    }
+                    Err(e) => {
+                        self.log(action, format!("failed: {e}"), 0.0);
+                        Ok(Next::Replan)
+                    }
+                }
+            }
+            other => Err(format!("unknown action {other}")),
+        }
+    }
+
+    fn detect(&mut self, args: &[Val]) -> Result<Next, String> {
+        let surface = args[1]
+            .as_name()
+            .ok_or("a detect without a surface")?
+            .to_string();
+        let pb = args[3].as_pose().ok_or("a detect without a pose")?;
+        let &(r, s) = self.index.get(&surface).ok_or("an unknown surface")?;
+        let t = self.sim.point_head(pb);
+        let det = self.sim.detect(&self.h.target);
+        self.record.detects += 1;
+        let found = det
+            .objects
+            .iter()
+            .find(|(n, _)| *n == self.h.target)
+            .map(|(_, p)| *p);
+        let co_detected: Vec<CoDetection> = match self.strength {
+            Some(f) => det
+                .objects
+                .iter()
+                .filter(|(n, _)| *n != self.h.target)
+                .map(|(n, _)| CoDetection {
+                    class: n.clone(),
+                    strength: f(n),
+                })
+                .collect(),
+            None => Vec::new(),
+        };
+        let seen: Vec<&str> = det.objects.iter().map(|(n, _)| n.as_str()).collect();
+        let obs = Observation {
+            room: r,
+            surface: s,
+            detected: found,
+            co_detected,
+        };
+        let cam = self.sim.camera();
+        let support = self
+            .knowledge_scene
+            .surface(&surface)
+            .into_iter()
+            .collect::<Vec<_>>();
+        let scene = &self.knowledge_scene.scene;
+        self.belief
+            .update(&obs, &self.params.belief, &mut self.rng, |p| {
+                scene.visible(&cam, p, &support)
+            })
+            .map_err(|e| e.to_string())?;
+        if let Some(p) = found {
+            self.state = TargetState::Located(p, surface.clone());
+        }
+        let detail = format!(
+            "{surface}: {} (saw {}); p(surface) now {:.3}",
+            if found.is_some() {
+                "found"
+            } else {
+                "not found"
+            },
+            if seen.is_empty() {
+                "nothing".to_string()
+            } else {
+                seen.join(", ")
+            },
+            self.belief.detect_probability(r, s)
+        );
+        self.log("detect", detail, t + det.duration);
+        Ok(Next::Replan)
+    }
+}
+
+enum Next {
+    Continue,
+    Replan,
+    Done,
+}

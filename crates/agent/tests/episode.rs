@@ -1,0 +1,72 @@
+//! Whole episodes in simulated households.
+
+use agent::executive::{run_episode, EpisodeParams, EpisodeRecord, Priors};
+use world::{GenerationParams, Household, Housekeep, Layout, Placement};
+
+fn house(layout: &str, seed: u64) -> Household {
+    Household::generate(
+        &Housekeep::embedded(),
+        &GenerationParams {
+            layout: Layout::parse(layout).unwrap(),
+            objects_per_surface: 2,
+            placement: Placement::Commonsense,
+            seed,
+        },
+    )
+    .unwrap()
+}
+
+/// Priors that put `mass` on the target's true room and surface.
+fn informed(h: &Household, mass: f64) -> Priors {
+    let truth = h.surface_of(&h.target).unwrap().name.clone();
+    let mut p = Priors::uniform(h);
+    for (ri, r) in h.rooms.iter().enumerate() {
+        for (si, s) in r.surfaces.iter().enumerate() {
+            if s.name == truth {
+                p.rooms[ri] = mass * 10.0;
+                p.surfaces[ri][si] = mass * 10.0;
+            }
+        }
+    }
+    p
+}
+
+fn without_wall_clock(mut r: EpisodeRecord) -> EpisodeRecord {
+    r.planning_time = 0.0;
+    r
+}
+
+#[test]
+fn a_two_room_episode_succeeds_and_replays_bit_for_bit() {
+    let h = house("2/4", 1);
+    let params = EpisodeParams::default();
+    let r = run_episode(&h, &Priors::uniform(&h), &params, None);
+    assert!(r.success, "{r:#?}");
+    assert!(r.detects >= 1 && r.replans >= r.detects);
+    assert!(r.execution_time > 0.0 && r.base_distance > 0.0);
+    let kinds: Vec<&str> = r.steps.iter().map(|s| s.action.as_str()).collect();
+    assert_eq!(
+        kinds.iter().filter(|k| **k == "pick").count(),
+        1,
+        "{kinds:?}"
+    );
+    assert_eq!(kinds.last(), Some(&"place"));
+    let again = run_episode(&h, &Priors::uniform(&h), &params, None);
+    assert_eq!(without_wall_clock(again), without_wall_clock(r));
+}
+
+#[test]
+fn a_confident_prior_sends_the_robot_to_the_right_surface_first() {
+    let h = house("4/8", 2);
+    let truth = h.surface_of(&h.target).unwrap().name.clone();
+    let r = run_episode(&h, &informed(&h, 1000.0), &EpisodeParams::default(), None);
+    assert!(r.success, "{r:#?}");
+    let detects: Vec<&str> = r.steps.iter().filter(|s| s.action == "detect").map(|s| s.detail.as_str()).collect();
+    // One look covers part of a 2.8 m surface; the particle filter sends the next
+    // look to the part not yet seen.
+    assert!(detects.iter().all(|d| d.starts_with(&format!("{truth}:"))), "{detects:?}");
+    assert!(detects.len() <= 3, "{detects:?}");
+    let uniform = run_episode(&h, &Priors::uniform(&h), &EpisodeParams::default(), None);
+    assert!(uniform.success);
+    assert!(uniform.detects >= r.detects, "{} vs {}", uniform.detects, r.detects);
+}
