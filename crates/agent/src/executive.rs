@@ -111,6 +111,8 @@ pub struct EpisodeRecord {
     pub base_distance: f64,
     /// Every executed step.
     pub steps: Vec<StepRecord>,
+    /// The base's waypoints, start first (x, y, θ).
+    pub track: Vec<[f64; 3]>,
 }
 
 /// The similarity of the target to a co-detected class, mapped to a co-location
@@ -224,6 +226,7 @@ fn failed(why: String) -> EpisodeRecord {
         execution_time: 0.0,
         base_distance: 0.0,
         steps: Vec::new(),
+        track: Vec::new(),
     }
 }
 
@@ -337,6 +340,10 @@ impl Run<'_> {
                 match self.sim.move_along(&path, &self.params.motion) {
                     Ok(t) => {
                         self.record.base_distance += path.length();
+                        let skip = usize::from(!self.record.track.is_empty());
+                        self.record
+                            .track
+                            .extend(path.configs.iter().skip(skip).map(|q| [q.x, q.y, q.theta]));
                         self.log(action, format!("{:.1} m", path.length()), t);
                         Ok(Next::Continue)
                     }

@@ -61,12 +61,25 @@ fn a_confident_prior_sends_the_robot_to_the_right_surface_first() {
     let truth = h.surface_of(&h.target).unwrap().name.clone();
     let r = run_episode(&h, &informed(&h, 1000.0), &EpisodeParams::default(), None);
     assert!(r.success, "{r:#?}");
-    let detects: Vec<&str> = r.steps.iter().filter(|s| s.action == "detect").map(|s| s.detail.as_str()).collect();
+    let detects: Vec<&str> = r
+        .steps
+        .iter()
+        .filter(|s| s.action == "detect")
+        .map(|s| s.detail.as_str())
+        .collect();
     // One look covers part of a 2.8 m surface; the particle filter sends the next
     // look to the part not yet seen.
-    assert!(detects.iter().all(|d| d.starts_with(&format!("{truth}:"))), "{detects:?}");
+    assert!(
+        detects.iter().all(|d| d.starts_with(&format!("{truth}:"))),
+        "{detects:?}"
+    );
     assert!(detects.len() <= 3, "{detects:?}");
     let uniform = run_episode(&h, &Priors::uniform(&h), &EpisodeParams::default(), None);
     assert!(uniform.success);
-    assert!(uniform.detects >= r.detects, "{} vs {}", uniform.detects, r.detects);
+    assert!(
+        uniform.detects >= r.detects,
+        "{} vs {}",
+        uniform.detects,
+        r.detects
+    );
 }

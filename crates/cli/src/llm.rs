@@ -126,13 +126,23 @@ impl BackendArgs {
         Ok(Box::new(CachedEmbedder::new(m, id, cache)))
     }
 
-    /// The prior method `auto` stands for: MCQA for servers, the measured best for
-    /// the embedded model (see BENCHMARKS.md).
+    /// The prior method `auto` stands for, by `cocotamp llm eval` (BENCHMARKS.md):
+    /// MCQA for servers and for embedded models of at least 500 MB (Qwen2.5-1.5B:
+    /// 15/15 MCQA, 12/15 cloze), cloze for smaller ones (SmolLM2-135M answers "C" to
+    /// everything: 6/15 MCQA, 12/15 cloze).
     pub fn resolve(&self, m: Method) -> PriorMethod {
         match m {
             Method::Mcqa => PriorMethod::Mcqa,
             Method::Cloze => PriorMethod::Cloze,
-            Method::Auto => PriorMethod::Mcqa,
+            Method::Auto if self.is_http() => PriorMethod::Mcqa,
+            Method::Auto => {
+                let size = std::fs::metadata(self.gguf()).map_or(u64::MAX, |m| m.len());
+                if size >= 500_000_000 {
+                    PriorMethod::Mcqa
+                } else {
+                    PriorMethod::Cloze
+                }
+            }
         }
     }
 }
@@ -140,7 +150,7 @@ impl BackendArgs {
 /// How to read a prior.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Method {
-    /// MCQA for servers and for the default embedded model.
+    /// MCQA for servers and embedded models of 500 MB or more, cloze for smaller ones.
     Auto,
     /// Letter MCQA (seed appendix B).
     Mcqa,

@@ -13,6 +13,7 @@ mod llm;
 mod plan;
 mod questions;
 mod render;
+mod run;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -60,6 +61,8 @@ enum Command {
     Render(render::RenderArgs),
     /// Show the Housekeep placement values of an object (in a room).
     Housekeep(housekeep::HousekeepArgs),
+    /// Run one episode of the agent in a generated household.
+    Run(run::RunArgs),
     /// Ask a language model: priors, descriptions, toggler, evaluation, serving.
     Llm(llm::LlmArgs),
     /// Draw the belief model's figures (co-location factors, particles after a failed detect).
@@ -95,6 +98,7 @@ fn main() -> ExitCode {
         Command::Household(args) => household::run(args),
         Command::Render(args) => render::run(args),
         Command::Llm(args) => llm::run(args),
+        Command::Run(args) => run::run(args),
         Command::Presets => {
             for (name, about) in planner::PRESETS {
                 println!("{name:16} {about}");

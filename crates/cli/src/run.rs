@@ -1,0 +1,298 @@
+//! `cocotamp run`: one episode of the CoCo-TAMP agent in a generated household, with
+//! a readable trace, a JSON-lines record and a final top-down image.
+
+use crate::exit;
+use crate::llm::BackendArgs;
+use agent::executive::{run_episode, EpisodeParams, EpisodeRecord, Priors};
+use anyhow::{Context, Result};
+use clap::Args;
+use llm::prior::PriorParams;
+use llm::LanguageModel;
+use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::PathBuf;
+use std::time::Instant;
+use world::{Household, Housekeep};
+
+/// Where the initial belief comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum PriorSource {
+    /// Uniform over rooms and surfaces.
+    Uniform,
+    /// The language model's MCQA (or cloze) answers.
+    Llm,
+    /// The Housekeep placement probabilities: an upper bound, not a method.
+    Oracle,
+}
+
+/// A method: data, not a code path.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Method {
+    /// Its name in the paper's tables.
+    pub name: String,
+    /// Initial belief.
+    pub prior: PriorSource,
+    /// Whether co-detections update the belief.
+    pub colocation: bool,
+}
+
+/// The methods `--method` accepts.
+pub fn methods() -> Vec<Method> {
+    let m = |name: &str, prior, colocation| Method {
+        name: name.into(),
+        prior,
+        colocation,
+    };
+    vec![
+        m("baseline", PriorSource::Uniform, false),
+        m("co-model", PriorSource::Uniform, true),
+        m("mcqa", PriorSource::Llm, false),
+        m("mcqa+co-model", PriorSource::Llm, true),
+        m("oracle", PriorSource::Oracle, false),
+        m("oracle+co-model", PriorSource::Oracle, true),
+    ]
+}
+
+fn parse_method(s: &str) -> Result<Method, String> {
+    let all = methods();
+    all.iter().find(|m| m.name == s).cloned().ok_or_else(|| {
+        let names: Vec<&str> = all.iter().map(|m| m.name.as_str()).collect();
+        format!(
+            "unknown method `{s}`: expected one of {} (lgbu and mcqa+lgbu are not built yet)",
+            names.join(", ")
+        )
+    })
+}
+
+/// Arguments of `cocotamp run`.
+#[derive(Args)]
+pub struct RunArgs {
+    #[command(flatten)]
+    generate: crate::household::GenerateArgs,
+    /// The method.
+    #[arg(long, default_value = "mcqa+co-model", value_parser = parse_method)]
+    method: Method,
+    /// Seed of the episode (belief, samplers, detector noise).
+    #[arg(long, default_value_t = 0)]
+    episode_seed: u64,
+    /// Append the episode record (one JSON line) to this file.
+    #[arg(long)]
+    record: Option<PathBuf>,
+    /// Draw the final state and the robot's path (PNG or SVG).
+    #[arg(long)]
+    render: Option<PathBuf>,
+    /// Replan cap.
+    #[arg(long, default_value_t = 100)]
+    max_replans: usize,
+    #[command(flatten)]
+    backend: BackendArgs,
+}
+
+/// The record written for each episode.
+#[derive(Serialize)]
+struct Line<'a> {
+    version: &'a str,
+    household: &'a world::GenerationParams,
+    target: &'a str,
+    goal_surface: &'a str,
+    method: &'a Method,
+    episode: &'a EpisodeParams,
+    llm_time: f64,
+    llm_model: Option<String>,
+    result: &'a EpisodeRecord,
+}
+
+/// Runs `cocotamp run`.
+pub fn run(args: RunArgs) -> Result<u8> {
+    let h = args.generate.generate()?;
+    println!(
+        "{} seed {}: fetch {} to {} with {}",
+        h.params.layout, h.params.seed, h.target, h.goal_surface, args.method.name
+    );
+    let t = Instant::now();
+    let (priors, strength, llm_model) = beliefs(&h, &args)?;
+    let llm_time = t.elapsed().as_secs_f64();
+    let mut params = EpisodeParams {
+        seed: args.episode_seed,
+        max_replans: args.max_replans,
+        ..EpisodeParams::default()
+    };
+    params.belief.colocation = args.method.colocation;
+    let f = |c: &str| strength.get(c).copied().unwrap_or(0.0);
+    let r = run_episode(
+        &h,
+        &priors,
+        &params,
+        args.method.colocation.then_some(&f as &dyn Fn(&str) -> f64),
+    );
+    for (i, s) in r.steps.iter().enumerate() {
+        println!(
+            "{:3}. {:9} {}  [{:.1} s]",
+            i + 1,
+            s.action,
+            s.detail,
+            s.duration
+        );
+    }
+    println!(
+        "{}: {} detects, {} replans, planning {:.2} s, execution {:.0} s (simulated), {:.1} m driven{}",
+        if r.success { "success" } else { "failure" },
+        r.detects,
+        r.replans,
+        r.planning_time,
+        r.execution_time,
+        r.base_distance,
+        r.failure.as_deref().map(|f| format!(" — {f}")).unwrap_or_default()
+    );
+    if let Some(path) = &args.record {
+        let line = Line {
+            version: env!("CARGO_PKG_VERSION"),
+            household: &h.params,
+            target: &h.target,
+            goal_surface: &h.goal_surface,
+            method: &args.method,
+            episode: &params,
+            llm_time,
+            llm_model,
+            result: &r,
+        };
+        let mut f = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(path)
+            .with_context(|| format!("cannot open {}", path.display()))?;
+        writeln!(f, "{}", serde_json::to_string(&line)?)?;
+    }
+    if let Some(path) = &args.render {
+        draw(&h, &r, path)?;
+    }
+    Ok(if r.success {
+        exit::OK
+    } else {
+        exit::UNSOLVABLE
+    })
+}
+
+type Beliefs = (Priors, BTreeMap<String, f64>, Option<String>);
+
+fn beliefs(h: &Household, args: &RunArgs) -> Result<Beliefs> {
+    let needs_llm = args.method.prior == PriorSource::Llm || args.method.colocation;
+    let mut model = if needs_llm {
+        Some(args.backend.language_model()?)
+    } else {
+        None
+    };
+    let priors = match args.method.prior {
+        PriorSource::Uniform => Priors::uniform(h),
+        PriorSource::Oracle => oracle(h),
+        PriorSource::Llm => llm_priors(h, model.as_deref_mut().expect("loaded"), &args.backend)?,
+    };
+    let strength = if args.method.colocation {
+        similarities(h, model.as_deref_mut().expect("loaded"), &args.backend)?
+    } else {
+        BTreeMap::new()
+    };
+    Ok((priors, strength, model.map(|m| m.model_id())))
+}
+
+fn llm_priors(h: &Household, m: &mut dyn LanguageModel, backend: &BackendArgs) -> Result<Priors> {
+    let params = PriorParams {
+        method: backend.resolve(crate::llm::Method::Auto),
+        ..PriorParams::default()
+    };
+    let rooms: Vec<String> = h.rooms.iter().map(|r| r.name.clone()).collect();
+    let room = llm::prior::room_prior(m, &h.target, &rooms, &params)?;
+    let mut surfaces = Vec::new();
+    for r in &h.rooms {
+        let kinds: Vec<String> = r.surfaces.iter().map(|s| s.kind.clone()).collect();
+        surfaces.push(llm::prior::surface_prior(m, &h.target, &r.name, &kinds, &params)?.probs);
+    }
+    Ok(Priors {
+        rooms: room.probs,
+        surfaces,
+    })
+}
+
+/// Housekeep's placement values of the target: per surface v(room, receptacle,
+/// target) (0 where dropped), floored at 0.01; per room their maximum.
+fn oracle(h: &Household) -> Priors {
+    let data = Housekeep::embedded();
+    let surfaces: Vec<Vec<f64>> = h
+        .rooms
+        .iter()
+        .map(|r| {
+            r.surfaces
+                .iter()
+                .map(|s| {
+                    data.entry(&r.name, &s.kind, &h.target)
+                        .map_or(0.0, |e| e.value)
+                        .max(0.01)
+                })
+                .collect()
+        })
+        .collect();
+    let rooms = surfaces
+        .iter()
+        .map(|v| v.iter().copied().fold(0.0, f64::max))
+        .collect();
+    Priors { rooms, surfaces }
+}
+
+/// Co-location strengths of the household's other classes with the target: cosine of
+/// the description embeddings, mapped by the belief's similarity map.
+fn similarities(
+    h: &Household,
+    m: &mut dyn LanguageModel,
+    backend: &BackendArgs,
+) -> Result<BTreeMap<String, f64>> {
+    let classes: Vec<String> = h
+        .rooms
+        .iter()
+        .flat_map(|r| {
+            r.surfaces
+                .iter()
+                .flat_map(|s| s.objects.iter().map(|o| o.name.clone()))
+        })
+        .collect();
+    let mut texts = vec![crate::llm::describe(m, &h.target)?];
+    for c in &classes {
+        texts.push(crate::llm::describe(m, c)?);
+    }
+    let v = backend.embedder()?.embed(&texts)?;
+    let map = belief::SimilarityMap::default();
+    Ok(classes
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            (
+                c.clone(),
+                map.strength(llm::cosine(&v[0], &v[i + 1]), *c == h.target),
+            )
+        })
+        .collect())
+}
+
+fn draw(h: &Household, r: &EpisodeRecord, path: &std::path::Path) -> Result<()> {
+    let model = world::RobotModel::default();
+    let track = world::Path {
+        configs: r
+            .track
+            .iter()
+            .map(|q| world::Config::new(q[0], q[1], q[2]))
+            .collect(),
+    };
+    let end = track
+        .configs
+        .last()
+        .copied()
+        .unwrap_or_else(|| h.start_config());
+    let overlay = world::render::Overlay {
+        robot: Some((end, end.theta, &model)),
+        path: Some(&track),
+    };
+    world::render::render_with(h, &overlay)
+        .save(path)
+        .with_context(|| format!("cannot write {}", path.display()))
+}
