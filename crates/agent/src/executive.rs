@@ -105,6 +105,8 @@ pub struct EpisodeRecord {
     pub detects: usize,
     /// Wall-clock planning time, seconds.
     pub planning_time: f64,
+    /// Wall-clock time of each plan, seconds.
+    pub plan_times: Vec<f64>,
     /// Simulated execution time, seconds.
     pub execution_time: f64,
     /// Distance driven, metres.
@@ -223,6 +225,7 @@ fn failed(why: String) -> EpisodeRecord {
         replans: 0,
         detects: 0,
         planning_time: 0.0,
+        plan_times: Vec::new(),
         execution_time: 0.0,
         base_distance: 0.0,
         steps: Vec::new(),
@@ -291,6 +294,7 @@ impl Run<'_> {
         let t = Instant::now();
         let report = solve_focused(&mut problem, &map, &options).map_err(|e| e.to_string())?;
         self.record.planning_time += t.elapsed().as_secs_f64();
+        self.record.plan_times.push(t.elapsed().as_secs_f64());
         let Outcome::Solved(plan) = report.outcome else {
             return Err(format!("no plan: {:?}", report.outcome));
         };

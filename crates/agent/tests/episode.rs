@@ -33,6 +33,7 @@ fn informed(h: &Household, mass: f64) -> Priors {
 
 fn without_wall_clock(mut r: EpisodeRecord) -> EpisodeRecord {
     r.planning_time = 0.0;
+    r.plan_times.clear();
     r
 }
 

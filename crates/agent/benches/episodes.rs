@@ -1,0 +1,48 @@
+//! Agent benchmark: planning time per replan (median and 95th percentile) and whole
+//! episodes per second, baseline method (no language model), on the 4/8, 6/12 and
+//! 8/32 layouts, 5 houses each. `cargo bench -p agent --bench episodes`.
+
+use agent::executive::{run_episode, EpisodeParams, Priors};
+use std::time::Instant;
+use world::{GenerationParams, Household, Housekeep, Layout, Placement};
+
+fn quantile(v: &mut [f64], q: f64) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[((v.len() - 1) as f64 * q).round() as usize]
+}
+
+fn main() {
+    let data = Housekeep::embedded();
+    for layout in ["4/8", "6/12", "8/32"] {
+        let (mut plans, mut ok, mut n) = (Vec::new(), 0, 0);
+        let t = Instant::now();
+        for seed in 0..5 {
+            let h = Household::generate(
+                &data,
+                &GenerationParams {
+                    layout: Layout::parse(layout).unwrap(),
+                    objects_per_surface: 2,
+                    placement: Placement::Commonsense,
+                    seed,
+                },
+            )
+            .unwrap();
+            let params = EpisodeParams {
+                seed,
+                ..EpisodeParams::default()
+            };
+            let r = run_episode(&h, &Priors::uniform(&h), &params, None);
+            ok += usize::from(r.success);
+            n += 1;
+            plans.extend(r.plan_times);
+        }
+        let wall = t.elapsed().as_secs_f64();
+        let count = plans.len();
+        println!(
+            "{layout}: {ok}/{n} episodes succeeded, {count} plans, planning per replan median {:.1} ms, p95 {:.1} ms, {:.2} episodes/s",
+            quantile(&mut plans, 0.5) * 1e3,
+            quantile(&mut plans, 0.95) * 1e3,
+            n as f64 / wall
+        );
+    }
+}
