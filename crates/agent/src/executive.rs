@@ -164,6 +164,9 @@ struct Run<'a> {
     index: BTreeMap<String, (usize, usize)>,
     knowledge_scene: HouseScene,
     strength: Strength<'a>,
+    /// The belief before the last detection that found the target, restored if the
+    /// target is not where it was seen (a false detection).
+    before_found: Option<TargetBelief>,
 }
 
 /// Runs one episode in household `h` from `priors`.
@@ -212,6 +215,7 @@ pub fn run_episode(
         index,
         knowledge_scene: HouseScene::new(&known(h)),
         strength,
+        before_found: None,
     };
     run.record.failure = None;
     run.go();
@@ -365,9 +369,13 @@ impl Run<'_> {
                     Ok(Next::Continue)
                 }
                 Err(e) => {
-                    // Most likely a false detection: forget the location.
+                    // The target is not where it was seen: a false detection. Forget
+                    // it, and the belief it collapsed.
                     self.log(action, format!("failed: {e}"), 0.0);
                     self.state = TargetState::Uncertain;
+                    if let Some(b) = self.before_found.take() {
+                        self.belief = b;
+                    }
                     Ok(Next::Replan)
                 }
             },
@@ -438,6 +446,9 @@ impl Run<'_> {
             .into_iter()
             .collect::<Vec<_>>();
         let scene = &self.knowledge_scene.scene;
+        if found.is_some() {
+            self.before_found = Some(self.belief.clone());
+        }
         self.belief
             .update(&obs, &self.params.belief, &mut self.rng, |p| {
                 scene.visible(&cam, p, &support)
