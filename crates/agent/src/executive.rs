@@ -176,6 +176,16 @@ pub fn run_episode(
     params: &EpisodeParams,
     strength: Strength,
 ) -> EpisodeRecord {
+    run_episode_with_world(h, priors, params, strength).0
+}
+
+/// [`run_episode`], also returning the true world at the end.
+pub fn run_episode_with_world(
+    h: &Household,
+    priors: &Priors,
+    params: &EpisodeParams,
+    strength: Strength,
+) -> (EpisodeRecord, Household) {
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
     let lay = layout(h);
     let belief = match TargetBelief::new(
@@ -187,7 +197,7 @@ pub fn run_episode(
         &mut rng,
     ) {
         Ok(b) => b,
-        Err(e) => return failed(format!("bad priors: {e}")),
+        Err(e) => return (failed(format!("bad priors: {e}")), h.clone()),
     };
     let sim_params = SimParams {
         seed: params.seed.wrapping_add(1),
@@ -219,7 +229,7 @@ pub fn run_episode(
     };
     run.record.failure = None;
     run.go();
-    run.record
+    (run.record, run.sim.household().clone())
 }
 
 fn failed(why: String) -> EpisodeRecord {

@@ -3,7 +3,7 @@
 
 use crate::exit;
 use crate::llm::BackendArgs;
-use agent::executive::{run_episode, EpisodeParams, EpisodeRecord, Priors};
+use agent::executive::{run_episode_with_world, EpisodeParams, EpisodeRecord, Priors};
 use anyhow::{Context, Result};
 use clap::Args;
 use llm::prior::PriorParams;
@@ -121,7 +121,7 @@ pub fn run(args: RunArgs) -> Result<u8> {
     };
     params.belief.colocation = args.method.colocation;
     let f = |c: &str| strength.get(c).copied().unwrap_or(0.0);
-    let r = run_episode(
+    let (r, end) = run_episode_with_world(
         &h,
         &priors,
         &params,
@@ -166,7 +166,7 @@ pub fn run(args: RunArgs) -> Result<u8> {
         writeln!(f, "{}", serde_json::to_string(&line)?)?;
     }
     if let Some(path) = &args.render {
-        draw(&h, &r, path)?;
+        draw(&end, &r, path)?;
     }
     Ok(if r.success {
         exit::OK
