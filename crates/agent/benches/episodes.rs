@@ -1,6 +1,7 @@
 //! Agent benchmark: planning time per replan (median and 95th percentile) and whole
-//! episodes per second, baseline method (no language model), on the 4/8, 6/12 and
-//! 8/32 layouts, 5 houses each. `cargo bench -p agent --bench episodes`.
+//! episodes per second, baseline method (no language model).
+//! `cargo bench -p agent --bench episodes -- [HOUSES] [LAYOUT...]` (default: 5 houses
+//! each of 4/8, 6/12 and 8/32).
 
 use agent::executive::{run_episode, EpisodeParams, Priors};
 use std::time::Instant;
@@ -13,10 +14,19 @@ fn quantile(v: &mut [f64], q: f64) -> f64 {
 
 fn main() {
     let data = Housekeep::embedded();
-    for layout in ["4/8", "6/12", "8/32"] {
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "--bench")
+        .collect();
+    let houses: u64 = args.first().and_then(|a| a.parse().ok()).unwrap_or(5);
+    let mut layouts: Vec<&str> = args.iter().skip(1).map(String::as_str).collect();
+    if layouts.is_empty() {
+        layouts = vec!["4/8", "6/12", "8/32"];
+    }
+    for layout in layouts {
         let (mut plans, mut ok, mut n) = (Vec::new(), 0, 0);
         let t = Instant::now();
-        for seed in 0..5 {
+        for seed in 0..houses {
             let h = Household::generate(
                 &data,
                 &GenerationParams {
