@@ -84,3 +84,37 @@ fn a_confident_prior_sends_the_robot_to_the_right_surface_first() {
         r.detects
     );
 }
+
+#[test]
+fn an_unreachable_goal_surface_ends_in_a_clear_failure() {
+    let mut h = house("2/4", 1);
+    // Move the goal surface inside a wall-enclosed pocket: outside every room, where
+    // no base configuration can stand.
+    let goal = h.goal_surface.clone();
+    for s in h.rooms.iter_mut().flat_map(|r| &mut r.surfaces) {
+        if s.name == goal {
+            let dy = 30.0;
+            s.body.center[1] += dy;
+            for o in s
+                .occluders
+                .iter_mut()
+                .map(|o| &mut o.center)
+                .chain(s.objects.iter_mut().map(|o| &mut o.pose.center))
+            {
+                o[1] += dy;
+            }
+        }
+    }
+    // Generation never puts the target on the goal surface.
+    assert_ne!(h.surface_of(&h.target).map(|s| s.name.clone()), Some(goal));
+    let params = EpisodeParams {
+        plan_time_limit: 5.0,
+        ..EpisodeParams::default()
+    };
+    let t = std::time::Instant::now();
+    let r = run_episode(&h, &informed(&h, 1000.0), &params, None);
+    assert!(!r.success);
+    let why = r.failure.unwrap();
+    assert!(why.contains("no plan"), "{why}");
+    assert!(t.elapsed().as_secs() < 120);
+}
