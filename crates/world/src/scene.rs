@@ -2,7 +2,7 @@
 //! [`geom::Scene`], with the robot's footprint and held object checked against it.
 
 use crate::architecture::Architecture;
-use crate::household::{Aabb, Household};
+use crate::household::{Aabb, Household, OBJECT_SIZE, SURFACE_SIZE};
 use crate::robot::{Config, RobotModel};
 use geom::{BodyId, Camera, Scene};
 use std::collections::BTreeMap;
@@ -28,6 +28,9 @@ pub struct HouseScene {
     /// Walls and surfaces only: what the base footprint can hit (occluders and objects
     /// stand on surfaces).
     base: Scene,
+    /// Walls and occluders: all that rises above the surfaces' objects, so all a held
+    /// object carried above them can hit.
+    tall: Scene,
     kinds: Vec<Body>,
     surfaces: BTreeMap<String, BodyId>,
     objects: BTreeMap<String, BodyId>,
@@ -44,6 +47,7 @@ impl HouseScene {
         let mut hs = HouseScene {
             scene: Scene::default(),
             base: Scene::default(),
+            tall: Scene::default(),
             kinds: Vec::new(),
             surfaces: BTreeMap::new(),
             objects: BTreeMap::new(),
@@ -53,6 +57,7 @@ impl HouseScene {
         for w in &architecture.walls {
             hs.add(w, Body::Wall);
             hs.base.add_box(w.center, w.size);
+            hs.tall.add_box(w.center, w.size);
         }
         for s in h.rooms.iter().flat_map(|r| &r.surfaces) {
             let id = hs.add(&s.body, Body::Surface(s.name.clone()));
@@ -60,6 +65,7 @@ impl HouseScene {
             hs.base.add_box(s.body.center, s.body.size);
             for o in &s.occluders {
                 hs.add(o, Body::Occluder(s.name.clone()));
+                hs.tall.add_box(o.center, o.size);
             }
             for o in &s.objects {
                 let id = hs.add(&o.pose, Body::Object(o.name.clone()));
@@ -106,9 +112,16 @@ impl HouseScene {
             .collides_disc([q.x, q.y], model.radius, (0.0, model.height))
             || held.is_some_and(|size| {
                 // The cube may be turned: check its bounding square, conservatively.
+                // Carried above the surfaces' objects, only walls and occluders can
+                // be in the way; lower, everything is checked.
                 let side = size[0].hypot(size[1]);
-                self.scene
-                    .collides_box(q.transform(model.held_offset), [side, side, size[2]], &[])
+                let bottom = model.held_offset[2] - size[2] / 2.0;
+                let scene = if bottom > SURFACE_SIZE.2 + OBJECT_SIZE + 1e-9 {
+                    &self.tall
+                } else {
+                    &self.scene
+                };
+                scene.collides_box(q.transform(model.held_offset), [side, side, size[2]], &[])
             })
     }
 
