@@ -59,6 +59,8 @@ pub struct EpisodeParams {
     pub motion: MotionParams,
     /// Seconds per plan.
     pub plan_time_limit: f64,
+    /// The classical search of each optimistic plan (a planner preset).
+    pub search: String,
 }
 
 impl Default for EpisodeParams {
@@ -77,6 +79,7 @@ impl Default for EpisodeParams {
             sim: SimParams::default(),
             motion: MotionParams::default(),
             plan_time_limit: 30.0,
+            search: "astar-ff".into(),
         }
     }
 }
@@ -303,6 +306,8 @@ impl Run<'_> {
         let map = bindings::stream_map(k);
         let options = Options {
             time_limit: std::time::Duration::from_secs_f64(self.params.plan_time_limit),
+            search: planner::SearchConfig::preset(&self.params.search)
+                .ok_or_else(|| format!("unknown search preset `{}`", self.params.search))?,
             ..Options::default()
         };
         let t = Instant::now();
