@@ -5,7 +5,7 @@
 
 use agent::executive::{run_episode, EpisodeParams, Priors};
 use std::time::Instant;
-use world::{GenerationParams, Household, Housekeep, Layout, Placement};
+use world::{Household, Layout};
 
 fn quantile(v: &mut [f64], q: f64) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -13,7 +13,6 @@ fn quantile(v: &mut [f64], q: f64) -> f64 {
 }
 
 fn main() {
-    let data = Housekeep::embedded();
     let args: Vec<String> = std::env::args()
         .skip(1)
         .filter(|a| a != "--bench")
@@ -27,16 +26,7 @@ fn main() {
         let (mut plans, mut ok, mut n) = (Vec::new(), 0, 0);
         let t = Instant::now();
         for seed in 0..houses {
-            let h = Household::generate(
-                &data,
-                &GenerationParams {
-                    layout: Layout::parse(layout).unwrap(),
-                    objects_per_surface: 2,
-                    placement: Placement::Commonsense,
-                    seed,
-                },
-            )
-            .unwrap();
+            let h = Household::sample(Layout::parse(layout).unwrap(), seed).unwrap();
             let params = EpisodeParams {
                 seed,
                 ..EpisodeParams::default()

@@ -297,19 +297,10 @@ pub fn problem(h: &Household, target: &str, state: &TargetState, q: &Config) -> 
 mod tests {
     use super::*;
     use streams::{solve_focused, Options, Outcome};
-    use world::{GenerationParams, Housekeep, Layout, Placement};
+    use world::Layout;
 
     fn house() -> Household {
-        Household::generate(
-            &Housekeep::embedded(),
-            &GenerationParams {
-                layout: Layout::parse("4/8").unwrap(),
-                objects_per_surface: 2,
-                placement: Placement::Commonsense,
-                seed: 4,
-            },
-        )
-        .unwrap()
+        Household::sample(Layout::parse("4/8").unwrap(), 4).unwrap()
     }
 
     /// Three free candidate poses per surface; the target's true surface has belief 0.7.

@@ -110,19 +110,10 @@ pub fn inverse_visibility(
 mod tests {
     use super::*;
     use rand::SeedableRng;
-    use world::{GenerationParams, Household, Housekeep, Layout, Placement};
+    use world::{Household, Layout};
 
     fn house() -> Household {
-        Household::generate(
-            &Housekeep::embedded(),
-            &GenerationParams {
-                layout: Layout::parse("4/8").unwrap(),
-                objects_per_surface: 2,
-                placement: Placement::Commonsense,
-                seed: 3,
-            },
-        )
-        .unwrap()
+        Household::sample(Layout::parse("4/8").unwrap(), 3).unwrap()
     }
 
     #[test]

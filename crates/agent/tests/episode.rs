@@ -1,19 +1,10 @@
 //! Whole episodes in simulated households.
 
 use agent::executive::{run_episode, EpisodeParams, EpisodeRecord, Priors};
-use world::{GenerationParams, Household, Housekeep, Layout, Placement};
+use world::{Household, Layout};
 
 fn house(layout: &str, seed: u64) -> Household {
-    Household::generate(
-        &Housekeep::embedded(),
-        &GenerationParams {
-            layout: Layout::parse(layout).unwrap(),
-            objects_per_surface: 2,
-            placement: Placement::Commonsense,
-            seed,
-        },
-    )
-    .unwrap()
+    Household::sample(Layout::parse(layout).unwrap(), seed).unwrap()
 }
 
 /// Priors that put `mass` on the target's true room and surface.

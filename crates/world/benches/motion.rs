@@ -6,20 +6,11 @@
 use std::hint::black_box;
 use std::time::Instant;
 use world::motion::BaseSpace;
-use world::{Config, GenerationParams, HouseScene, Household, Housekeep, Layout, MotionParams};
-use world::{Placement, RobotModel};
+use world::RobotModel;
+use world::{Config, HouseScene, Household, Layout, MotionParams};
 
 fn house(seed: u64) -> Household {
-    Household::generate(
-        &Housekeep::embedded(),
-        &GenerationParams {
-            layout: Layout::parse("8/32").unwrap(),
-            objects_per_surface: 2,
-            placement: Placement::Commonsense,
-            seed,
-        },
-    )
-    .unwrap()
+    Household::sample(Layout::parse("8/32").unwrap(), seed).unwrap()
 }
 
 fn median(v: &mut [f64]) -> f64 {

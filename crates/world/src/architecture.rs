@@ -150,19 +150,10 @@ fn piece(a: f64, b: f64, fixed: f64, along_x: bool) -> Aabb {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{GenerationParams, Housekeep, Layout, Placement};
+    use crate::Layout;
 
     fn house(layout: &str) -> Household {
-        Household::generate(
-            &Housekeep::embedded(),
-            &GenerationParams {
-                layout: Layout::parse(layout).unwrap(),
-                objects_per_surface: 2,
-                placement: Placement::Commonsense,
-                seed: 0,
-            },
-        )
-        .unwrap()
+        Household::sample(Layout::parse(layout).unwrap(), 0).unwrap()
     }
 
     #[test]

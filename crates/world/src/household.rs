@@ -117,6 +117,19 @@ pub struct GenerationParams {
     pub seed: u64,
 }
 
+impl GenerationParams {
+    /// The authors' defaults for `layout` and `seed`: commonsense placement, two
+    /// objects per surface.
+    pub fn new(layout: Layout, seed: u64) -> Self {
+        GenerationParams {
+            layout,
+            objects_per_surface: 2,
+            placement: Placement::Commonsense,
+            seed,
+        }
+    }
+}
+
 /// Room centres on the 4 × 2 grid, filled row by row.
 const GRID: [(f64, f64); 8] = [
     (-11.25, -6.0),
@@ -213,6 +226,12 @@ pub struct GenerationError {
 }
 
 impl Household {
+    /// Generates a household from the shipped Housekeep data with the authors'
+    /// defaults ([`GenerationParams::new`]).
+    pub fn sample(layout: Layout, seed: u64) -> Result<Household, GenerationError> {
+        Household::generate(&Housekeep::embedded(), &GenerationParams::new(layout, seed))
+    }
+
     /// Generates a household.
     pub fn generate(
         data: &Housekeep,

@@ -314,19 +314,10 @@ impl Tree {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{GenerationParams, Household, Housekeep, Layout, Placement};
+    use crate::{Household, Layout};
 
     fn house(layout: &str, seed: u64) -> Household {
-        Household::generate(
-            &Housekeep::embedded(),
-            &GenerationParams {
-                layout: Layout::parse(layout).unwrap(),
-                objects_per_surface: 2,
-                placement: Placement::Commonsense,
-                seed,
-            },
-        )
-        .unwrap()
+        Household::sample(Layout::parse(layout).unwrap(), seed).unwrap()
     }
 
     /// The centre of each room, a free spot in every layout.

@@ -165,22 +165,12 @@ fn draw_robot(c: &mut Canvas, v: &View, q: &Config, pan: f64, model: &RobotModel
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{GenerationParams, Housekeep, Layout, Placement};
+    use crate::Layout;
 
     #[test]
     fn renders_every_paper_layout_at_the_expected_size() {
-        let data = Housekeep::embedded();
         for layout in Layout::PAPER {
-            let h = Household::generate(
-                &data,
-                &GenerationParams {
-                    layout,
-                    objects_per_surface: 2,
-                    placement: Placement::Commonsense,
-                    seed: 1,
-                },
-            )
-            .unwrap();
+            let h = Household::sample(layout, 1).unwrap();
             let c = render(&h);
             let png = c.to_png();
             assert_eq!(&png[1..4], b"PNG");

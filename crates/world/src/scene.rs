@@ -172,19 +172,10 @@ fn floor_bounds(h: &Household) -> ([f64; 2], [f64; 2]) {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{GenerationParams, Housekeep, Layout, Placement};
+    use crate::Layout;
 
     fn house() -> Household {
-        Household::generate(
-            &Housekeep::embedded(),
-            &GenerationParams {
-                layout: Layout::parse("4/8").unwrap(),
-                objects_per_surface: 2,
-                placement: Placement::Commonsense,
-                seed: 2,
-            },
-        )
-        .unwrap()
+        Household::sample(Layout::parse("4/8").unwrap(), 2).unwrap()
     }
 
     #[test]

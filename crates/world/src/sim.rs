@@ -375,19 +375,10 @@ fn first_collision(space: &BaseSpace, a: &Config, b: &Config) -> Option<Config> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{GenerationParams, Housekeep, Layout, Placement};
+    use crate::Layout;
 
     fn sim(p_fn: f64, p_fp: f64, seed: u64) -> Simulator {
-        let h = Household::generate(
-            &Housekeep::embedded(),
-            &GenerationParams {
-                layout: Layout::parse("4/8").unwrap(),
-                objects_per_surface: 2,
-                placement: Placement::Commonsense,
-                seed: 5,
-            },
-        )
-        .unwrap();
+        let h = Household::sample(Layout::parse("4/8").unwrap(), 5).unwrap();
         let start = Config::new(h.rooms[0].center[0], h.rooms[0].center[1], 0.0);
         Simulator::new(
             h,
