@@ -45,7 +45,7 @@ impl Val {
 
     /// A configuration value.
     pub fn conf(q: &Config) -> Val {
-        Val::Conf([q.x, q.y, q.theta].map(f64::to_bits))
+        Val::Conf(bits_of_conf(q))
     }
 
     /// The pose, if this is one.
@@ -59,11 +59,7 @@ impl Val {
     /// The configuration, if this is one.
     pub fn as_conf(&self) -> Option<Config> {
         match self {
-            Val::Conf(b) => Some(Config {
-                x: f64::from_bits(b[0]),
-                y: f64::from_bits(b[1]),
-                theta: f64::from_bits(b[2]),
-            }),
+            Val::Conf(b) => Some(conf_of_bits(b)),
             _ => None,
         }
     }
@@ -80,18 +76,20 @@ impl Val {
     pub fn as_path(&self) -> Option<world::Path> {
         match self {
             Val::Traj(w) => Some(world::Path {
-                configs: w
-                    .iter()
-                    .map(|b| Config {
-                        x: f64::from_bits(b[0]),
-                        y: f64::from_bits(b[1]),
-                        theta: f64::from_bits(b[2]),
-                    })
-                    .collect(),
+                configs: w.iter().map(conf_of_bits).collect(),
             }),
             _ => None,
         }
     }
+}
+
+fn bits_of_conf(q: &Config) -> [u64; 3] {
+    [q.x, q.y, q.theta].map(f64::to_bits)
+}
+
+fn conf_of_bits(b: &[u64; 3]) -> Config {
+    let [x, y, theta] = b.map(f64::from_bits);
+    Config { x, y, theta }
 }
 
 fn v(val: &Value) -> Option<&Val> {
@@ -161,11 +159,7 @@ pub fn stream_map(k: Arc<Knowledge>) -> StreamMap {
                 let seed = mix(k3.seed, &[a.x, a.y, a.theta, b.x, b.y, b.theta]);
                 let path =
                     samplers::base_motion(&k3.scene, &k3.model, &k3.motion, held, a, b, seed)?;
-                let bits = path
-                    .configs
-                    .iter()
-                    .map(|q| [q.x, q.y, q.theta].map(f64::to_bits))
-                    .collect();
+                let bits = path.configs.iter().map(bits_of_conf).collect();
                 Some([Value::new(Val::Traj(bits))])
             }),
         )

@@ -96,7 +96,7 @@ pub struct StepRecord {
 }
 
 /// How an episode went.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct EpisodeRecord {
     /// Whether the target ended on the goal surface.
     pub success: bool,
@@ -200,7 +200,13 @@ pub fn run_episode_with_world(
         &mut rng,
     ) {
         Ok(b) => b,
-        Err(e) => return (failed(format!("bad priors: {e}")), h.clone()),
+        Err(e) => {
+            let record = EpisodeRecord {
+                failure: Some(format!("bad priors: {e}")),
+                ..EpisodeRecord::default()
+            };
+            return (record, h.clone());
+        }
     };
     let sim_params = SimParams {
         seed: params.seed.wrapping_add(1),
@@ -223,31 +229,15 @@ pub fn run_episode_with_world(
         sim: Simulator::new(h.clone(), h.start_config(), sim_params),
         belief,
         state: TargetState::Uncertain,
-        record: failed(String::new()),
+        record: EpisodeRecord::default(),
         rng,
         index,
         knowledge_scene: HouseScene::new(&known(h)),
         strength,
         before_found: None,
     };
-    run.record.failure = None;
     run.go();
     (run.record, run.sim.household().clone())
-}
-
-fn failed(why: String) -> EpisodeRecord {
-    EpisodeRecord {
-        success: false,
-        failure: Some(why),
-        replans: 0,
-        detects: 0,
-        planning_time: 0.0,
-        plan_times: Vec::new(),
-        execution_time: 0.0,
-        base_distance: 0.0,
-        steps: Vec::new(),
-        track: Vec::new(),
-    }
 }
 
 impl Run<'_> {

@@ -23,7 +23,8 @@ const ATTEMPTS: usize = 50;
 /// A free placement for a 7 cm cube on surface `name`: uniform on its top, inset by
 /// half the cube, not touching occluders or other objects.
 pub fn placement(scene: &HouseScene, name: &str, rng: &mut ChaCha8Rng) -> Option<[f64; 3]> {
-    let (lo, hi) = scene.scene.bounds(scene.surface(name)?);
+    let support = scene.surface(name)?;
+    let (lo, hi) = scene.scene.bounds(support);
     let h = OBJECT_SIZE / 2.0 + 0.01;
     (0..ATTEMPTS).find_map(|_| {
         let p = [
@@ -31,7 +32,6 @@ pub fn placement(scene: &HouseScene, name: &str, rng: &mut ChaCha8Rng) -> Option
             rng.random_range(lo[1] + h..hi[1] - h),
             hi[2] + OBJECT_SIZE / 2.0 + 1e-6,
         ];
-        let support = scene.surface(name)?;
         (!scene.scene.collides_box(p, [OBJECT_SIZE; 3], &[support])).then_some(p)
     })
 }

@@ -96,12 +96,9 @@ impl BackendArgs {
         }
         let path = self.gguf();
         if self.offline {
-            let sha = llm::embedded::file_sha256(&path)
+            let id = llm::embedded::model_id_of(&path)
                 .with_context(|| format!("cannot identify {}", path.display()))?;
-            return Ok(Box::new(Cached::<EmbeddedModel>::offline(
-                format!("embedded:sha256:{sha}"),
-                cache,
-            )));
+            return Ok(Box::new(Cached::<EmbeddedModel>::offline(id, cache)));
         }
         let m = EmbeddedModel::load(
             &path,
@@ -196,14 +193,32 @@ struct PrecomputeArgs {
     /// Room types (comma-separated); default: every Housekeep room.
     #[arg(long, value_delimiter = ',')]
     rooms: Vec<String>,
-    /// How to read the priors.
-    #[arg(long, value_enum, default_value = "auto")]
-    method: Method,
-    /// Rotations for MCQA debiasing (0 = all).
-    #[arg(long, default_value_t = 4)]
-    rotations: usize,
+    #[command(flatten)]
+    prior: PriorArgs,
     #[command(flatten)]
     backend: BackendArgs,
+}
+
+/// How a prior is read (`llm mcqa`, `llm precompute`).
+#[derive(Args)]
+struct PriorArgs {
+    /// How to read the prior.
+    #[arg(long, value_enum, default_value = "auto")]
+    method: Method,
+    /// Cyclic rotations averaged, spread evenly over the options (0 = all; each is
+    /// one query).
+    #[arg(long, default_value_t = 4)]
+    rotations: usize,
+}
+
+impl PriorArgs {
+    fn params(&self, backend: &BackendArgs) -> PriorParams {
+        PriorParams {
+            method: backend.resolve(self.method),
+            rotations: self.rotations,
+            ..PriorParams::default()
+        }
+    }
 }
 
 /// Arguments of `cocotamp llm mcqa`.
@@ -219,13 +234,8 @@ struct McqaArgs {
     /// Housekeep room type.
     #[arg(long, value_delimiter = ',')]
     options: Vec<String>,
-    /// How to read the prior.
-    #[arg(long, value_enum, default_value = "auto")]
-    method: Method,
-    /// Cyclic rotations averaged, spread evenly over the options (0 = all; each is
-    /// one query).
-    #[arg(long, default_value_t = 4)]
-    rotations: usize,
+    #[command(flatten)]
+    prior: PriorArgs,
     #[command(flatten)]
     backend: BackendArgs,
 }
@@ -334,11 +344,7 @@ fn mcqa(a: McqaArgs) -> Result<u8> {
     } else {
         h.rooms().map(String::from).collect()
     };
-    let params = PriorParams {
-        method: a.backend.resolve(a.method),
-        rotations: a.rotations,
-        ..PriorParams::default()
-    };
+    let params = a.prior.params(&a.backend);
     let mut m = a.backend.language_model()?;
     let prior = match &a.room {
         Some(room) => llm::prior::surface_prior(m.as_mut(), &a.object, room, &options, &params)?,
@@ -522,11 +528,7 @@ fn precompute(a: PrecomputeArgs) -> Result<u8> {
     } else {
         a.rooms.clone()
     };
-    let params = PriorParams {
-        method: a.backend.resolve(a.method),
-        rotations: a.rotations,
-        ..PriorParams::default()
-    };
+    let params = a.prior.params(&a.backend);
     let mut m = a.backend.language_model()?;
     let mut table = serde_json::json!({
         "model": m.model_id(),

@@ -24,8 +24,14 @@ enum Weights {
 }
 
 impl Weights {
-    /// A copy sharing the weights with its own key/value cache, where the model
-    /// allows it (candle's quantized Llama is `Clone`, its Qwen2 is not).
+    /// Whether the model can be copied (candle's quantized Llama is `Clone`, its
+    /// Qwen2 is not).
+    fn copyable(&self) -> bool {
+        matches!(self, Weights::Llama(_))
+    }
+
+    /// A copy sharing the weights with its own key/value cache, or `None` where
+    /// [`Weights::copyable`] is false.
     fn snapshot(&self) -> Option<Weights> {
         match self {
             Weights::Qwen2(_) => None,
@@ -212,7 +218,7 @@ impl EmbeddedModel {
 
 impl LanguageModel for EmbeddedModel {
     fn model_id(&self) -> String {
-        format!("embedded:sha256:{}", self.sha256)
+        id_of_hash(&self.sha256)
     }
 
     fn next_token_logprobs(
@@ -251,9 +257,10 @@ impl LanguageModel for EmbeddedModel {
             all.push((ids, shared));
         }
         let common = all.iter().map(|(_, s)| *s).min().unwrap_or(0);
-        let first = match self.weights.snapshot() {
-            Some(_) => self.step(&prompt[..common], 0)?,
-            None => Vec::new(),
+        let first = if self.weights.copyable() {
+            self.step(&prompt[..common], 0)?
+        } else {
+            Vec::new()
         };
         let snapshot = self.weights.snapshot();
         let mut out = Vec::with_capacity(all.len());
@@ -326,6 +333,16 @@ fn pick(lp: &[f32], temperature: f64, rng: &mut rand_chacha::ChaCha8Rng) -> u32 
 fn sibling_tokenizer(path: &Path) -> Option<PathBuf> {
     let t = path.with_file_name("tokenizer.json");
     t.exists().then_some(t)
+}
+
+/// The model id (cache key part) of the GGUF file at `path`, without loading it: what
+/// [`LanguageModel::model_id`] of the loaded model returns.
+pub fn model_id_of(path: &Path) -> std::io::Result<String> {
+    Ok(id_of_hash(&file_sha256(path)?))
+}
+
+fn id_of_hash(sha256: &str) -> String {
+    format!("embedded:sha256:{sha256}")
 }
 
 /// SHA-256 of a file, remembered in `<file>.sha256` (with its size and modification
