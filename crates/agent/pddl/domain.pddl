@@ -7,7 +7,7 @@
   (:requirements :strips :negative-preconditions :derived-predicates :action-costs)
   (:predicates
     ; Static kinds.
-    (Item ?o) (Surface ?s) (Room ?r) (InRoom ?s ?r)
+    (Item ?o) (Surface ?s) (Room ?r) (InRoom ?s ?r) (Stackable ?o ?s)
     ; Stream-certified facts.
     (Pose ?o ?p) (Supported ?o ?p ?s) (PoseB ?o ?p ?s) (Grasp ?o ?g)
     (BConf ?q) (HConf ?hq) (HTraj ?ht) (BTraj ?t)

@@ -1,9 +1,9 @@
 ; Streams of the CoCo-TAMP household domain (SPEC section 6).
 (define (stream coco-tamp)
-  ; A placement pose for an object on a surface (for place).
+  ; A placement pose for an object on a surface it may be put on (for place).
   (:stream sample-pose
     :inputs (?o ?s)
-    :domain (and (Item ?o) (Surface ?s))
+    :domain (Stackable ?o ?s)
     :outputs (?p)
     :certified (and (Pose ?o ?p) (Supported ?o ?p ?s)))
 

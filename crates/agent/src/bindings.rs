@@ -11,8 +11,8 @@
 use crate::samplers::{self, Head};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use std::collections::BTreeMap;
-use std::sync::Arc;
+use std::collections::{BTreeMap, HashMap};
+use std::sync::{Arc, Mutex};
 use streams::{from_fn, from_gen_fn, from_sampler, ObjectId, StreamMap, StreamProblem, Value};
 use world::household::OBJECT_SIZE;
 use world::{Config, HouseScene, Household, MotionParams, RobotModel};
@@ -108,29 +108,48 @@ pub struct Knowledge {
     pub candidates: BTreeMap<String, Vec<[f64; 3]>>,
     /// Detect cost per surface.
     pub detect_cost: BTreeMap<String, f64>,
-    /// Seed of every sampler.
+    /// Seed of every sampler; each draw's seed also mixes in the stream's input values,
+    /// so the same inputs give the same outputs in every plan of an episode.
     pub seed: u64,
+    /// Base paths planned so far in this episode (the scene does not change while the
+    /// robot plans, so a path between two configurations is planned once).
+    pub motions: MotionMemo,
 }
 
-fn rng(k: &Knowledge, stream: u64, attempt: u64) -> ChaCha8Rng {
+/// Base paths by their end configurations' bits (`None`: the planner failed).
+pub type MotionMemo = Arc<Mutex<HashMap<([u64; 3], [u64; 3]), Option<world::Path>>>>;
+
+/// The generator of draw `attempt` of `stream` on inputs with the numbers `xs`.
+fn rng(k: &Knowledge, stream: u64, xs: &[f64], attempt: u64) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(
-        k.seed
+        mix(k.seed, xs)
             .wrapping_mul(0x9E37_79B9_7F4A_7C15)
             .wrapping_add(stream.wrapping_mul(1_000_003))
             .wrapping_add(attempt),
     )
 }
 
+/// The streams whose instances are called as soon as they exist: the cheap samplers.
+/// Only `plan-base-motion` (RRT-Connect) stays optimistic.
+pub const EAGER: [&str; 5] = [
+    "sample-pose",
+    "sample-grasp",
+    "sample-bpose",
+    "inverse-kinematics",
+    "inverse-visibility",
+];
+
 /// The streams of `stream.pddl` over `k`.
 pub fn stream_map(k: Arc<Knowledge>) -> StreamMap {
     let held = Some([OBJECT_SIZE; 3]);
     let (k1, k2, k3, k4, k5, k6) = (k.clone(), k.clone(), k.clone(), k.clone(), k.clone(), k);
-    StreamMap::new()
-        .stream(
+    let map = EAGER.iter().fold(StreamMap::new(), |m, s| m.eager(s));
+    map.stream(
             "sample-pose",
             from_sampler::<2, 1>(10, move |[_, s], attempt| {
-                let p =
-                    samplers::placement(&k1.scene, v(s)?.as_name()?, &mut rng(&k1, 1, attempt))?;
+                let name = v(s)?.as_name()?;
+                let xs: Vec<f64> = name.bytes().map(f64::from).collect();
+                let p = samplers::placement(&k1.scene, name, &mut rng(&k1, 1, &xs, attempt))?;
                 Some([Value::new(Val::pose(p))])
             }),
         )
@@ -147,7 +166,7 @@ pub fn stream_map(k: Arc<Knowledge>) -> StreamMap {
                     &k2.model,
                     pose,
                     held,
-                    &mut rng(&k2, 2, attempt),
+                    &mut rng(&k2, 2, &pose, attempt),
                 )?;
                 Some([Value::new(Val::conf(&q))])
             }),
@@ -156,9 +175,20 @@ pub fn stream_map(k: Arc<Knowledge>) -> StreamMap {
             "plan-base-motion",
             from_fn::<2, 1>(move |[a, b]| {
                 let (a, b) = (v(a)?.as_conf()?, v(b)?.as_conf()?);
-                let seed = mix(k3.seed, &[a.x, a.y, a.theta, b.x, b.y, b.theta]);
-                let path =
-                    samplers::base_motion(&k3.scene, &k3.model, &k3.motion, held, a, b, seed)?;
+                let key = (bits_of_conf(&a), bits_of_conf(&b));
+                let known = k3.motions.lock().expect("not poisoned").get(&key).cloned();
+                let path = match known {
+                    Some(path) => path,
+                    None => {
+                        let seed = mix(k3.seed, &[a.x, a.y, a.theta, b.x, b.y, b.theta]);
+                        let path = samplers::base_motion(
+                            &k3.scene, &k3.model, &k3.motion, held, a, b, seed,
+                        );
+                        let mut memo = k3.motions.lock().expect("not poisoned");
+                        memo.insert(key, path.clone());
+                        path
+                    }
+                }?;
                 let bits = path.configs.iter().map(bits_of_conf).collect();
                 Some([Value::new(Val::Traj(bits))])
             }),
@@ -176,16 +206,9 @@ pub fn stream_map(k: Arc<Knowledge>) -> StreamMap {
         )
         .stream(
             "inverse-visibility",
-            from_sampler::<3, 3>(10, move |[_, pb, s], attempt| {
+            from_sampler::<3, 3>(VIS_ATTEMPTS, move |[_, pb, s], attempt| {
                 let (target, support) = (v(pb)?.as_pose()?, v(s)?.as_name()?);
-                let (q, Head { pan, tilt }) = samplers::inverse_visibility(
-                    &k5.scene,
-                    &k5.model,
-                    target,
-                    support,
-                    held,
-                    &mut rng(&k5, 5, attempt),
-                )?;
+                let (q, Head { pan, tilt }) = view(&k5, target, support, attempt)?;
                 let head = [pan, tilt].map(f64::to_bits);
                 Some([
                     Value::new(Val::conf(&q)),
@@ -211,6 +234,28 @@ pub fn stream_map(k: Arc<Knowledge>) -> StreamMap {
                 .and_then(|s| k6.detect_cost.get(s).copied())
                 .unwrap_or(MAX_DETECT_COST)
         })
+}
+
+/// Draws per call of `inverse-visibility`.
+const VIS_ATTEMPTS: usize = 10;
+
+/// Draw `attempt` of `inverse-visibility` for `target` on `support`.
+fn view(k: &Knowledge, target: [f64; 3], support: &str, attempt: u64) -> Option<(Config, Head)> {
+    samplers::inverse_visibility(
+        &k.scene,
+        &k.model,
+        target,
+        support,
+        Some([OBJECT_SIZE; 3]),
+        &mut rng(k, 5, &target, attempt),
+    )
+}
+
+/// Whether the first call of `inverse-visibility` finds a view of `target` on
+/// `support` (the same draws as the stream's): the executive offers only candidate
+/// poses the robot can look at.
+pub fn viewable(k: &Knowledge, target: [f64; 3], support: &str) -> bool {
+    (1..=VIS_ATTEMPTS as u64).any(|a| view(k, target, support, a).is_some())
 }
 
 /// A seed from a base seed and some numbers (FNV-1a over their bits).
@@ -283,6 +328,7 @@ pub fn problem(h: &Household, target: &str, state: &TargetState, q: &Config) -> 
         }
     }
     let goal = surfaces[&h.goal_surface];
+    init(&mut p, "stackable", &[o, goal]);
     p.goal_facts(&[("on", &[o, goal])]).expect("declared");
     p
 }
@@ -330,6 +376,7 @@ mod tests {
             candidates,
             detect_cost,
             seed: 1,
+            motions: MotionMemo::default(),
         }
     }
 

@@ -49,7 +49,8 @@ pub struct EpisodeParams {
     pub seed: u64,
     /// Replans before giving up.
     pub max_replans: usize,
-    /// Candidate poses offered per surface.
+    /// Candidate poses offered per surface (the best particles; kept from plan to plan
+    /// until the surface is looked at).
     pub candidates: usize,
     /// The belief's parameters.
     pub belief: BeliefParams,
@@ -68,7 +69,7 @@ impl Default for EpisodeParams {
         EpisodeParams {
             seed: 0,
             max_replans: 100,
-            candidates: 3,
+            candidates: 1,
             belief: BeliefParams {
                 particles: belief::ParticleParams {
                     count: 2000,
@@ -156,6 +157,9 @@ fn known(h: &Household) -> Household {
     k
 }
 
+/// Particles tried per surface for a viewable candidate pose.
+const CANDIDATE_TRIES: usize = 50;
+
 struct Run<'a> {
     h: &'a Household,
     params: &'a EpisodeParams,
@@ -170,6 +174,12 @@ struct Run<'a> {
     /// The belief before the last detection that found the target, restored if the
     /// target is not where it was seen (a false detection).
     before_found: Option<TargetBelief>,
+    /// Candidate poses per surface, drawn again after each look at the surface.
+    candidates: BTreeMap<String, Vec<[f64; 3]>>,
+    /// Base paths planned in this episode.
+    motions: bindings::MotionMemo,
+    /// The samplers' seed.
+    stream_seed: u64,
 }
 
 /// Runs one episode in household `h` from `priors`.
@@ -235,6 +245,9 @@ pub fn run_episode_with_world(
         knowledge_scene: HouseScene::new(&known(h)),
         strength,
         before_found: None,
+        candidates: BTreeMap::new(),
+        motions: bindings::MotionMemo::default(),
+        stream_seed: params.seed.wrapping_add(2),
     };
     run.go();
     (run.record, run.sim.household().clone())
@@ -264,28 +277,47 @@ impl Run<'_> {
     }
 
     fn knowledge(&mut self) -> Knowledge {
-        let mut candidates = BTreeMap::new();
-        let mut detect_cost = BTreeMap::new();
-        for (name, &(r, s)) in &self.index {
-            let p = self.belief.particles(r, s);
-            let mut c: Vec<[f64; 3]> = (0..self.params.candidates)
-                .map(|_| p.best_candidate(&mut self.rng))
-                .collect();
-            c.dedup();
-            candidates.insert(name.clone(), c);
-            detect_cost.insert(
+        let mut k = Knowledge {
+            scene: self.knowledge_scene.clone(),
+            model: self.params.sim.robot.clone(),
+            motion: self.params.motion.clone(),
+            candidates: BTreeMap::new(),
+            detect_cost: BTreeMap::new(),
+            seed: self.stream_seed,
+            motions: self.motions.clone(),
+        };
+        let index: Vec<(String, (usize, usize))> =
+            self.index.iter().map(|(n, &rs)| (n.clone(), rs)).collect();
+        for (name, (r, s)) in &index {
+            let (r, s) = (*r, *s);
+            if !self.candidates.contains_key(name) {
+                let c = self.draw_candidates(&k, name, r, s);
+                self.candidates.insert(name.clone(), c);
+            }
+            k.detect_cost.insert(
                 name.clone(),
                 self.belief.detect_cost(r, s, &self.params.belief),
             );
         }
-        Knowledge {
-            scene: self.knowledge_scene.clone(),
-            model: self.params.sim.robot.clone(),
-            motion: self.params.motion.clone(),
-            candidates,
-            detect_cost,
-            seed: rand::Rng::random(&mut self.rng),
+        k.candidates = self.candidates.clone();
+        k
+    }
+
+    /// The best particles of a surface that the robot can look at (up to
+    /// [`CANDIDATE_TRIES`] of them tried), or the best one if none of those.
+    fn draw_candidates(&mut self, k: &Knowledge, name: &str, r: usize, s: usize) -> Vec<[f64; 3]> {
+        let ranked = self.belief.particles(r, s).ranked(&mut self.rng);
+        let mut c: Vec<[f64; 3]> = ranked
+            .iter()
+            .take(CANDIDATE_TRIES)
+            .filter(|p| bindings::viewable(k, **p, name))
+            .take(self.params.candidates)
+            .copied()
+            .collect();
+        if c.is_empty() {
+            c.extend(ranked.first());
         }
+        c
     }
 
     /// One plan and its execution; true on success.
@@ -305,7 +337,7 @@ impl Run<'_> {
         self.record.planning_time += t.elapsed().as_secs_f64();
         self.record.plan_times.push(t.elapsed().as_secs_f64());
         let Outcome::Solved(plan) = report.outcome else {
-            return Err(format!("no plan: {:?}", report.outcome));
+            return Err(format!("no plan: {:?}; {}", report.outcome, report.stats));
         };
         for step in &plan.steps {
             let args: Vec<Val> = step
@@ -454,6 +486,7 @@ impl Run<'_> {
         if found.is_some() {
             self.before_found = Some(self.belief.clone());
         }
+        self.candidates.remove(&surface);
         self.belief
             .update(&obs, &self.params.belief, &mut self.rng, |p| {
                 scene.visible(&cam, p, &support)

@@ -7,6 +7,7 @@
 //! parts of the surface have ever been seen: their seen fraction is the surface's
 //! visibility v_s.
 
+use rand::seq::SliceRandom;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
@@ -238,6 +239,18 @@ impl Particles {
         [self.x[i], self.y[i], self.z[i]]
     }
 
+    /// Every particle's position, highest weight first, ties in an order drawn from
+    /// `rng`: the candidate poses in the order the planner should consider them.
+    pub fn ranked(&self, rng: &mut ChaCha8Rng) -> Vec<[f64; 3]> {
+        let mut order: Vec<usize> = (0..self.len()).collect();
+        order.shuffle(rng);
+        order.sort_by(|&a, &b| self.w[b].total_cmp(&self.w[a]));
+        order
+            .into_iter()
+            .map(|i| [self.x[i], self.y[i], self.z[i]])
+            .collect()
+    }
+
     /// Mean position of the particles.
     pub fn mean(&self) -> [f64; 3] {
         let s = |v: &[f64], w: &[f64]| v.iter().zip(w).map(|(a, b)| a * b).sum::<f64>();
@@ -257,6 +270,21 @@ mod tests {
 
     fn surface() -> Region {
         Region::inset([0.0, 0.0], [0.7, 2.8], 0.735, 0.035)
+    }
+
+    #[test]
+    fn ranked_puts_heavier_particles_first() {
+        let mut r = ChaCha8Rng::seed_from_u64(3);
+        let mut p = Particles::uniform(surface(), 50, &mut r);
+        p.w[7] = 2.0;
+        p.w[9] = 1.5;
+        let ranked = p.ranked(&mut r);
+        assert_eq!(ranked.len(), 50);
+        assert_eq!(ranked[0], [p.x[7], p.y[7], p.z[7]]);
+        assert_eq!(ranked[1], [p.x[9], p.y[9], p.z[9]]);
+        let again = p.ranked(&mut ChaCha8Rng::seed_from_u64(4));
+        assert_eq!(&again[..2], &ranked[..2]);
+        assert_ne!(again[2..], ranked[2..], "ties are ordered by the generator");
     }
 
     #[test]

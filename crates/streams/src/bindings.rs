@@ -11,6 +11,7 @@ pub struct StreamMap {
     pub(crate) streams: BTreeMap<String, Box<dyn StreamImpl>>,
     pub(crate) functions: BTreeMap<String, CostFn>,
     pub(crate) predicates: BTreeMap<String, PredicateFn>,
+    pub(crate) eager: std::collections::BTreeSet<String>,
 }
 
 /// Everything wrong with a binding, found at once.
@@ -39,6 +40,15 @@ impl StreamMap {
     /// Binds stream `name`.
     pub fn stream(mut self, name: &str, imp: Box<dyn StreamImpl>) -> Self {
         self.streams.insert(name.to_lowercase(), imp);
+        self
+    }
+
+    /// Marks stream `name` eager (PDDLStream's `StreamInfo(eager=True)`): the focused
+    /// algorithm calls each of its instances once as soon as its domain holds on real
+    /// facts, instead of planning with optimistic outputs for it. Meant for cheap
+    /// samplers, so that only the expensive streams stay optimistic.
+    pub fn eager(mut self, name: &str) -> Self {
+        self.eager.insert(name.to_lowercase());
         self
     }
 
@@ -80,6 +90,11 @@ impl StreamMap {
                         ));
                     }
                 }
+            }
+        }
+        for name in &self.eager {
+            if !file.streams.iter().any(|s| &s.name == name) {
+                problems.push(format!("eager stream `{name}` matches no stream of the file"));
             }
         }
         for name in self.streams.keys() {

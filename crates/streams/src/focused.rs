@@ -65,7 +65,8 @@ pub fn solve_focused(
             return Ok(f.s.report(Outcome::Timeout));
         }
         f.s.stats.levels = f.s.stats.levels.max(level + 1);
-        f.s.instantiate();
+        f.s.apply_rules();
+        f.s.call_eager(level);
         f.s.apply_rules();
         f.s.evaluate_functions_and_predicates();
         let o = f.explore(level);
@@ -138,11 +139,15 @@ impl Focused<'_> {
                     o.store
                         .bindings(&decl.inputs, &decl.domain, &self.s.problem.objects)
                 {
+                    let mut cx = cx;
                     if inputs.iter().all(|&x| x < OPT) {
                         if let Some(&ri) = self.s.known.get(&(si, inputs.clone())) {
-                            if self.disabled.contains(&ri) || self.s.instances[ri].exhausted {
+                            let inst = &self.s.instances[ri];
+                            if self.disabled.contains(&ri) || inst.exhausted {
                                 continue;
                             }
+                            // A further result of an instance costs its calls so far.
+                            cx += inst.calls;
                         }
                     }
                     if cx + 1 > level {

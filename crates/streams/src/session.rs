@@ -122,6 +122,35 @@ impl<'p> Session<'p> {
         }
     }
 
+    /// Calls every instance of an eager stream of complexity ≤ `level` not called yet,
+    /// instantiating anew after each round, until none is left; returns the number of
+    /// calls. (The level bounds eager generators that feed themselves.)
+    pub fn call_eager(&mut self, level: u32) -> usize {
+        let mut calls = 0;
+        loop {
+            self.instantiate();
+            let ready: Vec<usize> = (0..self.instances.len())
+                .filter(|&i| {
+                    let inst = &self.instances[i];
+                    inst.calls == 0
+                        && inst.complexity <= level
+                        && !inst.exhausted
+                        && self
+                            .map
+                            .eager
+                            .contains(&self.problem.streams.streams[inst.stream].name)
+                })
+                .collect();
+            if ready.is_empty() {
+                return calls;
+            }
+            for i in ready {
+                self.call(i);
+                calls += 1;
+            }
+        }
+    }
+
     /// Applies the `:rule`s (tests that always hold) to the real facts until nothing
     /// new follows; derived facts take the complexity of the facts they follow from.
     pub fn apply_rules(&mut self) {

@@ -242,3 +242,27 @@ fn a_panicking_stream_is_reported_and_the_search_carries_on() {
         );
     }
 }
+
+#[test]
+fn eager_streams_are_called_for_every_instance_before_planning() {
+    let map = || {
+        common(
+            StreamMap::new()
+                .stream("next", from_fn::<1, 1>(|[a]| Some([Value::new(int(a) + 1)])))
+                .eager("next"),
+            -1,
+        )
+    };
+    let mut p = problem(GENERATOR, 0, 3);
+    let r = solve_focused(&mut p, &map(), &Options::default()).unwrap();
+    let Outcome::Solved(plan) = &r.outcome else {
+        panic!("{:?}", r.outcome)
+    };
+    assert_eq!(plan.steps.len(), 3);
+    // The eager generator feeds itself; the complexity level bounds it: instance k
+    // (on configuration k, of complexity k) is called once the level reaches k.
+    assert_eq!(r.stats.calls["next"], (3, 0), "{:?}", r.stats.calls);
+    let unknown = StreamMap::new().eager("nothing");
+    let err = unknown.check(&p.streams).unwrap_err();
+    assert!(err.to_string().contains("eager stream `nothing`"), "{err}");
+}
