@@ -129,6 +129,10 @@ fn rng(k: &Knowledge, stream: u64, xs: &[f64], attempt: u64) -> ChaCha8Rng {
     )
 }
 
+/// How deep the streams of a plan chain (a candidate pose, the views of it, a base path
+/// to a view): the focused search starts at this complexity level.
+pub const STREAM_DEPTH: u32 = 3;
+
 /// The streams whose instances are called as soon as they exist: the cheap samplers.
 /// Only `plan-base-motion` (RRT-Connect) stays optimistic.
 pub const EAGER: [&str; 5] = [

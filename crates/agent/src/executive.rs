@@ -330,6 +330,7 @@ impl Run<'_> {
             time_limit: std::time::Duration::from_secs_f64(self.params.plan_time_limit),
             search: planner::SearchConfig::preset(&self.params.search)
                 .ok_or_else(|| format!("unknown search preset `{}`", self.params.search))?,
+            initial_level: bindings::STREAM_DEPTH,
             ..Options::default()
         };
         let t = Instant::now();

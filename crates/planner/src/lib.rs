@@ -39,7 +39,7 @@ pub use config::{HeuristicKind, SearchConfig, PRESETS};
 pub use error::PlanError;
 pub use search::{Budget, Exhausted, Stats, Status};
 pub use task::Task;
-pub use validate::{parse_plan, validate, PlanStep, ValidationError};
+pub use validate::{parse_plan, validate, validate_steps, PlanStep, ValidationError};
 
 use std::sync::Arc;
 use std::time::{Duration, Instant};

@@ -41,6 +41,8 @@ struct Achiever {
 struct Optimistic {
     store: FactStore,
     achiever: FxHashMap<Fact, usize>,
+    /// The optimistic facts in the order they were reached.
+    facts: Vec<Fact>,
     achievers: Vec<Achiever>,
     /// Whether the complexity limit cut something off.
     limited: bool,
@@ -59,7 +61,9 @@ pub fn solve_focused(
         names: Vec::new(),
         disabled: FxHashSet::default(),
     };
-    let mut level = 0;
+    let mut level = options.initial_level;
+    // Whether the stream plan takes real facts as witnesses of quantified conditions.
+    let mut lean = true;
     loop {
         if start.elapsed() >= options.time_limit {
             return Ok(f.s.report(Outcome::Timeout));
@@ -86,14 +90,32 @@ pub fn solve_focused(
                 return Ok(f.s.report(Outcome::LevelLimit));
             }
             level += 1;
+            lean = true;
             f.disabled.clear();
             continue;
         };
-        let stream_plan = f.stream_plan(&o, &raw);
+        let stream_plan = f.stream_plan(&o, &raw, lean);
         if stream_plan.is_empty() {
-            if let Some(plan) = f.s.checked_plan(&raw) {
+            let checked = if lean {
+                f.s.checked_binding(&raw)
+            } else {
+                f.s.checked_plan(&raw)
+            };
+            if let Some(plan) = checked {
                 return Ok(f.s.report(Outcome::Solved(plan)));
             }
+            if lean {
+                lean = false;
+                continue;
+            }
+            // Nothing left to evaluate for this plan: only a higher level can help.
+            if level >= options.max_level {
+                return Ok(f.s.report(Outcome::LevelLimit));
+            }
+            level += 1;
+            lean = true;
+            f.disabled.clear();
+            continue;
         }
         if options.verbose {
             eprintln!(
@@ -102,7 +124,19 @@ pub fn solve_focused(
                 stream_plan.len()
             );
         }
-        f.evaluate(&o, &stream_plan);
+        // When every call succeeded, the optimistic plan with the real outputs bound
+        // is a candidate solution (PDDLStream's binding), checked on the real facts and
+        // taken if its real cost is no more than the optimistic one (which bounds every
+        // plan's cost from below); otherwise the search runs again on the new facts.
+        if let Some(bound) = f.evaluate(&o, &stream_plan) {
+            match f.s.checked_binding(&f.bind(&raw, &bound)) {
+                Some(plan) if plan.cost <= raw.cost + 1e-9 => {
+                    return Ok(f.s.report(Outcome::Solved(plan)));
+                }
+                Some(_) => {}
+                None => lean = false,
+            }
+        }
     }
 }
 
@@ -127,6 +161,7 @@ impl Focused<'_> {
         let mut o = Optimistic {
             store: self.s.facts.clone(),
             achiever: FxHashMap::default(),
+            facts: Vec::new(),
             achievers: Vec::new(),
             limited: false,
         };
@@ -178,6 +213,7 @@ impl Focused<'_> {
                     for atom in &decl.certified {
                         let fact = ground(atom, &vars, &binding, &self.s.problem.objects);
                         if o.store.add(fact.clone(), cx + 1) {
+                            o.facts.push(fact.clone());
                             o.achiever.insert(fact, idx);
                             changed = true;
                         }
@@ -211,6 +247,7 @@ impl Focused<'_> {
                 for atom in &rule.certified {
                     let fact = ground(atom, &rule.inputs, &inputs, &self.s.problem.objects);
                     if o.store.add(fact.clone(), cx) {
+                        o.facts.push(fact.clone());
                         o.achiever.insert(fact, idx);
                         used = true;
                     }
@@ -236,12 +273,10 @@ impl Focused<'_> {
             objects: self.names.clone(),
             ..Extra::default()
         };
-        for ((p, args), _) in o.store.iter() {
-            if o.achiever.contains_key(&(p.clone(), args.clone())) {
-                extra
-                    .facts
-                    .push((p.clone(), args.iter().map(|&a| self.name(a)).collect()));
-            }
+        for (p, args) in &o.facts {
+            extra
+                .facts
+                .push((p.clone(), args.iter().map(|&a| self.name(a)).collect()));
         }
         for f in &self.s.problem.streams.functions {
             for (args, _) in o
@@ -261,7 +296,7 @@ impl Focused<'_> {
     }
 
     /// The achievers of the optimistic facts the plan and the goal need, in order.
-    fn stream_plan(&self, o: &Optimistic, raw: &RawPlan) -> Vec<usize> {
+    fn stream_plan(&self, o: &Optimistic, raw: &RawPlan, lean: bool) -> Vec<usize> {
         let ids: FxHashMap<String, ObjectId> = (0..self.names.len() as ObjectId)
             .map(|k| (self.names[k as usize].clone(), OPT + k))
             .chain(
@@ -275,6 +310,7 @@ impl Focused<'_> {
             domain,
             ids: &ids,
             optimistic: &o.achiever,
+            real: lean.then_some(&self.s.facts),
         };
         for step in &raw.steps {
             let Some(action) = domain.actions.iter().find(|a| a.name == step.action) else {
@@ -318,9 +354,44 @@ impl Focused<'_> {
         plan
     }
 
+    /// The plan with optimistic objects replaced by the real ones bound to them.
+    fn bind(&self, raw: &RawPlan, bound: &FxHashMap<ObjectId, ObjectId>) -> RawPlan {
+        let by_name: FxHashMap<&str, ObjectId> = self
+            .names
+            .iter()
+            .enumerate()
+            .map(|(k, n)| (n.as_str(), OPT + k as ObjectId))
+            .collect();
+        let steps = raw
+            .steps
+            .iter()
+            .map(|s| planner::PlanStep {
+                action: s.action.clone(),
+                args: s
+                    .args
+                    .iter()
+                    .map(|a| match by_name.get(a.as_str()).and_then(|o| bound.get(o)) {
+                        Some(&real) => self.s.problem.objects.get(real).name.clone(),
+                        None => a.clone(),
+                    })
+                    .collect(),
+            })
+            .collect();
+        RawPlan {
+            steps,
+            step_costs: raw.step_costs.clone(),
+            cost: raw.cost,
+        }
+    }
+
     /// Calls the stream plan's instances in order, binding optimistic objects to real
-    /// ones; stops at the first failure. Every instance called is disabled.
-    fn evaluate(&mut self, o: &Optimistic, plan: &[usize]) {
+    /// ones; stops at the first failure. Every instance called is disabled. Returns the
+    /// bindings when every call produced outputs.
+    fn evaluate(
+        &mut self,
+        o: &Optimistic,
+        plan: &[usize],
+    ) -> Option<FxHashMap<ObjectId, ObjectId>> {
         let mut bound: FxHashMap<ObjectId, ObjectId> = FxHashMap::default();
         for &a in plan {
             let ach = &o.achievers[a];
@@ -336,21 +407,20 @@ impl Focused<'_> {
                 })
                 .collect::<Option<Vec<_>>>()
             else {
-                return;
+                return None;
             };
             let ri = self.s.instance(ach.stream, inputs, ach.complexity);
             if self.disabled.contains(&ri) || self.s.instances[ri].exhausted {
-                return;
+                return None;
             }
             self.disabled.insert(ri);
             let produced = self.s.call(ri);
-            let Some(first) = produced.first() else {
-                return;
-            };
+            let first = produced.first()?;
             for (&opt, &real) in ach.outputs.iter().zip(first) {
                 bound.insert(opt, real);
             }
         }
+        Some(bound)
     }
 }
 
@@ -362,6 +432,10 @@ struct Needs<'a> {
     domain: &'a pddl::Domain,
     ids: &'a FxHashMap<String, ObjectId>,
     optimistic: &'a FxHashMap<Fact, usize>,
+    /// When given, an atom with an unknown argument that some real fact matches needs
+    /// nothing (the lean stream plan; the plan found with it is checked, and the next
+    /// iteration falls back to needing every optimistic match if the check fails).
+    real: Option<&'a FactStore>,
 }
 
 impl Needs<'_> {
@@ -397,6 +471,7 @@ impl Needs<'_> {
                     }
                 } else if let Some(ground) = args.iter().copied().collect::<Option<Vec<_>>>() {
                     out.push((a.predicate.clone(), ground));
+                } else if self.real.is_some_and(|r| r.matches(&a.predicate, &args)) {
                 } else {
                     let matches = |f: &&Fact| {
                         f.0 == a.predicate

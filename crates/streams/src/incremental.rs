@@ -17,6 +17,10 @@ pub struct Options {
     pub search: SearchConfig,
     /// Wall-clock limit for the whole solve.
     pub time_limit: Duration,
+    /// The complexity level the search starts at (PDDLStream's
+    /// `initial_complexity`): a problem whose plans need streams chained k deep
+    /// solves faster from level k, skipping the searches of the levels below.
+    pub initial_level: u32,
     /// Highest complexity level tried.
     pub max_level: u32,
     /// Print the search / sampling interleaving on standard error.
@@ -28,6 +32,7 @@ impl Default for Options {
         Options {
             search: SearchConfig::preset("astar-ff").expect("preset"),
             time_limit: Duration::from_secs(60),
+            initial_level: 0,
             max_level: 20,
             verbose: false,
         }
@@ -42,7 +47,7 @@ pub fn solve_incremental(
 ) -> Result<Report, SolveError> {
     let start = Instant::now();
     let mut run = Session::new(problem, map, options)?;
-    for level in 0..=options.max_level {
+    for level in options.initial_level..=options.max_level {
         run.stats.levels = level + 1;
         let called = run.sample_level(level, start);
         run.apply_rules();

@@ -78,6 +78,9 @@ pub struct Stats {
     pub search_time: Duration,
     /// (calls, failed calls) per stream.
     pub calls: BTreeMap<String, (u32, u32)>,
+    /// Optimistic plans whose bound version failed the check on the real facts (the
+    /// focused algorithm then searches again).
+    pub rejected_bindings: u32,
     /// Stream errors and panics, with their inputs.
     pub errors: Vec<String>,
     /// Facts certified (initial ones included).
@@ -109,6 +112,13 @@ impl fmt::Display for Stats {
             self.facts,
             self.objects
         )?;
+        if self.rejected_bindings > 0 {
+            writeln!(
+                f,
+                "  {} bound plan(s) rejected on the real facts",
+                self.rejected_bindings
+            )?;
+        }
         for (name, (calls, failed)) in &self.calls {
             writeln!(f, "  stream {name}: {calls} call(s), {failed} failed")?;
         }

@@ -450,13 +450,36 @@ impl<'p> Session<'p> {
     /// `None` if it names an optimistic object or does not replay (then the reason is
     /// recorded among the errors).
     pub fn checked_plan(&mut self, raw: &RawPlan) -> Option<Plan> {
-        let plan = self.real_plan(raw)?;
-        match planner::validate(&self.problem.domain, &self.pddl_problem(None), &raw.steps) {
-            Ok(_) => Some(plan),
+        self.check(raw, true)
+    }
+
+    /// [`Session::checked_plan`] for a plan bound from an optimistic one: a failed
+    /// check is counted, not reported as an error.
+    pub fn checked_binding(&mut self, raw: &RawPlan) -> Option<Plan> {
+        self.apply_rules();
+        self.evaluate_functions_and_predicates();
+        let plan = self.check(raw, false);
+        self.stats.rejected_bindings += u32::from(plan.is_none());
+        plan
+    }
+
+    fn check(&mut self, raw: &RawPlan, report: bool) -> Option<Plan> {
+        let mut plan = self.real_plan(raw)?;
+        match planner::validate_steps(&self.problem.domain, &self.pddl_problem(None), &raw.steps) {
+            Ok(costs) => {
+                // The costs on the real facts (the search may have seen optimistic ones).
+                for (step, c) in plan.steps.iter_mut().zip(&costs) {
+                    step.cost = *c;
+                }
+                plan.cost = costs.iter().sum();
+                Some(plan)
+            }
             Err(e) => {
-                self.stats
-                    .errors
-                    .push(format!("a plan failed validation on the real facts: {e}"));
+                if report {
+                    self.stats
+                        .errors
+                        .push(format!("a plan failed validation on the real facts: {e}"));
+                }
                 None
             }
         }

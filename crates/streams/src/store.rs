@@ -6,40 +6,62 @@ use crate::value::{ObjectId, ObjectTable};
 use pddl::ast::{Atom, Term};
 use rustc_hash::FxHashMap;
 
-/// Facts reached so far: complexity per fact, facts by predicate in insertion order.
+/// Facts reached so far: facts by predicate in insertion order, each with its
+/// complexity, and the position of every fact.
 #[derive(Default, Clone)]
 pub struct FactStore {
-    complexity: FxHashMap<Fact, u32>,
-    by_pred: FxHashMap<String, Vec<Vec<ObjectId>>>,
+    position: FxHashMap<Fact, usize>,
+    by_pred: FxHashMap<String, Vec<(Vec<ObjectId>, u32)>>,
+}
+
+/// An atom's argument, resolved once per join.
+#[derive(Clone, Copy)]
+enum Slot {
+    Var(usize),
+    Const(Option<ObjectId>),
 }
 
 impl FactStore {
     /// Adds a fact; returns whether it was new. A known fact keeps its lower complexity.
     pub fn add(&mut self, fact: Fact, complexity: u32) -> bool {
-        match self.complexity.get_mut(&fact) {
-            Some(c) => {
+        match self.position.get(&fact) {
+            Some(&i) => {
+                let c = &mut self.by_pred.get_mut(&fact.0).expect("indexed")[i].1;
                 *c = (*c).min(complexity);
                 false
             }
             None => {
-                self.by_pred
-                    .entry(fact.0.clone())
-                    .or_default()
-                    .push(fact.1.clone());
-                self.complexity.insert(fact, complexity);
+                let facts = self.by_pred.entry(fact.0.clone()).or_default();
+                facts.push((fact.1.clone(), complexity));
+                self.position.insert(fact, facts.len() - 1);
                 true
             }
         }
     }
 
     /// Every fact with its complexity.
-    pub fn iter(&self) -> impl Iterator<Item = (&Fact, u32)> {
-        self.complexity.iter().map(|(f, &c)| (f, c))
+    pub fn iter(&self) -> impl Iterator<Item = ((&str, &[ObjectId]), u32)> {
+        self.by_pred.iter().flat_map(|(p, facts)| {
+            facts
+                .iter()
+                .map(move |(args, c)| ((p.as_str(), args.as_slice()), *c))
+        })
+    }
+
+    /// Whether some fact of `predicate` agrees with `args` where they are known.
+    pub fn matches(&self, predicate: &str, args: &[Option<ObjectId>]) -> bool {
+        self.by_pred.get(predicate).is_some_and(|facts| {
+            facts.iter().any(|(f, _)| {
+                f.iter()
+                    .zip(args)
+                    .all(|(x, y)| y.is_none_or(|y| *x == y))
+            })
+        })
     }
 
     /// Number of facts.
     pub fn len(&self) -> usize {
-        self.complexity.len()
+        self.position.len()
     }
 
     /// Every binding of `vars` under which all `atoms` are facts, with the largest
@@ -50,77 +72,81 @@ impl FactStore {
         atoms: &[Atom],
         objects: &ObjectTable,
     ) -> Vec<(Vec<ObjectId>, u32)> {
+        let mut compiled = Vec::with_capacity(atoms.len());
+        for atom in atoms {
+            let Some(facts) = self.by_pred.get(&atom.predicate) else {
+                return Vec::new();
+            };
+            let slots: Vec<Slot> = atom
+                .args
+                .iter()
+                .map(|t| match t {
+                    Term::Const(c) => Slot::Const(objects.by_name(c)),
+                    Term::Var(v) => Slot::Var(
+                        vars.iter()
+                            .position(|x| x == v)
+                            .expect("checked by the parser"),
+                    ),
+                })
+                .collect();
+            compiled.push((slots, facts.as_slice()));
+        }
         let mut out = Vec::new();
         let mut b: Vec<Option<ObjectId>> = vec![None; vars.len()];
-        self.join(vars, atoms, 0, 0, &mut b, objects, &mut out);
+        Self::join(&compiled, 0, &mut b, &mut out, objects);
         out
     }
 
-    #[allow(clippy::too_many_arguments)]
     fn join(
-        &self,
-        vars: &[String],
-        atoms: &[Atom],
-        i: usize,
+        atoms: &[(Vec<Slot>, &[(Vec<ObjectId>, u32)])],
         cx: u32,
         b: &mut Vec<Option<ObjectId>>,
-        objects: &ObjectTable,
         out: &mut Vec<(Vec<ObjectId>, u32)>,
+        objects: &ObjectTable,
     ) {
-        let Some(atom) = atoms.get(i) else {
-            return self.free(vars, 0, cx, b, objects, out);
+        let Some(((slots, facts), rest)) = atoms.split_first() else {
+            return Self::free(0, cx, b, objects, out);
         };
-        let Some(facts) = self.by_pred.get(&atom.predicate) else {
-            return;
-        };
-        for args in facts {
-            let mut newly = Vec::new();
-            let ok = atom.args.iter().zip(args).all(|(t, &o)| match t {
-                Term::Const(c) => objects.by_name(c) == Some(o),
-                Term::Var(v) => {
-                    let k = vars
-                        .iter()
-                        .position(|x| x == v)
-                        .expect("checked by the parser");
-                    match b[k] {
-                        Some(x) => x == o,
-                        None => {
-                            b[k] = Some(o);
-                            newly.push(k);
-                            true
-                        }
+        let mut newly = Vec::with_capacity(slots.len());
+        for (args, c) in facts.iter() {
+            newly.clear();
+            let ok = slots.iter().zip(args).all(|(slot, &o)| match *slot {
+                Slot::Const(c) => c == Some(o),
+                Slot::Var(k) => match b[k] {
+                    Some(x) => x == o,
+                    None => {
+                        b[k] = Some(o);
+                        newly.push(k);
+                        true
                     }
-                }
+                },
             });
             if ok {
-                let c = self.complexity[&(atom.predicate.clone(), args.clone())];
-                self.join(vars, atoms, i + 1, cx.max(c), b, objects, out);
+                Self::join(rest, cx.max(*c), b, out, objects);
             }
-            for k in newly {
+            for &k in &newly {
                 b[k] = None;
             }
         }
     }
 
     fn free(
-        &self,
-        vars: &[String],
         k: usize,
         cx: u32,
         b: &mut Vec<Option<ObjectId>>,
         objects: &ObjectTable,
         out: &mut Vec<(Vec<ObjectId>, u32)>,
     ) {
-        if k == vars.len() {
+        if k == b.len() {
             out.push((b.iter().map(|o| o.expect("bound")).collect(), cx));
             return;
         }
         if b[k].is_some() {
-            return self.free(vars, k + 1, cx, b, objects, out);
+            return Self::free(k + 1, cx, b, objects, out);
         }
         for o in 0..objects.len() as ObjectId {
             b[k] = Some(o);
-            self.free(vars, k + 1, cx, b, objects, out);
+            Self::free(k + 1, cx, b, objects, out);
         }
         b[k] = None;
     }

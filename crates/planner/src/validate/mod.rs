@@ -93,6 +93,16 @@ pub fn validate(
     problem: &Problem,
     plan: &[PlanStep],
 ) -> Result<f64, ValidationError> {
+    Ok(validate_steps(domain, problem, plan)?.iter().sum())
+}
+
+/// [`validate`], returning each step's cost (every `increase` of the action summed;
+/// 1 per step without action costs).
+pub fn validate_steps(
+    domain: &Domain,
+    problem: &Problem,
+    plan: &[PlanStep],
+) -> Result<Vec<f64>, ValidationError> {
     let w = World::new(domain, problem);
     let mut state: FactSet<Fact> = problem
         .init
@@ -105,7 +115,7 @@ pub fn validate(
             InitFact::Function(..) => None,
         })
         .collect();
-    let mut cost = 0.0;
+    let mut costs = Vec::with_capacity(plan.len());
     for (i, step) in plan.iter().enumerate() {
         let err = |message: String| ValidationError {
             step: i + 1,
@@ -148,11 +158,11 @@ pub fn validate(
             state.remove(&f);
         }
         state.extend(add);
-        cost += if domain.has_action_costs() {
+        costs.push(if domain.has_action_costs() {
             step_cost
         } else {
             1.0
-        };
+        });
     }
     let full = w.with_derived(&state);
     if !w.holds(&problem.goal, &full, &mut HashMap::default()) {
@@ -161,7 +171,7 @@ pub fn validate(
             message: "the goal does not hold after the plan".into(),
         });
     }
-    Ok(cost)
+    Ok(costs)
 }
 
 impl<'a> World<'a> {
