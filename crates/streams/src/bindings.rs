@@ -12,6 +12,7 @@ pub struct StreamMap {
     pub(crate) functions: BTreeMap<String, CostFn>,
     pub(crate) predicates: BTreeMap<String, PredicateFn>,
     pub(crate) eager: std::collections::BTreeSet<String>,
+    pub(crate) shared: std::collections::BTreeSet<String>,
 }
 
 /// Everything wrong with a binding, found at once.
@@ -49,6 +50,15 @@ impl StreamMap {
     /// samplers, so that only the expensive streams stay optimistic.
     pub fn eager(mut self, name: &str) -> Self {
         self.eager.insert(name.to_lowercase());
+        self
+    }
+
+    /// Gives stream `name` shared optimistic outputs (PDDLStream's `unique=False`):
+    /// one optimistic object per output for all its instances, instead of one per
+    /// instance. The optimistic task gets smaller; the plans found with it may need
+    /// more iterations to bind.
+    pub fn shared(mut self, name: &str) -> Self {
+        self.shared.insert(name.to_lowercase());
         self
     }
 
@@ -92,9 +102,11 @@ impl StreamMap {
                 }
             }
         }
-        for name in &self.eager {
-            if !file.streams.iter().any(|s| &s.name == name) {
-                problems.push(format!("eager stream `{name}` matches no stream of the file"));
+        for (what, names) in [("eager", &self.eager), ("shared", &self.shared)] {
+            for name in names {
+                if !file.streams.iter().any(|s| &s.name == name) {
+                    problems.push(format!("{what} stream `{name}` matches no stream of the file"));
+                }
             }
         }
         for name in self.streams.keys() {

@@ -194,9 +194,14 @@ impl Focused<'_> {
                     }
                     let n_out = decl.outputs.len();
                     let names = &mut self.names;
+                    let key = if self.s.map.shared.contains(&decl.name) {
+                        Vec::new()
+                    } else {
+                        inputs.clone()
+                    };
                     let outputs = self
                         .outputs
-                        .entry((si, inputs.clone()))
+                        .entry((si, key))
                         .or_insert_with(|| {
                             (0..n_out)
                                 .map(|_| {
@@ -495,5 +500,61 @@ impl Needs<'_> {
             }
             Formula::True | Formula::Equals(..) => {}
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{from_fn, Value};
+
+    /// Two start configurations, a `next` stream on each; its optimistic outputs.
+    fn outputs(shared: bool) -> Vec<Vec<ObjectId>> {
+        let d = pddl::parse_domain(&pddl::Source::new(
+            "d",
+            "(define (domain line) (:predicates (conf ?q) (step ?a ?b) (at ?q))
+               (:action move :parameters (?a ?b) :precondition (and (at ?a) (step ?a ?b))
+                  :effect (and (at ?b) (not (at ?a)))))",
+        ))
+        .unwrap();
+        let f = pddl::parse_streams(
+            &pddl::Source::new(
+                "s",
+                "(define (stream line) (:stream next :inputs (?a) :domain (conf ?a)
+                   :outputs (?b) :certified (and (conf ?b) (step ?a ?b))))",
+            ),
+            &d,
+        )
+        .unwrap();
+        let mut p = StreamProblem::new(d, f);
+        for q in 0..2i64 {
+            let id = p.object(&format!("q{q}"), Value::new(q));
+            p.init("conf", &[id]).unwrap();
+        }
+        let mut map =
+            StreamMap::new().stream("next", from_fn::<1, 1>(|[a]| Some([a.clone()])));
+        if shared {
+            map = map.shared("next");
+        }
+        let options = Options::default();
+        let mut f = Focused {
+            s: Session::new(&mut p, &map, &options).unwrap(),
+            outputs: FxHashMap::default(),
+            names: Vec::new(),
+            disabled: FxHashSet::default(),
+        };
+        f.s.instantiate();
+        let o = f.explore(1);
+        o.achievers.iter().map(|a| a.outputs.clone()).collect()
+    }
+
+    #[test]
+    fn shared_streams_give_all_instances_one_optimistic_output() {
+        let unique = outputs(false);
+        assert_eq!(unique.len(), 2);
+        assert_ne!(unique[0], unique[1]);
+        let shared = outputs(true);
+        assert_eq!(shared.len(), 2);
+        assert_eq!(shared[0], shared[1]);
     }
 }

@@ -266,3 +266,4 @@ fn eager_streams_are_called_for_every_instance_before_planning() {
     let err = unknown.check(&p.streams).unwrap_err();
     assert!(err.to_string().contains("eager stream `nothing`"), "{err}");
 }
+
