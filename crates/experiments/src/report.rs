@@ -1,0 +1,397 @@
+//! Tables and plots of a study, laid out as the paper's tables 2–5: one row per
+//! method, one column per layout; mean ± standard deviation of the cumulative planning
+//! + execution time and of the replans, with the paper's numbers beside ours; the
+//! paired difference to the best method (over the same households) with a t-based
+//! 95 % confidence interval; success rates; planning and execution time apart.
+
+use crate::stats::{mean, mean_ci, std};
+use crate::store::{job_of, read};
+use crate::study::LAYOUTS;
+use crate::{paper, Error};
+use canvas::{BarChart, LineChart, Series};
+use serde_json::Value;
+use std::collections::BTreeMap;
+use std::fmt::Write;
+use std::path::{Path, PathBuf};
+
+/// One episode's numbers.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Episode {
+    success: bool,
+    replans: f64,
+    planning: f64,
+    execution: f64,
+}
+
+impl Episode {
+    fn time(&self) -> f64 {
+        self.planning + self.execution
+    }
+}
+
+/// Episodes per row label, then layout, then household.
+type Table = BTreeMap<String, BTreeMap<String, BTreeMap<u64, Episode>>>;
+
+/// The files a report wrote.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReportFiles {
+    /// The markdown tables.
+    pub markdown: PathBuf,
+    /// The same numbers, one row per (method, layout).
+    pub csv: PathBuf,
+    /// PNG and SVG plots.
+    pub plots: Vec<PathBuf>,
+}
+
+/// Reads the results folders `dirs` and writes the report into `out`; returns the
+/// markdown and the files. Rows are the methods; with several folders (e.g. one per
+/// language model) each row is labelled with its study's name as well.
+pub fn report(dirs: &[PathBuf], out: &Path) -> Result<(String, ReportFiles), Error> {
+    let table = load(dirs)?;
+    std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
+    let layouts = layouts(&table);
+    let markdown = markdown(&table, &layouts);
+    let files = ReportFiles {
+        markdown: out.join("report.md"),
+        csv: out.join("report.csv"),
+        plots: plots(&table, &layouts, out)?,
+    };
+    std::fs::write(&files.markdown, &markdown).map_err(|e| Error::io(&files.markdown, e))?;
+    std::fs::write(&files.csv, csv(&table, &layouts)).map_err(|e| Error::io(&files.csv, e))?;
+    Ok((markdown, files))
+}
+
+fn load(dirs: &[PathBuf]) -> Result<Table, Error> {
+    let mut table = Table::new();
+    for dir in dirs {
+        let (study, records) = read(dir)?;
+        for r in &records {
+            let job = job_of(r).ok_or_else(|| {
+                Error::Results(format!("{}: a record without its job", dir.display()))
+            })?;
+            let label = if dirs.len() > 1 {
+                format!("{} ({})", job.method, study.name)
+            } else {
+                job.method.clone()
+            };
+            table
+                .entry(label)
+                .or_default()
+                .entry(job.layout.clone())
+                .or_default()
+                .insert(job.problem, episode(r));
+        }
+    }
+    Ok(table)
+}
+
+fn episode(r: &Value) -> Episode {
+    let num = |k: &str| r.pointer(&format!("/result/{k}")).and_then(Value::as_f64);
+    Episode {
+        success: r
+            .pointer("/result/success")
+            .and_then(Value::as_bool)
+            .unwrap_or(false),
+        replans: num("replans").unwrap_or(f64::NAN),
+        planning: num("planning_time").unwrap_or(f64::NAN),
+        execution: num("execution_time").unwrap_or(f64::NAN),
+    }
+}
+
+/// The layouts present, in the paper's order, others after.
+fn layouts(t: &Table) -> Vec<String> {
+    let mut all: Vec<String> = t.values().flat_map(|m| m.keys().cloned()).collect();
+    all.sort_by_key(|l| (LAYOUTS.iter().position(|x| x == l).unwrap_or(99), l.clone()));
+    all.dedup();
+    all
+}
+
+/// The method name of a row label.
+fn method(label: &str) -> &str {
+    label.split(" (").next().unwrap_or(label)
+}
+
+/// The values of `f` per household of one cell.
+fn values(t: &Table, label: &str, layout: &str, f: fn(&Episode) -> f64) -> Vec<f64> {
+    t.get(label)
+        .and_then(|m| m.get(layout))
+        .map(|eps| eps.values().map(f).collect())
+        .unwrap_or_default()
+}
+
+/// The row label with the lowest mean of `f` on `layout`.
+fn best(t: &Table, layout: &str, f: fn(&Episode) -> f64) -> Option<String> {
+    t.keys()
+        .filter(|l| !values(t, l, layout, f).is_empty())
+        .min_by(|a, b| mean(&values(t, a, layout, f)).total_cmp(&mean(&values(t, b, layout, f))))
+        .cloned()
+}
+
+/// Mean and 95 % half-width of `f(label) − f(best)` over the households both ran.
+fn paired(t: &Table, label: &str, best: &str, layout: &str, f: fn(&Episode) -> f64) -> (f64, f64) {
+    let (Some(a), Some(b)) = (
+        t.get(label).and_then(|m| m.get(layout)),
+        t.get(best).and_then(|m| m.get(layout)),
+    ) else {
+        return (f64::NAN, f64::NAN);
+    };
+    let d: Vec<f64> = a
+        .iter()
+        .filter_map(|(k, e)| b.get(k).map(|o| f(e) - f(o)))
+        .collect();
+    mean_ci(&d)
+}
+
+const TIME: fn(&Episode) -> f64 = Episode::time;
+const REPLANS: fn(&Episode) -> f64 = |e| e.replans;
+
+fn markdown(t: &Table, layouts: &[String]) -> String {
+    let mut s = String::new();
+    let n: usize = t
+        .values()
+        .flat_map(|m| m.values())
+        .map(BTreeMap::len)
+        .sum();
+    let _ = writeln!(
+        s,
+        "{n} episodes. Every episode counts, failed ones with their time and replans up to the cap. Paper's numbers (the seed's tables 2 and 4) in brackets."
+    );
+    let head = |s: &mut String, title: &str| {
+        let _ = writeln!(s, "\n### {title}\n\n| method | {} |", layouts.join(" | "));
+        let _ = writeln!(s, "|---|{}", "---|".repeat(layouts.len()));
+    };
+    let kinds: [(&str, fn(&Episode) -> f64, fn(&str, &str) -> Option<(f64, f64)>, usize); 2] = [
+        ("Cumulative planning + execution time (s)", TIME, paper::time, 0),
+        ("Replans", REPLANS, paper::replans, 1),
+    ];
+    for (title, f, theirs, digits) in kinds {
+        head(&mut s, &format!("{title}: mean ± std"));
+        for label in t.keys() {
+            let cells: Vec<String> = layouts
+                .iter()
+                .map(|l| {
+                    let v = values(t, label, l, f);
+                    let ours = if v.is_empty() {
+                        "–".to_string()
+                    } else {
+                        format!("{:.*} ± {:.*}", digits, mean(&v), digits, std(&v))
+                    };
+                    match theirs(method(label), l) {
+                        Some((m, sd)) => format!("{ours} [{m} ± {sd}]"),
+                        None => ours,
+                    }
+                })
+                .collect();
+            let _ = writeln!(s, "| {label} | {} |", cells.join(" | "));
+        }
+        head(
+            &mut s,
+            &format!("{title}: difference to the best method, mean ± 95 % CI (paired over the same households, t-based)"),
+        );
+        for label in t.keys() {
+            let cells: Vec<String> = layouts
+                .iter()
+                .map(|l| match best(t, l, f) {
+                    Some(b) if b == *label => "**0** (best)".to_string(),
+                    Some(b) => {
+                        let (m, h) = paired(t, label, &b, l, f);
+                        if m.is_nan() {
+                            "–".into()
+                        } else {
+                            format!("{:.*} ± {:.*}", digits, m, digits, h)
+                        }
+                    }
+                    None => "–".into(),
+                })
+                .collect();
+            let _ = writeln!(s, "| {label} | {} |", cells.join(" | "));
+        }
+    }
+    head(&mut s, "Success rate");
+    for label in t.keys() {
+        let cells: Vec<String> = layouts
+            .iter()
+            .map(|l| {
+                let v = values(t, label, l, |e| f64::from(u8::from(e.success)));
+                format!("{}/{}", v.iter().sum::<f64>(), v.len())
+            })
+            .collect();
+        let _ = writeln!(s, "| {label} | {} |", cells.join(" | "));
+    }
+    head(&mut s, "Planning time / simulated execution time (s), means");
+    for label in t.keys() {
+        let cells: Vec<String> = layouts
+            .iter()
+            .map(|l| {
+                let p = mean(&values(t, label, l, |e| e.planning));
+                let x = mean(&values(t, label, l, |e| e.execution));
+                format!("{p:.1} / {x:.0}")
+            })
+            .collect();
+        let _ = writeln!(s, "| {label} | {} |", cells.join(" | "));
+    }
+    s
+}
+
+fn csv(t: &Table, layouts: &[String]) -> String {
+    let mut s = String::from(
+        "method,layout,episodes,successes,time_mean,time_std,time_diff_to_best,time_diff_ci95,replans_mean,replans_std,replans_diff_to_best,replans_diff_ci95,planning_mean,execution_mean,paper_time_mean,paper_time_std,paper_replans_mean,paper_replans_std\n",
+    );
+    let opt = |x: Option<(f64, f64)>| match x {
+        Some((m, sd)) => format!("{m},{sd}"),
+        None => ",".into(),
+    };
+    for label in t.keys() {
+        for l in layouts {
+            let time = values(t, label, l, TIME);
+            if time.is_empty() {
+                continue;
+            }
+            let replans = values(t, label, l, REPLANS);
+            let diff = |f| {
+                best(t, l, f).map_or((f64::NAN, f64::NAN), |b| paired(t, label, &b, l, f))
+            };
+            let (td, tc) = diff(TIME);
+            let (rd, rc) = diff(REPLANS);
+            let ok = values(t, label, l, |e| f64::from(u8::from(e.success)));
+            let _ = writeln!(
+                s,
+                "{label},{l},{},{},{},{},{td},{tc},{},{},{rd},{rc},{},{},{},{}",
+                time.len(),
+                ok.iter().sum::<f64>(),
+                mean(&time),
+                std(&time),
+                mean(&replans),
+                std(&replans),
+                mean(&values(t, label, l, |e| e.planning)),
+                mean(&values(t, label, l, |e| e.execution)),
+                opt(paper::time(method(label), l)),
+                opt(paper::replans(method(label), l)),
+            );
+        }
+    }
+    s
+}
+
+/// Bars per layout and method with 95 % CIs (absolute and relative to the best), and
+/// replans against the layout.
+fn plots(t: &Table, layouts: &[String], out: &Path) -> Result<Vec<PathBuf>, Error> {
+    let mut files = Vec::new();
+    let kinds: [(&str, &str, fn(&Episode) -> f64); 2] = [
+        ("time", "cumulative planning + execution time (s)", TIME),
+        ("replans", "replans", REPLANS),
+    ];
+    for (name, y, f) in kinds {
+        let absolute = BarChart {
+            title: format!("{y}: mean with 95 % CI"),
+            categories: layouts.to_vec(),
+            series: t
+                .keys()
+                .map(|label| {
+                    let cells: Vec<(f64, f64)> =
+                        layouts.iter().map(|l| mean_ci(&values(t, label, l, f))).collect();
+                    series(label, &cells)
+                })
+                .collect(),
+            y_label: y.into(),
+        };
+        let relative = BarChart {
+            title: format!("{y} minus the best method's (paired), 95 % CI"),
+            categories: layouts.to_vec(),
+            series: t
+                .keys()
+                .map(|label| {
+                    let cells: Vec<(f64, f64)> = layouts
+                        .iter()
+                        .map(|l| match best(t, l, f) {
+                            Some(b) => paired(t, label, &b, l, f),
+                            None => (f64::NAN, f64::NAN),
+                        })
+                        .collect();
+                    series(label, &cells)
+                })
+                .collect(),
+            y_label: format!("{y}, difference"),
+        };
+        for (chart, stem) in [(absolute, name.to_string()), (relative, format!("{name}-vs-best"))] {
+            let stem: String = stem;
+            files.extend(save(&chart.render(900, 480), out, &stem)?);
+        }
+    }
+    let by_layout = LineChart {
+        title: "replans against the layout (mean)".into(),
+        x: (1..=layouts.len()).map(|i| i as f64).collect(),
+        series: t
+            .keys()
+            .map(|label| Series {
+                label: label.clone(),
+                values: layouts
+                    .iter()
+                    .map(|l| mean(&values(t, label, l, REPLANS)))
+                    .collect(),
+                errors: None,
+            })
+            .collect(),
+        x_label: format!("layout: {}", layouts.join(", ")),
+        y_label: "replans".into(),
+    };
+    files.extend(save(&by_layout.render(900, 480), out, "replans-by-layout")?);
+    Ok(files)
+}
+
+fn series(label: &str, cells: &[(f64, f64)]) -> Series {
+    let finite = |x: f64| if x.is_finite() { x } else { 0.0 };
+    Series {
+        label: label.to_string(),
+        values: cells.iter().map(|c| finite(c.0)).collect(),
+        errors: Some(cells.iter().map(|c| finite(c.1)).collect()),
+    }
+}
+
+fn save(c: &canvas::Canvas, out: &Path, stem: &str) -> Result<Vec<PathBuf>, Error> {
+    let mut files = Vec::new();
+    for ext in ["png", "svg"] {
+        let path = out.join(format!("{stem}.{ext}"));
+        c.save(&path).map_err(|e| Error::io(&path, e))?;
+        files.push(path);
+    }
+    Ok(files)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::store::ResultsDir;
+    use crate::study::Study;
+    use serde_json::json;
+
+    #[test]
+    fn tables_show_means_paired_differences_and_the_papers_numbers() {
+        let dir = tempfile::tempdir().unwrap();
+        let study = Study {
+            layouts: vec!["4/8".into()],
+            methods: vec!["baseline".into(), "co-model".into()],
+            problems: 3,
+            ..Study::paper()
+        };
+        let mut r = ResultsDir::open(dir.path(), &study, false).unwrap();
+        // co-model is 10 s faster on every household: the paired CI is exactly 0 wide.
+        for (k, base) in [(0u64, 100.0), (1, 200.0), (2, 330.0)] {
+            for (m, t) in [("baseline", base), ("co-model", base - 10.0)] {
+                r.append(json!({"job": {"layout": "4/8", "problem": k, "method": m},
+                    "result": {"success": true, "replans": k as f64 + 1.0,
+                               "planning_time": 1.0, "execution_time": t - 1.0}}))
+                    .unwrap();
+            }
+        }
+        let (md, files) = report(&[dir.path().to_path_buf()], &dir.path().join("report")).unwrap();
+        assert!(md.contains("| baseline | 210 ± 115 [1021.5 ± 377.7] |"), "{md}");
+        assert!(md.contains("| co-model | **0** (best) |"), "{md}");
+        assert!(md.contains("| baseline | 10 ± 0 |"), "{md}");
+        assert!(md.contains("| baseline | 3/3 |"), "{md}");
+        let csv = std::fs::read_to_string(&files.csv).unwrap();
+        assert!(csv.lines().nth(1).unwrap().starts_with("baseline,4/8,3,3,210,"), "{csv}");
+        assert_eq!(files.plots.len(), 10);
+        assert!(files.plots.iter().all(|p| std::fs::metadata(p).unwrap().len() > 100));
+    }
+}

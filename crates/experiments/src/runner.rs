@@ -1,0 +1,153 @@
+//! Running a study's jobs on worker threads. Records reach the results folder in the
+//! order episodes finish; each episode depends only on its job, so the results do not
+//! depend on the number of threads.
+
+use crate::progress::Progress;
+use crate::store::ResultsDir;
+use crate::study::{Job, Shard};
+use crate::Error;
+use serde_json::Value;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc;
+
+/// Runs the jobs of `shard` not yet in `results` with `jobs` threads; `episode` turns
+/// a job into its record (an object; `job` is added). `stop` ends the study after
+/// the episodes in flight (for Ctrl-C). Returns the number of episodes run.
+pub fn run(
+    results: &mut ResultsDir,
+    shard: Shard,
+    jobs: usize,
+    episode: &(dyn Fn(&Job) -> Value + Sync),
+    stop: &AtomicBool,
+    progress: &mut Progress,
+) -> Result<usize, Error> {
+    let done = results.done();
+    let todo: Vec<Job> = shard
+        .select(results.study().jobs())
+        .into_iter()
+        .filter(|j| !done.contains(j))
+        .collect();
+    progress.start(todo.len(), done.len());
+    let mut per_layout: std::collections::BTreeMap<&str, usize> = Default::default();
+    for j in &todo {
+        *per_layout.entry(&j.layout).or_default() += 1;
+    }
+    for (layout, n) in per_layout {
+        progress.expect(layout, n);
+    }
+    let next = AtomicUsize::new(0);
+    let (tx, rx) = mpsc::channel::<(Job, Value)>();
+    let mut written = 0;
+    let mut failure = None;
+    std::thread::scope(|scope| {
+        for _ in 0..jobs.max(1) {
+            let tx = tx.clone();
+            let (todo, next) = (&todo, &next);
+            scope.spawn(move || loop {
+                if stop.load(Ordering::SeqCst) {
+                    return;
+                }
+                let Some(job) = todo.get(next.fetch_add(1, Ordering::SeqCst)) else {
+                    return;
+                };
+                if tx.send((job.clone(), episode(job))).is_err() {
+                    return;
+                }
+            });
+        }
+        drop(tx);
+        for (job, mut record) in rx {
+            if failure.is_some() {
+                continue;
+            }
+            if let Value::Object(m) = &mut record {
+                m.insert("job".into(), serde_json::to_value(&job).expect("serialises"));
+            }
+            let success = record
+                .pointer("/result/success")
+                .and_then(Value::as_bool)
+                .unwrap_or(false);
+            match results.append(record) {
+                Ok(()) => {
+                    written += 1;
+                    progress.finished(&job, success);
+                }
+                Err(e) => {
+                    failure = Some(e);
+                    stop.store(true, Ordering::SeqCst);
+                }
+            }
+        }
+    });
+    progress.end();
+    match failure {
+        Some(e) => Err(e),
+        None => Ok(written),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::study::Study;
+    use serde_json::json;
+
+    fn study() -> Study {
+        Study {
+            layouts: vec!["4/8".into(), "6/12".into()],
+            methods: vec!["baseline".into(), "co-model".into()],
+            problems: 3,
+            ..Study::paper()
+        }
+    }
+
+    fn episode(j: &Job) -> Value {
+        json!({"result": {"success": j.problem % 2 == 0, "replans": j.problem * 10,
+                          "planning_time": 1.0, "execution_time": 2.0}})
+    }
+
+    #[test]
+    fn any_number_of_threads_records_the_same_episodes() {
+        let mut sets = Vec::new();
+        for threads in [1, 3] {
+            let dir = tempfile::tempdir().unwrap();
+            let mut r = ResultsDir::open(dir.path(), &study(), false).unwrap();
+            let n = run(
+                &mut r,
+                Shard::ALL,
+                threads,
+                &episode,
+                &AtomicBool::new(false),
+                &mut Progress::quiet(),
+            )
+            .unwrap();
+            assert_eq!(n, 12);
+            let mut lines: Vec<String> = r.records().iter().map(|v| v.to_string()).collect();
+            lines.sort();
+            sets.push(lines);
+        }
+        assert_eq!(sets[0], sets[1]);
+    }
+
+    #[test]
+    fn resuming_runs_only_the_missing_jobs() {
+        let dir = tempfile::tempdir().unwrap();
+        let stop = AtomicBool::new(false);
+        let mut r = ResultsDir::open(dir.path(), &study(), false).unwrap();
+        let half = Shard { index: 0, count: 2 };
+        assert_eq!(
+            run(&mut r, half, 2, &episode, &stop, &mut Progress::quiet()).unwrap(),
+            6
+        );
+        drop(r);
+        let mut r = ResultsDir::open(dir.path(), &study(), true).unwrap();
+        let count = AtomicUsize::new(0);
+        let counting = |j: &Job| {
+            count.fetch_add(1, Ordering::SeqCst);
+            episode(j)
+        };
+        let n = run(&mut r, Shard::ALL, 2, &counting, &stop, &mut Progress::quiet()).unwrap();
+        assert_eq!((n, count.load(Ordering::SeqCst)), (6, 6));
+        assert_eq!(r.done().len(), 12);
+    }
+}
