@@ -149,95 +149,94 @@ pub fn stream_map(k: Arc<Knowledge>) -> StreamMap {
     let (k1, k2, k3, k4, k5, k6) = (k.clone(), k.clone(), k.clone(), k.clone(), k.clone(), k);
     let map = EAGER.iter().fold(StreamMap::new(), |m, s| m.eager(s));
     map.stream(
-            "sample-pose",
-            from_sampler::<2, 1>(10, move |[_, s], attempt| {
-                let name = v(s)?.as_name()?;
-                let xs: Vec<f64> = name.bytes().map(f64::from).collect();
-                let p = samplers::placement(&k1.scene, name, &mut rng(&k1, 1, &xs, attempt))?;
-                Some([Value::new(Val::pose(p))])
-            }),
-        )
-        .stream(
-            "sample-grasp",
-            from_fn::<1, 1>(|_| Some([Value::new(Val::Grasp)])),
-        )
-        .stream(
-            "inverse-kinematics",
-            from_sampler::<3, 1>(10, move |[_, p, _], attempt| {
-                let pose = v(p)?.as_pose()?;
-                let q = samplers::reach_config(
-                    &k2.scene,
-                    &k2.model,
-                    pose,
-                    held,
-                    &mut rng(&k2, 2, &pose, attempt),
-                )?;
-                Some([Value::new(Val::conf(&q))])
-            }),
-        )
-        .stream(
-            "plan-base-motion",
-            from_fn::<2, 1>(move |[a, b]| {
-                let (a, b) = (v(a)?.as_conf()?, v(b)?.as_conf()?);
-                let key = (bits_of_conf(&a), bits_of_conf(&b));
-                let known = k3.motions.lock().expect("not poisoned").get(&key).cloned();
-                let path = match known {
-                    Some(path) => path,
-                    None => {
-                        let seed = mix(k3.seed, &[a.x, a.y, a.theta, b.x, b.y, b.theta]);
-                        let path = samplers::base_motion(
-                            &k3.scene, &k3.model, &k3.motion, held, a, b, seed,
-                        );
-                        let mut memo = k3.motions.lock().expect("not poisoned");
-                        memo.insert(key, path.clone());
-                        path
-                    }
-                }?;
-                let bits = path.configs.iter().map(bits_of_conf).collect();
-                Some([Value::new(Val::Traj(bits))])
-            }),
-        )
-        .stream(
-            "sample-bpose",
-            from_gen_fn::<2, 1, _>(move |[_, s]| {
-                let poses = v(s)
-                    .and_then(Val::as_name)
-                    .and_then(|n| k4.candidates.get(n))
-                    .cloned()
-                    .unwrap_or_default();
-                poses.into_iter().map(|p| vec![[Value::new(Val::pose(p))]])
-            }),
-        )
-        .stream(
-            "inverse-visibility",
-            from_sampler::<3, 3>(VIS_ATTEMPTS, move |[_, pb, s], attempt| {
-                let (target, support) = (v(pb)?.as_pose()?, v(s)?.as_name()?);
-                let (q, Head { pan, tilt }) = view(&k5, target, support, attempt)?;
-                let head = [pan, tilt].map(f64::to_bits);
-                Some([
-                    Value::new(Val::conf(&q)),
-                    Value::new(Val::Head(head)),
-                    Value::new(Val::HeadTraj(head)),
-                ])
-            }),
-        )
-        .function("movecost", move |args| {
-            let (a, b) = (
-                args[0].get::<Val>().and_then(Val::as_conf),
-                args[1].get::<Val>().and_then(Val::as_conf),
-            );
-            match (a, b) {
-                (Some(a), Some(b)) => 1.0 + (a.x - b.x).hypot(a.y - b.y),
-                _ => f64::INFINITY,
-            }
-        })
-        .function("detectcost", move |args| {
-            args[1]
-                .get::<Val>()
+        "sample-pose",
+        from_sampler::<2, 1>(10, move |[_, s], attempt| {
+            let name = v(s)?.as_name()?;
+            let xs: Vec<f64> = name.bytes().map(f64::from).collect();
+            let p = samplers::placement(&k1.scene, name, &mut rng(&k1, 1, &xs, attempt))?;
+            Some([Value::new(Val::pose(p))])
+        }),
+    )
+    .stream(
+        "sample-grasp",
+        from_fn::<1, 1>(|_| Some([Value::new(Val::Grasp)])),
+    )
+    .stream(
+        "inverse-kinematics",
+        from_sampler::<3, 1>(10, move |[_, p, _], attempt| {
+            let pose = v(p)?.as_pose()?;
+            let q = samplers::reach_config(
+                &k2.scene,
+                &k2.model,
+                pose,
+                held,
+                &mut rng(&k2, 2, &pose, attempt),
+            )?;
+            Some([Value::new(Val::conf(&q))])
+        }),
+    )
+    .stream(
+        "plan-base-motion",
+        from_fn::<2, 1>(move |[a, b]| {
+            let (a, b) = (v(a)?.as_conf()?, v(b)?.as_conf()?);
+            let key = (bits_of_conf(&a), bits_of_conf(&b));
+            let known = k3.motions.lock().expect("not poisoned").get(&key).cloned();
+            let path = match known {
+                Some(path) => path,
+                None => {
+                    let seed = mix(k3.seed, &[a.x, a.y, a.theta, b.x, b.y, b.theta]);
+                    let path =
+                        samplers::base_motion(&k3.scene, &k3.model, &k3.motion, held, a, b, seed);
+                    let mut memo = k3.motions.lock().expect("not poisoned");
+                    memo.insert(key, path.clone());
+                    path
+                }
+            }?;
+            let bits = path.configs.iter().map(bits_of_conf).collect();
+            Some([Value::new(Val::Traj(bits))])
+        }),
+    )
+    .stream(
+        "sample-bpose",
+        from_gen_fn::<2, 1, _>(move |[_, s]| {
+            let poses = v(s)
                 .and_then(Val::as_name)
-                .and_then(|s| k6.detect_cost.get(s).copied())
-                .unwrap_or(MAX_DETECT_COST)
-        })
+                .and_then(|n| k4.candidates.get(n))
+                .cloned()
+                .unwrap_or_default();
+            poses.into_iter().map(|p| vec![[Value::new(Val::pose(p))]])
+        }),
+    )
+    .stream(
+        "inverse-visibility",
+        from_sampler::<3, 3>(VIS_ATTEMPTS, move |[_, pb, s], attempt| {
+            let (target, support) = (v(pb)?.as_pose()?, v(s)?.as_name()?);
+            let (q, Head { pan, tilt }) = view(&k5, target, support, attempt)?;
+            let head = [pan, tilt].map(f64::to_bits);
+            Some([
+                Value::new(Val::conf(&q)),
+                Value::new(Val::Head(head)),
+                Value::new(Val::HeadTraj(head)),
+            ])
+        }),
+    )
+    .function("movecost", move |args| {
+        let (a, b) = (
+            args[0].get::<Val>().and_then(Val::as_conf),
+            args[1].get::<Val>().and_then(Val::as_conf),
+        );
+        match (a, b) {
+            (Some(a), Some(b)) => 1.0 + (a.x - b.x).hypot(a.y - b.y),
+            _ => f64::INFINITY,
+        }
+    })
+    .function("detectcost", move |args| {
+        args[1]
+            .get::<Val>()
+            .and_then(Val::as_name)
+            .and_then(|s| k6.detect_cost.get(s).copied())
+            .unwrap_or(MAX_DETECT_COST)
+    })
 }
 
 /// Draws per call of `inverse-visibility`.

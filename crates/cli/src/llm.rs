@@ -77,7 +77,15 @@ impl BackendArgs {
             .unwrap_or_else(|| llm::models_dir().join(DEFAULT_GGUF))
     }
 
-    /// Whether answers come from a server.
+    /// The backend in one line, for study records: `server:URL#MODEL` or the GGUF path.
+    pub fn describe(&self) -> String {
+        match &self.server {
+            Some(url) => format!("server:{url}#{}", self.server_model),
+            None => self.gguf().display().to_string(),
+        }
+    }
+
+    /// Whether the backend is a server.
     pub fn is_http(&self) -> bool {
         self.server.is_some()
     }

@@ -7,6 +7,7 @@
 
 mod belief_plots;
 mod example;
+mod experiment;
 mod household;
 mod housekeep;
 mod llm;
@@ -32,6 +33,8 @@ pub mod exit {
     pub const BUDGET: u8 = 11;
     /// A plan failed validation.
     pub const INVALID_PLAN: u8 = 12;
+    /// Interrupted (Ctrl-C); the work done so far is kept.
+    pub const INTERRUPTED: u8 = 130;
 }
 
 #[derive(Parser)]
@@ -63,6 +66,12 @@ enum Command {
     Housekeep(housekeep::HousekeepArgs),
     /// Run one episode of the agent in a generated household.
     Run(run::RunArgs),
+    /// Run a study: layouts × methods × problems, resumable, shardable.
+    Experiment(Box<experiment::ExperimentArgs>),
+    /// Tables and plots of one or more results folders.
+    Report(experiment::ReportArgs),
+    /// Combine the shard folders of one study, checking duplicates and gaps.
+    Merge(experiment::MergeArgs),
     /// Ask a language model: priors, descriptions, toggler, evaluation, serving.
     Llm(llm::LlmArgs),
     /// Draw the belief model's figures (co-location factors, particles after a failed detect).
@@ -99,6 +108,9 @@ fn main() -> ExitCode {
         Command::Render(args) => render::run(args),
         Command::Llm(args) => llm::run(args),
         Command::Run(args) => run::run(args),
+        Command::Experiment(args) => experiment::run(*args),
+        Command::Report(args) => experiment::report(args),
+        Command::Merge(args) => experiment::merge(args),
         Command::Presets => {
             for (name, about) in planner::PRESETS {
                 println!("{name:16} {about}");

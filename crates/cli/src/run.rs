@@ -55,7 +55,7 @@ pub fn methods() -> Vec<Method> {
     ]
 }
 
-fn parse_method(s: &str) -> Result<Method, String> {
+pub fn parse_method(s: &str) -> Result<Method, String> {
     let all = methods();
     all.iter().find(|m| m.name == s).cloned().ok_or_else(|| {
         let names: Vec<&str> = all.iter().map(|m| m.name.as_str()).collect();
@@ -92,16 +92,88 @@ pub struct RunArgs {
 
 /// The record written for each episode.
 #[derive(Serialize)]
-struct Line<'a> {
-    version: &'a str,
-    household: &'a world::GenerationParams,
-    target: &'a str,
-    goal_surface: &'a str,
-    method: &'a Method,
-    episode: &'a EpisodeParams,
-    llm_time: f64,
-    llm_model: Option<String>,
-    result: &'a EpisodeRecord,
+pub struct Line<'a> {
+    /// The code version.
+    pub version: &'a str,
+    /// How the household was generated.
+    pub household: &'a world::GenerationParams,
+    /// The object to fetch.
+    pub target: &'a str,
+    /// Where it goes.
+    pub goal_surface: &'a str,
+    /// The method.
+    pub method: &'a Method,
+    /// Every parameter of the episode.
+    pub episode: &'a EpisodeParams,
+    /// Seconds spent asking the language model (0 with cached answers... as measured).
+    pub llm_time: f64,
+    /// The language model's id, when one was asked.
+    pub llm_model: Option<String>,
+    /// The outcome.
+    pub result: &'a EpisodeRecord,
+}
+
+/// What the language model contributes to an episode: priors and co-location strengths.
+#[derive(Clone, Debug, Default)]
+pub struct Advice {
+    /// MCQA priors (for methods with an LLM prior).
+    pub priors: Option<Priors>,
+    /// Co-location strength per class (for methods with the co-model).
+    pub strength: BTreeMap<String, f64>,
+    /// Seconds it took.
+    pub llm_time: f64,
+    /// The model's id.
+    pub model: Option<String>,
+}
+
+/// Runs one episode of `method` in `h` with `advice`; the record and the final world.
+pub fn episode(
+    h: &Household,
+    method: &Method,
+    seed: u64,
+    max_replans: usize,
+    advice: &Advice,
+) -> (EpisodeParams, EpisodeRecord, Household) {
+    let priors = match method.prior {
+        PriorSource::Uniform => Priors::uniform(h),
+        PriorSource::Oracle => oracle(h),
+        PriorSource::Llm => advice.priors.clone().expect("LLM priors computed"),
+    };
+    let mut params = EpisodeParams {
+        seed,
+        max_replans,
+        ..EpisodeParams::default()
+    };
+    params.belief.colocation = method.colocation;
+    let f = |c: &str| advice.strength.get(c).copied().unwrap_or(0.0);
+    let (r, end) = run_episode_with_world(
+        h,
+        &priors,
+        &params,
+        method.colocation.then_some(&f as &dyn Fn(&str) -> f64),
+    );
+    (params, r, end)
+}
+
+/// Asks the language model what `methods` need about `h`.
+pub fn advise(
+    h: &Household,
+    methods: &[&Method],
+    backend: &BackendArgs,
+    model: &mut dyn LanguageModel,
+    embedder: &mut dyn llm::Embedder,
+) -> Result<Advice> {
+    let t = Instant::now();
+    let mut advice = Advice::default();
+    if methods.iter().any(|m| m.prior == PriorSource::Llm) {
+        advice.priors = Some(llm_priors(h, model, backend)?);
+    }
+    if methods.iter().any(|m| m.colocation) {
+        advice.strength = similarities(h, model, embedder)?;
+    }
+    advice.llm_time = t.elapsed().as_secs_f64();
+    advice.model = Some(model.model_id());
+    Ok(advice)
 }
 
 /// Runs `cocotamp run`.
@@ -111,21 +183,25 @@ pub fn run(args: RunArgs) -> Result<u8> {
         "{} seed {}: fetch {} to {} with {}",
         h.params.layout, h.params.seed, h.target, h.goal_surface, args.method.name
     );
-    let t = Instant::now();
-    let (priors, strength, llm_model) = beliefs(&h, &args)?;
-    let llm_time = t.elapsed().as_secs_f64();
-    let mut params = EpisodeParams {
-        seed: args.episode_seed,
-        max_replans: args.max_replans,
-        ..EpisodeParams::default()
+    let advice = if args.method.prior == PriorSource::Llm || args.method.colocation {
+        let mut model = args.backend.language_model()?;
+        let mut embedder = args.backend.embedder()?;
+        advise(
+            &h,
+            &[&args.method],
+            &args.backend,
+            model.as_mut(),
+            embedder.as_mut(),
+        )?
+    } else {
+        Advice::default()
     };
-    params.belief.colocation = args.method.colocation;
-    let f = |c: &str| strength.get(c).copied().unwrap_or(0.0);
-    let (r, end) = run_episode_with_world(
+    let (params, r, end) = episode(
         &h,
-        &priors,
-        &params,
-        args.method.colocation.then_some(&f as &dyn Fn(&str) -> f64),
+        &args.method,
+        args.episode_seed,
+        args.max_replans,
+        &advice,
     );
     for (i, s) in r.steps.iter().enumerate() {
         println!(
@@ -154,8 +230,8 @@ pub fn run(args: RunArgs) -> Result<u8> {
             goal_surface: &h.goal_surface,
             method: &args.method,
             episode: &params,
-            llm_time,
-            llm_model,
+            llm_time: advice.llm_time,
+            llm_model: advice.model.clone(),
             result: &r,
         };
         let mut f = std::fs::OpenOptions::new()
@@ -173,28 +249,6 @@ pub fn run(args: RunArgs) -> Result<u8> {
     } else {
         exit::UNSOLVABLE
     })
-}
-
-type Beliefs = (Priors, BTreeMap<String, f64>, Option<String>);
-
-fn beliefs(h: &Household, args: &RunArgs) -> Result<Beliefs> {
-    let needs_llm = args.method.prior == PriorSource::Llm || args.method.colocation;
-    let mut model = if needs_llm {
-        Some(args.backend.language_model()?)
-    } else {
-        None
-    };
-    let priors = match args.method.prior {
-        PriorSource::Uniform => Priors::uniform(h),
-        PriorSource::Oracle => oracle(h),
-        PriorSource::Llm => llm_priors(h, model.as_deref_mut().expect("loaded"), &args.backend)?,
-    };
-    let strength = if args.method.colocation {
-        similarities(h, model.as_deref_mut().expect("loaded"), &args.backend)?
-    } else {
-        BTreeMap::new()
-    };
-    Ok((priors, strength, model.map(|m| m.model_id())))
 }
 
 fn llm_priors(h: &Household, m: &mut dyn LanguageModel, backend: &BackendArgs) -> Result<Priors> {
@@ -245,7 +299,7 @@ fn oracle(h: &Household) -> Priors {
 fn similarities(
     h: &Household,
     m: &mut dyn LanguageModel,
-    backend: &BackendArgs,
+    embedder: &mut dyn llm::Embedder,
 ) -> Result<BTreeMap<String, f64>> {
     let classes: Vec<String> = h
         .rooms
@@ -260,7 +314,7 @@ fn similarities(
     for c in &classes {
         texts.push(crate::llm::describe(m, c)?);
     }
-    let v = backend.embedder()?.embed(&texts)?;
+    let v = embedder.embed(&texts)?;
     let map = belief::SimilarityMap::default();
     Ok(classes
         .iter()
@@ -274,7 +328,8 @@ fn similarities(
         .collect())
 }
 
-fn draw(h: &Household, r: &EpisodeRecord, path: &std::path::Path) -> Result<()> {
+/// Draws the final state and the robot's track.
+pub fn draw(h: &Household, r: &EpisodeRecord, path: &std::path::Path) -> Result<()> {
     let model = world::RobotModel::default();
     let track = world::Path {
         configs: r

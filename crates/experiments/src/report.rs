@@ -1,12 +1,11 @@
 //! Tables and plots of a study, laid out as the paper's tables 2–5: one row per
-//! method, one column per layout; mean ± standard deviation of the cumulative planning
-//! + execution time and of the replans, with the paper's numbers beside ours; the
-//! paired difference to the best method (over the same households) with a t-based
-//! 95 % confidence interval; success rates; planning and execution time apart.
+//! method, one column per layout; mean ± standard deviation of the cumulative
+//! planning and execution time and of the replans, with the paper's numbers beside
+//! ours; the paired difference to the best method (over the same households) with a
+//! t-based 95 % confidence interval; success rates; planning and execution time apart.
 
 use crate::stats::{mean, mean_ci, std};
 use crate::store::{job_of, read};
-use crate::study::LAYOUTS;
 use crate::{paper, Error};
 use canvas::{BarChart, LineChart, Series};
 use serde_json::Value;
@@ -28,6 +27,12 @@ impl Episode {
         self.planning + self.execution
     }
 }
+
+/// A number read off an episode.
+type Metric = fn(&Episode) -> f64;
+
+/// The paper's (mean, std) of a metric for a method and layout.
+type Paper = fn(&str, &str) -> Option<(f64, f64)>;
 
 /// Episodes per row label, then layout, then household.
 type Table = BTreeMap<String, BTreeMap<String, BTreeMap<u64, Episode>>>;
@@ -98,10 +103,18 @@ fn episode(r: &Value) -> Episode {
     }
 }
 
-/// The layouts present, in the paper's order, others after.
+/// Rooms and surfaces of a layout name (`R/S`).
+fn size(layout: &str) -> (u64, u64) {
+    let mut it = layout
+        .split('/')
+        .map(|x| x.trim().parse().unwrap_or(u64::MAX));
+    (it.next().unwrap_or(u64::MAX), it.next().unwrap_or(u64::MAX))
+}
+
+/// The layouts present, by rooms then surfaces (the paper's order).
 fn layouts(t: &Table) -> Vec<String> {
     let mut all: Vec<String> = t.values().flat_map(|m| m.keys().cloned()).collect();
-    all.sort_by_key(|l| (LAYOUTS.iter().position(|x| x == l).unwrap_or(99), l.clone()));
+    all.sort_by_key(|l| (size(l), l.clone()));
     all.dedup();
     all
 }
@@ -147,11 +160,7 @@ const REPLANS: fn(&Episode) -> f64 = |e| e.replans;
 
 fn markdown(t: &Table, layouts: &[String]) -> String {
     let mut s = String::new();
-    let n: usize = t
-        .values()
-        .flat_map(|m| m.values())
-        .map(BTreeMap::len)
-        .sum();
+    let n: usize = t.values().flat_map(|m| m.values()).map(BTreeMap::len).sum();
     let _ = writeln!(
         s,
         "{n} episodes. Every episode counts, failed ones with their time and replans up to the cap. Paper's numbers (the seed's tables 2 and 4) in brackets."
@@ -160,8 +169,13 @@ fn markdown(t: &Table, layouts: &[String]) -> String {
         let _ = writeln!(s, "\n### {title}\n\n| method | {} |", layouts.join(" | "));
         let _ = writeln!(s, "|---|{}", "---|".repeat(layouts.len()));
     };
-    let kinds: [(&str, fn(&Episode) -> f64, fn(&str, &str) -> Option<(f64, f64)>, usize); 2] = [
-        ("Cumulative planning + execution time (s)", TIME, paper::time, 0),
+    let kinds: [(&str, Metric, Paper, usize); 2] = [
+        (
+            "Cumulative planning + execution time (s)",
+            TIME,
+            paper::time,
+            0,
+        ),
         ("Replans", REPLANS, paper::replans, 1),
     ];
     for (title, f, theirs, digits) in kinds {
@@ -218,7 +232,10 @@ fn markdown(t: &Table, layouts: &[String]) -> String {
             .collect();
         let _ = writeln!(s, "| {label} | {} |", cells.join(" | "));
     }
-    head(&mut s, "Planning time / simulated execution time (s), means");
+    head(
+        &mut s,
+        "Planning time / simulated execution time (s), means",
+    );
     for label in t.keys() {
         let cells: Vec<String> = layouts
             .iter()
@@ -248,9 +265,8 @@ fn csv(t: &Table, layouts: &[String]) -> String {
                 continue;
             }
             let replans = values(t, label, l, REPLANS);
-            let diff = |f| {
-                best(t, l, f).map_or((f64::NAN, f64::NAN), |b| paired(t, label, &b, l, f))
-            };
+            let diff =
+                |f| best(t, l, f).map_or((f64::NAN, f64::NAN), |b| paired(t, label, &b, l, f));
             let (td, tc) = diff(TIME);
             let (rd, rc) = diff(REPLANS);
             let ok = values(t, label, l, |e| f64::from(u8::from(e.success)));
@@ -277,7 +293,7 @@ fn csv(t: &Table, layouts: &[String]) -> String {
 /// replans against the layout.
 fn plots(t: &Table, layouts: &[String], out: &Path) -> Result<Vec<PathBuf>, Error> {
     let mut files = Vec::new();
-    let kinds: [(&str, &str, fn(&Episode) -> f64); 2] = [
+    let kinds: [(&str, &str, Metric); 2] = [
         ("time", "cumulative planning + execution time (s)", TIME),
         ("replans", "replans", REPLANS),
     ];
@@ -288,8 +304,10 @@ fn plots(t: &Table, layouts: &[String], out: &Path) -> Result<Vec<PathBuf>, Erro
             series: t
                 .keys()
                 .map(|label| {
-                    let cells: Vec<(f64, f64)> =
-                        layouts.iter().map(|l| mean_ci(&values(t, label, l, f))).collect();
+                    let cells: Vec<(f64, f64)> = layouts
+                        .iter()
+                        .map(|l| mean_ci(&values(t, label, l, f)))
+                        .collect();
                     series(label, &cells)
                 })
                 .collect(),
@@ -313,26 +331,28 @@ fn plots(t: &Table, layouts: &[String], out: &Path) -> Result<Vec<PathBuf>, Erro
                 .collect(),
             y_label: format!("{y}, difference"),
         };
-        for (chart, stem) in [(absolute, name.to_string()), (relative, format!("{name}-vs-best"))] {
-            let stem: String = stem;
+        let stems = [name.to_string(), format!("{name}-vs-best")];
+        for (chart, stem) in [absolute, relative].iter().zip(stems) {
             files.extend(save(&chart.render(900, 480), out, &stem)?);
         }
     }
+    let mut by_size = layouts.to_vec();
+    by_size.sort_by_key(|l| (size(l).1, size(l).0));
     let by_layout = LineChart {
-        title: "replans against the layout (mean)".into(),
-        x: (1..=layouts.len()).map(|i| i as f64).collect(),
+        title: "replans against the number of surfaces (mean)".into(),
+        x: by_size.iter().map(|l| size(l).1 as f64).collect(),
         series: t
             .keys()
             .map(|label| Series {
                 label: label.clone(),
-                values: layouts
+                values: by_size
                     .iter()
                     .map(|l| mean(&values(t, label, l, REPLANS)))
                     .collect(),
                 errors: None,
             })
             .collect(),
-        x_label: format!("layout: {}", layouts.join(", ")),
+        x_label: format!("surfaces (layouts {})", by_size.join(", ")),
         y_label: "replans".into(),
     };
     files.extend(save(&by_layout.render(900, 480), out, "replans-by-layout")?);
@@ -385,13 +405,25 @@ mod tests {
             }
         }
         let (md, files) = report(&[dir.path().to_path_buf()], &dir.path().join("report")).unwrap();
-        assert!(md.contains("| baseline | 210 ± 115 [1021.5 ± 377.7] |"), "{md}");
+        assert!(
+            md.contains("| baseline | 210 ± 115 [1021.5 ± 377.7] |"),
+            "{md}"
+        );
         assert!(md.contains("| co-model | **0** (best) |"), "{md}");
         assert!(md.contains("| baseline | 10 ± 0 |"), "{md}");
         assert!(md.contains("| baseline | 3/3 |"), "{md}");
         let csv = std::fs::read_to_string(&files.csv).unwrap();
-        assert!(csv.lines().nth(1).unwrap().starts_with("baseline,4/8,3,3,210,"), "{csv}");
+        assert!(
+            csv.lines()
+                .nth(1)
+                .unwrap()
+                .starts_with("baseline,4/8,3,3,210,"),
+            "{csv}"
+        );
         assert_eq!(files.plots.len(), 10);
-        assert!(files.plots.iter().all(|p| std::fs::metadata(p).unwrap().len() > 100));
+        assert!(files
+            .plots
+            .iter()
+            .all(|p| std::fs::metadata(p).unwrap().len() > 100));
     }
 }

@@ -61,7 +61,10 @@ pub fn run(
                 continue;
             }
             if let Value::Object(m) = &mut record {
-                m.insert("job".into(), serde_json::to_value(&job).expect("serialises"));
+                m.insert(
+                    "job".into(),
+                    serde_json::to_value(&job).expect("serialises"),
+                );
             }
             let success = record
                 .pointer("/result/success")
@@ -146,7 +149,15 @@ mod tests {
             count.fetch_add(1, Ordering::SeqCst);
             episode(j)
         };
-        let n = run(&mut r, Shard::ALL, 2, &counting, &stop, &mut Progress::quiet()).unwrap();
+        let n = run(
+            &mut r,
+            Shard::ALL,
+            2,
+            &counting,
+            &stop,
+            &mut Progress::quiet(),
+        )
+        .unwrap();
         assert_eq!((n, count.load(Ordering::SeqCst)), (6, 6));
         assert_eq!(r.done().len(), 12);
     }

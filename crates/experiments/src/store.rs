@@ -56,7 +56,8 @@ impl ResultsDir {
             .open(&episodes)
             .map_err(|e| Error::io(&episodes, e))?;
         // Cut off a torn last line so that the next record starts on its own line.
-        file.set_len(good_len).map_err(|e| Error::io(&episodes, e))?;
+        file.set_len(good_len)
+            .map_err(|e| Error::io(&episodes, e))?;
         Ok(ResultsDir {
             dir: dir.to_path_buf(),
             study: study.clone(),
@@ -105,7 +106,10 @@ impl ResultsDir {
 /// Reads a results folder without opening it for writing: its study and records.
 pub fn read(dir: &Path) -> Result<(Study, Vec<Value>), Error> {
     let study = read_study(dir)?.ok_or_else(|| {
-        Error::Results(format!("{} has no {STUDY}: not a results folder", dir.display()))
+        Error::Results(format!(
+            "{} has no {STUDY}: not a results folder",
+            dir.display()
+        ))
     })?;
     Ok((study, read_records(&dir.join(EPISODES))?.0))
 }

@@ -203,8 +203,11 @@ mod tests {
     fn studies_round_trip_through_toml_and_reject_unknown_keys() {
         let s = Study::preset("randomized").unwrap();
         assert_eq!(Study::from_toml(&s.to_toml(), "s.toml").unwrap(), s);
-        let err = Study::from_toml("name = \"x\"\nlayouts = []\nmethods = []\nproblems = 1\nseed = 0\nbogus = 1\n", "s.toml")
-            .unwrap_err();
+        let err = Study::from_toml(
+            "name = \"x\"\nlayouts = []\nmethods = []\nproblems = 1\nseed = 0\nbogus = 1\n",
+            "s.toml",
+        )
+        .unwrap_err();
         assert!(err.to_string().contains("s.toml"), "{err}");
         assert!(err.to_string().contains("bogus"), "{err}");
     }

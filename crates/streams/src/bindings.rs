@@ -105,7 +105,9 @@ impl StreamMap {
         for (what, names) in [("eager", &self.eager), ("shared", &self.shared)] {
             for name in names {
                 if !file.streams.iter().any(|s| &s.name == name) {
-                    problems.push(format!("{what} stream `{name}` matches no stream of the file"));
+                    problems.push(format!(
+                        "{what} stream `{name}` matches no stream of the file"
+                    ));
                 }
             }
         }

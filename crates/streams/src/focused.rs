@@ -375,10 +375,12 @@ impl Focused<'_> {
                 args: s
                     .args
                     .iter()
-                    .map(|a| match by_name.get(a.as_str()).and_then(|o| bound.get(o)) {
-                        Some(&real) => self.s.problem.objects.get(real).name.clone(),
-                        None => a.clone(),
-                    })
+                    .map(
+                        |a| match by_name.get(a.as_str()).and_then(|o| bound.get(o)) {
+                            Some(&real) => self.s.problem.objects.get(real).name.clone(),
+                            None => a.clone(),
+                        },
+                    )
                     .collect(),
             })
             .collect();
@@ -400,7 +402,7 @@ impl Focused<'_> {
         let mut bound: FxHashMap<ObjectId, ObjectId> = FxHashMap::default();
         for &a in plan {
             let ach = &o.achievers[a];
-            let Some(inputs) = ach
+            let inputs = ach
                 .inputs
                 .iter()
                 .map(|&x| {
@@ -410,10 +412,7 @@ impl Focused<'_> {
                         bound.get(&x).copied()
                     }
                 })
-                .collect::<Option<Vec<_>>>()
-            else {
-                return None;
-            };
+                .collect::<Option<Vec<_>>>()?;
             let ri = self.s.instance(ach.stream, inputs, ach.complexity);
             if self.disabled.contains(&ri) || self.s.instances[ri].exhausted {
                 return None;
@@ -531,8 +530,7 @@ mod tests {
             let id = p.object(&format!("q{q}"), Value::new(q));
             p.init("conf", &[id]).unwrap();
         }
-        let mut map =
-            StreamMap::new().stream("next", from_fn::<1, 1>(|[a]| Some([a.clone()])));
+        let mut map = StreamMap::new().stream("next", from_fn::<1, 1>(|[a]| Some([a.clone()])));
         if shared {
             map = map.shared("next");
         }

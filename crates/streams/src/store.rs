@@ -14,6 +14,9 @@ pub struct FactStore {
     by_pred: FxHashMap<String, Vec<(Vec<ObjectId>, u32)>>,
 }
 
+/// An atom of a join: its argument slots and the facts of its predicate.
+type CompiledAtom<'a> = (Vec<Slot>, &'a [(Vec<ObjectId>, u32)]);
+
 /// An atom's argument, resolved once per join.
 #[derive(Clone, Copy)]
 enum Slot {
@@ -51,11 +54,9 @@ impl FactStore {
     /// Whether some fact of `predicate` agrees with `args` where they are known.
     pub fn matches(&self, predicate: &str, args: &[Option<ObjectId>]) -> bool {
         self.by_pred.get(predicate).is_some_and(|facts| {
-            facts.iter().any(|(f, _)| {
-                f.iter()
-                    .zip(args)
-                    .all(|(x, y)| y.is_none_or(|y| *x == y))
-            })
+            facts
+                .iter()
+                .any(|(f, _)| f.iter().zip(args).all(|(x, y)| y.is_none_or(|y| *x == y)))
         })
     }
 
@@ -98,7 +99,7 @@ impl FactStore {
     }
 
     fn join(
-        atoms: &[(Vec<Slot>, &[(Vec<ObjectId>, u32)])],
+        atoms: &[CompiledAtom],
         cx: u32,
         b: &mut Vec<Option<ObjectId>>,
         out: &mut Vec<(Vec<ObjectId>, u32)>,

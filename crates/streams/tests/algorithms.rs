@@ -248,7 +248,10 @@ fn eager_streams_are_called_for_every_instance_before_planning() {
     let map = || {
         common(
             StreamMap::new()
-                .stream("next", from_fn::<1, 1>(|[a]| Some([Value::new(int(a) + 1)])))
+                .stream(
+                    "next",
+                    from_fn::<1, 1>(|[a]| Some([Value::new(int(a) + 1)])),
+                )
                 .eager("next"),
             -1,
         )
@@ -266,4 +269,3 @@ fn eager_streams_are_called_for_every_instance_before_planning() {
     let err = unknown.check(&p.streams).unwrap_err();
     assert!(err.to_string().contains("eager stream `nothing`"), "{err}");
 }
-

@@ -1,0 +1,316 @@
+//! `cocotamp experiment`, `cocotamp report` and `cocotamp merge`: the paper's study
+//! (or one's own) over the experiments crate. The language model is asked first, once
+//! per household, on the main thread (answers are cached); then the episodes run on
+//! worker threads without it.
+
+use crate::llm::BackendArgs;
+use crate::run::{advise, episode, methods, parse_method, Advice, Line, Method, PriorSource};
+use anyhow::{bail, Context, Result};
+use clap::Args;
+use experiments::{Job, Progress, ResultsDir, Shard, Study};
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use world::{GenerationParams, Household, Housekeep, Layout, Placement};
+
+/// Arguments of `cocotamp experiment`.
+#[derive(Args)]
+pub struct ExperimentArgs {
+    /// A study file (TOML: name, layouts, methods, problems, seed, randomized,
+    /// max_replans, llm); flags below override its keys.
+    #[arg(long, conflicts_with = "preset")]
+    study: Option<PathBuf>,
+    /// A preset: paper (6 layouts × the methods × 50 problems), randomized (figure 10),
+    /// llm-comparison (figure 9: MCQA on 6/12; run once per --model).
+    #[arg(long)]
+    preset: Option<String>,
+    /// Layouts, comma-separated (default: all six).
+    #[arg(long, value_delimiter = ',')]
+    layouts: Option<Vec<String>>,
+    /// Methods, comma-separated (default: every method built: baseline, co-model,
+    /// mcqa, mcqa+co-model).
+    #[arg(long, value_delimiter = ',')]
+    methods: Option<Vec<String>>,
+    /// Problems (households) per layout.
+    #[arg(long)]
+    problems: Option<u64>,
+    /// Households are seeds BASE, BASE+1, …
+    #[arg(long)]
+    seed: Option<u64>,
+    /// Place objects uniformly at random.
+    #[arg(long)]
+    randomized: bool,
+    /// Replan cap per episode.
+    #[arg(long)]
+    max_replans: Option<usize>,
+    /// Results folder (default: results/STUDY-NAME).
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Episodes in parallel (default: all cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    /// Continue an interrupted study in --out, running only its missing episodes.
+    #[arg(long)]
+    resume: bool,
+    /// Run only shard K of N (jobs i with i mod N = K), e.g. from a SLURM array.
+    #[arg(long, value_parser = |s: &str| Shard::parse(s).map_err(|e| e.to_string()))]
+    shard: Option<Shard>,
+    /// Write the report into OUT/report when the study is complete.
+    #[arg(long)]
+    report: bool,
+    #[command(flatten)]
+    backend: BackendArgs,
+}
+
+/// The methods built so far (the paper's lgbu and mcqa+lgbu are not).
+fn built(names: &[String]) -> Result<Vec<Method>> {
+    names
+        .iter()
+        .map(|n| parse_method(n).map_err(anyhow::Error::msg))
+        .collect()
+}
+
+fn study(args: &ExperimentArgs) -> Result<Study> {
+    let mut s = match (&args.study, &args.preset) {
+        (Some(path), _) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("cannot read {}", path.display()))?;
+            Study::from_toml(&text, &path.display().to_string())?
+        }
+        (None, Some(p)) => Study::preset(p)?,
+        (None, None) => Study::paper(),
+    };
+    if args.study.is_none() && args.methods.is_none() {
+        let available: Vec<String> = methods()
+            .into_iter()
+            .map(|m| m.name)
+            .filter(|n| s.methods.contains(n))
+            .collect();
+        s.methods = available;
+    }
+    if let Some(l) = &args.layouts {
+        s.layouts = l.clone();
+    }
+    if let Some(m) = &args.methods {
+        s.methods = m.clone();
+    }
+    if let Some(n) = args.problems {
+        s.problems = n;
+    }
+    if let Some(b) = args.seed {
+        s.seed = b;
+    }
+    s.randomized |= args.randomized;
+    if let Some(r) = args.max_replans {
+        s.max_replans = r;
+    }
+    s.llm = args.backend.describe();
+    for l in &s.layouts {
+        Layout::parse(l).map_err(anyhow::Error::msg)?;
+    }
+    built(&s.methods)?;
+    Ok(s)
+}
+
+fn household(study: &Study, layout: &str, problem: u64) -> Result<Household> {
+    let params = GenerationParams {
+        placement: if study.randomized {
+            Placement::Randomized
+        } else {
+            Placement::Commonsense
+        },
+        ..GenerationParams::new(Layout::parse(layout).map_err(anyhow::Error::msg)?, problem)
+    };
+    Ok(Household::generate(&Housekeep::embedded(), &params)?)
+}
+
+/// Asks the language model, once per household, what the study's methods need.
+fn advise_all(
+    study: &Study,
+    todo: &[Job],
+    backend: &BackendArgs,
+) -> Result<BTreeMap<(String, u64), Advice>> {
+    let methods = built(&study.methods)?;
+    let needy: Vec<&Method> = methods
+        .iter()
+        .filter(|m| m.prior == PriorSource::Llm || m.colocation)
+        .collect();
+    let mut houses: Vec<(String, u64)> = todo
+        .iter()
+        .filter(|j| needy.iter().any(|m| m.name == j.method))
+        .map(|j| (j.layout.clone(), j.problem))
+        .collect();
+    houses.dedup();
+    let mut out = BTreeMap::new();
+    if houses.is_empty() {
+        return Ok(out);
+    }
+    let mut model = backend.language_model()?;
+    let mut embedder = backend.embedder()?;
+    for (i, (layout, problem)) in houses.iter().enumerate() {
+        eprint!(
+            "\r\x1b[Klanguage model: household {}/{} ({layout} seed {problem})",
+            i + 1,
+            houses.len()
+        );
+        let h = household(study, layout, *problem)?;
+        let a = advise(&h, &needy, backend, model.as_mut(), embedder.as_mut())
+            .with_context(|| format!("asking about {layout} seed {problem}"))?;
+        out.insert((layout.clone(), *problem), a);
+    }
+    eprintln!();
+    Ok(out)
+}
+
+/// Runs `cocotamp experiment`.
+pub fn run(args: ExperimentArgs) -> Result<u8> {
+    let study = study(&args)?;
+    let out = args
+        .out
+        .clone()
+        .unwrap_or_else(|| PathBuf::from("results").join(&study.name));
+    let mut results = ResultsDir::open(&out, &study, args.resume)?;
+    let shard = args.shard.unwrap_or(Shard::ALL);
+    let done = results.done();
+    let todo: Vec<Job> = shard
+        .select(study.jobs())
+        .into_iter()
+        .filter(|j| !done.contains(j))
+        .collect();
+    eprintln!(
+        "study `{}`: {} layout(s) × {} method(s) × {} problem(s) → {}{}",
+        study.name,
+        study.layouts.len(),
+        study.methods.len(),
+        study.problems,
+        out.display(),
+        if shard.count > 1 {
+            format!(" (shard {}/{})", shard.index, shard.count)
+        } else {
+            String::new()
+        }
+    );
+    let advice = advise_all(&study, &todo, &args.backend)?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let _ = ctrlc::set_handler(move || {
+        eprintln!("\ninterrupted: finishing the episodes in flight (run again with --resume)");
+        flag.store(true, Ordering::SeqCst);
+    });
+    let methods = built(&study.methods)?;
+    let version = env!("CARGO_PKG_VERSION");
+    let run_one = |job: &Job| -> serde_json::Value {
+        let method = methods
+            .iter()
+            .find(|m| m.name == job.method)
+            .expect("checked");
+        let h = match household(&study, &job.layout, job.problem) {
+            Ok(h) => h,
+            Err(e) => {
+                return serde_json::json!({"result": {"success": false, "failure": e.to_string()}})
+            }
+        };
+        let none = Advice::default();
+        let a = advice
+            .get(&(job.layout.clone(), job.problem))
+            .unwrap_or(&none);
+        let (params, r, _) = episode(&h, method, job.problem, study.max_replans, a);
+        let line = Line {
+            version,
+            household: &h.params,
+            target: &h.target,
+            goal_surface: &h.goal_surface,
+            method,
+            episode: &params,
+            llm_time: a.llm_time,
+            llm_model: a.model.clone(),
+            result: &r,
+        };
+        serde_json::to_value(&line).expect("records serialise")
+    };
+    let jobs = args.jobs.unwrap_or_else(|| {
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+    });
+    let n = experiments::run(
+        &mut results,
+        shard,
+        jobs,
+        &run_one,
+        &stop,
+        &mut Progress::stderr(),
+    )?;
+    let total = results.done().len();
+    eprintln!(
+        "{n} episode(s) run; {total} of {} recorded in {}",
+        study.jobs().len(),
+        out.display()
+    );
+    if stop.load(Ordering::SeqCst) {
+        return Ok(crate::exit::INTERRUPTED);
+    }
+    if args.report && total == study.jobs().len() {
+        let (md, files) = experiments::report(std::slice::from_ref(&out), &out.join("report"))?;
+        println!("{md}");
+        eprintln!("report: {}", files.markdown.display());
+    }
+    Ok(crate::exit::OK)
+}
+
+/// Arguments of `cocotamp report`.
+#[derive(Args)]
+pub struct ReportArgs {
+    /// Results folders (several: one row per method and folder, e.g. per model).
+    #[arg(required = true)]
+    dirs: Vec<PathBuf>,
+    /// Where the tables and plots go (default: the first folder's report/).
+    #[arg(short, long)]
+    out: Option<PathBuf>,
+}
+
+/// Runs `cocotamp report`.
+pub fn report(args: ReportArgs) -> Result<u8> {
+    let out = args.out.unwrap_or_else(|| args.dirs[0].join("report"));
+    let (md, files) = experiments::report(&args.dirs, &out)?;
+    println!("{md}");
+    eprintln!(
+        "wrote {}, {} and {} plots",
+        files.markdown.display(),
+        files.csv.display(),
+        files.plots.len()
+    );
+    Ok(crate::exit::OK)
+}
+
+/// Arguments of `cocotamp merge`.
+#[derive(Args)]
+pub struct MergeArgs {
+    /// The merged results folder (new).
+    #[arg(short, long)]
+    out: PathBuf,
+    /// Shard folders of one study.
+    #[arg(required = true)]
+    shards: Vec<PathBuf>,
+}
+
+/// Runs `cocotamp merge`.
+pub fn merge(args: MergeArgs) -> Result<u8> {
+    let s = experiments::merge(&args.out, &args.shards)?;
+    eprintln!("{} record(s) merged into {}", s.records, args.out.display());
+    if !s.missing.is_empty() {
+        let first: Vec<String> = s
+            .missing
+            .iter()
+            .take(10)
+            .map(|j| format!("{} {} {}", j.layout, j.problem, j.method))
+            .collect();
+        eprintln!(
+            "{} job(s) missing (run their shards again with --resume): {}{}",
+            s.missing.len(),
+            first.join(", "),
+            if s.missing.len() > 10 { ", …" } else { "" }
+        );
+        bail!("the merged study has gaps");
+    }
+    Ok(crate::exit::OK)
+}

@@ -1,0 +1,161 @@
+//! `cocotamp experiment`, `merge` and `report` end to end: a study killed with
+//! SIGKILL resumes with only its missing episodes; shards merge into the whole study,
+//! gaps and changed configurations are refused.
+
+use std::path::Path;
+use std::process::{Command, Output};
+use std::time::{Duration, Instant};
+
+fn cocotamp(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_cocotamp"))
+        .args(args)
+        .output()
+        .expect("runs")
+}
+
+fn lines(dir: &Path) -> Vec<serde_json::Value> {
+    std::fs::read_to_string(dir.join("episodes.jsonl"))
+        .unwrap_or_default()
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("whole records only"))
+        .collect()
+}
+
+fn jobs(records: &[serde_json::Value]) -> Vec<String> {
+    let mut j: Vec<String> = records.iter().map(|r| r["job"].to_string()).collect();
+    j.sort();
+    j
+}
+
+const STUDY: [&str; 8] = [
+    "experiment",
+    "--layouts",
+    "4/8",
+    "--methods",
+    "baseline,co-model",
+    "--problems",
+    "30",
+    "--offline",
+];
+
+#[test]
+fn a_killed_study_resumes_with_only_its_missing_episodes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("study");
+    let out_s = out.to_str().unwrap();
+    let cache = dir.path().join("cache.sqlite");
+    let mut args: Vec<&str> = STUDY.to_vec();
+    args[4] = "baseline";
+    args.extend([
+        "--jobs",
+        "1",
+        "--out",
+        out_s,
+        "--cache",
+        cache.to_str().unwrap(),
+    ]);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cocotamp"))
+        .args(&args)
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t = Instant::now();
+    while lines(&out).len() < 2 && t.elapsed() < Duration::from_secs(120) {
+        std::thread::sleep(Duration::from_millis(2));
+    }
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    let before = lines(&out);
+    assert!(
+        (2..30).contains(&before.len()),
+        "killed after {} episodes",
+        before.len()
+    );
+    let again = cocotamp(&args);
+    assert!(
+        !again.status.success(),
+        "a second run without --resume is refused"
+    );
+    assert!(String::from_utf8_lossy(&again.stderr).contains("--resume"));
+    args.push("--resume");
+    let resumed = cocotamp(&args);
+    assert!(
+        resumed.status.success(),
+        "{}",
+        String::from_utf8_lossy(&resumed.stderr)
+    );
+    let after = lines(&out);
+    assert_eq!(after.len(), 30);
+    assert_eq!(
+        &after[..before.len()],
+        &before[..],
+        "earlier records kept as they were"
+    );
+    let mut unique = jobs(&after);
+    unique.dedup();
+    assert_eq!(unique.len(), 30, "no episode ran twice");
+    let changed: Vec<&str> = args
+        .iter()
+        .map(|a| if *a == "30" { "31" } else { a })
+        .collect();
+    let refused = cocotamp(&changed);
+    assert!(!refused.status.success());
+    assert!(
+        String::from_utf8_lossy(&refused.stderr).contains("another study configuration"),
+        "{}",
+        String::from_utf8_lossy(&refused.stderr)
+    );
+}
+
+#[test]
+fn shards_merge_into_the_whole_study_and_gaps_are_reported() {
+    let dir = tempfile::tempdir().unwrap();
+    let cache = dir.path().join("cache.sqlite");
+    let mut shards = Vec::new();
+    for k in 0..2 {
+        let out = dir.path().join(format!("shard{k}"));
+        let shard = format!("{k}/2");
+        let mut args: Vec<&str> = STUDY.to_vec();
+        args[6] = "3";
+        args[4] = "baseline";
+        args.extend([
+            "--out",
+            out.to_str().unwrap(),
+            "--shard",
+            &shard,
+            "--cache",
+            cache.to_str().unwrap(),
+        ]);
+        let r = cocotamp(&args);
+        assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+        shards.push(out);
+    }
+    assert_eq!(lines(&shards[0]).len() + lines(&shards[1]).len(), 3);
+    let merged = dir.path().join("merged");
+    let m = cocotamp(&[
+        "merge",
+        "-o",
+        merged.to_str().unwrap(),
+        shards[0].to_str().unwrap(),
+        shards[1].to_str().unwrap(),
+    ]);
+    assert!(m.status.success(), "{}", String::from_utf8_lossy(&m.stderr));
+    assert_eq!(jobs(&lines(&merged)).len(), 3);
+    let gap = cocotamp(&[
+        "merge",
+        "-o",
+        dir.path().join("partial").to_str().unwrap(),
+        shards[0].to_str().unwrap(),
+    ]);
+    assert!(!gap.status.success());
+    assert!(String::from_utf8_lossy(&gap.stderr).contains("missing"));
+    let report = cocotamp(&["report", merged.to_str().unwrap()]);
+    assert!(
+        report.status.success(),
+        "{}",
+        String::from_utf8_lossy(&report.stderr)
+    );
+    let md = String::from_utf8_lossy(&report.stdout);
+    assert!(md.contains("| baseline | "), "{md}");
+    assert!(merged.join("report").join("time.svg").exists());
+}
