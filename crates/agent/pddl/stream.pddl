@@ -29,12 +29,13 @@
     :certified (and (BTraj ?t) (BaseMotion ?q1 ?t ?q2)))
 
   ; A candidate pose of an uncertain object on a surface, from the belief's
-  ; particles, highest weight first.
+  ; particles, highest weight first. Not a placement (Supported): a particle may lie
+  ; where another object stands.
   (:stream sample-bpose
     :inputs (?o ?s)
     :domain (and (Item ?o) (Surface ?s))
     :outputs (?pb)
-    :certified (and (PoseB ?o ?pb ?s) (Pose ?o ?pb) (Supported ?o ?pb ?s)))
+    :certified (and (PoseB ?o ?pb ?s) (Pose ?o ?pb)))
 
   ; A base and head configuration from which the candidate pose is in view and not
   ; occluded: bearing random, distance U(0.5, 1.5) m, collision-free base.

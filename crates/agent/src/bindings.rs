@@ -114,6 +114,8 @@ pub struct Knowledge {
     /// Base paths planned so far in this episode (the scene does not change while the
     /// robot plans, so a path between two configurations is planned once).
     pub motions: MotionMemo,
+    /// Fault injection: the probability that a call of the geometric streams fails.
+    pub flaky: f64,
 }
 
 /// Base paths by their end configurations' bits (`None`: the planner failed).
@@ -165,6 +167,9 @@ pub fn stream_map(k: Arc<Knowledge>) -> StreamMap {
         "inverse-kinematics",
         from_sampler::<3, 1>(10, move |[_, p, _], attempt| {
             let pose = v(p)?.as_pose()?;
+            if injected_failure(&k2, 2, &pose, attempt) {
+                return None;
+            }
             let q = samplers::reach_config(
                 &k2.scene,
                 &k2.model,
@@ -179,6 +184,9 @@ pub fn stream_map(k: Arc<Knowledge>) -> StreamMap {
         "plan-base-motion",
         from_fn::<2, 1>(move |[a, b]| {
             let (a, b) = (v(a)?.as_conf()?, v(b)?.as_conf()?);
+            if injected_failure(&k3, 4, &[a.x, a.y, a.theta, b.x, b.y, b.theta], 0) {
+                return None;
+            }
             let key = (bits_of_conf(&a), bits_of_conf(&b));
             let known = k3.motions.lock().expect("not poisoned").get(&key).cloned();
             let path = match known {
@@ -211,6 +219,9 @@ pub fn stream_map(k: Arc<Knowledge>) -> StreamMap {
         "inverse-visibility",
         from_sampler::<3, 3>(VIS_ATTEMPTS, move |[_, pb, s], attempt| {
             let (target, support) = (v(pb)?.as_pose()?, v(s)?.as_name()?);
+            if injected_failure(&k5, 5, &target, attempt) {
+                return None;
+            }
             let (q, Head { pan, tilt }) = view(&k5, target, support, attempt)?;
             let head = [pan, tilt].map(f64::to_bits);
             Some([
@@ -237,6 +248,11 @@ pub fn stream_map(k: Arc<Knowledge>) -> StreamMap {
             .and_then(|s| k6.detect_cost.get(s).copied())
             .unwrap_or(MAX_DETECT_COST)
     })
+}
+
+/// Whether fault injection fails draw `attempt` of `stream` on `xs`.
+fn injected_failure(k: &Knowledge, stream: u64, xs: &[f64], attempt: u64) -> bool {
+    k.flaky > 0.0 && rand::Rng::random::<f64>(&mut rng(k, 100 + stream, xs, attempt)) < k.flaky
 }
 
 /// Draws per call of `inverse-visibility`.
@@ -380,6 +396,7 @@ mod tests {
             detect_cost,
             seed: 1,
             motions: MotionMemo::default(),
+            flaky: 0.0,
         }
     }
 

@@ -62,6 +62,10 @@ pub struct EpisodeParams {
     pub plan_time_limit: f64,
     /// The classical search of each optimistic plan (a planner preset).
     pub search: String,
+    /// Fault injection: the probability that a call of `inverse-kinematics`,
+    /// `inverse-visibility` or `plan-base-motion` fails anyway (0 in studies).
+    #[serde(default)]
+    pub stream_failure: f64,
 }
 
 impl Default for EpisodeParams {
@@ -81,6 +85,7 @@ impl Default for EpisodeParams {
             motion: MotionParams::default(),
             plan_time_limit: 30.0,
             search: "astar-ff".into(),
+            stream_failure: 0.0,
         }
     }
 }
@@ -119,6 +124,9 @@ pub struct EpisodeRecord {
     pub steps: Vec<StepRecord>,
     /// The base's waypoints, start first (x, y, θ).
     pub track: Vec<[f64; 3]>,
+    /// Stream calls over all plans, and how many of them failed.
+    #[serde(default)]
+    pub stream_calls: (u64, u64),
 }
 
 /// The similarity of the target to a co-detected class, mapped to a co-location
@@ -178,7 +186,8 @@ struct Run<'a> {
     candidates: BTreeMap<String, Vec<[f64; 3]>>,
     /// Base paths planned in this episode.
     motions: bindings::MotionMemo,
-    /// The samplers' seed.
+    /// The samplers' seed, changed after every failed command so that the next plan
+    /// draws new values.
     stream_seed: u64,
 }
 
@@ -285,6 +294,7 @@ impl Run<'_> {
             detect_cost: BTreeMap::new(),
             seed: self.stream_seed,
             motions: self.motions.clone(),
+            flaky: self.params.stream_failure,
         };
         let index: Vec<(String, (usize, usize))> =
             self.index.iter().map(|(n, &rs)| (n.clone(), rs)).collect();
@@ -337,6 +347,10 @@ impl Run<'_> {
         let report = solve_focused(&mut problem, &map, &options).map_err(|e| e.to_string())?;
         self.record.planning_time += t.elapsed().as_secs_f64();
         self.record.plan_times.push(t.elapsed().as_secs_f64());
+        for (calls, failed) in report.stats.calls.values() {
+            self.record.stream_calls.0 += u64::from(*calls);
+            self.record.stream_calls.1 += u64::from(*failed);
+        }
         let Outcome::Solved(plan) = report.outcome else {
             return Err(format!("no plan: {:?}; {}", report.outcome, report.stats));
         };
@@ -371,6 +385,15 @@ impl Run<'_> {
             && self.sim.held().is_none()
     }
 
+    /// A command failed: logged, and the samplers reseeded.
+    fn failed(&mut self, action: &str, e: &world::SimError) {
+        self.log(action, format!("failed: {e}"), 0.0);
+        self.stream_seed = self
+            .stream_seed
+            .wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            .wrapping_add(1);
+    }
+
     fn log(&mut self, action: &str, detail: String, duration: f64) {
         self.record.steps.push(StepRecord {
             action: action.to_string(),
@@ -394,7 +417,7 @@ impl Run<'_> {
                         Ok(Next::Continue)
                     }
                     Err(e) => {
-                        self.log(action, format!("failed: {e}"), 0.0);
+                        self.failed(action, &e);
                         Ok(Next::Replan)
                     }
                 }
@@ -409,7 +432,7 @@ impl Run<'_> {
                 Err(e) => {
                     // The target is not where it was seen: a false detection. Forget
                     // it, and the belief it collapsed.
-                    self.log(action, format!("failed: {e}"), 0.0);
+                    self.failed(action, &e);
                     self.state = TargetState::Uncertain;
                     if let Some(b) = self.before_found.take() {
                         self.belief = b;
@@ -434,7 +457,7 @@ impl Run<'_> {
                         })
                     }
                     Err(e) => {
-                        self.log(action, format!("failed: {e}"), 0.0);
+                        self.failed(action, &e);
                         Ok(Next::Replan)
                     }
                 }

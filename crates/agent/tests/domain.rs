@@ -48,6 +48,7 @@ fn problem() -> (StreamProblem, StreamMap) {
     // The goal surface is a third one, known to be empty.
     let shelf = name(&mut p, "shelf");
     p.init("surface", &[shelf]).unwrap();
+    p.init("stackable", &[apple, shelf]).unwrap();
     let q0 = p.object("q0", Value::new(V::Conf(0)));
     p.init("bconf", &[q0]).unwrap();
     p.init("atbconf", &[q0]).unwrap();

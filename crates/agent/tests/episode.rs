@@ -109,3 +109,26 @@ fn an_unreachable_goal_surface_ends_in_a_clear_failure() {
     assert!(why.contains("no plan"), "{why}");
     assert!(t.elapsed().as_secs() < 120);
 }
+
+#[test]
+fn streams_that_fail_often_still_let_the_episode_finish() {
+    let h = house("2/4", 1);
+    let params = EpisodeParams {
+        stream_failure: 0.5,
+        ..EpisodeParams::default()
+    };
+    let r = run_episode(&h, &Priors::uniform(&h), &params, None);
+    assert!(r.success, "{r:#?}");
+    let (calls, failed) = r.stream_calls;
+    assert!(
+        failed * 5 > calls,
+        "{failed} of {calls} stream calls failed"
+    );
+    let clean = run_episode(&h, &Priors::uniform(&h), &EpisodeParams::default(), None);
+    assert!(
+        failed > clean.stream_calls.1,
+        "{:?} vs {:?}",
+        r.stream_calls,
+        clean.stream_calls
+    );
+}
