@@ -133,6 +133,48 @@ pub struct EpisodeRecord {
 /// strength s (none: co-detections are not used).
 pub type Strength<'a> = Option<&'a dyn Fn(&str) -> f64>;
 
+/// What a belief advisor (LGBU) is told after a look that did not find the target.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Consultation {
+    /// The target.
+    pub target: String,
+    /// Rooms with their belief before the look.
+    pub rooms: Vec<(String, f64)>,
+    /// The inspected room's index.
+    pub room: usize,
+    /// The inspected room's surfaces (kinds) with their belief before the look.
+    pub surfaces: Vec<(String, f64)>,
+    /// The inspected surface's index in its room.
+    pub surface: usize,
+    /// The fraction of the surface's candidate region that was in view.
+    pub visibility: f64,
+    /// Other objects seen there.
+    pub co_detected: Vec<String>,
+}
+
+/// A belief advisor's answer: new weights over the rooms and over the inspected
+/// room's surfaces (floored at 0.01 and normalised by the belief).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Advice {
+    /// Over rooms.
+    pub rooms: Vec<f64>,
+    /// Over the inspected room's surfaces.
+    pub surfaces: Vec<f64>,
+}
+
+/// A belief advisor: replaces the Bayes update of the room and surface levels (LGBU,
+/// the seed's appendix J). An error ends the episode with that error.
+pub type Advisor<'a> = Option<&'a mut dyn FnMut(&Consultation) -> Result<Advice, String>>;
+
+/// Where the belief's outside help comes from.
+#[derive(Default)]
+pub struct Hooks<'a> {
+    /// Co-location strengths.
+    pub strength: Strength<'a>,
+    /// The LGBU advisor.
+    pub advisor: Advisor<'a>,
+}
+
 fn layout(h: &Household) -> Vec<RoomLayout> {
     h.rooms
         .iter()
@@ -179,6 +221,7 @@ struct Run<'a> {
     index: BTreeMap<String, (usize, usize)>,
     knowledge_scene: HouseScene,
     strength: Strength<'a>,
+    advisor: Advisor<'a>,
     /// The belief before the last detection that found the target, restored if the
     /// target is not where it was seen (a false detection).
     before_found: Option<TargetBelief>,
@@ -207,6 +250,20 @@ pub fn run_episode_with_world(
     priors: &Priors,
     params: &EpisodeParams,
     strength: Strength,
+) -> (EpisodeRecord, Household) {
+    let hooks = Hooks {
+        strength,
+        advisor: None,
+    };
+    run_episode_with(h, priors, params, hooks)
+}
+
+/// An episode with every hook: co-location strengths and a belief advisor.
+pub fn run_episode_with<'a>(
+    h: &'a Household,
+    priors: &Priors,
+    params: &'a EpisodeParams,
+    hooks: Hooks<'a>,
 ) -> (EpisodeRecord, Household) {
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
     let lay = layout(h);
@@ -252,7 +309,8 @@ pub fn run_episode_with_world(
         rng,
         index,
         knowledge_scene: HouseScene::new(&known(h)),
-        strength,
+        strength: hooks.strength,
+        advisor: hooks.advisor,
         before_found: None,
         candidates: BTreeMap::new(),
         motions: bindings::MotionMemo::default(),
@@ -510,6 +568,7 @@ impl Run<'_> {
         if found.is_some() {
             self.before_found = Some(self.belief.clone());
         }
+        let before = self.consultation(r, s, &seen);
         self.candidates.remove(&surface);
         self.belief
             .update(&obs, &self.params.belief, &mut self.rng, |p| {
@@ -518,6 +577,14 @@ impl Run<'_> {
             .map_err(|e| e.to_string())?;
         if let Some(p) = found {
             self.state = TargetState::Located(p, surface.clone());
+        } else if let Some(advisor) = self.advisor.as_mut() {
+            let mut c = before;
+            c.visibility = self.belief.surface_visibility(r, s);
+            let advice = advisor(&c)?;
+            self.belief
+                .set_rooms(&advice.rooms, ADVICE_FLOOR)
+                .and_then(|_| self.belief.set_surfaces(r, &advice.surfaces, ADVICE_FLOOR))
+                .map_err(|e| format!("the belief advisor's answer: {e}"))?;
         }
         let detail = format!(
             "{surface}: {} (saw {}); p(surface) now {:.3}",
@@ -535,6 +602,34 @@ impl Run<'_> {
         );
         self.log("detect", detail, t + det.duration);
         Ok(Next::Replan)
+    }
+}
+
+/// The floor of advised probabilities (SPEC: 0.01).
+const ADVICE_FLOOR: f64 = 0.01;
+
+impl Run<'_> {
+    /// The belief about room `r` and its surface `s`, for the advisor.
+    fn consultation(&self, r: usize, s: usize, seen: &[&str]) -> Consultation {
+        let rooms = self.h.rooms.iter().map(|x| x.name.clone());
+        let surfaces = self.h.rooms[r].surfaces.iter().map(|x| x.kind.clone());
+        Consultation {
+            target: self.h.target.clone(),
+            rooms: rooms
+                .zip(self.belief.rooms().probs().iter().copied())
+                .collect(),
+            room: r,
+            surfaces: surfaces
+                .zip(self.belief.surfaces(r).probs().iter().copied())
+                .collect(),
+            surface: s,
+            visibility: 0.0,
+            co_detected: seen
+                .iter()
+                .filter(|n| **n != self.h.target)
+                .map(|n| n.to_string())
+                .collect(),
+        }
     }
 }
 

@@ -4,7 +4,7 @@
 //! worker threads without it.
 
 use crate::llm::BackendArgs;
-use crate::run::{advise, episode, methods, parse_method, Advice, Line, Method, PriorSource};
+use crate::run::{advise, episode, parse_method, Advice, Line, Method, PriorSource, SharedModel};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use experiments::{Job, Progress, ResultsDir, Shard, Study};
@@ -28,8 +28,8 @@ pub struct ExperimentArgs {
     /// Layouts, comma-separated (default: all six).
     #[arg(long, value_delimiter = ',')]
     layouts: Option<Vec<String>>,
-    /// Methods, comma-separated (default: every method built: baseline, co-model,
-    /// mcqa, mcqa+co-model).
+    /// Methods, comma-separated (default: the paper's six: baseline, co-model, mcqa,
+    /// mcqa+co-model, lgbu, mcqa+lgbu; also oracle, oracle+co-model).
     #[arg(long, value_delimiter = ',')]
     methods: Option<Vec<String>>,
     /// Problems (households) per layout.
@@ -63,7 +63,7 @@ pub struct ExperimentArgs {
     backend: BackendArgs,
 }
 
-/// The methods built so far (the paper's lgbu and mcqa+lgbu are not).
+/// The methods of these names.
 fn built(names: &[String]) -> Result<Vec<Method>> {
     names
         .iter()
@@ -81,14 +81,6 @@ fn study(args: &ExperimentArgs) -> Result<Study> {
         (None, Some(p)) => Study::preset(p)?,
         (None, None) => Study::paper(),
     };
-    if args.study.is_none() && args.methods.is_none() {
-        let available: Vec<String> = methods()
-            .into_iter()
-            .map(|m| m.name)
-            .filter(|n| s.methods.contains(n))
-            .collect();
-        s.methods = available;
-    }
     if let Some(l) = &args.layouts {
         s.layouts = l.clone();
     }
@@ -130,6 +122,7 @@ fn advise_all(
     study: &Study,
     todo: &[Job],
     backend: &BackendArgs,
+    model: Option<&SharedModel>,
 ) -> Result<BTreeMap<(String, u64), Advice>> {
     let methods = built(&study.methods)?;
     let needy: Vec<&Method> = methods
@@ -143,10 +136,10 @@ fn advise_all(
         .collect();
     houses.dedup();
     let mut out = BTreeMap::new();
-    if houses.is_empty() {
+    let Some(model) = model.filter(|_| !houses.is_empty()) else {
         return Ok(out);
-    }
-    let mut model = backend.language_model()?;
+    };
+    let mut model = model.lock().expect("not poisoned");
     let mut embedder = backend.embedder()?;
     for (i, (layout, problem)) in houses.iter().enumerate() {
         eprint!(
@@ -191,14 +184,22 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
             String::new()
         }
     );
-    let advice = advise_all(&study, &todo, &args.backend)?;
+    let methods = built(&study.methods)?;
+    let needs_llm = todo
+        .iter()
+        .any(|j| methods.iter().any(|m| m.name == j.method && m.needs_llm()));
+    let model: Option<SharedModel> = if needs_llm {
+        Some(std::sync::Mutex::new(args.backend.language_model()?))
+    } else {
+        None
+    };
+    let advice = advise_all(&study, &todo, &args.backend, model.as_ref())?;
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     let _ = ctrlc::set_handler(move || {
         eprintln!("\ninterrupted: finishing the episodes in flight (run again with --resume)");
         flag.store(true, Ordering::SeqCst);
     });
-    let methods = built(&study.methods)?;
     let version = env!("CARGO_PKG_VERSION");
     let run_one = |job: &Job| -> serde_json::Value {
         let method = methods
@@ -215,7 +216,14 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         let a = advice
             .get(&(job.layout.clone(), job.problem))
             .unwrap_or(&none);
-        let (params, r, _) = episode(&h, method, job.problem, study.max_replans, a);
+        let (params, r, _) = episode(
+            &h,
+            method,
+            job.problem,
+            study.max_replans,
+            a,
+            model.as_ref(),
+        );
         let line = Line {
             version,
             household: &h.params,

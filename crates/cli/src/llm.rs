@@ -91,7 +91,7 @@ impl BackendArgs {
     }
 
     /// The language model, behind the cache.
-    pub fn language_model(&self) -> Result<Box<dyn LanguageModel>> {
+    pub fn language_model(&self) -> Result<Box<dyn LanguageModel + Send>> {
         let cache = self.cache()?;
         if let Some(url) = &self.server {
             let c = self.http(url);

@@ -3,7 +3,10 @@
 
 use crate::exit;
 use crate::llm::BackendArgs;
-use agent::executive::{run_episode_with_world, EpisodeParams, EpisodeRecord, Priors};
+use agent::executive::{
+    run_episode_with, Advice as BeliefAdvice, Consultation, EpisodeParams, EpisodeRecord, Hooks,
+    Priors,
+};
 use anyhow::{Context, Result};
 use clap::Args;
 use llm::prior::PriorParams;
@@ -36,22 +39,36 @@ pub struct Method {
     pub prior: PriorSource,
     /// Whether co-detections update the belief.
     pub colocation: bool,
+    /// Whether the language model updates the room and surface beliefs after each look
+    /// (LGBU, the seed's appendix J) instead of Bayes' rule.
+    #[serde(default)]
+    pub lgbu: bool,
+}
+
+impl Method {
+    /// Whether the method asks a language model anything.
+    pub fn needs_llm(&self) -> bool {
+        self.prior == PriorSource::Llm || self.colocation || self.lgbu
+    }
 }
 
 /// The methods `--method` accepts.
 pub fn methods() -> Vec<Method> {
-    let m = |name: &str, prior, colocation| Method {
+    let m = |name: &str, prior, colocation, lgbu| Method {
         name: name.into(),
         prior,
         colocation,
+        lgbu,
     };
     vec![
-        m("baseline", PriorSource::Uniform, false),
-        m("co-model", PriorSource::Uniform, true),
-        m("mcqa", PriorSource::Llm, false),
-        m("mcqa+co-model", PriorSource::Llm, true),
-        m("oracle", PriorSource::Oracle, false),
-        m("oracle+co-model", PriorSource::Oracle, true),
+        m("baseline", PriorSource::Uniform, false, false),
+        m("co-model", PriorSource::Uniform, true, false),
+        m("mcqa", PriorSource::Llm, false, false),
+        m("mcqa+co-model", PriorSource::Llm, true, false),
+        m("lgbu", PriorSource::Uniform, false, true),
+        m("mcqa+lgbu", PriorSource::Llm, false, true),
+        m("oracle", PriorSource::Oracle, false, false),
+        m("oracle+co-model", PriorSource::Oracle, true, false),
     ]
 }
 
@@ -59,10 +76,7 @@ pub fn parse_method(s: &str) -> Result<Method, String> {
     let all = methods();
     all.iter().find(|m| m.name == s).cloned().ok_or_else(|| {
         let names: Vec<&str> = all.iter().map(|m| m.name.as_str()).collect();
-        format!(
-            "unknown method `{s}`: expected one of {} (lgbu and mcqa+lgbu are not built yet)",
-            names.join(", ")
-        )
+        format!("unknown method `{s}`: expected one of {}", names.join(", "))
     })
 }
 
@@ -126,13 +140,18 @@ pub struct Advice {
     pub model: Option<String>,
 }
 
-/// Runs one episode of `method` in `h` with `advice`; the record and the final world.
+/// A language model shared by the episodes of a study.
+pub type SharedModel = std::sync::Mutex<Box<dyn LanguageModel + Send>>;
+
+/// Runs one episode of `method` in `h` with `advice` (and `model` for LGBU); the
+/// record and the final world.
 pub fn episode(
     h: &Household,
     method: &Method,
     seed: u64,
     max_replans: usize,
     advice: &Advice,
+    model: Option<&SharedModel>,
 ) -> (EpisodeParams, EpisodeRecord, Household) {
     let priors = match method.prior {
         PriorSource::Uniform => Priors::uniform(h),
@@ -146,13 +165,36 @@ pub fn episode(
     };
     params.belief.colocation = method.colocation;
     let f = |c: &str| advice.strength.get(c).copied().unwrap_or(0.0);
-    let (r, end) = run_episode_with_world(
-        h,
-        &priors,
-        &params,
-        method.colocation.then_some(&f as &dyn Fn(&str) -> f64),
-    );
+    let mut ask = |c: &Consultation| -> Result<BeliefAdvice, String> {
+        let model = model.ok_or("LGBU needs a language model")?;
+        let mut m = model.lock().map_err(|_| "the language model panicked")?;
+        lgbu(m.as_mut(), c).map_err(|e| e.to_string())
+    };
+    let hooks = Hooks {
+        strength: method.colocation.then_some(&f as &dyn Fn(&str) -> f64),
+        advisor: if method.lgbu { Some(&mut ask) } else { None },
+    };
+    let (r, end) = run_episode_with(h, &priors, &params, hooks);
     (params, r, end)
+}
+
+/// LGBU (the seed's appendix J): the model's new beliefs over the rooms and over the
+/// inspected room's surfaces, from the letter probabilities (floor 0.01).
+fn lgbu(m: &mut dyn LanguageModel, c: &Consultation) -> Result<BeliefAdvice, llm::LlmError> {
+    let (room, surface) = (&c.rooms[c.room].0, &c.surfaces[c.surface].0);
+    let ask = |belief: &[(String, f64)]| llm::prompts::LgbuObservation {
+        object: c.target.clone(),
+        belief: belief.to_vec(),
+        location: format!("{surface} in the {room}"),
+        visibility: c.visibility,
+        found: false,
+        co_detected: c.co_detected.clone(),
+        options: belief.iter().map(|(n, _)| n.clone()).collect(),
+    };
+    Ok(BeliefAdvice {
+        rooms: llm::prior::lgbu(m, &ask(&c.rooms), 0.01)?,
+        surfaces: llm::prior::lgbu(m, &ask(&c.surfaces), 0.01)?,
+    })
 }
 
 /// Asks the language model what `methods` need about `h`.
@@ -171,8 +213,10 @@ pub fn advise(
     if methods.iter().any(|m| m.colocation) {
         advice.strength = similarities(h, model, embedder)?;
     }
+    if methods.iter().any(|m| m.needs_llm()) {
+        advice.model = Some(model.model_id());
+    }
     advice.llm_time = t.elapsed().as_secs_f64();
-    advice.model = Some(model.model_id());
     Ok(advice)
 }
 
@@ -183,18 +227,19 @@ pub fn run(args: RunArgs) -> Result<u8> {
         "{} seed {}: fetch {} to {} with {}",
         h.params.layout, h.params.seed, h.target, h.goal_surface, args.method.name
     );
-    let advice = if args.method.prior == PriorSource::Llm || args.method.colocation {
+    let (advice, model) = if args.method.needs_llm() {
         let mut model = args.backend.language_model()?;
         let mut embedder = args.backend.embedder()?;
-        advise(
+        let advice = advise(
             &h,
             &[&args.method],
             &args.backend,
             model.as_mut(),
             embedder.as_mut(),
-        )?
+        )?;
+        (advice, Some(std::sync::Mutex::new(model)))
     } else {
-        Advice::default()
+        (Advice::default(), None)
     };
     let (params, r, end) = episode(
         &h,
@@ -202,6 +247,7 @@ pub fn run(args: RunArgs) -> Result<u8> {
         args.episode_seed,
         args.max_replans,
         &advice,
+        model.as_ref(),
     );
     for (i, s) in r.steps.iter().enumerate() {
         println!(
