@@ -412,6 +412,13 @@ impl Run<'_> {
         let Outcome::Solved(plan) = report.outcome else {
             return Err(format!("no plan: {:?}; {}", report.outcome, report.stats));
         };
+        if plan.steps.is_empty() && !self.goal_holds() {
+            // The robot believes the target is on the goal surface: it stops, wrongly.
+            return Err(format!(
+                "believed done, but `{}` is not on `{}` (a false detection there)",
+                self.h.target, self.h.goal_surface
+            ));
+        }
         for step in &plan.steps {
             let args: Vec<Val> = step
                 .args
