@@ -132,3 +132,51 @@ fn streams_that_fail_often_still_let_the_episode_finish() {
         clean.stream_calls
     );
 }
+
+/// The seed's appendix K: baseline, co-model and MCQA + co-model on the scripted
+/// household. The language model's answers are stood in for by what the paper's model
+/// said: the banana is like an apple (co-location strength 0.5), the boxes say nothing
+/// (0), and an apple belongs in the kitchen (3:1). `cocotamp run --scenario appendix-k`
+/// runs the same with the embedded model's real answers.
+#[test]
+fn appendix_k_co_location_and_priors_need_fewer_detects_than_baseline() {
+    let h = world::scenario::appendix_k();
+    let strength = |c: &str| if c == "banana" { 0.5 } else { 0.0 };
+    let mcqa = Priors {
+        rooms: vec![1.0, 3.0],
+        surfaces: vec![vec![1.0, 1.0], vec![1.0]],
+    };
+    let detects = |priors: &Priors, co: bool| -> f64 {
+        let seeds = 0..8u64;
+        let total: usize = seeds
+            .map(|seed| {
+                let mut params = EpisodeParams {
+                    seed,
+                    ..EpisodeParams::default()
+                };
+                params.belief.colocation = co;
+                let s = co.then_some(&strength as &dyn Fn(&str) -> f64);
+                let r = run_episode(&h, priors, &params, s);
+                assert!(r.success, "{r:#?}");
+                r.detects
+            })
+            .sum();
+        total as f64 / 8.0
+    };
+    let baseline = detects(&Priors::uniform(&h), false);
+    let co_model = detects(&Priors::uniform(&h), true);
+    let coco = detects(&mcqa, true);
+    eprintln!("detects: baseline {baseline}, co-model {co_model}, mcqa+co-model {coco}");
+    assert!(
+        co_model < baseline,
+        "co-model {co_model} vs baseline {baseline}"
+    );
+    assert!(
+        coco < baseline,
+        "mcqa+co-model {coco} vs baseline {baseline}"
+    );
+    assert!(
+        coco <= co_model,
+        "mcqa+co-model {coco} vs co-model {co_model}"
+    );
+}

@@ -200,7 +200,7 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         eprintln!("\ninterrupted: finishing the episodes in flight (run again with --resume)");
         flag.store(true, Ordering::SeqCst);
     });
-    let version = env!("CARGO_PKG_VERSION");
+    let version = concat!(env!("CARGO_PKG_VERSION"), " ", env!("COCOTAMP_COMMIT"));
     let run_one = |job: &Job| -> serde_json::Value {
         let method = methods
             .iter()

@@ -85,6 +85,11 @@ pub fn parse_method(s: &str) -> Result<Method, String> {
 pub struct RunArgs {
     #[command(flatten)]
     generate: crate::household::GenerateArgs,
+    /// A scripted household instead of a generated one: appendix-k (the seed's
+    /// real-world experiment: fetch the apple hidden behind two boxes on the kitchen
+    /// table to the coffee table).
+    #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(world::scenario::SCENARIOS))]
+    scenario: Option<String>,
     /// The method.
     #[arg(long, default_value = "mcqa+co-model", value_parser = parse_method)]
     method: Method,
@@ -107,7 +112,7 @@ pub struct RunArgs {
 /// The record written for each episode.
 #[derive(Serialize)]
 pub struct Line<'a> {
-    /// The code version.
+    /// The code version and the commit it was built from.
     pub version: &'a str,
     /// How the household was generated.
     pub household: &'a world::GenerationParams,
@@ -222,10 +227,19 @@ pub fn advise(
 
 /// Runs `cocotamp run`.
 pub fn run(args: RunArgs) -> Result<u8> {
-    let h = args.generate.generate()?;
+    let h = match &args.scenario {
+        Some(name) => world::scenario::by_name(name).expect("checked by clap"),
+        None => args.generate.generate()?,
+    };
     println!(
-        "{} seed {}: fetch {} to {} with {}",
-        h.params.layout, h.params.seed, h.target, h.goal_surface, args.method.name
+        "{}: fetch {} to {} with {}",
+        match &args.scenario {
+            Some(name) => format!("scenario {name}"),
+            None => format!("{} seed {}", h.params.layout, h.params.seed),
+        },
+        h.target,
+        h.goal_surface,
+        args.method.name
     );
     let (advice, model) = if args.method.needs_llm() {
         let mut model = args.backend.language_model()?;
@@ -270,7 +284,7 @@ pub fn run(args: RunArgs) -> Result<u8> {
     );
     if let Some(path) = &args.record {
         let line = Line {
-            version: env!("CARGO_PKG_VERSION"),
+            version: concat!(env!("CARGO_PKG_VERSION"), " ", env!("COCOTAMP_COMMIT")),
             household: &h.params,
             target: &h.target,
             goal_surface: &h.goal_surface,

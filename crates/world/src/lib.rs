@@ -9,6 +9,7 @@ pub mod housekeep;
 pub mod motion;
 pub mod render;
 pub mod robot;
+pub mod scenario;
 pub mod scene;
 pub mod sim;
 
