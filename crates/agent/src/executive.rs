@@ -62,6 +62,10 @@ pub struct EpisodeParams {
     pub plan_time_limit: f64,
     /// The classical search of each optimistic plan (a planner preset).
     pub search: String,
+    /// Particles per surface kept in each step's belief snapshot (0: none; the room
+    /// and surface beliefs are always kept).
+    #[serde(default)]
+    pub snapshot_particles: usize,
     /// Fault injection: the probability that a call of `inverse-kinematics`,
     /// `inverse-visibility` or `plan-base-motion` fails anyway (0 in studies).
     #[serde(default)]
@@ -86,12 +90,13 @@ impl Default for EpisodeParams {
             plan_time_limit: 30.0,
             search: "astar-ff".into(),
             stream_failure: 0.0,
+            snapshot_particles: 0,
         }
     }
 }
 
 /// One executed step.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct StepRecord {
     /// Action name.
     pub action: String,
@@ -99,6 +104,38 @@ pub struct StepRecord {
     pub detail: String,
     /// Simulated seconds.
     pub duration: f64,
+    /// The robot's configuration after the step (x, y, θ).
+    #[serde(default)]
+    pub config: [f64; 3],
+    /// Points of the episode's track driven so far.
+    #[serde(default)]
+    pub track_len: usize,
+    /// For a detect: the surface looked at and the point the camera aimed at.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub look: Option<(String, [f64; 3])>,
+    /// For a detect: every object seen (the target included when found).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub seen: Vec<String>,
+    /// For a detect: the co-location factors applied (class, strength).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub factors: Vec<(String, f64)>,
+    /// For a detect: the belief after it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub belief: Option<BeliefSnapshot>,
+}
+
+/// The target belief at one moment: room and surface probabilities, and a sample of
+/// each surface's pose particles.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct BeliefSnapshot {
+    /// bel(room), in the household's room order.
+    pub rooms: Vec<f64>,
+    /// bel(surface | room), per room.
+    pub surfaces: Vec<Vec<f64>>,
+    /// Per room, per surface: particles (x, y, weight / mean weight), evenly
+    /// subsampled to [`EpisodeParams::snapshot_particles`].
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub particles: Vec<Vec<Vec<[f32; 3]>>>,
 }
 
 /// How an episode went.
@@ -124,6 +161,9 @@ pub struct EpisodeRecord {
     pub steps: Vec<StepRecord>,
     /// The base's waypoints, start first (x, y, θ).
     pub track: Vec<[f64; 3]>,
+    /// The belief before the first step.
+    #[serde(default)]
+    pub initial_belief: BeliefSnapshot,
     /// Stream calls over all plans, and how many of them failed.
     #[serde(default)]
     pub stream_calls: (u64, u64),
@@ -316,6 +356,7 @@ pub fn run_episode_with<'a>(
         motions: bindings::MotionMemo::default(),
         stream_seed: params.seed.wrapping_add(2),
     };
+    run.record.initial_belief = snapshot(&run.belief, params.snapshot_particles);
     run.go();
     (run.record, run.sim.household().clone())
 }
@@ -460,10 +501,14 @@ impl Run<'_> {
     }
 
     fn log(&mut self, action: &str, detail: String, duration: f64) {
+        let q = self.sim.config();
         self.record.steps.push(StepRecord {
             action: action.to_string(),
             detail,
             duration,
+            config: [q.x, q.y, q.theta],
+            track_len: self.record.track.len(),
+            ..StepRecord::default()
         });
     }
 
@@ -577,7 +622,8 @@ impl Run<'_> {
         }
         let before = self.consultation(r, s, &seen);
         self.candidates.remove(&surface);
-        self.belief
+        let factors = self
+            .belief
             .update(&obs, &self.params.belief, &mut self.rng, |p| {
                 scene.visible(&cam, p, &support)
             })
@@ -608,8 +654,55 @@ impl Run<'_> {
             self.belief.detect_probability(r, s)
         );
         self.log("detect", detail, t + det.duration);
+        let step = self.record.steps.last_mut().expect("just logged");
+        step.look = Some((surface, pb));
+        step.seen = seen.iter().map(|n| n.to_string()).collect();
+        step.factors = factors.into_iter().map(|f| (f.class, f.strength)).collect();
+        step.belief = Some(snapshot(&self.belief, self.params.snapshot_particles));
         Ok(Next::Replan)
     }
+}
+
+/// The belief's room and surface levels and `n` particles per surface.
+fn snapshot(b: &TargetBelief, n: usize) -> BeliefSnapshot {
+    let rooms = b.rooms().probs().to_vec();
+    let surfaces: Vec<Vec<f64>> = (0..rooms.len())
+        .map(|r| b.surfaces(r).probs().to_vec())
+        .collect();
+    let particles = if n == 0 {
+        Vec::new()
+    } else {
+        surfaces
+            .iter()
+            .enumerate()
+            .map(|(r, ss)| {
+                (0..ss.len())
+                    .map(|s| sample(b.particles(r, s), n))
+                    .collect()
+            })
+            .collect()
+    };
+    BeliefSnapshot {
+        rooms,
+        surfaces,
+        particles,
+    }
+}
+
+/// `n` evenly spaced particles (x, y, weight relative to the mean).
+fn sample(p: &belief::Particles, n: usize) -> Vec<[f32; 3]> {
+    let len = p.len();
+    if len == 0 {
+        return Vec::new();
+    }
+    let total: f64 = (0..len).map(|i| p.get(i).3).sum();
+    let mean = total / len as f64;
+    (0..n.min(len))
+        .map(|k| {
+            let (x, y, _, w) = p.get(k * len / n.min(len));
+            [x as f32, y as f32, (w / mean) as f32]
+        })
+        .collect()
 }
 
 /// The floor of advised probabilities (SPEC: 0.01).

@@ -4,7 +4,9 @@
 //! worker threads without it.
 
 use crate::llm::BackendArgs;
-use crate::run::{advise, episode, parse_method, Advice, Line, Method, PriorSource, SharedModel};
+use crate::run::{
+    advise, episode, parse_method, Advice, Line, Method, PriorSource, Settings, SharedModel,
+};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use experiments::{Job, Progress, ResultsDir, Shard, Study};
@@ -216,16 +218,15 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         let a = advice
             .get(&(job.layout.clone(), job.problem))
             .unwrap_or(&none);
-        let (params, r, _) = episode(
-            &h,
-            method,
-            job.problem,
-            study.max_replans,
-            a,
-            model.as_ref(),
-        );
+        let settings = Settings {
+            seed: job.problem,
+            max_replans: study.max_replans,
+            snapshot_particles: 0,
+        };
+        let (params, r, _) = episode(&h, method, &settings, a, model.as_ref());
         let line = Line {
             version,
+            scenario: None,
             household: &h.params,
             target: &h.target,
             goal_surface: &h.goal_surface,

@@ -15,6 +15,7 @@ mod plan;
 mod questions;
 mod render;
 mod run;
+mod view;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -72,6 +73,8 @@ enum Command {
     Report(experiment::ReportArgs),
     /// Combine the shard folders of one study, checking duplicates and gaps.
     Merge(experiment::MergeArgs),
+    /// Write a self-contained HTML replay of an episode record (or two, side by side).
+    View(view::ViewArgs),
     /// Ask a language model: priors, descriptions, toggler, evaluation, serving.
     Llm(llm::LlmArgs),
     /// Draw the belief model's figures (co-location factors, particles after a failed detect).
@@ -111,6 +114,7 @@ fn main() -> ExitCode {
         Command::Experiment(args) => experiment::run(*args),
         Command::Report(args) => experiment::report(args),
         Command::Merge(args) => experiment::merge(args),
+        Command::View(args) => view::run(args),
         Command::Presets => {
             for (name, about) in planner::PRESETS {
                 println!("{name:16} {about}");

@@ -105,6 +105,9 @@ pub struct RunArgs {
     /// Replan cap.
     #[arg(long, default_value_t = 100)]
     max_replans: usize,
+    /// Pose particles per surface kept in each step's belief (for `cocotamp view`).
+    #[arg(long, default_value_t = 40)]
+    snapshot_particles: usize,
     #[command(flatten)]
     backend: BackendArgs,
 }
@@ -114,6 +117,9 @@ pub struct RunArgs {
 pub struct Line<'a> {
     /// The code version and the commit it was built from.
     pub version: &'a str,
+    /// The scripted household played, if not a generated one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<&'a str>,
     /// How the household was generated.
     pub household: &'a world::GenerationParams,
     /// The object to fetch.
@@ -148,13 +154,22 @@ pub struct Advice {
 /// A language model shared by the episodes of a study.
 pub type SharedModel = std::sync::Mutex<Box<dyn LanguageModel + Send>>;
 
+/// The episode parameters a caller chooses.
+pub struct Settings {
+    /// The episode's seed.
+    pub seed: u64,
+    /// Replan cap.
+    pub max_replans: usize,
+    /// Particles per surface kept in the belief snapshots.
+    pub snapshot_particles: usize,
+}
+
 /// Runs one episode of `method` in `h` with `advice` (and `model` for LGBU); the
 /// record and the final world.
 pub fn episode(
     h: &Household,
     method: &Method,
-    seed: u64,
-    max_replans: usize,
+    settings: &Settings,
     advice: &Advice,
     model: Option<&SharedModel>,
 ) -> (EpisodeParams, EpisodeRecord, Household) {
@@ -164,8 +179,9 @@ pub fn episode(
         PriorSource::Llm => advice.priors.clone().expect("LLM priors computed"),
     };
     let mut params = EpisodeParams {
-        seed,
-        max_replans,
+        seed: settings.seed,
+        max_replans: settings.max_replans,
+        snapshot_particles: settings.snapshot_particles,
         ..EpisodeParams::default()
     };
     params.belief.colocation = method.colocation;
@@ -255,14 +271,12 @@ pub fn run(args: RunArgs) -> Result<u8> {
     } else {
         (Advice::default(), None)
     };
-    let (params, r, end) = episode(
-        &h,
-        &args.method,
-        args.episode_seed,
-        args.max_replans,
-        &advice,
-        model.as_ref(),
-    );
+    let settings = Settings {
+        seed: args.episode_seed,
+        max_replans: args.max_replans,
+        snapshot_particles: args.snapshot_particles,
+    };
+    let (params, r, end) = episode(&h, &args.method, &settings, &advice, model.as_ref());
     for (i, s) in r.steps.iter().enumerate() {
         println!(
             "{:3}. {:9} {}  [{:.1} s]",
@@ -285,6 +299,7 @@ pub fn run(args: RunArgs) -> Result<u8> {
     if let Some(path) = &args.record {
         let line = Line {
             version: concat!(env!("CARGO_PKG_VERSION"), " ", env!("COCOTAMP_COMMIT")),
+            scenario: args.scenario.as_deref(),
             household: &h.params,
             target: &h.target,
             goal_surface: &h.goal_surface,

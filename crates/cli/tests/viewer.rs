@@ -1,0 +1,178 @@
+//! The episode viewer in a real browser: headless Chromium driven through
+//! chromedriver (WebDriver) opens the page `cocotamp view` wrote, steps through the
+//! timeline with the page's buttons, checks the displayed step, action and belief
+//! against the record, and saves a screenshot (target/viewer-screenshot.png).
+//! Skipped, with a message, when chromedriver is not installed (`.ci/run` installs
+//! it with scripts/install-chromium).
+
+use serde_json::{json, Value};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+
+fn cocotamp(args: &[&str]) {
+    let out = Command::new(env!("CARGO_BIN_EXE_cocotamp"))
+        .args(args)
+        .output()
+        .expect("runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+struct Driver {
+    child: Child,
+    base: String,
+}
+
+impl Drop for Driver {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Driver {
+    fn start() -> Option<Driver> {
+        let port = 9600 + std::process::id() % 300;
+        let child = Command::new("chromedriver")
+            .arg(format!("--port={port}"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .ok()?;
+        let d = Driver {
+            child,
+            base: format!("http://127.0.0.1:{port}"),
+        };
+        let t = Instant::now();
+        while t.elapsed() < Duration::from_secs(20) {
+            if ureq::get(&format!("{}/status", d.base)).call().is_ok() {
+                return Some(d);
+            }
+            std::thread::sleep(Duration::from_millis(100));
+        }
+        panic!("chromedriver did not start");
+    }
+
+    fn post(&self, path: &str, body: Value) -> Value {
+        let mut r = ureq::post(&format!("{}{path}", self.base))
+            .send_json(body)
+            .unwrap_or_else(|e| panic!("POST {path}: {e}"));
+        r.body_mut().read_json::<Value>().unwrap()["value"].clone()
+    }
+
+    fn get(&self, path: &str) -> Value {
+        let mut r = ureq::get(&format!("{}{path}", self.base))
+            .call()
+            .unwrap_or_else(|e| panic!("GET {path}: {e}"));
+        r.body_mut().read_json::<Value>().unwrap()["value"].clone()
+    }
+}
+
+#[test]
+fn the_viewer_steps_through_an_episode_in_headless_chromium() {
+    let dir = tempfile::tempdir().unwrap();
+    let record = dir.path().join("episode.jsonl");
+    let page = dir.path().join("episode.html");
+    cocotamp(&[
+        "run",
+        "--layout",
+        "2/4",
+        "--seed",
+        "1",
+        "--method",
+        "baseline",
+        "--record",
+        record.to_str().unwrap(),
+    ]);
+    cocotamp(&[
+        "view",
+        record.to_str().unwrap(),
+        "-o",
+        page.to_str().unwrap(),
+    ]);
+    let rec: Value =
+        serde_json::from_str(std::fs::read_to_string(&record).unwrap().trim()).unwrap();
+    let steps = rec["result"]["steps"].as_array().unwrap();
+    let Some(driver) = Driver::start() else {
+        eprintln!("skipped: chromedriver is not installed (scripts/install-chromium)");
+        return;
+    };
+    let profile = dir.path().join("profile");
+    let session = driver.post(
+        "/session",
+        json!({"capabilities": {"alwaysMatch": {"goog:chromeOptions": {
+            "binary": "/usr/bin/chromium",
+            "args": ["--headless", "--no-sandbox", "--disable-gpu", "--window-size=1400,1000",
+                     format!("--user-data-dir={}", profile.display())]}}}}),
+    );
+    let s = format!(
+        "/session/{}",
+        session["sessionId"].as_str().expect("a session")
+    );
+    driver.post(
+        &format!("{s}/url"),
+        json!({"url": format!("file://{}", page.display())}),
+    );
+    let js = |script: &str| {
+        driver.post(
+            &format!("{s}/execute/sync"),
+            json!({"script": script, "args": []}),
+        )
+    };
+    let next = driver.post(
+        &format!("{s}/element"),
+        json!({"using": "css selector", "value": "#next"}),
+    );
+    let next = next
+        .as_object()
+        .unwrap()
+        .values()
+        .next()
+        .unwrap()
+        .as_str()
+        .unwrap()
+        .to_string();
+    let first_detect = steps
+        .iter()
+        .position(|st| st["action"] == "detect")
+        .expect("a detect");
+    for _ in 0..=first_detect {
+        driver.post(&format!("{s}/element/{next}/click"), json!({}));
+    }
+    let k = first_detect + 1;
+    assert_eq!(
+        js("return document.getElementById('step-index').textContent"),
+        json!(k.to_string())
+    );
+    assert_eq!(
+        js("return document.getElementById('action-0').textContent"),
+        json!("detect")
+    );
+    assert_eq!(
+        js("return document.getElementById('detail-0').textContent"),
+        steps[first_detect]["detail"]
+    );
+    let shown =
+        js("return [...document.querySelectorAll('#rooms-0 tr')].map(t => Number(t.dataset.p))");
+    assert_eq!(
+        shown, steps[first_detect]["belief"]["rooms"],
+        "room beliefs after the first detect"
+    );
+    let cone = js("return document.getElementById('cone-0') !== null");
+    assert_eq!(cone, json!(true), "the camera cone of the detect is drawn");
+    let dots = js("return document.querySelectorAll('#map-0 circle').length");
+    assert!(dots.as_u64().unwrap() > 40, "particles drawn: {dots}");
+    let png = driver.get(&format!("{s}/screenshot"));
+    use base64::Engine;
+    let bytes = base64::engine::general_purpose::STANDARD
+        .decode(png.as_str().unwrap())
+        .unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    let shot =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/viewer-screenshot.png");
+    std::fs::write(&shot, bytes).unwrap();
+    ureq::delete(&format!("{}{s}", driver.base)).call().unwrap();
+}
