@@ -83,6 +83,14 @@ fn study(args: &ExperimentArgs) -> Result<Study> {
         (None, Some(p)) => Study::preset(p)?,
         (None, None) => Study::paper(),
     };
+    let flags = args.layouts.is_some()
+        || args.methods.is_some()
+        || args.problems.is_some()
+        || args.seed.is_some()
+        || args.randomized;
+    if args.study.is_none() && args.preset.is_none() && flags {
+        s.name = "custom".into();
+    }
     if let Some(l) = &args.layouts {
         s.layouts = l.clone();
     }
