@@ -453,12 +453,8 @@ impl Run<'_> {
         let Outcome::Solved(plan) = report.outcome else {
             return Err(format!("no plan: {:?}; {}", report.outcome, report.stats));
         };
-        if plan.steps.is_empty() && !self.goal_holds() {
-            // The robot believes the target is on the goal surface: it stops, wrongly.
-            return Err(format!(
-                "believed done, but `{}` is not on `{}` (a false detection there)",
-                self.h.target, self.h.goal_surface
-            ));
+        if plan.steps.is_empty() {
+            return self.confirm();
         }
         for step in &plan.steps {
             let args: Vec<Val> = step
@@ -481,6 +477,29 @@ impl Run<'_> {
             }
         }
         Ok(self.goal_holds())
+    }
+
+    /// The robot believes the target already stands on the goal surface (it saw it
+    /// there): one more look at it confirms, or reveals a false detection, which is
+    /// forgotten with the belief it collapsed.
+    fn confirm(&mut self) -> Result<bool, String> {
+        let TargetState::Located(pose, surface) = self.state.clone() else {
+            return Ok(self.goal_holds());
+        };
+        let t = self.sim.point_head(pose);
+        let det = self.sim.detect(&self.h.target);
+        self.record.detects += 1;
+        let seen = det.objects.iter().any(|(n, _)| *n == self.h.target);
+        let verdict = if seen { "confirmed" } else { "not there: a false detection" };
+        self.log("detect", format!("{surface}: {verdict}"), t + det.duration);
+        if seen {
+            return Ok(self.goal_holds());
+        }
+        self.state = TargetState::Uncertain;
+        if let Some(b) = self.before_found.take() {
+            self.belief = b;
+        }
+        Ok(false)
     }
 
     fn goal_holds(&self) -> bool {
