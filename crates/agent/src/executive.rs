@@ -490,7 +490,11 @@ impl Run<'_> {
         let det = self.sim.detect(&self.h.target);
         self.record.detects += 1;
         let seen = det.objects.iter().any(|(n, _)| *n == self.h.target);
-        let verdict = if seen { "confirmed" } else { "not there: a false detection" };
+        let verdict = if seen {
+            "confirmed"
+        } else {
+            "not there: a false detection"
+        };
         self.log("detect", format!("{surface}: {verdict}"), t + det.duration);
         if seen {
             return Ok(self.goal_holds());

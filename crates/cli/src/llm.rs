@@ -79,9 +79,10 @@ impl BackendArgs {
 
     /// The backend in one line, for study records: `server:URL#MODEL` or the GGUF path.
     pub fn describe(&self) -> String {
-        match &self.server {
-            Some(url) => format!("server:{url}#{}", self.server_model),
-            None => self.gguf().display().to_string(),
+        match (&self.server, &self.model) {
+            (Some(url), _) => format!("server:{url}#{}", self.server_model),
+            (None, Some(path)) => path.display().to_string(),
+            (None, None) => format!("embedded default ({DEFAULT_GGUF})"),
         }
     }
 

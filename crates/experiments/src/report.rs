@@ -44,6 +44,9 @@ pub struct ReportFiles {
     pub markdown: PathBuf,
     /// The same numbers, one row per (method, layout).
     pub csv: PathBuf,
+    /// One row per episode (method, layout, household, success, replans, planning and
+    /// execution time), for redoing the statistics elsewhere.
+    pub episodes: PathBuf,
     /// PNG and SVG plots.
     pub plots: Vec<PathBuf>,
 }
@@ -59,10 +62,13 @@ pub fn report(dirs: &[PathBuf], out: &Path) -> Result<(String, ReportFiles), Err
     let files = ReportFiles {
         markdown: out.join("report.md"),
         csv: out.join("report.csv"),
+        episodes: out.join("episodes.csv"),
         plots: plots(&table, &layouts, out)?,
     };
     std::fs::write(&files.markdown, &markdown).map_err(|e| Error::io(&files.markdown, e))?;
     std::fs::write(&files.csv, csv(&table, &layouts)).map_err(|e| Error::io(&files.csv, e))?;
+    std::fs::write(&files.episodes, episodes_csv(&table))
+        .map_err(|e| Error::io(&files.episodes, e))?;
     Ok((markdown, files))
 }
 
@@ -250,6 +256,23 @@ fn markdown(t: &Table, layouts: &[String]) -> String {
     s
 }
 
+fn episodes_csv(t: &Table) -> String {
+    let mut s =
+        String::from("method,layout,household,success,replans,planning_time,execution_time\n");
+    for (label, layouts) in t {
+        for (layout, eps) in layouts {
+            for (k, e) in eps {
+                let _ = writeln!(
+                    s,
+                    "{label},{layout},{k},{},{},{},{}",
+                    e.success, e.replans, e.planning, e.execution
+                );
+            }
+        }
+    }
+    s
+}
+
 fn csv(t: &Table, layouts: &[String]) -> String {
     let mut s = String::from(
         "method,layout,episodes,successes,time_mean,time_std,time_diff_to_best,time_diff_ci95,replans_mean,replans_std,replans_diff_to_best,replans_diff_ci95,planning_mean,execution_mean,paper_time_mean,paper_time_std,paper_replans_mean,paper_replans_std\n",
@@ -421,6 +444,9 @@ mod tests {
             "{csv}"
         );
         assert_eq!(files.plots.len(), 10);
+        let rows = std::fs::read_to_string(&files.episodes).unwrap();
+        assert_eq!(rows.lines().count(), 7);
+        assert!(rows.contains("co-model,4/8,2,true,3,1,319"), "{rows}");
         assert!(files
             .plots
             .iter()
