@@ -23,8 +23,9 @@ pub const MINILM_DIR: &str = "all-MiniLM-L6-v2";
 /// Which model answers, and through which cache.
 #[derive(Args, Clone, Debug)]
 pub struct BackendArgs {
-    /// A GGUF file to run in-process (default: models/qwen2.5-coder-1.5b-instruct-q4_k_m.gguf).
-    #[arg(long, conflicts_with = "server")]
+    /// A GGUF file to run in-process (default: models/qwen2.5-coder-1.5b-instruct-q4_k_m.gguf;
+    /// also spelled --llm).
+    #[arg(long, visible_alias = "llm", conflicts_with = "server")]
     pub model: Option<PathBuf>,
     /// An OpenAI-compatible server's base URL, e.g. https://api.openai.com/v1 (env OPENAI_BASE_URL).
     #[arg(long, env = "OPENAI_BASE_URL")]
