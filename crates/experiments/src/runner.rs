@@ -12,7 +12,9 @@ use std::sync::mpsc;
 
 /// Runs the jobs of `shard` not yet in `results` with `jobs` threads; `episode` turns
 /// a job into its record (an object; `job` is added). `stop` ends the study after
-/// the episodes in flight (for Ctrl-C). Returns the number of episodes run.
+/// the episodes in flight (for Ctrl-C). An episode that panics is reported and not
+/// recorded (a later `--resume` tries it again); the others go on. Returns the number
+/// of episodes recorded.
 pub fn run(
     results: &mut ResultsDir,
     shard: Shard,
@@ -36,9 +38,10 @@ pub fn run(
         progress.expect(layout, n);
     }
     let next = AtomicUsize::new(0);
-    let (tx, rx) = mpsc::channel::<(Job, Value)>();
+    let (tx, rx) = mpsc::channel::<(Job, Result<Value, String>)>();
     let mut written = 0;
     let mut failure = None;
+    let mut panicked: Vec<String> = Vec::new();
     std::thread::scope(|scope| {
         for _ in 0..jobs.max(1) {
             let tx = tx.clone();
@@ -50,16 +53,34 @@ pub fn run(
                 let Some(job) = todo.get(next.fetch_add(1, Ordering::SeqCst)) else {
                     return;
                 };
-                if tx.send((job.clone(), episode(job))).is_err() {
+                let result =
+                    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| episode(job)))
+                        .map_err(|p| {
+                            p.downcast_ref::<String>()
+                                .cloned()
+                                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                                .unwrap_or_default()
+                        });
+                if tx.send((job.clone(), result)).is_err() {
                     return;
                 }
             });
         }
         drop(tx);
-        for (job, mut record) in rx {
+        for (job, result) in rx {
             if failure.is_some() {
                 continue;
             }
+            let mut record = match result {
+                Ok(r) => r,
+                Err(msg) => {
+                    panicked.push(format!(
+                        "{} {} {}: {msg}",
+                        job.layout, job.problem, job.method
+                    ));
+                    continue;
+                }
+            };
             if let Value::Object(m) = &mut record {
                 m.insert(
                     "job".into(),
@@ -83,10 +104,17 @@ pub fn run(
         }
     });
     progress.end();
-    match failure {
-        Some(e) => Err(e),
-        None => Ok(written),
+    if let Some(e) = failure {
+        return Err(e);
     }
+    if !panicked.is_empty() {
+        return Err(Error::Results(format!(
+            "{} episode(s) panicked and were not recorded (run again with --resume to retry them):\n  {}",
+            panicked.len(),
+            panicked.join("\n  ")
+        )));
+    }
+    Ok(written)
 }
 
 #[cfg(test)]
@@ -130,6 +158,27 @@ mod tests {
             sets.push(lines);
         }
         assert_eq!(sets[0], sets[1]);
+    }
+
+    #[test]
+    fn a_panicking_episode_is_reported_not_recorded_and_the_rest_run() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut r = ResultsDir::open(dir.path(), &study(), false).unwrap();
+        let flaky = |j: &Job| {
+            assert!(j.problem != 1 || j.method != "co-model", "a bug");
+            episode(j)
+        };
+        let err = run(
+            &mut r,
+            Shard::ALL,
+            2,
+            &flaky,
+            &AtomicBool::new(false),
+            &mut Progress::quiet(),
+        )
+        .unwrap_err();
+        assert!(err.to_string().contains("co-model: a bug"), "{err}");
+        assert_eq!(r.done().len(), 10, "the other episodes are recorded");
     }
 
     #[test]
