@@ -321,39 +321,23 @@ fn plots(t: &Table, layouts: &[String], out: &Path) -> Result<Vec<PathBuf>, Erro
         ("replans", "replans", REPLANS),
     ];
     for (name, y, f) in kinds {
-        let absolute = BarChart {
-            title: format!("{y}: mean with 95 % CI"),
-            categories: layouts.to_vec(),
-            series: t
-                .keys()
-                .map(|label| {
-                    let cells: Vec<(f64, f64)> = layouts
-                        .iter()
-                        .map(|l| mean_ci(&values(t, label, l, f)))
-                        .collect();
-                    series(label, &cells)
-                })
-                .collect(),
-            y_label: y.into(),
-        };
-        let relative = BarChart {
-            title: format!("{y} minus the best method's (paired), 95 % CI"),
-            categories: layouts.to_vec(),
-            series: t
-                .keys()
-                .map(|label| {
-                    let cells: Vec<(f64, f64)> = layouts
-                        .iter()
-                        .map(|l| match best(t, l, f) {
-                            Some(b) => paired(t, label, &b, l, f),
-                            None => (f64::NAN, f64::NAN),
-                        })
-                        .collect();
-                    series(label, &cells)
-                })
-                .collect(),
-            y_label: format!("{y}, difference"),
-        };
+        let absolute = bars(
+            t,
+            layouts,
+            format!("{y}: mean with 95 % CI"),
+            y,
+            |label, l| mean_ci(&values(t, label, l, f)),
+        );
+        let relative = bars(
+            t,
+            layouts,
+            format!("{y} minus the best method's (paired), 95 % CI"),
+            &format!("{y}, difference"),
+            |label, l| match best(t, l, f) {
+                Some(b) => paired(t, label, &b, l, f),
+                None => (f64::NAN, f64::NAN),
+            },
+        );
         let stems = [name.to_string(), format!("{name}-vs-best")];
         for (chart, stem) in [absolute, relative].iter().zip(stems) {
             files.extend(save(&chart.render(900, 480), out, &stem)?);
@@ -380,6 +364,28 @@ fn plots(t: &Table, layouts: &[String], out: &Path) -> Result<Vec<PathBuf>, Erro
     };
     files.extend(save(&by_layout.render(900, 480), out, "replans-by-layout")?);
     Ok(files)
+}
+
+/// Bars per layout and row label, with `cell` giving each bar's value and half-width.
+fn bars(
+    t: &Table,
+    layouts: &[String],
+    title: String,
+    y: &str,
+    cell: impl Fn(&str, &str) -> (f64, f64),
+) -> BarChart {
+    BarChart {
+        title,
+        categories: layouts.to_vec(),
+        series: t
+            .keys()
+            .map(|label| {
+                let cells: Vec<(f64, f64)> = layouts.iter().map(|l| cell(label, l)).collect();
+                series(label, &cells)
+            })
+            .collect(),
+        y_label: y.into(),
+    }
 }
 
 fn series(label: &str, cells: &[(f64, f64)]) -> Series {

@@ -86,12 +86,10 @@ pub fn solve_focused(
             if f.disabled.is_empty() && !o.limited {
                 return Ok(f.s.report(Outcome::Infeasible));
             }
-            if level >= options.max_level {
+            if !f.raise(&mut level, options.max_level) {
                 return Ok(f.s.report(Outcome::LevelLimit));
             }
-            level += 1;
             lean = true;
-            f.disabled.clear();
             continue;
         };
         let stream_plan = f.stream_plan(&o, &raw, lean);
@@ -109,12 +107,10 @@ pub fn solve_focused(
                 continue;
             }
             // Nothing left to evaluate for this plan: only a higher level can help.
-            if level >= options.max_level {
+            if !f.raise(&mut level, options.max_level) {
                 return Ok(f.s.report(Outcome::LevelLimit));
             }
-            level += 1;
             lean = true;
-            f.disabled.clear();
             continue;
         }
         if options.verbose {
@@ -155,6 +151,17 @@ impl Focused<'_> {
         } else {
             self.s.problem.objects.get(o).name.clone()
         }
+    }
+
+    /// Raises the complexity level and enables every disabled instance again; false
+    /// at the limit.
+    fn raise(&mut self, level: &mut u32, max: u32) -> bool {
+        if *level >= max {
+            return false;
+        }
+        *level += 1;
+        self.disabled.clear();
+        true
     }
 
     fn explore(&mut self, level: u32) -> Optimistic {
