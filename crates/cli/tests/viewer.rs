@@ -1,7 +1,7 @@
 //! The episode viewer in a real browser: headless Chromium driven through
 //! chromedriver (WebDriver) opens the page `cocotamp view` wrote, steps through the
 //! timeline with the page's buttons, checks the displayed step, action and belief
-//! against the record, and saves a screenshot (target/viewer-screenshot.png).
+//! against the record, and saves a screenshot (target/tmp/viewer-screenshot.png).
 //! Skipped, with a message, when chromedriver is not installed (`.ci/run` installs
 //! it with scripts/install-chromium).
 
@@ -171,8 +171,7 @@ fn the_viewer_steps_through_an_episode_in_headless_chromium() {
         .decode(png.as_str().unwrap())
         .unwrap();
     assert_eq!(&bytes[1..4], b"PNG");
-    let shot =
-        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../target/viewer-screenshot.png");
+    let shot = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("viewer-screenshot.png");
     std::fs::write(&shot, bytes).unwrap();
     ureq::delete(&format!("{}{s}", driver.base)).call().unwrap();
 }
