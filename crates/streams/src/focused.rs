@@ -60,13 +60,14 @@ pub fn solve_focused(
         outputs: FxHashMap::default(),
         names: Vec::new(),
         disabled: FxHashSet::default(),
+        blocked: None,
     };
     let mut level = options.initial_level;
     // Whether the stream plan takes real facts as witnesses of quantified conditions.
     let mut lean = true;
     loop {
         if start.elapsed() >= options.time_limit {
-            return Ok(f.s.report(Outcome::Timeout));
+            return Ok(f.fail(Outcome::Timeout));
         }
         f.s.stats.levels = f.s.stats.levels.max(level + 1);
         f.s.apply_rules();
@@ -84,10 +85,10 @@ pub fn solve_focused(
                 );
             }
             if f.disabled.is_empty() && !o.limited {
-                return Ok(f.s.report(Outcome::Infeasible));
+                return Ok(f.fail(Outcome::Infeasible));
             }
             if !f.raise(&mut level, options.max_level) {
-                return Ok(f.s.report(Outcome::LevelLimit));
+                return Ok(f.fail(Outcome::LevelLimit));
             }
             lean = true;
             continue;
@@ -108,7 +109,7 @@ pub fn solve_focused(
             }
             // Nothing left to evaluate for this plan: only a higher level can help.
             if !f.raise(&mut level, options.max_level) {
-                return Ok(f.s.report(Outcome::LevelLimit));
+                return Ok(f.fail(Outcome::LevelLimit));
             }
             lean = true;
             continue;
@@ -124,7 +125,7 @@ pub fn solve_focused(
         // is a candidate solution (PDDLStream's binding), checked on the real facts and
         // taken if its real cost is no more than the optimistic one (which bounds every
         // plan's cost from below); otherwise the search runs again on the new facts.
-        if let Some(bound) = f.evaluate(&o, &stream_plan) {
+        if let Some(bound) = f.evaluate(&o, &stream_plan, raw.cost) {
             match f.s.checked_binding(&f.bind(&raw, &bound)) {
                 Some(plan) if plan.cost <= raw.cost + 1e-9 => {
                     return Ok(f.s.report(Outcome::Solved(plan)));
@@ -142,6 +143,8 @@ struct Focused<'p> {
     outputs: FxHashMap<(usize, Vec<ObjectId>), Vec<ObjectId>>,
     names: Vec<String>,
     disabled: FxHashSet<usize>,
+    /// The failed instance that stopped the cheapest optimistic plan, with its cost.
+    blocked: Option<(f64, usize)>,
 }
 
 impl Focused<'_> {
@@ -151,6 +154,27 @@ impl Focused<'_> {
         } else {
             self.s.problem.objects.get(o).name.clone()
         }
+    }
+
+    /// The report of a solve that found no plan, naming the stream instance that
+    /// blocked the cheapest optimistic plan.
+    fn fail(self, outcome: Outcome) -> Report {
+        let mut s = self.s;
+        if let Some((cost, ri)) = self.blocked {
+            let inst = &s.instances[ri];
+            let name = &s.problem.streams.streams[inst.stream].name;
+            let inputs: Vec<&str> = inst
+                .inputs
+                .iter()
+                .map(|&o| s.problem.objects.get(o).name.as_str())
+                .collect();
+            s.stats.blocked_by = Some(format!(
+                "the cheapest optimistic plan (cost {cost}) was blocked by stream `{name}` on ({}), which failed {} call(s)",
+                inputs.join(", "),
+                inst.calls
+            ));
+        }
+        s.report(outcome)
     }
 
     /// Raises the complexity level and enables every disabled instance again; false
@@ -405,6 +429,7 @@ impl Focused<'_> {
         &mut self,
         o: &Optimistic,
         plan: &[usize],
+        cost: f64,
     ) -> Option<FxHashMap<ObjectId, ObjectId>> {
         let mut bound: FxHashMap<ObjectId, ObjectId> = FxHashMap::default();
         for &a in plan {
@@ -426,7 +451,12 @@ impl Focused<'_> {
             }
             self.disabled.insert(ri);
             let produced = self.s.call(ri);
-            let first = produced.first()?;
+            let Some(first) = produced.first() else {
+                if self.blocked.is_none_or(|(c, _)| cost < c) {
+                    self.blocked = Some((cost, ri));
+                }
+                return None;
+            };
             for (&opt, &real) in ach.outputs.iter().zip(first) {
                 bound.insert(opt, real);
             }
@@ -547,6 +577,7 @@ mod tests {
             outputs: FxHashMap::default(),
             names: Vec::new(),
             disabled: FxHashSet::default(),
+            blocked: None,
         };
         f.s.instantiate();
         let o = f.explore(1);

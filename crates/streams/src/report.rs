@@ -78,6 +78,9 @@ pub struct Stats {
     pub search_time: Duration,
     /// (calls, failed calls) per stream.
     pub calls: BTreeMap<String, (u32, u32)>,
+    /// When no plan was found: the stream instance whose failure stopped the cheapest
+    /// optimistic plan (the focused algorithm).
+    pub blocked_by: Option<String>,
     /// Optimistic plans whose bound version failed the check on the real facts (the
     /// focused algorithm then searches again).
     pub rejected_bindings: u32,
@@ -124,6 +127,9 @@ impl fmt::Display for Stats {
         }
         for e in &self.errors {
             writeln!(f, "  error: {e}")?;
+        }
+        if let Some(b) = &self.blocked_by {
+            writeln!(f, "  {b}")?;
         }
         if !self.unreachable_goals.is_empty() {
             writeln!(

@@ -269,3 +269,25 @@ fn eager_streams_are_called_for_every_instance_before_planning() {
     let err = unknown.check(&p.streams).unwrap_err();
     assert!(err.to_string().contains("eager stream `nothing`"), "{err}");
 }
+
+#[test]
+fn the_focused_report_names_the_stream_instance_that_blocked_the_best_plan() {
+    // Every step into 3 is rejected; the cheapest optimistic plan jumps 0 -> 3.
+    let mut p = problem(TESTS, 4, 3);
+    let map = common(
+        StreamMap::new().stream(
+            "adjacent",
+            from_test::<2>(|[a, b]| int(b) - int(a) == 1 && int(b) != 3),
+        ),
+        -1,
+    );
+    let r = solve_focused(&mut p, &map, &Options::default()).unwrap();
+    assert_eq!(r.outcome, Outcome::Infeasible);
+    let blocked = r.stats.blocked_by.clone().expect("a blocking instance");
+    assert!(blocked.contains("(cost 7)"), "{blocked}");
+    assert!(
+        blocked.contains("stream `adjacent` on (q0, q3)"),
+        "{blocked}"
+    );
+    assert!(r.stats.to_string().contains(&blocked));
+}
