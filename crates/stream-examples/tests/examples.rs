@@ -70,3 +70,22 @@ fn tamp_moves_the_blocking_block_first() {
         assert_eq!(plan.steps.len(), 8, "{text}");
     }
 }
+
+#[test]
+fn discrete_tamp_clears_the_goal_cell_first_for_every_seed() {
+    for seed in 0..5 {
+        for focused in [false, true] {
+            let (plan, text) = solve("discrete-tamp", seed, focused);
+            // b is picked off the goal cell before a's last placement there (the plan
+            // may park a on the way: one arm, places cost 1, driving 1 + cells).
+            let pick_b = text.find("(pick b ").expect("b is moved");
+            let last = text.rfind("(place a ").expect("a is placed");
+            assert!(pick_b < last, "{text}");
+            assert_eq!(plan.steps.last().unwrap().action, "place", "{text}");
+            assert!(
+                plan.cost <= 16.0,
+                "no worse than the plan that never parks a: {text}"
+            );
+        }
+    }
+}
