@@ -74,16 +74,25 @@ pub fn report(dirs: &[PathBuf], out: &Path) -> Result<(String, ReportFiles), Err
 
 fn load(dirs: &[PathBuf]) -> Result<Table, Error> {
     let mut table = Table::new();
-    for dir in dirs {
-        let (study, records) = read(dir)?;
-        for r in &records {
+    let studies = dirs
+        .iter()
+        .map(|d| read(d).map(|(s, r)| (d, s, r)))
+        .collect::<Result<Vec<_>, Error>>()?;
+    // Rows of several folders are told apart by the study's name, or by its language
+    // model when the names agree (the LLM comparison: one folder per model).
+    let mut names: Vec<&str> = studies.iter().map(|(_, s, _)| s.name.as_str()).collect();
+    names.sort_unstable();
+    names.dedup();
+    let by_name = names.len() == studies.len();
+    for (dir, study, records) in &studies {
+        for r in records {
             let job = job_of(r).ok_or_else(|| {
                 Error::Results(format!("{}: a record without its job", dir.display()))
             })?;
-            let label = if dirs.len() > 1 {
-                format!("{} ({})", job.method, study.name)
-            } else {
-                job.method.clone()
+            let label = match (dirs.len() > 1, by_name) {
+                (false, _) => job.method.clone(),
+                (true, true) => format!("{} ({})", job.method, study.name),
+                (true, false) => format!("{} ({})", job.method, study.llm),
             };
             table
                 .entry(label)
@@ -413,6 +422,32 @@ mod tests {
     use crate::store::ResultsDir;
     use crate::study::Study;
     use serde_json::json;
+
+    #[test]
+    fn folders_of_one_study_per_model_are_told_apart_by_the_model() {
+        let root = tempfile::tempdir().unwrap();
+        let mut dirs = Vec::new();
+        for model in ["small.gguf", "server:x#gpt-4o"] {
+            let study = Study {
+                llm: model.into(),
+                problems: 1,
+                ..Study::preset("llm-comparison").unwrap()
+            };
+            let dir = root.path().join(model.replace([':', '#', '.'], "_"));
+            ResultsDir::open(&dir, &study, false)
+                .unwrap()
+                .append(
+                    json!({"job": {"layout": "6/12", "problem": 0, "method": "mcqa"},
+                    "result": {"success": true, "replans": 3.0,
+                               "planning_time": 1.0, "execution_time": 9.0}}),
+                )
+                .unwrap();
+            dirs.push(dir);
+        }
+        let (md, _) = report(&dirs, &root.path().join("report")).unwrap();
+        assert!(md.contains("| mcqa (small.gguf) |"), "{md}");
+        assert!(md.contains("| mcqa (server:x#gpt-4o) |"), "{md}");
+    }
 
     #[test]
     fn tables_show_means_paired_differences_and_the_papers_numbers() {
