@@ -155,19 +155,23 @@ fn rules_certify_facts_for_free() {
     }
 }
 
+/// Steps of one, except into configuration 3.
+fn into_three_rejected() -> StreamMap {
+    common(
+        StreamMap::new().stream(
+            "adjacent",
+            from_test::<2>(|[a, b]| int(b) - int(a) == 1 && int(b) != 3),
+        ),
+        -1,
+    )
+}
+
 #[test]
 fn infeasibility_names_the_unreachable_goal() {
     for (algo, solve) in SOLVERS {
         // Configuration 3 cannot be reached: `adjacent` rejects 2 -> 3.
         let mut p = problem(TESTS, 4, 3);
-        let map = common(
-            StreamMap::new().stream(
-                "adjacent",
-                from_test::<2>(|[a, b]| int(b) - int(a) == 1 && int(b) != 3),
-            ),
-            -1,
-        );
-        let r = solve(&mut p, &map, &Options::default()).unwrap();
+        let r = solve(&mut p, &into_three_rejected(), &Options::default()).unwrap();
         assert_eq!(r.outcome, Outcome::Infeasible, "{algo}");
         assert_eq!(r.stats.unreachable_goals, vec!["(at q3)"], "{algo}");
         assert!(
@@ -274,14 +278,7 @@ fn eager_streams_are_called_for_every_instance_before_planning() {
 fn the_focused_report_names_the_stream_instance_that_blocked_the_best_plan() {
     // Every step into 3 is rejected; the cheapest optimistic plan jumps 0 -> 3.
     let mut p = problem(TESTS, 4, 3);
-    let map = common(
-        StreamMap::new().stream(
-            "adjacent",
-            from_test::<2>(|[a, b]| int(b) - int(a) == 1 && int(b) != 3),
-        ),
-        -1,
-    );
-    let r = solve_focused(&mut p, &map, &Options::default()).unwrap();
+    let r = solve_focused(&mut p, &into_three_rejected(), &Options::default()).unwrap();
     assert_eq!(r.outcome, Outcome::Infeasible);
     let blocked = r.stats.blocked_by.clone().expect("a blocking instance");
     assert!(blocked.contains("(cost 7)"), "{blocked}");
