@@ -55,10 +55,12 @@ pub struct ReportFiles {
 /// markdown and the files. Rows are the methods; with several folders (e.g. one per
 /// language model) each row is labelled with its study's name as well.
 pub fn report(dirs: &[PathBuf], out: &Path) -> Result<(String, ReportFiles), Error> {
-    let table = load(dirs)?;
+    let (table, randomized) = load(dirs)?;
+    // The paper's tables are of commonsense placements only.
+    let paper = !randomized;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
     let layouts = layouts(&table);
-    let markdown = markdown(&table, &layouts);
+    let markdown = markdown(&table, &layouts, paper);
     let files = ReportFiles {
         markdown: out.join("report.md"),
         csv: out.join("report.csv"),
@@ -66,13 +68,15 @@ pub fn report(dirs: &[PathBuf], out: &Path) -> Result<(String, ReportFiles), Err
         plots: plots(&table, &layouts, out)?,
     };
     std::fs::write(&files.markdown, &markdown).map_err(|e| Error::io(&files.markdown, e))?;
-    std::fs::write(&files.csv, csv(&table, &layouts)).map_err(|e| Error::io(&files.csv, e))?;
+    std::fs::write(&files.csv, csv(&table, &layouts, paper))
+        .map_err(|e| Error::io(&files.csv, e))?;
     std::fs::write(&files.episodes, episodes_csv(&table))
         .map_err(|e| Error::io(&files.episodes, e))?;
     Ok((markdown, files))
 }
 
-fn load(dirs: &[PathBuf]) -> Result<Table, Error> {
+/// The episodes of every folder, and whether any study placed objects at random.
+fn load(dirs: &[PathBuf]) -> Result<(Table, bool), Error> {
     let mut table = Table::new();
     let studies = dirs
         .iter()
@@ -102,7 +106,7 @@ fn load(dirs: &[PathBuf]) -> Result<Table, Error> {
                 .insert(job.problem, episode(r));
         }
     }
-    Ok(table)
+    Ok((table, studies.iter().any(|(_, s, _)| s.randomized)))
 }
 
 fn episode(r: &Value) -> Episode {
@@ -173,12 +177,22 @@ fn paired(t: &Table, label: &str, best: &str, layout: &str, f: fn(&Episode) -> f
 const TIME: fn(&Episode) -> f64 = Episode::time;
 const REPLANS: fn(&Episode) -> f64 = |e| e.replans;
 
-fn markdown(t: &Table, layouts: &[String]) -> String {
+/// No paper numbers (for studies the paper's tables do not cover).
+fn none(_: &str, _: &str) -> Option<(f64, f64)> {
+    None
+}
+
+fn markdown(t: &Table, layouts: &[String], paper: bool) -> String {
     let mut s = String::new();
     let n: usize = t.values().flat_map(|m| m.values()).map(BTreeMap::len).sum();
     let _ = writeln!(
         s,
-        "{n} episodes. Every episode counts, failed ones with their time and replans up to the cap. Paper's numbers (the seed's tables 2 and 4) in brackets."
+        "{n} episodes. Every episode counts, failed ones with their time and replans up to the cap.{}",
+        if paper {
+            " Paper's numbers (the seed's tables 2 and 4) in brackets."
+        } else {
+            " Objects placed at random: the paper's tables (commonsense placements) do not apply."
+        }
     );
     let head = |s: &mut String, title: &str| {
         let _ = writeln!(s, "\n### {title}\n\n| method | {} |", layouts.join(" | "));
@@ -188,10 +202,15 @@ fn markdown(t: &Table, layouts: &[String]) -> String {
         (
             "Cumulative planning + execution time (s)",
             TIME,
-            paper::time,
+            if paper { paper::time } else { none },
             0,
         ),
-        ("Replans", REPLANS, paper::replans, 1),
+        (
+            "Replans",
+            REPLANS,
+            if paper { paper::replans } else { none },
+            1,
+        ),
     ];
     for (title, f, theirs, digits) in kinds {
         head(&mut s, &format!("{title}: mean ± std"));
@@ -282,7 +301,7 @@ fn episodes_csv(t: &Table) -> String {
     s
 }
 
-fn csv(t: &Table, layouts: &[String]) -> String {
+fn csv(t: &Table, layouts: &[String], paper: bool) -> String {
     let mut s = String::from(
         "method,layout,episodes,successes,time_mean,time_std,time_diff_to_best,time_diff_ci95,replans_mean,replans_std,replans_diff_to_best,replans_diff_ci95,planning_mean,execution_mean,paper_time_mean,paper_time_std,paper_replans_mean,paper_replans_std\n",
     );
@@ -313,8 +332,8 @@ fn csv(t: &Table, layouts: &[String]) -> String {
                 std(&replans),
                 mean(&values(t, label, l, |e| e.planning)),
                 mean(&values(t, label, l, |e| e.execution)),
-                opt(paper::time(method(label), l)),
-                opt(paper::replans(method(label), l)),
+                opt(paper.then(|| paper::time(method(label), l)).flatten()),
+                opt(paper.then(|| paper::replans(method(label), l)).flatten()),
             );
         }
     }
@@ -422,6 +441,29 @@ mod tests {
     use crate::store::ResultsDir;
     use crate::study::Study;
     use serde_json::json;
+
+    #[test]
+    fn randomized_studies_are_not_set_beside_the_papers_commonsense_tables() {
+        let dir = tempfile::tempdir().unwrap();
+        let study = Study {
+            layouts: vec!["6/12".into()],
+            problems: 1,
+            ..Study::preset("randomized").unwrap()
+        };
+        ResultsDir::open(dir.path(), &study, false)
+            .unwrap()
+            .append(
+                json!({"job": {"layout": "6/12", "problem": 0, "method": "baseline"},
+                "result": {"success": true, "replans": 3.0,
+                           "planning_time": 1.0, "execution_time": 9.0}}),
+            )
+            .unwrap();
+        let (md, files) = report(&[dir.path().to_path_buf()], &dir.path().join("r")).unwrap();
+        assert!(md.contains("do not apply"), "{md}");
+        assert!(!md.contains('['), "{md}");
+        let csv = std::fs::read_to_string(files.csv).unwrap();
+        assert!(csv.lines().nth(1).unwrap().ends_with(",,,,"), "{csv}");
+    }
 
     #[test]
     fn folders_of_one_study_per_model_are_told_apart_by_the_model() {
