@@ -145,9 +145,12 @@ pub const EAGER: [&str; 5] = [
     "inverse-visibility",
 ];
 
+/// Reach and motion are checked as if the robot held an object of this size.
+const HELD: Option<[f64; 3]> = Some([OBJECT_SIZE; 3]);
+
 /// The streams of `stream.pddl` over `k`.
 pub fn stream_map(k: Arc<Knowledge>) -> StreamMap {
-    let held = Some([OBJECT_SIZE; 3]);
+    let held = HELD;
     let (k1, k2, k3, k4, k5, k6) = (k.clone(), k.clone(), k.clone(), k.clone(), k.clone(), k);
     let map = EAGER.iter().fold(StreamMap::new(), |m, s| m.eager(s));
     map.stream(
@@ -265,7 +268,7 @@ fn view(k: &Knowledge, target: [f64; 3], support: &str, attempt: u64) -> Option<
         &k.model,
         target,
         support,
-        Some([OBJECT_SIZE; 3]),
+        HELD,
         &mut rng(k, 5, &target, attempt),
     )
 }

@@ -250,6 +250,27 @@ fn known(h: &Household) -> Household {
 /// Particles tried per surface for a viewable candidate pose.
 const CANDIDATE_TRIES: usize = 50;
 
+/// The first `n` of a surface's `ranked` particles that the robot can look at (of the
+/// first [`CANDIDATE_TRIES`]), or the best one if none of those.
+fn viewable_candidates(
+    k: &Knowledge,
+    surface: &str,
+    ranked: &[[f64; 3]],
+    n: usize,
+) -> Vec<[f64; 3]> {
+    let mut c: Vec<[f64; 3]> = ranked
+        .iter()
+        .take(CANDIDATE_TRIES)
+        .filter(|p| bindings::viewable(k, **p, surface))
+        .take(n)
+        .copied()
+        .collect();
+    if c.is_empty() {
+        c.extend(ranked.first());
+    }
+    c
+}
+
 struct Run<'a> {
     h: &'a Household,
     params: &'a EpisodeParams,
@@ -395,12 +416,10 @@ impl Run<'_> {
             motions: self.motions.clone(),
             flaky: self.params.stream_failure,
         };
-        let index: Vec<(String, (usize, usize))> =
-            self.index.iter().map(|(n, &rs)| (n.clone(), rs)).collect();
-        for (name, (r, s)) in &index {
-            let (r, s) = (*r, *s);
+        for (name, &(r, s)) in &self.index {
             if !self.candidates.contains_key(name) {
-                let c = self.draw_candidates(&k, name, r, s);
+                let ranked = self.belief.particles(r, s).ranked(&mut self.rng);
+                let c = viewable_candidates(&k, name, &ranked, self.params.candidates);
                 self.candidates.insert(name.clone(), c);
             }
             k.detect_cost.insert(
@@ -410,23 +429,6 @@ impl Run<'_> {
         }
         k.candidates = self.candidates.clone();
         k
-    }
-
-    /// The best particles of a surface that the robot can look at (up to
-    /// [`CANDIDATE_TRIES`] of them tried), or the best one if none of those.
-    fn draw_candidates(&mut self, k: &Knowledge, name: &str, r: usize, s: usize) -> Vec<[f64; 3]> {
-        let ranked = self.belief.particles(r, s).ranked(&mut self.rng);
-        let mut c: Vec<[f64; 3]> = ranked
-            .iter()
-            .take(CANDIDATE_TRIES)
-            .filter(|p| bindings::viewable(k, **p, name))
-            .take(self.params.candidates)
-            .copied()
-            .collect();
-        if c.is_empty() {
-            c.extend(ranked.first());
-        }
-        c
     }
 
     /// One plan and its execution; true on success.
@@ -444,8 +446,9 @@ impl Run<'_> {
         };
         let t = Instant::now();
         let report = solve_focused(&mut problem, &map, &options).map_err(|e| e.to_string())?;
-        self.record.planning_time += t.elapsed().as_secs_f64();
-        self.record.plan_times.push(t.elapsed().as_secs_f64());
+        let seconds = t.elapsed().as_secs_f64();
+        self.record.planning_time += seconds;
+        self.record.plan_times.push(seconds);
         for (calls, failed) in report.stats.calls.values() {
             self.record.stream_calls.0 += u64::from(*calls);
             self.record.stream_calls.1 += u64::from(*failed);

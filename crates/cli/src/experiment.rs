@@ -210,7 +210,6 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         eprintln!("\ninterrupted: finishing the episodes in flight (run again with --resume)");
         flag.store(true, Ordering::SeqCst);
     });
-    let version = concat!(env!("CARGO_PKG_VERSION"), " ", env!("COCOTAMP_COMMIT"));
     let run_one = |job: &Job| -> serde_json::Value {
         let method = methods
             .iter()
@@ -232,18 +231,7 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
             snapshot_particles: 0,
         };
         let (params, r, _) = episode(&h, method, &settings, a, model.as_ref());
-        let line = Line {
-            version,
-            scenario: None,
-            household: &h.params,
-            target: &h.target,
-            goal_surface: &h.goal_surface,
-            method,
-            episode: &params,
-            llm_time: a.llm_time,
-            llm_model: a.model.clone(),
-            result: &r,
-        };
+        let line = Line::new(&h, None, method, &params, a, &r);
         serde_json::to_value(&line).expect("records serialise")
     };
     let jobs = args.jobs.unwrap_or_else(|| {

@@ -138,6 +138,31 @@ pub struct Line<'a> {
     pub result: &'a EpisodeRecord,
 }
 
+impl<'a> Line<'a> {
+    /// The record of episode `result` of `method` in `h`.
+    pub fn new(
+        h: &'a Household,
+        scenario: Option<&'a str>,
+        method: &'a Method,
+        episode: &'a EpisodeParams,
+        advice: &Advice,
+        result: &'a EpisodeRecord,
+    ) -> Self {
+        Line {
+            version: concat!(env!("CARGO_PKG_VERSION"), " ", env!("COCOTAMP_COMMIT")),
+            scenario,
+            household: &h.params,
+            target: &h.target,
+            goal_surface: &h.goal_surface,
+            method,
+            episode,
+            llm_time: advice.llm_time,
+            llm_model: advice.model.clone(),
+            result,
+        }
+    }
+}
+
 /// What the language model contributes to an episode: priors and co-location strengths.
 #[derive(Clone, Debug, Default)]
 pub struct Advice {
@@ -297,18 +322,14 @@ pub fn run(args: RunArgs) -> Result<u8> {
         r.failure.as_deref().map(|f| format!(" — {f}")).unwrap_or_default()
     );
     if let Some(path) = &args.record {
-        let line = Line {
-            version: concat!(env!("CARGO_PKG_VERSION"), " ", env!("COCOTAMP_COMMIT")),
-            scenario: args.scenario.as_deref(),
-            household: &h.params,
-            target: &h.target,
-            goal_surface: &h.goal_surface,
-            method: &args.method,
-            episode: &params,
-            llm_time: advice.llm_time,
-            llm_model: advice.model.clone(),
-            result: &r,
-        };
+        let line = Line::new(
+            &h,
+            args.scenario.as_deref(),
+            &args.method,
+            &params,
+            &advice,
+            &r,
+        );
         let mut f = std::fs::OpenOptions::new()
             .create(true)
             .append(true)

@@ -442,6 +442,13 @@ mod tests {
     use crate::study::Study;
     use serde_json::json;
 
+    /// A successful 6/12 episode of `method` on household 0.
+    fn one_episode(method: &str) -> Value {
+        json!({"job": {"layout": "6/12", "problem": 0, "method": method},
+               "result": {"success": true, "replans": 3.0,
+                          "planning_time": 1.0, "execution_time": 9.0}})
+    }
+
     #[test]
     fn randomized_studies_are_not_set_beside_the_papers_commonsense_tables() {
         let dir = tempfile::tempdir().unwrap();
@@ -452,11 +459,7 @@ mod tests {
         };
         ResultsDir::open(dir.path(), &study, false)
             .unwrap()
-            .append(
-                json!({"job": {"layout": "6/12", "problem": 0, "method": "baseline"},
-                "result": {"success": true, "replans": 3.0,
-                           "planning_time": 1.0, "execution_time": 9.0}}),
-            )
+            .append(one_episode("baseline"))
             .unwrap();
         let (md, files) = report(&[dir.path().to_path_buf()], &dir.path().join("r")).unwrap();
         assert!(md.contains("do not apply"), "{md}");
@@ -478,11 +481,7 @@ mod tests {
             let dir = root.path().join(model.replace([':', '#', '.'], "_"));
             ResultsDir::open(&dir, &study, false)
                 .unwrap()
-                .append(
-                    json!({"job": {"layout": "6/12", "problem": 0, "method": "mcqa"},
-                    "result": {"success": true, "replans": 3.0,
-                               "planning_time": 1.0, "execution_time": 9.0}}),
-                )
+                .append(one_episode("mcqa"))
                 .unwrap();
             dirs.push(dir);
         }
