@@ -13,6 +13,8 @@ pub enum Algorithm {
     Incremental,
     /// Plan with optimistic stream outputs, then evaluate the streams the plan needs.
     Focused,
+    /// Focused, with a queue of candidate skeletons sampled between searches.
+    Adaptive,
 }
 
 /// Arguments of `cocotamp example`.
@@ -24,7 +26,7 @@ pub struct ExampleArgs {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Stream algorithm.
-    #[arg(long, value_enum, default_value_t = Algorithm::Focused)]
+    #[arg(long, value_enum, default_value_t = Algorithm::Adaptive)]
     algorithm: Algorithm,
     /// Time limit in seconds.
     #[arg(long, default_value_t = 60.0)]
@@ -60,6 +62,7 @@ pub fn run(args: ExampleArgs) -> Result<u8> {
     let report = match args.algorithm {
         Algorithm::Incremental => streams::solve_incremental(&mut ex.problem, &ex.map, &options)?,
         Algorithm::Focused => streams::solve_focused(&mut ex.problem, &ex.map, &options)?,
+        Algorithm::Adaptive => streams::solve_adaptive(&mut ex.problem, &ex.map, &options)?,
     };
     let elapsed = t.elapsed().as_secs_f64();
     eprint!("{}", report.stats);

@@ -1,15 +1,16 @@
 //! Every example solves with both algorithms, deterministically per seed.
 
-use streams::{solve_focused, solve_incremental, Options, Outcome, Plan};
+use streams::{
+    solve_adaptive, solve_focused, solve_incremental, Options, Outcome, Plan, Report, SolveError,
+    StreamMap, StreamProblem,
+};
 
-fn solve(name: &str, seed: u64, focused: bool) -> (Plan, String) {
+type Solver = fn(&mut StreamProblem, &StreamMap, &Options) -> Result<Report, SolveError>;
+const SOLVERS: [Solver; 3] = [solve_incremental, solve_focused, solve_adaptive];
+
+fn solve(name: &str, seed: u64, solver: Solver) -> (Plan, String) {
     let mut ex = (stream_examples::find(name).unwrap().build)(seed);
-    let r = if focused {
-        solve_focused(&mut ex.problem, &ex.map, &Options::default())
-    } else {
-        solve_incremental(&mut ex.problem, &ex.map, &Options::default())
-    }
-    .unwrap();
+    let r = solver(&mut ex.problem, &ex.map, &Options::default()).unwrap();
     assert!(r.stats.errors.is_empty(), "{name}: {:?}", r.stats.errors);
     match r.outcome {
         Outcome::Solved(plan) => {
@@ -21,19 +22,19 @@ fn solve(name: &str, seed: u64, focused: bool) -> (Plan, String) {
 }
 
 #[test]
-fn every_example_solves_with_both_algorithms_and_the_same_seed_gives_the_same_plan() {
+fn every_example_solves_with_every_algorithm_and_the_same_seed_gives_the_same_plan() {
     for e in stream_examples::EXAMPLES {
-        for focused in [false, true] {
-            let (_, a) = solve(e.name, 7, focused);
-            let (_, b) = solve(e.name, 7, focused);
-            assert_eq!(a, b, "{} (focused: {focused})", e.name);
+        for (k, solver) in SOLVERS.into_iter().enumerate() {
+            let (_, a) = solve(e.name, 7, solver);
+            let (_, b) = solve(e.name, 7, solver);
+            assert_eq!(a, b, "{} (algorithm {k})", e.name);
         }
     }
 }
 
 #[test]
 fn blocks_builds_the_tower() {
-    let (plan, text) = solve("blocks", 0, true);
+    let (plan, text) = solve("blocks", 0, solve_adaptive);
     assert_eq!(plan.steps.len(), 8, "{text}");
     assert!(
         text.ends_with("(stack a b) ; cost 1\n; total cost = 8\n"),
@@ -44,8 +45,8 @@ fn blocks_builds_the_tower() {
 #[test]
 fn search_detects_where_move_plus_detect_cost_is_lowest() {
     // Kitchen: p = 0.6 but 8 m away; living room: p = 0.3 at 6 m; bathroom: p = 0.1.
-    for focused in [false, true] {
-        let (plan, text) = solve("search", 0, focused);
+    for solver in SOLVERS {
+        let (plan, text) = solve("search", 0, solver);
         assert_eq!(plan.steps.len(), 2, "{text}");
         assert!(text.contains("(detect apple living_room"), "{text}");
         // Fractional costs are kept to 1/1000, as PDDLStream scales them for Fast Downward.
@@ -58,8 +59,8 @@ fn tamp_moves_the_blocking_block_first() {
     // Regression: the focused algorithm once ignored the collision tests hidden under
     // the derived `Unsafe` and placed `a` onto `b`; plans are now also replayed on the
     // certified facts before they are reported.
-    for focused in [false, true] {
-        let (plan, text) = solve("tamp", 0, focused);
+    for solver in SOLVERS {
+        let (plan, text) = solve("tamp", 0, solver);
         let picks: Vec<&str> = text.lines().filter(|l| l.starts_with("(pick")).collect();
         assert_eq!(picks.len(), 2, "{text}");
         assert!(
@@ -74,16 +75,19 @@ fn tamp_moves_the_blocking_block_first() {
 #[test]
 fn discrete_tamp_clears_the_goal_cell_first_for_every_seed() {
     for seed in 0..5 {
-        for focused in [false, true] {
-            let (plan, text) = solve("discrete-tamp", seed, focused);
+        for (k, solver) in SOLVERS.into_iter().enumerate() {
+            let (plan, text) = solve("discrete-tamp", seed, solver);
             // b is picked off the goal cell before a's last placement there (the plan
             // may park a on the way: one arm, places cost 1, driving 1 + cells).
             let pick_b = text.find("(pick b ").expect("b is moved");
             let last = text.rfind("(place a ").expect("a is placed");
             assert!(pick_b < last, "{text}");
             assert_eq!(plan.steps.last().unwrap().action, "place", "{text}");
+            // Incremental and focused return optimal plans; adaptive the first whose
+            // real cost matches its optimistic one (as PDDLStream's, not optimal).
+            let bound = if k == 2 { 20.0 } else { 16.0 };
             assert!(
-                plan.cost <= 16.0,
+                plan.cost <= bound,
                 "no worse than the plan that never parks a: {text}"
             );
         }

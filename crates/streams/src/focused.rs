@@ -25,27 +25,28 @@ use rustc_hash::{FxHashMap, FxHashSet};
 use std::time::Instant;
 
 /// Optimistic objects have ids from here on.
-const OPT: ObjectId = 1 << 30;
+pub(crate) const OPT: ObjectId = 1 << 30;
 
-struct Achiever {
+#[derive(Clone)]
+pub(crate) struct Achiever {
     /// The stream's index, or the rule's for a rule application.
-    stream: usize,
+    pub stream: usize,
     /// Whether this is a `:rule` application (nothing to call).
-    rule: bool,
-    inputs: Vec<ObjectId>,
-    outputs: Vec<ObjectId>,
-    complexity: u32,
+    pub rule: bool,
+    pub inputs: Vec<ObjectId>,
+    pub outputs: Vec<ObjectId>,
+    pub complexity: u32,
 }
 
 /// One optimistic exploration.
-struct Optimistic {
+pub(crate) struct Optimistic {
     store: FactStore,
     achiever: FxHashMap<Fact, usize>,
     /// The optimistic facts in the order they were reached.
     facts: Vec<Fact>,
-    achievers: Vec<Achiever>,
+    pub achievers: Vec<Achiever>,
     /// Whether the complexity limit cut something off.
-    limited: bool,
+    pub limited: bool,
 }
 
 /// Solves a stream problem with the focused algorithm.
@@ -55,13 +56,7 @@ pub fn solve_focused(
     options: &Options,
 ) -> Result<Report, SolveError> {
     let start = Instant::now();
-    let mut f = Focused {
-        s: Session::new(problem, map, options)?,
-        outputs: FxHashMap::default(),
-        names: Vec::new(),
-        disabled: FxHashSet::default(),
-        blocked: None,
-    };
+    let mut f = Focused::new(Session::new(problem, map, options)?);
     let mut level = options.initial_level;
     // Whether the stream plan takes real facts as witnesses of quantified conditions.
     let mut lean = true;
@@ -69,11 +64,7 @@ pub fn solve_focused(
         if start.elapsed() >= options.time_limit {
             return Ok(f.fail(Outcome::Timeout));
         }
-        f.s.stats.levels = f.s.stats.levels.max(level + 1);
-        f.s.apply_rules();
-        f.s.call_eager(level);
-        f.s.apply_rules();
-        f.s.evaluate_functions_and_predicates();
+        f.prepare(level);
         let o = f.explore(level);
         let extra = f.extra(&o);
         let Some(raw) = f.s.search_raw(start, Some(&extra))? else {
@@ -137,17 +128,28 @@ pub fn solve_focused(
     }
 }
 
-struct Focused<'p> {
-    s: Session<'p>,
+pub(crate) struct Focused<'p> {
+    pub s: Session<'p>,
     /// Optimistic outputs per (stream, inputs), stable across explorations.
     outputs: FxHashMap<(usize, Vec<ObjectId>), Vec<ObjectId>>,
     names: Vec<String>,
-    disabled: FxHashSet<usize>,
+    pub disabled: FxHashSet<usize>,
     /// The failed instance that stopped the cheapest optimistic plan, with its cost.
-    blocked: Option<(f64, usize)>,
+    pub blocked: Option<(f64, usize)>,
 }
 
-impl Focused<'_> {
+impl<'p> Focused<'p> {
+    /// A focused run over a new session.
+    pub fn new(s: Session<'p>) -> Self {
+        Focused {
+            s,
+            outputs: FxHashMap::default(),
+            names: Vec::new(),
+            disabled: FxHashSet::default(),
+            blocked: None,
+        }
+    }
+
     fn name(&self, o: ObjectId) -> String {
         if o >= OPT {
             self.names[(o - OPT) as usize].clone()
@@ -158,7 +160,7 @@ impl Focused<'_> {
 
     /// The report of a solve that found no plan, naming the stream instance that
     /// blocked the cheapest optimistic plan.
-    fn fail(self, outcome: Outcome) -> Report {
+    pub fn fail(self, outcome: Outcome) -> Report {
         let mut s = self.s;
         if let Some((cost, ri)) = self.blocked {
             let inst = &s.instances[ri];
@@ -177,9 +179,27 @@ impl Focused<'_> {
         s.report(outcome)
     }
 
+    /// Brings the real facts up to date for an optimistic search at `level`: rules,
+    /// eager streams, cost values and external predicates.
+    pub fn prepare(&mut self, level: u32) {
+        self.s.stats.levels = self.s.stats.levels.max(level + 1);
+        self.s.apply_rules();
+        self.s.call_eager(level);
+        self.s.apply_rules();
+        self.s.evaluate_functions_and_predicates();
+    }
+
+    /// Records that instance `ri` failed on an optimistic plan of cost `cost`, if that
+    /// plan is the cheapest blocked so far.
+    pub fn note_blocked(&mut self, cost: f64, ri: usize) {
+        if self.blocked.is_none_or(|(c, _)| cost < c) {
+            self.blocked = Some((cost, ri));
+        }
+    }
+
     /// Raises the complexity level and enables every disabled instance again; false
     /// at the limit.
-    fn raise(&mut self, level: &mut u32, max: u32) -> bool {
+    pub fn raise(&mut self, level: &mut u32, max: u32) -> bool {
         if *level >= max {
             return false;
         }
@@ -188,7 +208,7 @@ impl Focused<'_> {
         true
     }
 
-    fn explore(&mut self, level: u32) -> Optimistic {
+    pub fn explore(&mut self, level: u32) -> Optimistic {
         let mut o = Optimistic {
             store: self.s.facts.clone(),
             achiever: FxHashMap::default(),
@@ -304,7 +324,7 @@ impl Focused<'_> {
     }
 
     /// The optimistic facts, objects and (zero) costs to add to the classical problem.
-    fn extra(&self, o: &Optimistic) -> Extra {
+    pub fn extra(&self, o: &Optimistic) -> Extra {
         let mut extra = Extra {
             objects: self.names.clone(),
             ..Extra::default()
@@ -332,7 +352,7 @@ impl Focused<'_> {
     }
 
     /// The achievers of the optimistic facts the plan and the goal need, in order.
-    fn stream_plan(&self, o: &Optimistic, raw: &RawPlan, lean: bool) -> Vec<usize> {
+    pub fn stream_plan(&self, o: &Optimistic, raw: &RawPlan, lean: bool) -> Vec<usize> {
         let ids: FxHashMap<String, ObjectId> = (0..self.names.len() as ObjectId)
             .map(|k| (self.names[k as usize].clone(), OPT + k))
             .chain(
@@ -391,7 +411,7 @@ impl Focused<'_> {
     }
 
     /// The plan with optimistic objects replaced by the real ones bound to them.
-    fn bind(&self, raw: &RawPlan, bound: &FxHashMap<ObjectId, ObjectId>) -> RawPlan {
+    pub fn bind(&self, raw: &RawPlan, bound: &FxHashMap<ObjectId, ObjectId>) -> RawPlan {
         let by_name: FxHashMap<&str, ObjectId> = self
             .names
             .iter()
@@ -452,9 +472,7 @@ impl Focused<'_> {
             self.disabled.insert(ri);
             let produced = self.s.call(ri);
             let Some(first) = produced.first() else {
-                if self.blocked.is_none_or(|(c, _)| cost < c) {
-                    self.blocked = Some((cost, ri));
-                }
+                self.note_blocked(cost, ri);
                 return None;
             };
             for (&opt, &real) in ach.outputs.iter().zip(first) {

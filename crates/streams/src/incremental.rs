@@ -23,6 +23,9 @@ pub struct Options {
     pub initial_level: u32,
     /// Highest complexity level tried.
     pub max_level: u32,
+    /// The adaptive algorithm's time spent sampling queued skeletons per second of
+    /// search (PDDLStream's `search_sample_ratio`).
+    pub search_sample_ratio: f64,
     /// Print the search / sampling interleaving on standard error.
     pub verbose: bool,
 }
@@ -34,6 +37,7 @@ impl Default for Options {
             time_limit: Duration::from_secs(60),
             initial_level: 0,
             max_level: 20,
+            search_sample_ratio: 1.0,
             verbose: false,
         }
     }

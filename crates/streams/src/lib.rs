@@ -27,6 +27,7 @@
 //! assert_eq!(plan.steps.len(), 3);
 //! ```
 
+mod adaptive;
 mod bindings;
 mod focused;
 mod incremental;
@@ -37,6 +38,7 @@ mod session;
 mod store;
 mod value;
 
+pub use adaptive::solve_adaptive;
 pub use bindings::{BindingError, StreamMap};
 pub use focused::solve_focused;
 pub use incremental::{solve_incremental, Options};

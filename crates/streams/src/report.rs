@@ -76,6 +76,11 @@ pub struct Stats {
     pub searches: u32,
     /// Time in classical search.
     pub search_time: Duration,
+    /// Time spent calling streams on queued skeletons (the adaptive algorithm).
+    pub sample_time: Duration,
+    /// Skeletons (optimistic plans with their stream plans) queued by the adaptive
+    /// algorithm.
+    pub skeletons: u32,
     /// (calls, failed calls) per stream.
     pub calls: BTreeMap<String, (u32, u32)>,
     /// When no plan was found: the stream instance whose failure stopped the cheapest
@@ -115,6 +120,14 @@ impl fmt::Display for Stats {
             self.facts,
             self.objects
         )?;
+        if self.skeletons > 0 {
+            writeln!(
+                f,
+                "  {} skeleton(s) queued, {:.3}s sampling them",
+                self.skeletons,
+                self.sample_time.as_secs_f64()
+            )?;
+        }
         if self.rejected_bindings > 0 {
             writeln!(
                 f,

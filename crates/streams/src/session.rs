@@ -38,6 +38,8 @@ pub(crate) struct Instance {
     pub complexity: u32,
     pub calls: u32,
     pub exhausted: bool,
+    /// Every output tuple produced so far, in order.
+    pub results: Vec<Vec<ObjectId>>,
 }
 
 /// One solve's state.
@@ -117,6 +119,7 @@ impl<'p> Session<'p> {
                     complexity: cx,
                     calls: 0,
                     exhausted: false,
+                    results: Vec::new(),
                 });
             }
         }
@@ -224,7 +227,7 @@ impl<'p> Session<'p> {
                     decl.outputs.len()
                 );
                 self.failure(i, msg);
-                return produced;
+                break;
             }
             let outs: Vec<ObjectId> = out
                 .into_iter()
@@ -239,6 +242,7 @@ impl<'p> Session<'p> {
             }
             produced.push(outs);
         }
+        self.instances[i].results.extend(produced.iter().cloned());
         produced
     }
 
@@ -256,6 +260,7 @@ impl<'p> Session<'p> {
             complexity,
             calls: 0,
             exhausted: false,
+            results: Vec::new(),
         });
         self.instances.len() - 1
     }

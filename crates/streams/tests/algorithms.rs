@@ -1,13 +1,14 @@
-//! The incremental and focused algorithms on small line worlds: plans with per-action
+//! The incremental, focused and adaptive algorithms on small line worlds: plans with per-action
 //! costs, bindings checked as a whole, failing and panicking streams reported,
 //! infeasibility detected.
 
 use streams::*;
 
 type Solver = fn(&mut StreamProblem, &StreamMap, &Options) -> Result<Report, SolveError>;
-const SOLVERS: [(&str, Solver); 2] = [
+const SOLVERS: [(&str, Solver); 3] = [
     ("incremental", solve_incremental),
     ("focused", solve_focused),
+    ("adaptive", solve_adaptive),
 ];
 
 const DOMAIN: &str = "(define (domain line)
@@ -275,16 +276,21 @@ fn eager_streams_are_called_for_every_instance_before_planning() {
 }
 
 #[test]
-fn the_focused_report_names_the_stream_instance_that_blocked_the_best_plan() {
+fn the_report_names_the_stream_instance_that_blocked_the_best_plan() {
     // Every step into 3 is rejected; the cheapest optimistic plan jumps 0 -> 3.
-    let mut p = problem(TESTS, 4, 3);
-    let r = solve_focused(&mut p, &into_three_rejected(), &Options::default()).unwrap();
-    assert_eq!(r.outcome, Outcome::Infeasible);
-    let blocked = r.stats.blocked_by.clone().expect("a blocking instance");
-    assert!(blocked.contains("(cost 7)"), "{blocked}");
-    assert!(
-        blocked.contains("stream `adjacent` on (q0, q3)"),
-        "{blocked}"
-    );
-    assert!(r.stats.to_string().contains(&blocked));
+    for (name, solve) in [
+        ("focused", solve_focused as Solver),
+        ("adaptive", solve_adaptive),
+    ] {
+        let mut p = problem(TESTS, 4, 3);
+        let r = solve(&mut p, &into_three_rejected(), &Options::default()).unwrap();
+        assert_eq!(r.outcome, Outcome::Infeasible, "{name}");
+        let blocked = r.stats.blocked_by.clone().expect("a blocking instance");
+        assert!(blocked.contains("(cost 7)"), "{name}: {blocked}");
+        assert!(
+            blocked.contains("stream `adjacent` on (q0, q3)"),
+            "{name}: {blocked}"
+        );
+        assert!(r.stats.to_string().contains(&blocked));
+    }
 }

@@ -1,0 +1,314 @@
+//! The adaptive algorithm (PDDLStream's `adaptive`): the focused algorithm's optimistic
+//! search, but an optimistic plan is not evaluated once and forgotten. Its stream plan
+//! becomes a *skeleton* in a queue, and the solver alternates between searching for
+//! new skeletons and sampling queued ones, keeping the time spent sampling at
+//! `search_sample_ratio` times the time spent searching.
+//!
+//! Sampling a skeleton grows a tree of *bindings*: a binding has bound the skeleton's
+//! first k stream instances to real outputs. Processing one takes the next result of
+//! instance k+1 on the bound inputs that it has not branched on (calling the instance
+//! when there is none) and gives it a child binding with as many attempts as its
+//! own; the binding goes back into the queue with one more attempt unless the instance
+//! is exhausted. Attempts count as complexity, as in PDDLStream: the queue is sampled
+//! in order of (attempts, optimistic cost), only bindings with no more attempts than
+//! the complexity level are processed, so a skeleton whose samplers succeed is bound
+//! depth-first and one whose sampler keeps failing waits for a higher level. A complete
+//! binding is the optimistic plan with real values, checked on the real facts; it is
+//! the solution if its real cost is no more than its optimistic cost, otherwise it is
+//! kept until no optimistic plan is cheaper. When the optimistic task has no plan,
+//! every binding within the level is sampled, then the level rises and disabled
+//! instances are enabled again.
+
+use crate::bindings::StreamMap;
+use crate::focused::{Achiever, Focused, OPT};
+use crate::incremental::Options;
+use crate::problem::StreamProblem;
+use crate::report::{Outcome, Plan, Report};
+use crate::session::{RawPlan, Session};
+use crate::value::ObjectId;
+use crate::SolveError;
+use rustc_hash::FxHashMap;
+use std::cmp::{Ordering, Reverse};
+use std::collections::BinaryHeap;
+use std::time::Instant;
+
+/// Solves a stream problem with the adaptive algorithm.
+pub fn solve_adaptive(
+    problem: &mut StreamProblem,
+    map: &StreamMap,
+    options: &Options,
+) -> Result<Report, SolveError> {
+    let start = Instant::now();
+    let mut a = Adaptive {
+        f: Focused::new(Session::new(problem, map, options)?),
+        skeletons: Vec::new(),
+        queue: BinaryHeap::new(),
+        seq: 0,
+        lean: true,
+        best: None,
+    };
+    let mut level = options.initial_level;
+    loop {
+        if start.elapsed() >= options.time_limit {
+            return Ok(a.finish(Outcome::Timeout));
+        }
+        while a.sampling_turn(level, options) {
+            if let Some(plan) = a.sample() {
+                return Ok(a.f.s.report(Outcome::Solved(plan)));
+            }
+        }
+        a.f.prepare(level);
+        let o = a.f.explore(level);
+        let extra = a.f.extra(&o);
+        let raw = a.f.s.search_raw(start, Some(&extra))?;
+        let stream_plan = raw.as_ref().map(|r| a.f.stream_plan(&o, r, a.lean));
+        if options.verbose {
+            a.trace(level, stream_plan.as_deref());
+        }
+        if let Some(raw) = &raw {
+            if a.best.as_ref().is_some_and(|b| b.cost <= raw.cost + 1e-9) {
+                // No optimistic plan is cheaper than the one in hand.
+                return Ok(a.finish(Outcome::Infeasible));
+            }
+        }
+        let found_nothing = match (raw, stream_plan) {
+            (Some(raw), Some(plan)) if !plan.is_empty() => {
+                a.add_skeleton(plan.iter().map(|&i| o.achievers[i].clone()).collect(), raw);
+                false
+            }
+            (Some(raw), _) => {
+                let checked = if a.lean {
+                    a.f.s.checked_binding(&raw)
+                } else {
+                    a.f.s.checked_plan(&raw)
+                };
+                if let Some(plan) = checked {
+                    return Ok(a.f.s.report(Outcome::Solved(plan)));
+                }
+                !std::mem::replace(&mut a.lean, false)
+            }
+            (None, _) => true,
+        };
+        if found_nothing {
+            // PDDLStream's process_complexity: sample every binding within the level.
+            while a.processable(level) {
+                if let Some(plan) = a.sample() {
+                    return Ok(a.f.s.report(Outcome::Solved(plan)));
+                }
+            }
+            if a.best.is_some() {
+                return Ok(a.finish(Outcome::Infeasible));
+            }
+            if a.queue.is_empty() && a.f.disabled.is_empty() && !o.limited {
+                return Ok(a.finish(Outcome::Infeasible));
+            }
+            if !a.f.raise(&mut level, options.max_level) {
+                return Ok(a.finish(Outcome::LevelLimit));
+            }
+            a.lean = true;
+        }
+    }
+}
+
+/// An optimistic plan and the stream instances it needs, in evaluation order.
+struct Skeleton {
+    raw: RawPlan,
+    plan: Vec<Achiever>,
+}
+
+/// A partial binding of a skeleton: its first `index` instances have real outputs.
+struct Binding {
+    skeleton: usize,
+    index: usize,
+    bound: FxHashMap<ObjectId, ObjectId>,
+    /// How many of instance `index`'s results this binding has branched on.
+    tried: usize,
+}
+
+/// A queued binding, ordered by attempts, then optimistic cost, then age.
+struct Queued {
+    attempts: u32,
+    cost: f64,
+    seq: u64,
+    binding: Binding,
+}
+
+impl PartialEq for Queued {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+
+impl Eq for Queued {}
+
+impl PartialOrd for Queued {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Queued {
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.attempts
+            .cmp(&other.attempts)
+            .then(self.cost.total_cmp(&other.cost))
+            .then(self.seq.cmp(&other.seq))
+    }
+}
+
+struct Adaptive<'p> {
+    f: Focused<'p>,
+    skeletons: Vec<Skeleton>,
+    queue: BinaryHeap<Reverse<Queued>>,
+    seq: u64,
+    /// Whether stream plans take real facts as witnesses of quantified conditions.
+    lean: bool,
+    /// The cheapest checked plan whose real cost exceeded its optimistic cost: taken
+    /// when no optimistic plan is cheaper.
+    best: Option<Plan>,
+}
+
+impl Adaptive<'_> {
+    /// Whether the best queued binding is within the complexity level (its attempts
+    /// count as complexity, as PDDLStream's).
+    fn processable(&self, level: u32) -> bool {
+        self.queue.peek().is_some_and(|q| q.0.attempts <= level)
+    }
+
+    /// Whether to sample a queued binding now rather than search: the time split.
+    fn sampling_turn(&self, level: u32, options: &Options) -> bool {
+        let stats = &self.f.s.stats;
+        self.processable(level)
+            && stats.sample_time.as_secs_f64()
+                < options.search_sample_ratio * stats.search_time.as_secs_f64()
+    }
+
+    /// The report when no optimistic plan can do better: the plan in hand, if any.
+    fn finish(mut self, outcome: Outcome) -> Report {
+        match self.best.take() {
+            Some(plan) => self.f.s.report(Outcome::Solved(plan)),
+            None => self.f.fail(outcome),
+        }
+    }
+
+    fn trace(&self, level: u32, plan: Option<&[usize]>) {
+        let queued = self.queue.len();
+        match plan {
+            Some(p) => eprintln!(
+                "level {level}: optimistic plan needs {} stream call(s); {queued} binding(s) queued",
+                p.len()
+            ),
+            None => eprintln!(
+                "level {level}: no optimistic plan; {queued} binding(s) queued, {} instance(s) disabled",
+                self.f.disabled.len()
+            ),
+        }
+    }
+
+    fn push(&mut self, binding: Binding, attempts: u32) {
+        let cost = self.skeletons[binding.skeleton].raw.cost;
+        self.seq += 1;
+        self.queue.push(Reverse(Queued {
+            attempts,
+            cost,
+            seq: self.seq,
+            binding,
+        }));
+    }
+
+    /// Queues a new skeleton; the instances it calls first (on real inputs) are
+    /// disabled in the optimistic search, so that the next search looks elsewhere.
+    fn add_skeleton(&mut self, plan: Vec<Achiever>, raw: RawPlan) {
+        for ach in plan.iter().filter(|a| a.inputs.iter().all(|&x| x < OPT)) {
+            let ri = self
+                .f
+                .s
+                .instance(ach.stream, ach.inputs.clone(), ach.complexity);
+            self.f.disabled.insert(ri);
+        }
+        self.skeletons.push(Skeleton { raw, plan });
+        self.f.s.stats.skeletons += 1;
+        let binding = Binding {
+            skeleton: self.skeletons.len() - 1,
+            index: 0,
+            bound: FxHashMap::default(),
+            tried: 0,
+        };
+        self.push(binding, 0);
+    }
+
+    /// Processes the best queued binding; a plan when it completes one that checks.
+    fn sample(&mut self) -> Option<Plan> {
+        let t = Instant::now();
+        let plan = self.step();
+        self.f.s.stats.sample_time += t.elapsed();
+        plan
+    }
+
+    fn step(&mut self) -> Option<Plan> {
+        let Reverse(q) = self.queue.pop()?;
+        if self.best.as_ref().is_some_and(|b| b.cost <= q.cost + 1e-9) {
+            return None;
+        }
+        let b = q.binding;
+        let sk = &self.skeletons[b.skeleton];
+        let Some(ach) = sk.plan.get(b.index) else {
+            let raw = self.f.bind(&sk.raw, &b.bound);
+            let optimistic = sk.raw.cost;
+            let Some(plan) = self.f.s.checked_binding(&raw) else {
+                // The lean stream plan missed a fact the plan needs.
+                self.lean = false;
+                return None;
+            };
+            if plan.cost <= optimistic + 1e-9 {
+                return Some(plan);
+            }
+            if self.best.as_ref().is_none_or(|b| plan.cost < b.cost) {
+                self.best = Some(plan);
+            }
+            return None;
+        };
+        let inputs: Option<Vec<ObjectId>> = ach
+            .inputs
+            .iter()
+            .map(|&x| {
+                if x < OPT {
+                    Some(x)
+                } else {
+                    b.bound.get(&x).copied()
+                }
+            })
+            .collect();
+        let inputs = inputs?;
+        let (stream, outputs, complexity) = (ach.stream, ach.outputs.clone(), ach.complexity);
+        let ri = self.f.s.instance(stream, inputs, complexity);
+        let inst = &self.f.s.instances[ri];
+        if b.tried >= inst.results.len() && !inst.exhausted {
+            self.f.s.call(ri);
+        }
+        let inst = &self.f.s.instances[ri];
+        let exhausted = inst.exhausted;
+        let Some(out) = inst.results.get(b.tried).cloned() else {
+            self.f.note_blocked(q.cost, ri);
+            if !exhausted {
+                self.push(b, q.attempts + 1);
+            }
+            return None;
+        };
+        let more = !inst.exhausted || b.tried + 1 < inst.results.len();
+        let mut bound = b.bound.clone();
+        bound.extend(outputs.iter().copied().zip(out));
+        let child = Binding {
+            skeleton: b.skeleton,
+            index: b.index + 1,
+            bound,
+            tried: 0,
+        };
+        self.push(child, q.attempts);
+        if more {
+            let tried = b.tried + 1;
+            self.push(Binding { tried, ..b }, q.attempts + 1);
+        }
+        None
+    }
+}
