@@ -2,9 +2,9 @@
 //! with Rust stream implementations, runnable as `cocotamp example NAME`.
 
 mod blocks;
+mod continuous_tamp;
 mod discrete_tamp;
 mod search;
-mod tamp;
 
 use streams::{StreamMap, StreamProblem};
 
@@ -30,7 +30,7 @@ pub struct Entry {
 pub const EXAMPLES: &[Entry] = &[
     Entry { name: "blocks", about: "blocksworld whose stacking relation is certified by a trivial test stream", build: blocks::build },
     Entry { name: "discrete-tamp", about: "discrete TAMP on a 6 × 3 grid: reach configurations, motions and collision tests as streams; the block on the goal cell must be moved first", build: discrete_tamp::build },
-    Entry { name: "tamp", about: "continuous 1-D TAMP: sampled placements, IK, motions and collision tests; a block in the goal region must be moved first", build: tamp::build },
+    Entry { name: "continuous-tamp", about: "continuous 2-D TAMP: sampled placements, IK, straight and lifted motions, placement and swept-motion collision tests; the block in the goal region must be moved first", build: continuous_tamp::build },
     Entry { name: "search", about: "find an object in an uncertain room: detect costs 1/p, sampled viewpoints, move costs 1 + distance", build: search::build },
 ];
 

@@ -55,20 +55,22 @@ fn search_detects_where_move_plus_detect_cost_is_lowest() {
 }
 
 #[test]
-fn tamp_moves_the_blocking_block_first() {
-    // Regression: the focused algorithm once ignored the collision tests hidden under
-    // the derived `Unsafe` and placed `a` onto `b`; plans are now also replayed on the
-    // certified facts before they are reported.
-    for solver in SOLVERS {
-        let (plan, text) = solve("tamp", 0, solver);
-        let picks: Vec<&str> = text.lines().filter(|l| l.starts_with("(pick")).collect();
-        assert_eq!(picks.len(), 2, "{text}");
-        assert!(
-            picks[0].starts_with("(pick b"),
-            "b is in the way and moves first: {text}"
-        );
-        assert!(text.contains("(place a "), "{text}");
-        assert_eq!(plan.steps.len(), 8, "{text}");
+fn continuous_tamp_moves_the_blocking_block_before_placing_a_in_red() {
+    // Regression (from the 1-D version): the focused algorithm once ignored the
+    // collision tests hidden under the derived `UnsafePose` and placed a onto b; plans
+    // are also replayed on the certified facts before they are reported.
+    for seed in 0..3 {
+        for solver in SOLVERS {
+            let (plan, text) = solve("continuous-tamp", seed, solver);
+            let pick_b = text.find("(pick b pb ").expect("b is moved off its start");
+            let last = text.rfind("(place a ").expect("a is placed");
+            assert!(pick_b < last, "b is in the way and moves first: {text}");
+            assert_eq!(plan.steps.last().unwrap().action, "place", "{text}");
+            // Every motion is one the streams certified, with its real duration.
+            for s in plan.steps.iter().filter(|s| s.action.starts_with("move")) {
+                assert!(s.cost > 0.5, "{text}");
+            }
+        }
     }
 }
 

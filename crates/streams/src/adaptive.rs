@@ -1,8 +1,10 @@
 //! The adaptive algorithm (PDDLStream's `adaptive`): the focused algorithm's optimistic
 //! search, but an optimistic plan is not evaluated once and forgotten. Its stream plan
 //! becomes a *skeleton* in a queue, and the solver alternates between searching for
-//! new skeletons and sampling queued ones, keeping the time spent sampling at
-//! `search_sample_ratio` times the time spent searching.
+//! new skeletons and sampling queued ones. PDDLStream splits wall-clock time between
+//! the two; here the split counts work so that a seed gives the same plan on any
+//! machine: each new skeleton buys `search_sample_ratio` binding steps per entry of
+//! its stream plan (enough, at 1, to bind it once if its samplers succeed).
 //!
 //! Sampling a skeleton grows a tree of *bindings*: a binding has bound the skeleton's
 //! first k stream instances to real outputs. Processing one takes the next result of
@@ -20,7 +22,7 @@
 //! instances are enabled again.
 
 use crate::bindings::StreamMap;
-use crate::focused::{Achiever, Focused, OPT};
+use crate::focused::{real_inputs, Achiever, Focused, Kind, OPT};
 use crate::incremental::Options;
 use crate::problem::StreamProblem;
 use crate::report::{Outcome, Plan, Report};
@@ -46,13 +48,14 @@ pub fn solve_adaptive(
         seq: 0,
         lean: true,
         best: None,
+        budget: 0.0,
     };
     let mut level = options.initial_level;
     loop {
         if start.elapsed() >= options.time_limit {
             return Ok(a.finish(Outcome::Timeout));
         }
-        while a.sampling_turn(level, options) {
+        while a.sampling_turn(level) {
             if let Some(plan) = a.sample() {
                 return Ok(a.f.s.report(Outcome::Solved(plan)));
             }
@@ -63,7 +66,7 @@ pub fn solve_adaptive(
         let raw = a.f.s.search_raw(start, Some(&extra))?;
         let stream_plan = raw.as_ref().map(|r| a.f.stream_plan(&o, r, a.lean));
         if options.verbose {
-            a.trace(level, stream_plan.as_deref());
+            a.trace(level, stream_plan.as_ref().map(Vec::len));
         }
         if let Some(raw) = &raw {
             if a.best.as_ref().is_some_and(|b| b.cost <= raw.cost + 1e-9) {
@@ -73,7 +76,8 @@ pub fn solve_adaptive(
         }
         let found_nothing = match (raw, stream_plan) {
             (Some(raw), Some(plan)) if !plan.is_empty() => {
-                a.add_skeleton(plan.iter().map(|&i| o.achievers[i].clone()).collect(), raw);
+                a.budget += options.search_sample_ratio * plan.len() as f64;
+                a.add_skeleton(plan, raw);
                 false
             }
             (Some(raw), _) => {
@@ -166,6 +170,8 @@ struct Adaptive<'p> {
     /// The cheapest checked plan whose real cost exceeded its optimistic cost: taken
     /// when no optimistic plan is cheaper.
     best: Option<Plan>,
+    /// Binding steps left before the next search.
+    budget: f64,
 }
 
 impl Adaptive<'_> {
@@ -175,12 +181,9 @@ impl Adaptive<'_> {
         self.queue.peek().is_some_and(|q| q.0.attempts <= level)
     }
 
-    /// Whether to sample a queued binding now rather than search: the time split.
-    fn sampling_turn(&self, level: u32, options: &Options) -> bool {
-        let stats = &self.f.s.stats;
-        self.processable(level)
-            && stats.sample_time.as_secs_f64()
-                < options.search_sample_ratio * stats.search_time.as_secs_f64()
+    /// Whether to sample a queued binding now rather than search: the work split.
+    fn sampling_turn(&self, level: u32) -> bool {
+        self.budget >= 1.0 && self.processable(level)
     }
 
     /// The report when no optimistic plan can do better: the plan in hand, if any.
@@ -191,12 +194,11 @@ impl Adaptive<'_> {
         }
     }
 
-    fn trace(&self, level: u32, plan: Option<&[usize]>) {
+    fn trace(&self, level: u32, plan: Option<usize>) {
         let queued = self.queue.len();
         match plan {
-            Some(p) => eprintln!(
-                "level {level}: optimistic plan needs {} stream call(s); {queued} binding(s) queued",
-                p.len()
+            Some(n) => eprintln!(
+                "level {level}: optimistic plan needs {n} stream evaluation(s); {queued} binding(s) queued"
             ),
             None => eprintln!(
                 "level {level}: no optimistic plan; {queued} binding(s) queued, {} instance(s) disabled",
@@ -219,7 +221,10 @@ impl Adaptive<'_> {
     /// Queues a new skeleton; the instances it calls first (on real inputs) are
     /// disabled in the optimistic search, so that the next search looks elsewhere.
     fn add_skeleton(&mut self, plan: Vec<Achiever>, raw: RawPlan) {
-        for ach in plan.iter().filter(|a| a.inputs.iter().all(|&x| x < OPT)) {
+        for ach in plan
+            .iter()
+            .filter(|a| a.kind == Kind::Stream && a.inputs.iter().all(|&x| x < OPT))
+        {
             let ri = self
                 .f
                 .s
@@ -240,6 +245,7 @@ impl Adaptive<'_> {
     /// Processes the best queued binding; a plan when it completes one that checks.
     fn sample(&mut self) -> Option<Plan> {
         let t = Instant::now();
+        self.budget -= 1.0;
         let plan = self.step();
         self.f.s.stats.sample_time += t.elapsed();
         plan
@@ -268,18 +274,14 @@ impl Adaptive<'_> {
             }
             return None;
         };
-        let inputs: Option<Vec<ObjectId>> = ach
-            .inputs
-            .iter()
-            .map(|&x| {
-                if x < OPT {
-                    Some(x)
-                } else {
-                    b.bound.get(&x).copied()
-                }
-            })
-            .collect();
-        let inputs = inputs?;
+        let inputs = real_inputs(&ach.inputs, &b.bound)?;
+        if ach.kind == Kind::Check {
+            if !self.f.s.predicate(ach.stream, &inputs) {
+                let index = b.index + 1;
+                self.push(Binding { index, ..b }, q.attempts);
+            }
+            return None;
+        }
         let (stream, outputs, complexity) = (ach.stream, ach.outputs.clone(), ach.complexity);
         let ri = self.f.s.instance(stream, inputs, complexity);
         let inst = &self.f.s.instances[ri];

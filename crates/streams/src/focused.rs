@@ -14,6 +14,7 @@
 
 use crate::bindings::StreamMap;
 use crate::incremental::Options;
+use crate::preimage::{Need, Preimage};
 use crate::problem::{Fact, StreamProblem};
 use crate::report::{Outcome, Report};
 use crate::session::{Extra, RawPlan, Session};
@@ -27,12 +28,22 @@ use std::time::Instant;
 /// Optimistic objects have ids from here on.
 pub(crate) const OPT: ObjectId = 1 << 30;
 
+/// What an entry of a stream plan does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Kind {
+    /// Calls a stream.
+    Stream,
+    /// Applies a `:rule` (nothing to call).
+    Rule,
+    /// Evaluates an external predicate that the plan needs to be false.
+    Check,
+}
+
 #[derive(Clone)]
 pub(crate) struct Achiever {
-    /// The stream's index, or the rule's for a rule application.
+    /// The stream's index, the rule's, or the external predicate's.
     pub stream: usize,
-    /// Whether this is a `:rule` application (nothing to call).
-    pub rule: bool,
+    pub kind: Kind,
     pub inputs: Vec<ObjectId>,
     pub outputs: Vec<ObjectId>,
     pub complexity: u32,
@@ -116,7 +127,7 @@ pub fn solve_focused(
         // is a candidate solution (PDDLStream's binding), checked on the real facts and
         // taken if its real cost is no more than the optimistic one (which bounds every
         // plan's cost from below); otherwise the search runs again on the new facts.
-        if let Some(bound) = f.evaluate(&o, &stream_plan, raw.cost) {
+        if let Some(bound) = f.evaluate(&stream_plan, raw.cost) {
             match f.s.checked_binding(&f.bind(&raw, &bound)) {
                 Some(plan) if plan.cost <= raw.cost + 1e-9 => {
                     return Ok(f.s.report(Outcome::Solved(plan)));
@@ -276,7 +287,7 @@ impl<'p> Focused<'p> {
                     }
                     o.achievers.push(Achiever {
                         stream: si,
-                        rule: false,
+                        kind: Kind::Stream,
                         inputs,
                         outputs,
                         complexity: cx,
@@ -311,7 +322,7 @@ impl<'p> Focused<'p> {
                 if used {
                     o.achievers.push(Achiever {
                         stream: ri,
-                        rule: true,
+                        kind: Kind::Rule,
                         inputs,
                         outputs: Vec::new(),
                         complexity: cx,
@@ -352,7 +363,7 @@ impl<'p> Focused<'p> {
     }
 
     /// The achievers of the optimistic facts the plan and the goal need, in order.
-    pub fn stream_plan(&self, o: &Optimistic, raw: &RawPlan, lean: bool) -> Vec<usize> {
+    pub fn stream_plan(&self, o: &Optimistic, raw: &RawPlan, lean: bool) -> Vec<Achiever> {
         let ids: FxHashMap<String, ObjectId> = (0..self.names.len() as ObjectId)
             .map(|k| (self.names[k as usize].clone(), OPT + k))
             .chain(
@@ -360,14 +371,88 @@ impl<'p> Focused<'p> {
                     .map(|k| (self.s.problem.objects.get(k).name.clone(), k)),
             )
             .collect();
-        let mut needed: Vec<Fact> = Vec::new();
+        let (mut needed, checks) = if lean {
+            self.preimage(o, raw, &ids)
+        } else {
+            (self.conservative_needs(o, raw, &ids), Vec::new())
+        };
+        let mut plan: FxHashSet<usize> = FxHashSet::default();
+        while let Some(f) = needed.pop() {
+            let Some(&a) = o.achiever.get(&f) else {
+                continue;
+            };
+            if !plan.insert(a) {
+                continue;
+            }
+            let ach = &o.achievers[a];
+            let files = &self.s.problem.streams;
+            let decl = match ach.kind {
+                Kind::Rule => &files.rules[ach.stream],
+                _ => &files.streams[ach.stream],
+            };
+            for atom in &decl.domain {
+                needed.push(ground(
+                    atom,
+                    &decl.inputs,
+                    &ach.inputs,
+                    &self.s.problem.objects,
+                ));
+            }
+        }
+        let mut plan: Vec<usize> = plan
+            .into_iter()
+            .filter(|&a| o.achievers[a].kind == Kind::Stream)
+            .collect();
+        plan.sort_unstable();
+        let mut plan: Vec<Achiever> = plan.into_iter().map(|a| o.achievers[a].clone()).collect();
+        self.insert_checks(&mut plan, checks);
+        plan
+    }
+
+    /// The facts and predicate checks the plan relies on, replayed state by state.
+    fn preimage(
+        &self,
+        o: &Optimistic,
+        raw: &RawPlan,
+        ids: &FxHashMap<String, ObjectId>,
+    ) -> (Vec<Fact>, Vec<Fact>) {
+        let external = self
+            .s
+            .problem
+            .streams
+            .predicates
+            .iter()
+            .map(|p| p.name.as_str())
+            .collect();
+        let domain = &self.s.problem.domain;
+        let (mut facts, mut checks) = (Vec::new(), Vec::new());
+        for n in Preimage::new(domain, external, ids, &o.achiever, &o.store)
+            .needs(&raw.steps, &self.s.problem.goal)
+        {
+            match n {
+                Need::Fact(f) => facts.push(f),
+                Need::NotPredicate(f) if !checks.contains(&f) => checks.push(f),
+                Need::NotPredicate(_) => {}
+            }
+        }
+        (facts, checks)
+    }
+
+    /// Every optimistic fact the plan's conditions mention (the fallback when a plan
+    /// bound from the preimage fails its check).
+    fn conservative_needs(
+        &self,
+        o: &Optimistic,
+        raw: &RawPlan,
+        ids: &FxHashMap<String, ObjectId>,
+    ) -> Vec<Fact> {
         let domain = &self.s.problem.domain;
         let needs = Needs {
             domain,
-            ids: &ids,
+            ids,
             optimistic: &o.achiever,
-            real: lean.then_some(&self.s.facts),
         };
+        let mut needed = Vec::new();
         for step in &raw.steps {
             let Some(action) = domain.actions.iter().find(|a| a.name == step.action) else {
                 continue;
@@ -381,33 +466,37 @@ impl<'p> Focused<'p> {
             needs.atoms(&action.precondition, &binding, 0, &mut needed);
         }
         needs.atoms(&self.s.problem.goal, &FxHashMap::default(), 0, &mut needed);
-        let mut plan: FxHashSet<usize> = FxHashSet::default();
-        while let Some(f) = needed.pop() {
-            let Some(&a) = o.achiever.get(&f) else {
+        needed
+    }
+
+    /// Puts each predicate check right after the entry that binds its last
+    /// optimistic argument; a check on an object the plan does not produce is left
+    /// to the final check of the bound plan.
+    fn insert_checks(&self, plan: &mut Vec<Achiever>, checks: Vec<Fact>) {
+        let preds = &self.s.problem.streams.predicates;
+        for (name, args) in checks {
+            let Some(pi) = preds.iter().position(|p| p.name == name) else {
                 continue;
             };
-            if !plan.insert(a) {
+            let produced = |x: &ObjectId| plan.iter().any(|a| a.outputs.contains(x));
+            if !args.iter().filter(|&&x| x >= OPT).all(produced) {
                 continue;
             }
-            let ach = &o.achievers[a];
-            let files = &self.s.problem.streams;
-            let decl = if ach.rule {
-                &files.rules[ach.stream]
-            } else {
-                &files.streams[ach.stream]
-            };
-            for atom in &decl.domain {
-                needed.push(ground(
-                    atom,
-                    &decl.inputs,
-                    &ach.inputs,
-                    &self.s.problem.objects,
-                ));
-            }
+            let at = plan
+                .iter()
+                .rposition(|a| a.outputs.iter().any(|x| args.contains(x)))
+                .map_or(0, |p| p + 1);
+            plan.insert(
+                at,
+                Achiever {
+                    stream: pi,
+                    kind: Kind::Check,
+                    inputs: args,
+                    outputs: Vec::new(),
+                    complexity: 0,
+                },
+            );
         }
-        let mut plan: Vec<usize> = plan.into_iter().filter(|&a| !o.achievers[a].rule).collect();
-        plan.sort_unstable();
-        plan
     }
 
     /// The plan with optimistic objects replaced by the real ones bound to them.
@@ -445,26 +534,16 @@ impl<'p> Focused<'p> {
     /// Calls the stream plan's instances in order, binding optimistic objects to real
     /// ones; stops at the first failure. Every instance called is disabled. Returns the
     /// bindings when every call produced outputs.
-    fn evaluate(
-        &mut self,
-        o: &Optimistic,
-        plan: &[usize],
-        cost: f64,
-    ) -> Option<FxHashMap<ObjectId, ObjectId>> {
+    fn evaluate(&mut self, plan: &[Achiever], cost: f64) -> Option<FxHashMap<ObjectId, ObjectId>> {
         let mut bound: FxHashMap<ObjectId, ObjectId> = FxHashMap::default();
-        for &a in plan {
-            let ach = &o.achievers[a];
-            let inputs = ach
-                .inputs
-                .iter()
-                .map(|&x| {
-                    if x < OPT {
-                        Some(x)
-                    } else {
-                        bound.get(&x).copied()
-                    }
-                })
-                .collect::<Option<Vec<_>>>()?;
+        for ach in plan {
+            let inputs = real_inputs(&ach.inputs, &bound)?;
+            if ach.kind == Kind::Check {
+                if self.s.predicate(ach.stream, &inputs) {
+                    return None;
+                }
+                continue;
+            }
             let ri = self.s.instance(ach.stream, inputs, ach.complexity);
             if self.disabled.contains(&ri) || self.s.instances[ri].exhausted {
                 return None;
@@ -483,6 +562,24 @@ impl<'p> Focused<'p> {
     }
 }
 
+/// The inputs with optimistic objects replaced by the real ones bound to them; `None`
+/// if one is unbound.
+pub(crate) fn real_inputs(
+    inputs: &[ObjectId],
+    bound: &FxHashMap<ObjectId, ObjectId>,
+) -> Option<Vec<ObjectId>> {
+    inputs
+        .iter()
+        .map(|&x| {
+            if x < OPT {
+                Some(x)
+            } else {
+                bound.get(&x).copied()
+            }
+        })
+        .collect()
+}
+
 /// What the facts a condition mentions need: its atoms with their known arguments;
 /// atoms of derived predicates are expanded into their rules' bodies, and an atom with
 /// an unknown argument (under a quantifier) stands for every optimistic fact it
@@ -491,10 +588,6 @@ struct Needs<'a> {
     domain: &'a pddl::Domain,
     ids: &'a FxHashMap<String, ObjectId>,
     optimistic: &'a FxHashMap<Fact, usize>,
-    /// When given, an atom with an unknown argument that some real fact matches needs
-    /// nothing (the lean stream plan; the plan found with it is checked, and the next
-    /// iteration falls back to needing every optimistic match if the check fails).
-    real: Option<&'a FactStore>,
 }
 
 impl Needs<'_> {
@@ -530,7 +623,6 @@ impl Needs<'_> {
                     }
                 } else if let Some(ground) = args.iter().copied().collect::<Option<Vec<_>>>() {
                     out.push((a.predicate.clone(), ground));
-                } else if self.real.is_some_and(|r| r.matches(&a.predicate, &args)) {
                 } else {
                     let matches = |f: &&Fact| {
                         f.0 == a.predicate

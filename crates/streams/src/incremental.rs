@@ -23,8 +23,9 @@ pub struct Options {
     pub initial_level: u32,
     /// Highest complexity level tried.
     pub max_level: u32,
-    /// The adaptive algorithm's time spent sampling queued skeletons per second of
-    /// search (PDDLStream's `search_sample_ratio`).
+    /// The adaptive algorithm's binding steps between searches, per entry of the
+    /// stream plan a search found (PDDLStream's `search_sample_ratio`, counted in
+    /// work instead of seconds so that solves are deterministic).
     pub search_sample_ratio: f64,
     /// Print the search / sampling interleaving on standard error.
     pub verbose: bool,

@@ -31,6 +31,7 @@ mod adaptive;
 mod bindings;
 mod focused;
 mod incremental;
+mod preimage;
 mod problem;
 mod report;
 mod sampler;

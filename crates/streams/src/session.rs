@@ -4,7 +4,7 @@
 
 use crate::bindings::StreamMap;
 use crate::incremental::Options;
-use crate::problem::{Fact, StreamProblem};
+use crate::problem::StreamProblem;
 use crate::report::{Outcome, Plan, Report, Stats, Step};
 use crate::store::{ground, FactStore};
 use crate::value::ObjectId;
@@ -51,6 +51,8 @@ pub(crate) struct Session<'p> {
     pub instances: Vec<Instance>,
     pub known: FxHashMap<(usize, Vec<ObjectId>), usize>,
     pub values: FxHashMap<(String, Vec<ObjectId>), f64>,
+    /// Evaluated external predicates: (predicate index, arguments) → value.
+    pub predicate_values: FxHashMap<(usize, Vec<ObjectId>), bool>,
     pub stats: Stats,
 }
 
@@ -75,6 +77,7 @@ impl<'p> Session<'p> {
             instances: Vec::new(),
             known: FxHashMap::default(),
             values: FxHashMap::default(),
+            predicate_values: FxHashMap::default(),
             stats: Stats::default(),
         })
     }
@@ -312,21 +315,41 @@ impl<'p> Session<'p> {
                 self.values.insert(key, v);
             }
         }
-        let mut new_facts: Vec<Fact> = Vec::new();
-        for p in &self.problem.streams.predicates {
+        let mut pending: Vec<(usize, Vec<ObjectId>)> = Vec::new();
+        for (pi, p) in self.problem.streams.predicates.iter().enumerate() {
             for (args, _) in self.facts.bindings(&p.params, &p.domain, objects) {
-                let vals: Vec<crate::Value> =
-                    args.iter().map(|&o| objects.get(o).value.clone()).collect();
-                if catch_unwind(AssertUnwindSafe(|| (self.map.predicates[&p.name])(&vals)))
-                    .unwrap_or(false)
-                {
-                    new_facts.push((p.name.clone(), args));
+                if !self.predicate_values.contains_key(&(pi, args.clone())) {
+                    pending.push((pi, args));
                 }
             }
         }
-        for f in new_facts {
-            self.facts.add(f, 0);
+        for (pi, args) in pending {
+            self.predicate(pi, &args);
         }
+    }
+
+    /// External predicate `pi` on real objects `args`, evaluated once (a true value
+    /// becomes a fact; a panic counts as false and is reported).
+    pub fn predicate(&mut self, pi: usize, args: &[ObjectId]) -> bool {
+        if let Some(&v) = self.predicate_values.get(&(pi, args.to_vec())) {
+            return v;
+        }
+        let p = &self.problem.streams.predicates[pi];
+        let objects = &self.problem.objects;
+        let vals: Vec<crate::Value> = args.iter().map(|&o| objects.get(o).value.clone()).collect();
+        let v = match catch_unwind(AssertUnwindSafe(|| (self.map.predicates[&p.name])(&vals))) {
+            Ok(v) => v,
+            Err(_) => {
+                let what = format!("predicate `{}` panicked on {vals:?}", p.name);
+                self.stats.errors.push(what);
+                false
+            }
+        };
+        if v {
+            self.facts.add((p.name.clone(), args.to_vec()), 0);
+        }
+        self.predicate_values.insert((pi, args.to_vec()), v);
+        v
     }
 
     /// The classical problem over every fact so far.

@@ -51,13 +51,14 @@ impl FactStore {
         })
     }
 
-    /// Whether some fact of `predicate` agrees with `args` where they are known.
-    pub fn matches(&self, predicate: &str, args: &[Option<ObjectId>]) -> bool {
-        self.by_pred.get(predicate).is_some_and(|facts| {
-            facts
-                .iter()
-                .any(|(f, _)| f.iter().zip(args).all(|(x, y)| y.is_none_or(|y| *x == y)))
-        })
+    /// Whether `fact` is known.
+    pub fn contains(&self, fact: &Fact) -> bool {
+        self.position.contains_key(fact)
+    }
+
+    /// The facts of `predicate`, with their complexities.
+    pub fn of(&self, predicate: &str) -> &[(Vec<ObjectId>, u32)] {
+        self.by_pred.get(predicate).map_or(&[], Vec::as_slice)
     }
 
     /// Number of facts.

@@ -1,0 +1,447 @@
+//! The facts an optimistic plan relies on (PDDLStream's preimage): the plan is replayed
+//! on the real-and-optimistic facts, and at each step the precondition says which facts
+//! keep it true there. A condition that must hold needs its atoms, with the cheapest
+//! witness of each existential (real facts before optimistic ones); a condition that
+//! must stay false needs the facts that keep it false: for a negated derived predicate
+//! such as `(not (Unsafe ?b ?p))`, every binding under which its rule's positive
+//! atoms hold in that state needs the stream fact whose absence would make the rule
+//! fire (the collision test against each block *where it stands at that step*, not
+//! against every pose it might take). An external predicate on optimistic objects
+//! that must stay false is a check the stream plan evaluates once its inputs are
+//! bound.
+
+use crate::focused::OPT;
+use crate::problem::Fact;
+use crate::store::FactStore;
+use crate::value::ObjectId;
+use pddl::ast::{Atom, Effect, Formula, Term, Typed};
+use rustc_hash::{FxHashMap, FxHashSet};
+
+/// What an optimistic plan relies on.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Need {
+    /// A fact (a stream's, if it is optimistic).
+    Fact(Fact),
+    /// An external predicate on optimistic objects that must turn out false.
+    NotPredicate(Fact),
+}
+
+/// Variables bound to objects.
+type Binding<'f> = FxHashMap<&'f str, ObjectId>;
+
+/// Derived predicates nest at most this deep (deeper ones count as false).
+const MAX_DEPTH: usize = 12;
+
+/// The replay of one optimistic plan.
+pub(crate) struct Preimage<'a> {
+    domain: &'a pddl::Domain,
+    /// Object ids by name (constants and optimistic objects included).
+    ids: &'a FxHashMap<String, ObjectId>,
+    /// Every object, for variables no positive atom binds.
+    objects: Vec<ObjectId>,
+    /// The optimistic facts (their achievers are the stream plan).
+    optimistic: &'a FxHashMap<Fact, usize>,
+    /// Facts of predicates no action changes.
+    statics: &'a FactStore,
+    /// The current facts of the predicates actions change.
+    fluent: FxHashMap<String, FxHashSet<Vec<ObjectId>>>,
+    axioms: FxHashMap<&'a str, Vec<&'a pddl::Axiom>>,
+    /// The external predicates (optimistically false).
+    external: FxHashSet<&'a str>,
+}
+
+impl<'a> Preimage<'a> {
+    /// A replay starting from `facts` (real and optimistic).
+    pub fn new(
+        domain: &'a pddl::Domain,
+        external: FxHashSet<&'a str>,
+        ids: &'a FxHashMap<String, ObjectId>,
+        optimistic: &'a FxHashMap<Fact, usize>,
+        facts: &'a FactStore,
+    ) -> Self {
+        let mut changed = FxHashSet::default();
+        for a in &domain.actions {
+            effect_predicates(&a.effect, &mut changed);
+        }
+        let fluent = changed
+            .into_iter()
+            .map(|p: &str| {
+                let now = facts.of(p).iter().map(|(args, _)| args.clone()).collect();
+                (p.to_string(), now)
+            })
+            .collect();
+        let mut axioms: FxHashMap<&str, Vec<&pddl::Axiom>> = FxHashMap::default();
+        for x in &domain.axioms {
+            axioms.entry(x.head.name.as_str()).or_default().push(x);
+        }
+        let mut objects: Vec<ObjectId> = ids.values().copied().collect();
+        objects.sort_unstable();
+        objects.dedup();
+        Preimage {
+            domain,
+            ids,
+            objects,
+            optimistic,
+            statics: facts,
+            fluent,
+            axioms,
+            external,
+        }
+    }
+
+    /// The facts every step's precondition and the goal need, as the plan runs.
+    pub fn needs(mut self, steps: &[planner::PlanStep], goal: &Formula) -> Vec<Need> {
+        let mut out = Vec::new();
+        for step in steps {
+            let Some(action) = self.domain.actions.iter().find(|a| a.name == step.action) else {
+                continue;
+            };
+            let b: Binding = action
+                .params
+                .iter()
+                .zip(&step.args)
+                .filter_map(|(p, a)| Some((p.name.as_str(), *self.ids.get(a)?)))
+                .collect();
+            self.need_true(&action.precondition, &b, 0, &mut out);
+            let (mut adds, mut dels) = (Vec::new(), Vec::new());
+            self.effects(&action.effect, &b, &mut adds, &mut dels, &mut out);
+            for (p, args) in dels {
+                if let Some(set) = self.fluent.get_mut(&p) {
+                    set.remove(&args);
+                }
+            }
+            for (p, args) in adds {
+                self.fluent.entry(p).or_default().insert(args);
+            }
+        }
+        self.need_true(goal, &Binding::default(), 0, &mut out);
+        out
+    }
+
+    fn term(&self, t: &Term, b: &Binding) -> Option<ObjectId> {
+        match t {
+            Term::Var(v) => b.get(v.as_str()).copied(),
+            Term::Const(c) => self.ids.get(c).copied(),
+        }
+    }
+
+    fn ground(&self, a: &Atom, b: &Binding) -> Option<Fact> {
+        let args = a
+            .args
+            .iter()
+            .map(|t| self.term(t, b))
+            .collect::<Option<_>>()?;
+        Some((a.predicate.clone(), args))
+    }
+
+    fn basic(&self, fact: &Fact) -> bool {
+        match self.fluent.get(&fact.0) {
+            Some(set) => set.contains(&fact.1),
+            None => self.statics.contains(fact),
+        }
+    }
+
+    /// Whether `f` holds now under `b`.
+    fn holds(&self, f: &Formula, b: &Binding, depth: usize) -> bool {
+        match f {
+            Formula::True => true,
+            Formula::Atom(a) => self.atom_holds(a, b, depth),
+            Formula::Equals(x, y, _) => self.term(x, b) == self.term(y, b),
+            Formula::Not(g) => !self.holds(g, b, depth),
+            Formula::And(cs) => cs.iter().all(|c| self.holds(c, b, depth)),
+            Formula::Or(cs) => cs.iter().any(|c| self.holds(c, b, depth)),
+            Formula::Imply(x, y) => !self.holds(x, b, depth) || self.holds(y, b, depth),
+            Formula::Exists(vars, g) => self
+                .candidates(vars, g, b)
+                .iter()
+                .any(|b2| self.holds(g, b2, depth)),
+            Formula::Forall(vars, g) => self
+                .every(vars, b)
+                .iter()
+                .all(|b2| self.holds(g, b2, depth)),
+        }
+    }
+
+    fn atom_holds(&self, a: &Atom, b: &Binding, depth: usize) -> bool {
+        let Some(rules) = self.axioms.get(a.predicate.as_str()) else {
+            return self.ground(a, b).is_some_and(|f| self.basic(&f));
+        };
+        if depth >= MAX_DEPTH {
+            return false;
+        }
+        rules.iter().any(|rule| {
+            self.rule_binding(rule, a, b)
+                .is_some_and(|inner| self.holds(&rule.body, &inner, depth + 1))
+        })
+    }
+
+    /// The rule's head parameters bound to the atom's arguments.
+    fn rule_binding(&self, rule: &'a pddl::Axiom, a: &Atom, b: &Binding) -> Option<Binding<'a>> {
+        rule.head
+            .params
+            .iter()
+            .zip(&a.args)
+            .map(|(p, t)| Some((p.name.as_str(), self.term(t, b)?)))
+            .collect()
+    }
+
+    /// Collects the facts that keep `f` (true now) true.
+    fn need_true(&self, f: &Formula, b: &Binding, depth: usize, out: &mut Vec<Need>) {
+        match f {
+            Formula::True | Formula::Equals(..) => {}
+            Formula::Atom(a) => match self.axioms.get(a.predicate.as_str()) {
+                None => out.extend(self.ground(a, b).map(Need::Fact)),
+                Some(rules) if depth < MAX_DEPTH => {
+                    let options = rules.iter().filter_map(|rule| {
+                        let inner = self.rule_binding(rule, a, b)?;
+                        self.holds(&rule.body, &inner, depth + 1).then(|| {
+                            self.collect(|o| self.need_true(&rule.body, &inner, depth + 1, o))
+                        })
+                    });
+                    out.extend(self.cheapest(options));
+                }
+                Some(_) => {}
+            },
+            Formula::Not(g) => self.need_false(g, b, depth, out),
+            Formula::And(cs) => cs.iter().for_each(|c| self.need_true(c, b, depth, out)),
+            Formula::Or(cs) => {
+                let options = cs
+                    .iter()
+                    .filter(|c| self.holds(c, b, depth))
+                    .map(|c| self.collect(|o| self.need_true(c, b, depth, o)));
+                out.extend(self.cheapest(options));
+            }
+            Formula::Imply(x, y) => {
+                if self.holds(x, b, depth) {
+                    self.need_true(y, b, depth, out);
+                } else {
+                    self.need_false(x, b, depth, out);
+                }
+            }
+            Formula::Exists(vars, g) => {
+                let options = self.candidates(vars, g, b).into_iter().filter_map(|b2| {
+                    self.holds(g, &b2, depth)
+                        .then(|| self.collect(|o| self.need_true(g, &b2, depth, o)))
+                });
+                out.extend(self.cheapest(options));
+            }
+            Formula::Forall(vars, g) => {
+                for b2 in self.every(vars, b) {
+                    self.need_true(g, &b2, depth, out);
+                }
+            }
+        }
+    }
+
+    /// Collects the facts that keep `f` (false now) false. Stream facts are only ever
+    /// added, so a false basic atom needs nothing.
+    fn need_false(&self, f: &Formula, b: &Binding, depth: usize, out: &mut Vec<Need>) {
+        match f {
+            Formula::True | Formula::Equals(..) => {}
+            Formula::Atom(a) => {
+                let Some(rules) = self.axioms.get(a.predicate.as_str()) else {
+                    if self.external.contains(a.predicate.as_str()) {
+                        let fact = self.ground(a, b);
+                        out.extend(
+                            fact.filter(|f| f.1.iter().any(|&o| o >= OPT))
+                                .map(Need::NotPredicate),
+                        );
+                    }
+                    return;
+                };
+                if depth >= MAX_DEPTH {
+                    return;
+                }
+                for rule in rules {
+                    if let Some(inner) = self.rule_binding(rule, a, b) {
+                        self.need_false(&rule.body, &inner, depth + 1, out);
+                    }
+                }
+            }
+            Formula::Not(g) => self.need_true(g, b, depth, out),
+            Formula::Or(cs) => cs.iter().for_each(|c| self.need_false(c, b, depth, out)),
+            Formula::And(cs) => {
+                let options = cs
+                    .iter()
+                    .filter(|c| !self.holds(c, b, depth))
+                    .map(|c| self.collect(|o| self.need_false(c, b, depth, o)));
+                out.extend(self.cheapest(options));
+            }
+            Formula::Imply(x, y) => {
+                self.need_true(x, b, depth, out);
+                self.need_false(y, b, depth, out);
+            }
+            // Bindings outside the candidates falsify a positive atom of the body
+            // that stays false (external predicates may turn out true: not joined).
+            Formula::Exists(vars, g) => {
+                for b2 in self.candidates_with(vars, g, b, false) {
+                    self.need_false(g, &b2, depth, out);
+                }
+            }
+            Formula::Forall(vars, g) => {
+                let options = self.every(vars, b).into_iter().filter_map(|b2| {
+                    (!self.holds(g, &b2, depth))
+                        .then(|| self.collect(|o| self.need_false(g, &b2, depth, o)))
+                });
+                out.extend(self.cheapest(options));
+            }
+        }
+    }
+
+    fn collect(&self, f: impl FnOnce(&mut Vec<Need>)) -> Vec<Need> {
+        let mut v = Vec::new();
+        f(&mut v);
+        v
+    }
+
+    /// The option needing the fewest optimistic facts (the first among equals).
+    fn cheapest(&self, options: impl Iterator<Item = Vec<Need>>) -> Vec<Need> {
+        let mut best: Option<(usize, Vec<Need>)> = None;
+        for o in options {
+            let n = o
+                .iter()
+                .filter(|n| match n {
+                    Need::Fact(f) => self.optimistic.contains_key(f),
+                    Need::NotPredicate(_) => true,
+                })
+                .count();
+            if best.as_ref().is_none_or(|(m, _)| n < *m) {
+                let done = n == 0;
+                best = Some((n, o));
+                if done {
+                    break;
+                }
+            }
+        }
+        best.map(|(_, o)| o).unwrap_or_default()
+    }
+
+    /// Bindings of `vars` (extending `b`) under which every positive basic atom of
+    /// `g`'s top-level conjunction holds now; variables none of them binds range
+    /// over every object.
+    fn candidates<'f>(
+        &self,
+        vars: &'f [Typed],
+        g: &'f Formula,
+        b: &Binding<'f>,
+    ) -> Vec<Binding<'f>> {
+        self.candidates_with(vars, g, b, true)
+    }
+
+    /// [`Preimage::candidates`], joining external predicates' atoms only if `external`.
+    fn candidates_with<'f>(
+        &self,
+        vars: &'f [Typed],
+        g: &'f Formula,
+        b: &Binding<'f>,
+        external: bool,
+    ) -> Vec<Binding<'f>> {
+        let mut atoms = Vec::new();
+        self.positive_atoms(g, &mut atoms);
+        if !external {
+            atoms.retain(|a| !self.external.contains(a.predicate.as_str()));
+        }
+        let mut out = Vec::new();
+        self.join(&atoms, b.clone(), vars, &mut out);
+        out
+    }
+
+    fn positive_atoms<'f>(&self, g: &'f Formula, out: &mut Vec<&'f Atom>) {
+        match g {
+            Formula::And(cs) => cs.iter().for_each(|c| self.positive_atoms(c, out)),
+            Formula::Atom(a) if !self.axioms.contains_key(a.predicate.as_str()) => out.push(a),
+            _ => {}
+        }
+    }
+
+    fn join<'f>(
+        &self,
+        atoms: &[&'f Atom],
+        b: Binding<'f>,
+        vars: &'f [Typed],
+        out: &mut Vec<Binding<'f>>,
+    ) {
+        let Some((atom, rest)) = atoms.split_first() else {
+            out.extend(self.every(vars, &b));
+            return;
+        };
+        let facts: Vec<&Vec<ObjectId>> = match self.fluent.get(&atom.predicate) {
+            Some(set) => set.iter().collect(),
+            None => self
+                .statics
+                .of(&atom.predicate)
+                .iter()
+                .map(|(a, _)| a)
+                .collect(),
+        };
+        let mut facts = facts;
+        facts.sort_unstable();
+        for args in facts {
+            let mut b2 = b.clone();
+            let fits = atom.args.iter().zip(args).all(|(t, &o)| match t {
+                Term::Const(c) => self.ids.get(c) == Some(&o),
+                Term::Var(v) => *b2.entry(v.as_str()).or_insert(o) == o,
+            });
+            if fits {
+                self.join(rest, b2, vars, out);
+            }
+        }
+    }
+
+    /// Every extension of `b` to the unbound `vars`, over all objects.
+    fn every<'f>(&self, vars: &'f [Typed], b: &Binding<'f>) -> Vec<Binding<'f>> {
+        let mut out = vec![b.clone()];
+        for v in vars.iter().filter(|v| !b.contains_key(v.name.as_str())) {
+            out = out
+                .into_iter()
+                .flat_map(|b2| {
+                    self.objects.iter().map(move |&o| {
+                        let mut b3 = b2.clone();
+                        b3.insert(v.name.as_str(), o);
+                        b3
+                    })
+                })
+                .collect();
+        }
+        out
+    }
+
+    /// The effects of a step; a conditional effect that fires needs its condition.
+    fn effects(
+        &self,
+        e: &Effect,
+        b: &Binding,
+        adds: &mut Vec<Fact>,
+        dels: &mut Vec<Fact>,
+        out: &mut Vec<Need>,
+    ) {
+        match e {
+            Effect::And(es) => es.iter().for_each(|x| self.effects(x, b, adds, dels, out)),
+            Effect::Add(a) => adds.extend(self.ground(a, b)),
+            Effect::Delete(a) => dels.extend(self.ground(a, b)),
+            Effect::When(c, x) => {
+                if self.holds(c, b, 0) {
+                    self.need_true(c, b, 0, out);
+                    self.effects(x, b, adds, dels, out);
+                }
+            }
+            Effect::Forall(vars, x) => {
+                for b2 in self.every(vars, b) {
+                    self.effects(x, &b2, adds, dels, out);
+                }
+            }
+            Effect::IncreaseCost(_) => {}
+        }
+    }
+}
+
+fn effect_predicates<'e>(e: &'e Effect, out: &mut FxHashSet<&'e str>) {
+    match e {
+        Effect::And(es) => es.iter().for_each(|x| effect_predicates(x, out)),
+        Effect::Add(a) | Effect::Delete(a) => {
+            out.insert(a.predicate.as_str());
+        }
+        Effect::When(_, x) | Effect::Forall(_, x) => effect_predicates(x, out),
+        Effect::IncreaseCost(_) => {}
+    }
+}
