@@ -31,6 +31,10 @@ pub struct ExampleArgs {
     /// Time limit in seconds.
     #[arg(long, default_value_t = 60.0)]
     time_limit: f64,
+    /// Adaptive: return the first plan cheaper than this; below it, keep the
+    /// cheapest and return it once no optimistic plan is cheaper (default: the first).
+    #[arg(long)]
+    success_cost: Option<f64>,
     /// Show the search / sampling interleaving.
     #[arg(long)]
     verbose: bool,
@@ -56,6 +60,7 @@ pub fn run(args: ExampleArgs) -> Result<u8> {
     let options = Options {
         time_limit: Duration::from_secs_f64(args.time_limit),
         verbose: args.verbose,
+        success_cost: args.success_cost.unwrap_or(f64::INFINITY),
         ..Options::default()
     };
     let t = Instant::now();

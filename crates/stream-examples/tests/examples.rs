@@ -1,4 +1,4 @@
-//! Every example solves with both algorithms, deterministically per seed.
+//! Every example solves with every algorithm, deterministically per seed.
 
 use streams::{
     solve_adaptive, solve_focused, solve_incremental, Options, Outcome, Plan, Report, SolveError,
@@ -9,8 +9,12 @@ type Solver = fn(&mut StreamProblem, &StreamMap, &Options) -> Result<Report, Sol
 const SOLVERS: [Solver; 3] = [solve_incremental, solve_focused, solve_adaptive];
 
 fn solve(name: &str, seed: u64, solver: Solver) -> (Plan, String) {
+    solve_with(name, seed, solver, &Options::default())
+}
+
+fn solve_with(name: &str, seed: u64, solver: Solver, options: &Options) -> (Plan, String) {
     let mut ex = (stream_examples::find(name).unwrap().build)(seed);
-    let r = solver(&mut ex.problem, &ex.map, &Options::default()).unwrap();
+    let r = solver(&mut ex.problem, &ex.map, options).unwrap();
     assert!(r.stats.errors.is_empty(), "{name}: {:?}", r.stats.errors);
     match r.outcome {
         Outcome::Solved(plan) => {
@@ -45,8 +49,14 @@ fn blocks_builds_the_tower() {
 #[test]
 fn search_detects_where_move_plus_detect_cost_is_lowest() {
     // Kitchen: p = 0.6 but 8 m away; living room: p = 0.3 at 6 m; bathroom: p = 0.1.
+    // Adaptive returns the first plan it binds unless asked for a cheaper one: with
+    // a success cost of 0 it returns the best once no optimistic plan is cheaper.
+    let anytime = Options {
+        success_cost: 0.0,
+        ..Options::default()
+    };
     for solver in SOLVERS {
-        let (plan, text) = solve("search", 0, solver);
+        let (plan, text) = solve_with("search", 0, solver, &anytime);
         assert_eq!(plan.steps.len(), 2, "{text}");
         assert!(text.contains("(detect apple living_room"), "{text}");
         // Fractional costs are kept to 1/1000, as PDDLStream scales them for Fast Downward.
@@ -85,11 +95,10 @@ fn discrete_tamp_clears_the_goal_cell_first_for_every_seed() {
             let last = text.rfind("(place a ").expect("a is placed");
             assert!(pick_b < last, "{text}");
             assert_eq!(plan.steps.last().unwrap().action, "place", "{text}");
-            // Incremental and focused return optimal plans; adaptive the first whose
-            // real cost matches its optimistic one (as PDDLStream's, not optimal).
-            let bound = if k == 2 { 20.0 } else { 16.0 };
+            // Incremental and focused return optimal plans; adaptive the first plan
+            // it binds (as PDDLStream's with the default success cost).
             assert!(
-                plan.cost <= bound,
+                k == 2 || plan.cost <= 16.0,
                 "no worse than the plan that never parks a: {text}"
             );
         }

@@ -16,8 +16,9 @@
 //! the complexity level are processed, so a skeleton whose samplers succeed is bound
 //! depth-first and one whose sampler keeps failing waits for a higher level. A complete
 //! binding is the optimistic plan with real values, checked on the real facts; it is
-//! the solution if its real cost is no more than its optimistic cost, otherwise it is
-//! kept until no optimistic plan is cheaper. When the optimistic task has no plan,
+//! the solution if it costs less than `success_cost` (any plan, by default, as in
+//! PDDLStream) or no more than its optimistic cost; otherwise it is kept until no
+//! optimistic plan is cheaper. When the optimistic task has no plan,
 //! every binding within the level is sampled, then the level rises and disabled
 //! instances are enabled again.
 
@@ -55,10 +56,8 @@ pub fn solve_adaptive(
         if start.elapsed() >= options.time_limit {
             return Ok(a.finish(Outcome::Timeout));
         }
-        while a.sampling_turn(level) {
-            if let Some(plan) = a.sample() {
-                return Ok(a.f.s.report(Outcome::Solved(plan)));
-            }
+        if let Some(plan) = a.sample_while(level, options, true) {
+            return Ok(a.f.s.report(Outcome::Solved(plan)));
         }
         a.f.prepare(level);
         let o = a.f.explore(level);
@@ -94,11 +93,10 @@ pub fn solve_adaptive(
             (None, _) => true,
         };
         if found_nothing {
-            // PDDLStream's process_complexity: sample every binding within the level.
-            while a.processable(level) {
-                if let Some(plan) = a.sample() {
-                    return Ok(a.f.s.report(Outcome::Solved(plan)));
-                }
+            // Sample the queue (each binding about once) before the level rises.
+            a.budget = options.search_sample_ratio * a.queue.len() as f64;
+            if let Some(plan) = a.sample_while(level, options, true) {
+                return Ok(a.f.s.report(Outcome::Solved(plan)));
             }
             if a.best.is_some() {
                 return Ok(a.finish(Outcome::Infeasible));
@@ -181,11 +179,6 @@ impl Adaptive<'_> {
         self.queue.peek().is_some_and(|q| q.0.attempts <= level)
     }
 
-    /// Whether to sample a queued binding now rather than search: the work split.
-    fn sampling_turn(&self, level: u32) -> bool {
-        self.budget >= 1.0 && self.processable(level)
-    }
-
     /// The report when no optimistic plan can do better: the plan in hand, if any.
     fn finish(mut self, outcome: Outcome) -> Report {
         match self.best.take() {
@@ -242,10 +235,31 @@ impl Adaptive<'_> {
         self.push(binding, 0);
     }
 
+    /// Samples bindings within the level, while the budget lasts if `budgeted`; a
+    /// plan when one completes and checks. Verbose runs print what the sampling did.
+    fn sample_while(&mut self, level: u32, options: &Options, budgeted: bool) -> Option<Plan> {
+        let calls = |a: &Self| a.f.s.stats.calls.values().map(|c| c.0).sum::<u32>();
+        let (before, mut steps) = (calls(self), 0);
+        let mut plan = None;
+        while plan.is_none() && self.processable(level) && (!budgeted || self.budget >= 1.0) {
+            self.budget -= f64::from(u8::from(budgeted));
+            plan = self.sample();
+            steps += 1;
+        }
+        if options.verbose && steps > 0 {
+            eprintln!(
+                "level {level}: sampled {steps} binding step(s), {} stream call(s); {} binding(s) queued{}",
+                calls(self) - before,
+                self.queue.len(),
+                if plan.is_some() { ", a plan is bound" } else { "" }
+            );
+        }
+        plan
+    }
+
     /// Processes the best queued binding; a plan when it completes one that checks.
     fn sample(&mut self) -> Option<Plan> {
         let t = Instant::now();
-        self.budget -= 1.0;
         let plan = self.step();
         self.f.s.stats.sample_time += t.elapsed();
         plan
@@ -266,7 +280,7 @@ impl Adaptive<'_> {
                 self.lean = false;
                 return None;
             };
-            if plan.cost <= optimistic + 1e-9 {
+            if plan.cost < self.f.s.options.success_cost || plan.cost <= optimistic + 1e-9 {
                 return Some(plan);
             }
             if self.best.as_ref().is_none_or(|b| plan.cost < b.cost) {
@@ -282,8 +296,9 @@ impl Adaptive<'_> {
             }
             return None;
         }
-        let (stream, outputs, complexity) = (ach.stream, ach.outputs.clone(), ach.complexity);
-        let ri = self.f.s.instance(stream, inputs, complexity);
+        let outputs = ach.outputs.clone();
+        let ach = ach.clone();
+        let ri = self.f.plan_instance(&ach, inputs, &b.bound)?;
         let inst = &self.f.s.instances[ri];
         if b.tried >= inst.results.len() && !inst.exhausted {
             self.f.s.call(ri);

@@ -47,6 +47,9 @@ pub(crate) struct Achiever {
     pub inputs: Vec<ObjectId>,
     pub outputs: Vec<ObjectId>,
     pub complexity: u32,
+    /// For a stream with `:fluents`: the facts of those predicates in the state of
+    /// the step that first needs it (optimistic objects bound when it is called).
+    pub fluents: Vec<Fact>,
 }
 
 /// One optimistic exploration.
@@ -200,6 +203,36 @@ impl<'p> Focused<'p> {
         self.s.evaluate_functions_and_predicates();
     }
 
+    /// The instance a stream-plan entry calls on real `inputs`. A stream with
+    /// `:fluents` has an instance per state (its fluent facts bound; `None` if one
+    /// names an optimistic object not bound yet), and its instance on the inputs alone
+    /// is disabled, so that the optimistic search looks elsewhere until the level rises.
+    pub fn plan_instance(
+        &mut self,
+        ach: &Achiever,
+        inputs: Vec<ObjectId>,
+        bound: &FxHashMap<ObjectId, ObjectId>,
+    ) -> Option<usize> {
+        if self.s.problem.streams.streams[ach.stream]
+            .fluents
+            .is_empty()
+        {
+            return Some(self.s.instance(ach.stream, inputs, ach.complexity));
+        }
+        let mut fluents = ach
+            .fluents
+            .iter()
+            .map(|(p, args)| Some((p.clone(), real_inputs(args, bound)?)))
+            .collect::<Option<Vec<Fact>>>()?;
+        fluents.sort_unstable();
+        let plain = self.s.instance(ach.stream, inputs.clone(), ach.complexity);
+        self.disabled.insert(plain);
+        Some(
+            self.s
+                .fluent_instance(ach.stream, inputs, fluents, ach.complexity),
+        )
+    }
+
     /// Records that instance `ri` failed on an optimistic plan of cost `cost`, if that
     /// plan is the cheapest blocked so far.
     pub fn note_blocked(&mut self, cost: f64, ri: usize) {
@@ -291,6 +324,7 @@ impl<'p> Focused<'p> {
                         inputs,
                         outputs,
                         complexity: cx,
+                        fluents: Vec::new(),
                     });
                 }
             }
@@ -326,6 +360,7 @@ impl<'p> Focused<'p> {
                         inputs,
                         outputs: Vec::new(),
                         complexity: cx,
+                        fluents: Vec::new(),
                     });
                     changed = true;
                 }
@@ -371,19 +406,21 @@ impl<'p> Focused<'p> {
                     .map(|k| (self.s.problem.objects.get(k).name.clone(), k)),
             )
             .collect();
-        let (mut needed, checks) = if lean {
-            self.preimage(o, raw, &ids)
-        } else {
-            (self.conservative_needs(o, raw, &ids), Vec::new())
-        };
-        let mut plan: FxHashSet<usize> = FxHashSet::default();
-        while let Some(f) = needed.pop() {
+        let (mut needed, checks, states) = self.preimage(o, raw, &ids);
+        if !lean {
+            needed = self.conservative_needs(o, raw, &ids);
+        }
+        // Popped in order of the step that needs them, so each achiever gets the first.
+        needed.sort_by_key(|n| std::cmp::Reverse(n.1));
+        let mut plan: FxHashMap<usize, usize> = FxHashMap::default();
+        while let Some((f, step)) = needed.pop() {
             let Some(&a) = o.achiever.get(&f) else {
                 continue;
             };
-            if !plan.insert(a) {
+            if plan.contains_key(&a) {
                 continue;
             }
+            plan.insert(a, step);
             let ach = &o.achievers[a];
             let files = &self.s.problem.streams;
             let decl = match ach.kind {
@@ -391,51 +428,72 @@ impl<'p> Focused<'p> {
                 _ => &files.streams[ach.stream],
             };
             for atom in &decl.domain {
-                needed.push(ground(
-                    atom,
-                    &decl.inputs,
-                    &ach.inputs,
-                    &self.s.problem.objects,
-                ));
+                let fact = ground(atom, &decl.inputs, &ach.inputs, &self.s.problem.objects);
+                needed.push((fact, step));
             }
         }
-        let mut plan: Vec<usize> = plan
+        let mut order: Vec<(usize, usize)> = plan
             .into_iter()
-            .filter(|&a| o.achievers[a].kind == Kind::Stream)
+            .filter(|&(a, _)| o.achievers[a].kind == Kind::Stream)
             .collect();
-        plan.sort_unstable();
-        let mut plan: Vec<Achiever> = plan.into_iter().map(|a| o.achievers[a].clone()).collect();
+        order.sort_unstable();
+        let streams = &self.s.problem.streams.streams;
+        let mut plan: Vec<Achiever> = order
+            .into_iter()
+            .map(|(a, step)| {
+                let mut ach = o.achievers[a].clone();
+                let watched = &streams[ach.stream].fluents;
+                if !watched.is_empty() {
+                    let step = if lean {
+                        step
+                    } else {
+                        first_use(raw, &ach, &ids).unwrap_or(step)
+                    };
+                    ach.fluents = states[step.min(states.len() - 1)]
+                        .iter()
+                        .filter(|f| watched.contains(&f.0))
+                        .cloned()
+                        .collect();
+                }
+                ach
+            })
+            .collect();
         self.insert_checks(&mut plan, checks);
         plan
     }
 
-    /// The facts and predicate checks the plan relies on, replayed state by state.
+    /// The facts the plan relies on with the step that needs each, the predicate
+    /// checks, and the facts of the streams' `:fluents` predicates before each step;
+    /// replayed state by state.
+    #[allow(clippy::type_complexity)]
     fn preimage(
         &self,
         o: &Optimistic,
         raw: &RawPlan,
         ids: &FxHashMap<String, ObjectId>,
-    ) -> (Vec<Fact>, Vec<Fact>) {
-        let external = self
-            .s
-            .problem
+    ) -> (Vec<(Fact, usize)>, Vec<Fact>, Vec<Vec<Fact>>) {
+        let files = &self.s.problem.streams;
+        let external = files.predicates.iter().map(|p| p.name.as_str()).collect();
+        let watched = files
             .streams
-            .predicates
             .iter()
-            .map(|p| p.name.as_str())
+            .flat_map(|s| s.fluents.iter().map(String::as_str))
             .collect();
         let domain = &self.s.problem.domain;
+        let (needs, states) = Preimage::new(domain, external, ids, &o.achiever, &o.store).needs(
+            &raw.steps,
+            &self.s.problem.goal,
+            &watched,
+        );
         let (mut facts, mut checks) = (Vec::new(), Vec::new());
-        for n in Preimage::new(domain, external, ids, &o.achiever, &o.store)
-            .needs(&raw.steps, &self.s.problem.goal)
-        {
+        for (step, n) in needs {
             match n {
-                Need::Fact(f) => facts.push(f),
+                Need::Fact(f) => facts.push((f, step)),
                 Need::NotPredicate(f) if !checks.contains(&f) => checks.push(f),
                 Need::NotPredicate(_) => {}
             }
         }
-        (facts, checks)
+        (facts, checks, states)
     }
 
     /// Every optimistic fact the plan's conditions mention (the fallback when a plan
@@ -445,7 +503,7 @@ impl<'p> Focused<'p> {
         o: &Optimistic,
         raw: &RawPlan,
         ids: &FxHashMap<String, ObjectId>,
-    ) -> Vec<Fact> {
+    ) -> Vec<(Fact, usize)> {
         let domain = &self.s.problem.domain;
         let needs = Needs {
             domain,
@@ -453,7 +511,8 @@ impl<'p> Focused<'p> {
             optimistic: &o.achiever,
         };
         let mut needed = Vec::new();
-        for step in &raw.steps {
+        let mut stepped = Vec::new();
+        for (k, step) in raw.steps.iter().enumerate() {
             let Some(action) = domain.actions.iter().find(|a| a.name == step.action) else {
                 continue;
             };
@@ -464,9 +523,11 @@ impl<'p> Focused<'p> {
                 .filter_map(|(p, a)| Some((p.name.as_str(), *ids.get(a)?)))
                 .collect();
             needs.atoms(&action.precondition, &binding, 0, &mut needed);
+            stepped.extend(needed.drain(..).map(|f| (f, k)));
         }
         needs.atoms(&self.s.problem.goal, &FxHashMap::default(), 0, &mut needed);
-        needed
+        stepped.extend(needed.drain(..).map(|f| (f, raw.steps.len())));
+        stepped
     }
 
     /// Puts each predicate check right after the entry that binds its last
@@ -494,6 +555,7 @@ impl<'p> Focused<'p> {
                     inputs: args,
                     outputs: Vec::new(),
                     complexity: 0,
+                    fluents: Vec::new(),
                 },
             );
         }
@@ -544,7 +606,7 @@ impl<'p> Focused<'p> {
                 }
                 continue;
             }
-            let ri = self.s.instance(ach.stream, inputs, ach.complexity);
+            let ri = self.plan_instance(ach, inputs, &bound)?;
             if self.disabled.contains(&ri) || self.s.instances[ri].exhausted {
                 return None;
             }
@@ -560,6 +622,21 @@ impl<'p> Focused<'p> {
         }
         Some(bound)
     }
+}
+
+/// The first step of the plan that names one of the achiever's outputs (or, for a
+/// test, its inputs).
+fn first_use(raw: &RawPlan, ach: &Achiever, ids: &FxHashMap<String, ObjectId>) -> Option<usize> {
+    let objects = if ach.outputs.is_empty() {
+        &ach.inputs
+    } else {
+        &ach.outputs
+    };
+    raw.steps.iter().position(|s| {
+        s.args
+            .iter()
+            .any(|a| ids.get(a).is_some_and(|o| objects.contains(o)))
+    })
 }
 
 /// The inputs with optimistic objects replaced by the real ones bound to them; `None`

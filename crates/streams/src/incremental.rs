@@ -24,9 +24,16 @@ pub struct Options {
     /// Highest complexity level tried.
     pub max_level: u32,
     /// The adaptive algorithm's binding steps between searches, per entry of the
-    /// stream plan a search found (PDDLStream's `search_sample_ratio`, counted in
-    /// work instead of seconds so that solves are deterministic).
+    /// stream plan a search found; when a search finds nothing, this many steps per
+    /// queued binding before the level rises (PDDLStream's `search_sample_ratio`,
+    /// counted in work instead of seconds so that solves are deterministic; default
+    /// 2, the best of 0.5–8 on the examples' benchmark).
     pub search_sample_ratio: f64,
+    /// The adaptive algorithm returns the first plan it binds that costs less than
+    /// this (PDDLStream's `success_cost`; default: any plan). Below that, it keeps
+    /// the cheapest plan found and returns it once no optimistic plan is cheaper (or a
+    /// plan that costs no more than its optimistic bound).
+    pub success_cost: f64,
     /// Print the search / sampling interleaving on standard error.
     pub verbose: bool,
 }
@@ -38,7 +45,8 @@ impl Default for Options {
             time_limit: Duration::from_secs(60),
             initial_level: 0,
             max_level: 20,
-            search_sample_ratio: 1.0,
+            search_sample_ratio: 2.0,
+            success_cost: f64::INFINITY,
             verbose: false,
         }
     }
@@ -51,6 +59,14 @@ pub fn solve_incremental(
     options: &Options,
 ) -> Result<Report, SolveError> {
     let start = Instant::now();
+    if let Some(s) = problem
+        .streams
+        .streams
+        .iter()
+        .find(|s| !s.fluents.is_empty())
+    {
+        return Err(SolveError::FluentsUnsupported(s.name.clone()));
+    }
     let mut run = Session::new(problem, map, options)?;
     for level in options.initial_level..=options.max_level {
         run.stats.levels = level + 1;

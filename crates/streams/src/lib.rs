@@ -46,8 +46,8 @@ pub use incremental::{solve_incremental, Options};
 pub use problem::{Fact, ProblemError, StreamProblem};
 pub use report::{Outcome, Plan, Report, Stats, Step};
 pub use sampler::{
-    from_fn, from_gen_fn, from_sampler, from_test, CostFn, Fluents, Generator, Outputs,
-    PredicateFn, StreamImpl,
+    from_fluent_fn, from_fluent_gen_fn, from_fn, from_gen_fn, from_sampler, from_test, CostFn,
+    Fluents, Generator, Outputs, PredicateFn, StreamImpl,
 };
 pub use value::{Object, ObjectId, ObjectTable, Value, ValueLike};
 
@@ -64,4 +64,8 @@ pub enum SolveError {
     /// The classical planner rejected the task.
     #[error(transparent)]
     Planner(#[from] planner::PlanError),
+    /// The algorithm cannot evaluate a stream with `:fluents` (as PDDLStream, only the
+    /// focused and adaptive algorithms can: they know the state of each plan step).
+    #[error("stream `{0}` has `:fluents`, which only the focused and adaptive algorithms evaluate (they know each plan step's state); use one of them")]
+    FluentsUnsupported(String),
 }

@@ -89,10 +89,20 @@ impl<'a> Preimage<'a> {
         }
     }
 
-    /// The facts every step's precondition and the goal need, as the plan runs.
-    pub fn needs(mut self, steps: &[planner::PlanStep], goal: &Formula) -> Vec<Need> {
-        let mut out = Vec::new();
-        for step in steps {
+    /// The facts every step's precondition and the goal need, as the plan runs, each
+    /// with the index of the step that needs it (the goal's is the plan's length);
+    /// and before every step (and at the end) the facts of the `watched` predicates
+    /// (the streams' `:fluents`), sorted.
+    pub fn needs(
+        mut self,
+        steps: &[planner::PlanStep],
+        goal: &Formula,
+        watched: &FxHashSet<&str>,
+    ) -> (Vec<(usize, Need)>, Vec<Vec<Fact>>) {
+        let mut needs = Vec::new();
+        let mut states = Vec::with_capacity(steps.len() + 1);
+        for (k, step) in steps.iter().enumerate() {
+            states.push(self.snapshot(watched));
             let Some(action) = self.domain.actions.iter().find(|a| a.name == step.action) else {
                 continue;
             };
@@ -102,9 +112,11 @@ impl<'a> Preimage<'a> {
                 .zip(&step.args)
                 .filter_map(|(p, a)| Some((p.name.as_str(), *self.ids.get(a)?)))
                 .collect();
+            let mut out = Vec::new();
             self.need_true(&action.precondition, &b, 0, &mut out);
             let (mut adds, mut dels) = (Vec::new(), Vec::new());
             self.effects(&action.effect, &b, &mut adds, &mut dels, &mut out);
+            needs.extend(out.into_iter().map(|n| (k, n)));
             for (p, args) in dels {
                 if let Some(set) = self.fluent.get_mut(&p) {
                     set.remove(&args);
@@ -114,8 +126,29 @@ impl<'a> Preimage<'a> {
                 self.fluent.entry(p).or_default().insert(args);
             }
         }
+        states.push(self.snapshot(watched));
+        let mut out = Vec::new();
         self.need_true(goal, &Binding::default(), 0, &mut out);
-        out
+        needs.extend(out.into_iter().map(|n| (steps.len(), n)));
+        (needs, states)
+    }
+
+    /// The current facts of the watched predicates, sorted.
+    fn snapshot(&self, watched: &FxHashSet<&str>) -> Vec<Fact> {
+        let mut facts: Vec<Fact> = Vec::new();
+        for &p in watched {
+            match self.fluent.get(p) {
+                Some(set) => facts.extend(set.iter().map(|a| (p.to_string(), a.clone()))),
+                None => facts.extend(
+                    self.statics
+                        .of(p)
+                        .iter()
+                        .map(|(a, _)| (p.to_string(), a.clone())),
+                ),
+            }
+        }
+        facts.sort_unstable();
+        facts
     }
 
     fn term(&self, t: &Term, b: &Binding) -> Option<ObjectId> {

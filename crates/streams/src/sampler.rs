@@ -45,15 +45,17 @@ struct FromFn<const I: usize, const O: usize, F>(F);
 
 impl<const I: usize, const O: usize, F> StreamImpl for FromFn<I, O, F>
 where
-    F: Fn(&[Value; I]) -> Option<[Value; O]> + Send + Sync,
+    F: Fn(&[Value; I], &Fluents) -> Option<[Value; O]> + Send + Sync,
 {
     fn arity(&self) -> (usize, usize) {
         (I, O)
     }
 
-    fn start(&self, inputs: &[Value], _: &Fluents) -> Box<dyn Generator> {
+    fn start(&self, inputs: &[Value], fluents: &Fluents) -> Box<dyn Generator> {
         let result = match <&[Value; I]>::try_from(inputs) {
-            Ok(args) => Ok((self.0)(args).map(|o| vec![o.to_vec()]).unwrap_or_default()),
+            Ok(args) => Ok((self.0)(args, fluents)
+                .map(|o| vec![o.to_vec()])
+                .unwrap_or_default()),
             Err(_) => Err(format!("expected {I} inputs, got {}", inputs.len())),
         };
         Box::new(Once(Some(result)))
@@ -63,6 +65,18 @@ where
 /// One output tuple or none, then exhausted (PDDLStream's `from_fn`).
 pub fn from_fn<const I: usize, const O: usize>(
     f: impl Fn(&[Value; I]) -> Option<[Value; O]> + Send + Sync + 'static,
+) -> Box<dyn StreamImpl> {
+    Box::new(FromFn::<I, O, _>(move |args: &[Value; I], _: &Fluents| {
+        f(args)
+    }))
+}
+
+/// [`from_fn`] for a stream with `:fluents`: the closure also receives the facts of
+/// those predicates in the state of the plan step it is evaluated for (PDDLStream's
+/// `fluents=` argument). Only the focused and adaptive algorithms evaluate such
+/// streams.
+pub fn from_fluent_fn<const I: usize, const O: usize>(
+    f: impl Fn(&[Value; I], &Fluents) -> Option<[Value; O]> + Send + Sync + 'static,
 ) -> Box<dyn StreamImpl> {
     Box::new(FromFn::<I, O, _>(f))
 }
@@ -96,18 +110,18 @@ struct FromGenFn<const I: usize, const O: usize, F>(F);
 
 impl<const I: usize, const O: usize, F, It> StreamImpl for FromGenFn<I, O, F>
 where
-    F: Fn(&[Value; I]) -> It + Send + Sync,
+    F: Fn(&[Value; I], &Fluents) -> It + Send + Sync,
     It: Iterator<Item = Vec<[Value; O]>> + Send + 'static,
 {
     fn arity(&self) -> (usize, usize) {
         (I, O)
     }
 
-    fn start(&self, inputs: &[Value], _: &Fluents) -> Box<dyn Generator> {
+    fn start(&self, inputs: &[Value], fluents: &Fluents) -> Box<dyn Generator> {
         match <&[Value; I]>::try_from(inputs) {
             Ok(args) => {
-                let it =
-                    (self.0)(args).map(|batch| batch.into_iter().map(|o| o.to_vec()).collect());
+                let it = (self.0)(args, fluents)
+                    .map(|batch| batch.into_iter().map(|o| o.to_vec()).collect());
                 Box::new(IterGen(it, false))
             }
             Err(_) => Box::new(Once(Some(Err(format!(
@@ -122,6 +136,18 @@ where
 /// more tuples); exhausted when the iterator ends (PDDLStream's `from_gen_fn`).
 pub fn from_gen_fn<const I: usize, const O: usize, It>(
     f: impl Fn(&[Value; I]) -> It + Send + Sync + 'static,
+) -> Box<dyn StreamImpl>
+where
+    It: Iterator<Item = Vec<[Value; O]>> + Send + 'static,
+{
+    Box::new(FromGenFn::<I, O, _>(
+        move |args: &[Value; I], _: &Fluents| f(args),
+    ))
+}
+
+/// [`from_gen_fn`] for a stream with `:fluents` (see [`from_fluent_fn`]).
+pub fn from_fluent_gen_fn<const I: usize, const O: usize, It>(
+    f: impl Fn(&[Value; I], &Fluents) -> It + Send + Sync + 'static,
 ) -> Box<dyn StreamImpl>
 where
     It: Iterator<Item = Vec<[Value; O]>> + Send + 'static,

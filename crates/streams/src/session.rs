@@ -4,7 +4,7 @@
 
 use crate::bindings::StreamMap;
 use crate::incremental::Options;
-use crate::problem::StreamProblem;
+use crate::problem::{Fact, StreamProblem};
 use crate::report::{Outcome, Plan, Report, Stats, Step};
 use crate::store::{ground, FactStore};
 use crate::value::ObjectId;
@@ -40,6 +40,8 @@ pub(crate) struct Instance {
     pub exhausted: bool,
     /// Every output tuple produced so far, in order.
     pub results: Vec<Vec<ObjectId>>,
+    /// The state's facts of the stream's `:fluents` predicates it is evaluated in.
+    pub fluents: Vec<Fact>,
 }
 
 /// One solve's state.
@@ -50,6 +52,8 @@ pub(crate) struct Session<'p> {
     pub facts: FactStore,
     pub instances: Vec<Instance>,
     pub known: FxHashMap<(usize, Vec<ObjectId>), usize>,
+    /// Instances of streams with `:fluents`, also keyed by their fluent facts.
+    pub fluent_known: FxHashMap<(usize, Vec<ObjectId>, Vec<Fact>), usize>,
     pub values: FxHashMap<(String, Vec<ObjectId>), f64>,
     /// Evaluated external predicates: (predicate index, arguments) → value.
     pub predicate_values: FxHashMap<(usize, Vec<ObjectId>), bool>,
@@ -76,6 +80,7 @@ impl<'p> Session<'p> {
             facts,
             instances: Vec::new(),
             known: FxHashMap::default(),
+            fluent_known: FxHashMap::default(),
             values: FxHashMap::default(),
             predicate_values: FxHashMap::default(),
             stats: Stats::default(),
@@ -106,6 +111,10 @@ impl<'p> Session<'p> {
 
     pub fn instantiate(&mut self) {
         for (si, s) in self.problem.streams.streams.iter().enumerate() {
+            if !s.fluents.is_empty() {
+                // Evaluated only for a state, by the focused and adaptive algorithms.
+                continue;
+            }
             for (inputs, cx) in self
                 .facts
                 .bindings(&s.inputs, &s.domain, &self.problem.objects)
@@ -123,6 +132,7 @@ impl<'p> Session<'p> {
                     calls: 0,
                     exhausted: false,
                     results: Vec::new(),
+                    fluents: Vec::new(),
                 });
             }
         }
@@ -184,15 +194,26 @@ impl<'p> Session<'p> {
         let decl = &self.problem.streams.streams[self.instances[i].stream];
         let imp = &self.map.streams[&decl.name];
         let inst = &mut self.instances[i];
+        let objects = &self.problem.objects;
         let values: Vec<crate::Value> = inst
             .inputs
             .iter()
-            .map(|&o| self.problem.objects.get(o).value.clone())
+            .map(|&o| objects.get(o).value.clone())
+            .collect();
+        let fluents: Vec<(String, Vec<crate::Value>)> = inst
+            .fluents
+            .iter()
+            .map(|(p, args)| {
+                (
+                    p.clone(),
+                    args.iter().map(|&o| objects.get(o).value.clone()).collect(),
+                )
+            })
             .collect();
         let generator = &mut inst.generator;
         let result = catch_unwind(AssertUnwindSafe(|| {
             generator
-                .get_or_insert_with(|| imp.start(&values, &[]))
+                .get_or_insert_with(|| imp.start(&values, &fluents))
                 .next()
         }));
         inst.calls += 1;
@@ -264,6 +285,35 @@ impl<'p> Session<'p> {
             calls: 0,
             exhausted: false,
             results: Vec::new(),
+            fluents: Vec::new(),
+        });
+        self.instances.len() - 1
+    }
+
+    /// The instance of a stream with `:fluents` on `inputs` in a state whose facts of
+    /// those predicates are `fluents` (sorted), created if new.
+    pub fn fluent_instance(
+        &mut self,
+        stream: usize,
+        inputs: Vec<ObjectId>,
+        fluents: Vec<Fact>,
+        complexity: u32,
+    ) -> usize {
+        let key = (stream, inputs, fluents);
+        if let Some(&i) = self.fluent_known.get(&key) {
+            return i;
+        }
+        let (stream, inputs, fluents) = key.clone();
+        self.fluent_known.insert(key, self.instances.len());
+        self.instances.push(Instance {
+            stream,
+            inputs,
+            generator: None,
+            complexity,
+            calls: 0,
+            exhausted: false,
+            results: Vec::new(),
+            fluents,
         });
         self.instances.len() - 1
     }
