@@ -1,7 +1,7 @@
 //! `cocotamp example`: the stream planner's example problems.
 
 use crate::exit;
-use anyhow::{bail, Result};
+use anyhow::Result;
 use clap::{Args, ValueEnum};
 use std::time::{Duration, Instant};
 use streams::{Options, Outcome};
@@ -44,17 +44,18 @@ pub struct ExampleArgs {
 pub fn run(args: ExampleArgs) -> Result<u8> {
     if args.name == "list" {
         for e in stream_examples::EXAMPLES {
-            println!("{:10} {}", e.name, e.about);
+            println!("{:22} {}", e.name, e.about);
         }
         return Ok(exit::OK);
     }
     let Some(entry) = stream_examples::find(&args.name) else {
         let names: Vec<&str> = stream_examples::EXAMPLES.iter().map(|e| e.name).collect();
-        bail!(
-            "unknown example `{}`: expected one of {} (or `list`)",
+        eprintln!(
+            "error: unknown example `{}`: expected one of {} (or `list`)",
             args.name,
             names.join(", ")
         );
+        return Ok(exit::INPUT);
     };
     let mut ex = (entry.build)(args.seed);
     let options = Options {

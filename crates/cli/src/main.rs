@@ -130,6 +130,7 @@ fn main() -> ExitCode {
                 c.downcast_ref::<pddl::Error>().is_some()
                     || c.downcast_ref::<pddl::ParseError>().is_some()
                     || c.downcast_ref::<planner::PlanError>().is_some()
+                    || c.downcast_ref::<streams::SolveError>().is_some()
                     || c.downcast_ref::<std::io::Error>().is_some()
                     || c.downcast_ref::<::llm::LlmError>().is_some()
             });

@@ -63,6 +63,17 @@ fn rng_for(seed: u64, parts: &[&Value]) -> ChaCha8Rng {
 
 /// The blocking problem for `seed`.
 pub fn build(seed: u64) -> Example {
+    build_with(seed, &REGIONS)
+}
+
+/// A deliberately unsolvable variant: the red region is narrower than block A, so
+/// no placement of A in it exists (for the diagnostics).
+pub fn build_narrow(seed: u64) -> Example {
+    let (red_lo, _) = (REGIONS[1].1, REGIONS[1].2);
+    build_with(seed, &[REGIONS[0], ("red", red_lo, red_lo + 900)])
+}
+
+fn build_with(seed: u64, regions: &[(&'static str, i64, i64)]) -> Example {
     let (d, s) = crate::parse(
         include_str!("../pddl/continuous-tamp/domain.pddl"),
         include_str!("../pddl/continuous-tamp/stream.pddl"),
@@ -74,7 +85,7 @@ pub fn build(seed: u64) -> Example {
     };
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let grasp = p.object("top", Value::new("top-grasp".to_string()));
-    for (name, _, _) in REGIONS {
+    for &(name, _, _) in regions {
         let r = p.object(name, Value::new(name.to_string()));
         init(&mut p, "region", &[r]);
     }
@@ -107,18 +118,18 @@ pub fn build(seed: u64) -> Example {
     p.goal_facts(&[("in", &[ids[0], red])]).expect("declared");
     Example {
         problem: p,
-        map: streams(seed),
+        map: streams(seed, regions.to_vec()),
     }
 }
 
-fn streams(seed: u64) -> StreamMap {
+fn streams(seed: u64, regions: Vec<(&'static str, i64, i64)>) -> StreamMap {
     StreamMap::new()
         .stream(
             "sample-pose",
             from_gen_fn::<2, 1, _>(move |[blk, r]: &[Value; 2]| {
                 let (w, _) = size(blk).unwrap_or((i64::MAX / 4, 0));
                 let name = r.get::<String>().cloned().unwrap_or_default();
-                let (lo, hi) = REGIONS
+                let (lo, hi) = regions
                     .iter()
                     .find(|(n, _, _)| *n == name)
                     .map_or((0, -1), |&(_, lo, hi)| (lo + w / 2, hi - w / 2));

@@ -24,14 +24,17 @@ pub struct Entry {
     pub about: &'static str,
     /// Builds it.
     pub build: fn(u64) -> Example,
+    /// Whether it has a plan (one variant is unsolvable on purpose).
+    pub solvable: bool,
 }
 
 /// Every example.
 pub const EXAMPLES: &[Entry] = &[
-    Entry { name: "blocks", about: "blocksworld whose stacking relation is certified by a trivial test stream", build: blocks::build },
-    Entry { name: "discrete-tamp", about: "discrete TAMP on a 6 × 3 grid: reach configurations, motions and collision tests as streams; the block on the goal cell must be moved first", build: discrete_tamp::build },
-    Entry { name: "continuous-tamp", about: "continuous 2-D TAMP: sampled placements, IK, straight and lifted motions, placement and swept-motion collision tests; the block in the goal region must be moved first", build: continuous_tamp::build },
-    Entry { name: "search", about: "find an object in an uncertain room: detect costs 1/p, sampled viewpoints, move costs 1 + distance", build: search::build },
+    Entry { name: "blocks", about: "blocksworld whose stacking relation is certified by a trivial test stream", build: blocks::build, solvable: true },
+    Entry { name: "discrete-tamp", about: "discrete TAMP on a 6 × 3 grid: reach configurations, motions and collision tests as streams; the block on the goal cell must be moved first", build: discrete_tamp::build, solvable: true },
+    Entry { name: "continuous-tamp", about: "continuous 2-D TAMP: sampled placements, IK, straight and lifted motions, placement and swept-motion collision tests; the block in the goal region must be moved first", build: continuous_tamp::build, solvable: true },
+    Entry { name: "continuous-tamp-narrow", about: "continuous-tamp with a red region too narrow for block a: unsolvable, to show the diagnostics", build: continuous_tamp::build_narrow, solvable: false },
+    Entry { name: "search", about: "find an object in an uncertain room: detect costs 1/p, sampled viewpoints, move costs 1 + distance", build: search::build, solvable: true },
 ];
 
 /// The example called `name`.

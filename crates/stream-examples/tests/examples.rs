@@ -27,7 +27,7 @@ fn solve_with(name: &str, seed: u64, solver: Solver, options: &Options) -> (Plan
 
 #[test]
 fn every_example_solves_with_every_algorithm_and_the_same_seed_gives_the_same_plan() {
-    for e in stream_examples::EXAMPLES {
+    for e in stream_examples::EXAMPLES.iter().filter(|e| e.solvable) {
         for (k, solver) in SOLVERS.into_iter().enumerate() {
             let (_, a) = solve(e.name, 7, solver);
             let (_, b) = solve(e.name, 7, solver);
