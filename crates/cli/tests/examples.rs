@@ -43,8 +43,14 @@ fn the_unsolvable_variant_is_proven_infeasible_and_explained() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(10), "{algorithm}: {err}");
         assert!(err.contains("infeasible"), "{err}");
-        assert!(err.contains("relaxed-unreachable goals: (in a red)"), "{err}");
-        assert!(err.contains("stream sample-pose: 1 call(s), 1 failed"), "{err}");
+        assert!(
+            err.contains("relaxed-unreachable goals: (in a red)"),
+            "{err}"
+        );
+        assert!(
+            err.contains("stream sample-pose: 1 call(s), 1 failed"),
+            "{err}"
+        );
         assert!(
             err.contains("blocked by stream `sample-pose` on (a, red)"),
             "{err}"

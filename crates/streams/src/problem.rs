@@ -1,5 +1,5 @@
 //! A stream problem: a domain, a stream file, objects with values, initial facts and a
-//! goal, given programmatically as in PDDLStream.
+//! goal, given programmatically as in PDDLStream, or read from a PDDL problem file.
 
 use crate::value::{ObjectId, ObjectTable, Value};
 use pddl::ast::{Atom, Formula, Term};
@@ -17,6 +17,16 @@ pub enum ProblemError {
     /// A domain constant without a value.
     #[error("domain constant `{0}` has no value: give one with `constant`")]
     MissingConstant(String),
+    /// A problem file object with a type: stream problems are untyped (PDDLStream's
+    /// convention: types are predicates).
+    #[error(
+        "object `{0}` has type `{1}`: stream problems are untyped; declare the type as a predicate"
+    )]
+    Typed(String, String),
+    /// A name the problem file uses that is not one of its objects or the domain's
+    /// constants.
+    #[error("unknown object `{0}` in the problem file")]
+    UnknownObject(String),
 }
 
 /// A PDDLStream problem.
@@ -28,6 +38,8 @@ pub struct StreamProblem {
     /// Objects and their values.
     pub objects: ObjectTable,
     pub(crate) init: Vec<Fact>,
+    /// Initial values of cost functions the streams do not compute.
+    pub(crate) values: Vec<(String, Vec<ObjectId>, f64)>,
     pub(crate) goal: Formula,
 }
 
@@ -39,8 +51,56 @@ impl StreamProblem {
             streams,
             objects: ObjectTable::default(),
             init: Vec::new(),
+            values: Vec::new(),
             goal: Formula::True,
         }
+    }
+
+    /// A problem read from a PDDL problem file (for pure PDDL use): its objects and
+    /// the domain's constants get their names as values (strings), its initial atoms
+    /// and function values and its goal are taken as they are.
+    pub fn from_pddl(
+        domain: pddl::Domain,
+        streams: pddl::StreamFile,
+        problem: &pddl::Problem,
+    ) -> Result<Self, ProblemError> {
+        let mut p = StreamProblem::new(domain, streams);
+        let constants: Vec<String> = p.domain.constants.iter().map(|c| c.name.clone()).collect();
+        for name in constants {
+            p.constant(&name, Value::new(name.clone()));
+        }
+        for o in &problem.objects {
+            if let Some(t) = o.types.iter().find(|t| t.as_str() != "object") {
+                return Err(ProblemError::Typed(o.name.clone(), t.clone()));
+            }
+            p.object(&o.name, Value::new(o.name.clone()));
+        }
+        let ids = |p: &StreamProblem, terms: &[Term]| -> Result<Vec<ObjectId>, ProblemError> {
+            terms
+                .iter()
+                .map(|t| match t {
+                    Term::Const(c) => p
+                        .objects
+                        .by_name(c)
+                        .ok_or_else(|| ProblemError::UnknownObject(c.clone())),
+                    Term::Var(v) => Err(ProblemError::UnknownObject(v.clone())),
+                })
+                .collect()
+        };
+        for f in &problem.init {
+            match f {
+                pddl::ast::InitFact::Atom(a) => {
+                    let args = ids(&p, &a.args)?;
+                    p.init(&a.predicate, &args)?;
+                }
+                pddl::ast::InitFact::Function(term, v) => {
+                    let args = ids(&p, &term.args)?;
+                    p.values.push((term.name.clone(), args, *v));
+                }
+            }
+        }
+        p.goal = problem.goal.clone();
+        Ok(p)
     }
 
     /// Gives domain constant `name` its value.

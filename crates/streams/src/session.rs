@@ -73,6 +73,11 @@ impl<'p> Session<'p> {
         for f in problem.init.clone() {
             facts.add(f, 0);
         }
+        let values = problem
+            .values
+            .iter()
+            .map(|(f, args, v)| ((f.clone(), args.clone()), *v))
+            .collect();
         Ok(Session {
             problem,
             map,
@@ -81,7 +86,7 @@ impl<'p> Session<'p> {
             instances: Vec::new(),
             known: FxHashMap::default(),
             fluent_known: FxHashMap::default(),
-            values: FxHashMap::default(),
+            values,
             predicate_values: FxHashMap::default(),
             stats: Stats::default(),
         })

@@ -294,3 +294,74 @@ fn the_report_names_the_stream_instance_that_blocked_the_best_plan() {
         assert!(r.stats.to_string().contains(&blocked));
     }
 }
+
+#[test]
+fn a_problem_file_gives_objects_facts_costs_and_goal_for_pure_pddl_use() {
+    let d = pddl::parse_domain(&pddl::Source::new("d.pddl", DOMAIN)).unwrap();
+    let f = pddl::parse_streams(
+        &pddl::Source::new(
+            "s.pddl",
+            "(define (stream line)
+               (:stream adjacent :inputs (?a ?b) :domain (and (conf ?a) (conf ?b))
+                  :certified (step ?a ?b)))",
+        ),
+        &d,
+    )
+    .unwrap();
+    let problem = pddl::parse_problem(
+        &pddl::Source::new(
+            "p.pddl",
+            "(define (problem three) (:domain line) (:objects q0 q1 q2 q3)
+               (:init (conf q0) (conf q1) (conf q2) (conf q3) (at q0)
+                      (= (dist q0 q1) 2) (= (dist q1 q2) 0.5) (= (dist q2 q3) 1)
+                      (= (dist q1 q0) 2) (= (dist q2 q1) 0.5) (= (dist q3 q2) 1)
+                      (= (dist q0 q2) 1) (= (dist q2 q0) 1) (= (dist q1 q3) 1)
+                      (= (dist q3 q1) 1) (= (dist q0 q3) 0) (= (dist q3 q0) 0)
+                      (= (dist q0 q0) 0) (= (dist q1 q1) 0) (= (dist q2 q2) 0)
+                      (= (dist q3 q3) 0))
+               (:goal (at q3)) (:metric minimize (total-cost)))",
+        ),
+        &d,
+    )
+    .unwrap();
+    // Without a stream for `dist`, every value the optimistic search may need is given
+    // (only adjacent steps exist, which the streams decide).
+    let digit = |v: &Value| v.get::<String>().and_then(|s| s[1..].parse::<i64>().ok());
+    let map = StreamMap::new().stream(
+        "adjacent",
+        from_test::<2>(move |[a, b]| {
+            digit(a)
+                .zip(digit(b))
+                .is_some_and(|(x, y)| (x - y).abs() == 1)
+        }),
+    );
+    for (name, solve) in SOLVERS {
+        let mut p = StreamProblem::from_pddl(d.clone(), f.clone(), &problem).unwrap();
+        let r = solve(&mut p, &map, &Options::default()).unwrap();
+        let Outcome::Solved(plan) = &r.outcome else {
+            panic!("{name}: {:?}", r.outcome)
+        };
+        let costs: Vec<f64> = plan.steps.iter().map(|s| s.cost).collect();
+        assert_eq!(costs, [3.0, 1.5, 2.0], "{name}");
+    }
+    let typed = pddl::parse_domain(&pddl::Source::new(
+        "t.pddl",
+        "(define (domain t) (:types thing) (:predicates (p ?x - thing)))",
+    ))
+    .unwrap();
+    let tp = pddl::parse_problem(
+        &pddl::Source::new(
+            "tp.pddl",
+            "(define (problem q) (:domain t) (:objects x - thing) (:init (p x)) (:goal (p x)))",
+        ),
+        &typed,
+    )
+    .unwrap();
+    let empty =
+        pddl::parse_streams(&pddl::Source::new("e.pddl", "(define (stream t))"), &typed).unwrap();
+    let err = StreamProblem::from_pddl(typed, empty, &tp).err().unwrap();
+    assert!(
+        err.to_string().contains("object `x` has type `thing`"),
+        "{err}"
+    );
+}
