@@ -33,6 +33,8 @@ pub struct LineChart {
     pub title: String,
     /// x values.
     pub x: Vec<f64>,
+    /// Labels of the x values, drawn instead of numeric ticks when given (one per x).
+    pub x_names: Vec<String>,
     /// Series over `x`.
     pub series: Vec<Series>,
     /// Axis labels.
@@ -54,7 +56,7 @@ pub struct Heatmap {
 
 const MARGIN_L: f64 = 70.0;
 const MARGIN_R: f64 = 20.0;
-const MARGIN_T: f64 = 40.0;
+const MARGIN_T: f64 = 50.0;
 const MARGIN_B: f64 = 60.0;
 
 /// Round tick values covering [lo, hi].
@@ -101,17 +103,18 @@ impl Frame {
     }
 }
 
-fn frame(c: &mut Canvas, title: &str, y_label: &str, lo: f64, hi: f64) -> Frame {
+/// The plot area, leaving `right` pixels beside it (for the legend).
+fn frame(c: &mut Canvas, title: &str, y_label: &str, (lo, hi): (f64, f64), right: f64) -> Frame {
     let (w, h) = (c.width() as f64, c.height() as f64);
     let f = Frame {
         x0: MARGIN_L,
         y0: MARGIN_T,
-        x1: w - MARGIN_R,
+        x1: w - MARGIN_R - right,
         y1: h - MARGIN_B,
         lo,
         hi,
     };
-    c.text_anchored(w / 2.0, 20.0, 8.0, Color::BLACK, title, Anchor::Middle);
+    c.text_anchored(w / 2.0, 18.0, 8.0, Color::BLACK, title, Anchor::Middle);
     for t in ticks(lo, hi) {
         let y = f.y(t);
         c.line(f.x0, y, f.x1, y, Color::rgb(225, 225, 225), 1.0);
@@ -133,20 +136,25 @@ fn frame(c: &mut Canvas, title: &str, y_label: &str, lo: f64, hi: f64) -> Frame 
         Color::BLACK,
         1.0,
     );
-    c.text(8.0, MARGIN_T - 10.0, 8.0, Color::BLACK, y_label);
+    c.text(8.0, MARGIN_T - 12.0, 8.0, Color::BLACK, y_label);
     f
 }
 
-fn legend(c: &mut Canvas, series: &[Series], x: f64, y: f64) {
+/// The width the legend of `series` takes.
+fn legend_width(series: &[Series]) -> f64 {
     let widest = series
         .iter()
         .map(|s| s.label.chars().count())
         .max()
         .unwrap_or(0) as f64;
+    widest * 8.0 + 22.0
+}
+
+fn legend(c: &mut Canvas, series: &[Series], x: f64, y: f64) {
     c.rect(
         x - 4.0,
         y - 12.0,
-        widest * 8.0 + 22.0,
+        legend_width(series),
         series.len() as f64 * 14.0 + 6.0,
         Some(Color::WHITE.alpha(230)),
         Some((Color::GREY, 1.0)),
@@ -171,7 +179,9 @@ fn range(series: &[Series]) -> (f64, f64) {
     if hi <= lo {
         hi = lo + 1.0;
     }
-    (lo, hi * 1.05)
+    // A margin at both ends, so that no whisker ends on the frame.
+    let pad = 0.05 * (hi - lo);
+    (if lo < 0.0 { lo - pad } else { lo }, hi + pad)
 }
 
 impl BarChart {
@@ -179,7 +189,8 @@ impl BarChart {
     pub fn render(&self, width: u32, height: u32) -> Canvas {
         let mut c = Canvas::new(width, height, Color::WHITE);
         let (lo, hi) = range(&self.series);
-        let f = frame(&mut c, &self.title, &self.y_label, lo, hi);
+        let right = legend_width(&self.series) + 16.0;
+        let f = frame(&mut c, &self.title, &self.y_label, (lo, hi), right);
         let n_cat = self.categories.len().max(1) as f64;
         let group = (f.x1 - f.x0) / n_cat;
         let bar = group * 0.8 / self.series.len().max(1) as f64;
@@ -227,7 +238,7 @@ impl BarChart {
                 Anchor::Middle,
             );
         }
-        legend(&mut c, &self.series, f.x1 - 150.0, f.y0 + 6.0);
+        legend(&mut c, &self.series, f.x1 + 16.0, f.y0 + 6.0);
         c
     }
 }
@@ -237,19 +248,32 @@ impl LineChart {
     pub fn render(&self, width: u32, height: u32) -> Canvas {
         let mut c = Canvas::new(width, height, Color::WHITE);
         let (lo, hi) = range(&self.series);
-        let f = frame(&mut c, &self.title, &self.y_label, lo, hi);
+        let right = legend_width(&self.series) + 16.0;
+        let f = frame(&mut c, &self.title, &self.y_label, (lo, hi), right);
         let (xmin, xmax) = self
             .x
             .iter()
             .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
         let sx = |x: f64| f.x0 + (x - xmin) / (xmax - xmin).max(1e-12) * (f.x1 - f.x0);
-        for t in ticks(xmin, xmax) {
+        let tick_labels: Vec<(f64, String)> = if self.x_names.len() == self.x.len() {
+            self.x
+                .iter()
+                .copied()
+                .zip(self.x_names.iter().cloned())
+                .collect()
+        } else {
+            ticks(xmin, xmax)
+                .into_iter()
+                .map(|t| (t, fmt_tick(t)))
+                .collect()
+        };
+        for (t, label) in tick_labels {
             c.text_anchored(
                 sx(t),
                 f.y1 + 16.0,
                 8.0,
                 Color::BLACK,
-                &fmt_tick(t),
+                &label,
                 Anchor::Middle,
             );
         }
@@ -275,7 +299,7 @@ impl LineChart {
             &self.x_label,
             Anchor::Middle,
         );
-        legend(&mut c, &self.series, f.x1 - 150.0, f.y0 + 6.0);
+        legend(&mut c, &self.series, f.x1 + 16.0, f.y0 + 6.0);
         c
     }
 }
@@ -381,6 +405,7 @@ mod tests {
         assert_eq!(u32::from_be_bytes(png[20..24].try_into().unwrap()), 200);
         let line = LineChart {
             title: "t".into(),
+            x_names: Vec::new(),
             x: vec![0.0, 1.0],
             series: vec![s],
             x_label: "x".into(),

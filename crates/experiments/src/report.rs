@@ -374,8 +374,9 @@ fn plots(t: &Table, layouts: &[String], out: &Path) -> Result<Vec<PathBuf>, Erro
     let mut by_size = layouts.to_vec();
     by_size.sort_by_key(|l| (size(l).1, size(l).0));
     let by_layout = LineChart {
-        title: "replans against the number of surfaces (mean)".into(),
-        x: by_size.iter().map(|l| size(l).1 as f64).collect(),
+        title: "replans against the layout, smallest to largest (mean)".into(),
+        x: (0..by_size.len()).map(|k| k as f64).collect(),
+        x_names: by_size.clone(),
         series: t
             .keys()
             .map(|label| Series {
@@ -387,7 +388,7 @@ fn plots(t: &Table, layouts: &[String], out: &Path) -> Result<Vec<PathBuf>, Erro
                 errors: None,
             })
             .collect(),
-        x_label: format!("surfaces (layouts {})", by_size.join(", ")),
+        x_label: "layout (rooms / surfaces), by surfaces then rooms".into(),
         y_label: "replans".into(),
     };
     files.extend(save(&by_layout.render(900, 480), out, "replans-by-layout")?);
