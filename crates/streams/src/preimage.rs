@@ -478,3 +478,95 @@ fn effect_predicates<'e>(e: &'e Effect, out: &mut FxHashSet<&'e str>) {
         Effect::IncreaseCost(_) => {}
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DOMAIN: &str = "(define (domain place)
+      (:requirements :adl :derived-predicates)
+      (:predicates (block ?b) (pose ?b ?p) (atpose ?b ?p) (cfree ?b1 ?p1 ?b2 ?p2)
+                   (unsafe ?b ?p) (holding ?b))
+      (:derived (unsafe ?b ?p)
+        (exists (?b2 ?p2) (and (pose ?b ?p) (block ?b2) (not (= ?b ?b2)) (atpose ?b2 ?p2)
+                               (not (cfree ?b ?p ?b2 ?p2)))))
+      (:action place :parameters (?b ?p)
+        :precondition (and (holding ?b) (pose ?b ?p) (not (unsafe ?b ?p)))
+        :effect (and (atpose ?b ?p) (not (holding ?b)))))";
+
+    #[test]
+    fn a_negated_derived_predicate_needs_only_the_tests_against_where_blocks_stand() {
+        let domain = pddl::parse_domain(&pddl::Source::new("d", DOMAIN)).unwrap();
+        // a is held; b stands at pb, c at pc; #p is a's optimistic placement and #q an
+        // optimistic pose of b that b does not stand at.
+        let names = ["a", "b", "c", "pb", "pc"];
+        let (p_opt, q_opt) = (OPT, OPT + 1);
+        let mut ids: FxHashMap<String, ObjectId> = names
+            .iter()
+            .enumerate()
+            .map(|(k, n)| (n.to_string(), k as ObjectId))
+            .collect();
+        ids.insert("#p".into(), p_opt);
+        ids.insert("#q".into(), q_opt);
+        let fact = |p: &str, args: &[ObjectId]| (p.to_string(), args.to_vec());
+        let mut store = FactStore::default();
+        for f in [
+            fact("block", &[0]),
+            fact("block", &[1]),
+            fact("block", &[2]),
+            fact("holding", &[0]),
+            fact("pose", &[1, 3]),
+            fact("pose", &[2, 4]),
+            fact("atpose", &[1, 3]),
+            fact("atpose", &[2, 4]),
+        ] {
+            store.add(f, 0);
+        }
+        let optimistic_facts = [
+            fact("pose", &[0, p_opt]),
+            fact("pose", &[1, q_opt]),
+            fact("cfree", &[0, p_opt, 1, 3]),
+            fact("cfree", &[0, p_opt, 2, 4]),
+            fact("cfree", &[0, p_opt, 1, q_opt]),
+        ];
+        let mut optimistic = FxHashMap::default();
+        for (k, f) in optimistic_facts.iter().enumerate() {
+            store.add(f.clone(), 1);
+            optimistic.insert(f.clone(), k);
+        }
+        let steps = [planner::PlanStep {
+            action: "place".into(),
+            args: vec!["a".into(), "#p".into()],
+        }];
+        let goal = Formula::Atom(Atom {
+            predicate: "atpose".into(),
+            args: vec![Term::Const("a".into()), Term::Const("#p".into())],
+            span: pddl::Span::default(),
+        });
+        let watched: FxHashSet<&str> = ["atpose"].into_iter().collect();
+        let (needs, states) =
+            Preimage::new(&domain, FxHashSet::default(), &ids, &optimistic, &store)
+                .needs(&steps, &goal, &watched);
+        let needed: Vec<&Fact> = needs
+            .iter()
+            .filter_map(|(_, n)| match n {
+                Need::Fact(f) if optimistic.contains_key(f) => Some(f),
+                _ => None,
+            })
+            .collect();
+        assert!(needed.contains(&&optimistic_facts[0]), "{needed:?}");
+        assert!(needed.contains(&&optimistic_facts[2]), "{needed:?}");
+        assert!(needed.contains(&&optimistic_facts[3]), "{needed:?}");
+        assert!(
+            !needed.contains(&&optimistic_facts[4]),
+            "b does not stand at #q: {needed:?}"
+        );
+        assert!(!needed.contains(&&optimistic_facts[1]), "{needed:?}");
+        // Before the step b and c stand; after it a stands at #p as well.
+        assert_eq!(
+            states[0],
+            vec![fact("atpose", &[1, 3]), fact("atpose", &[2, 4])]
+        );
+        assert!(states[1].contains(&fact("atpose", &[0, p_opt])));
+    }
+}

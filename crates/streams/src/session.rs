@@ -44,6 +44,22 @@ pub(crate) struct Instance {
     pub fluents: Vec<Fact>,
 }
 
+impl Instance {
+    /// An instance not called yet.
+    fn new(stream: usize, inputs: Vec<ObjectId>, complexity: u32, fluents: Vec<Fact>) -> Self {
+        Instance {
+            stream,
+            inputs,
+            generator: None,
+            complexity,
+            calls: 0,
+            exhausted: false,
+            results: Vec::new(),
+            fluents,
+        }
+    }
+}
+
 /// One solve's state.
 pub(crate) struct Session<'p> {
     pub problem: &'p mut StreamProblem,
@@ -129,16 +145,8 @@ impl<'p> Session<'p> {
                 }
                 self.known
                     .insert((si, inputs.clone()), self.instances.len());
-                self.instances.push(Instance {
-                    stream: si,
-                    inputs,
-                    generator: None,
-                    complexity: cx,
-                    calls: 0,
-                    exhausted: false,
-                    results: Vec::new(),
-                    fluents: Vec::new(),
-                });
+                self.instances
+                    .push(Instance::new(si, inputs, cx, Vec::new()));
             }
         }
     }
@@ -282,16 +290,8 @@ impl<'p> Session<'p> {
         }
         self.known
             .insert((stream, inputs.clone()), self.instances.len());
-        self.instances.push(Instance {
-            stream,
-            inputs,
-            generator: None,
-            complexity,
-            calls: 0,
-            exhausted: false,
-            results: Vec::new(),
-            fluents: Vec::new(),
-        });
+        self.instances
+            .push(Instance::new(stream, inputs, complexity, Vec::new()));
         self.instances.len() - 1
     }
 
@@ -310,16 +310,8 @@ impl<'p> Session<'p> {
         }
         let (stream, inputs, fluents) = key.clone();
         self.fluent_known.insert(key, self.instances.len());
-        self.instances.push(Instance {
-            stream,
-            inputs,
-            generator: None,
-            complexity,
-            calls: 0,
-            exhausted: false,
-            results: Vec::new(),
-            fluents,
-        });
+        self.instances
+            .push(Instance::new(stream, inputs, complexity, fluents));
         self.instances.len() - 1
     }
 
