@@ -168,6 +168,8 @@ fn streams(seed: u64, regions: Vec<(&'static str, i64, i64)>) -> StreamMap {
             };
             !path_clear(path, *held, at, dims)
         })
+        // Every motion takes at least its fixed half second.
+        .optimistic_cost("duration", 0.5)
         .function("duration", |v| match v[0].get::<V>() {
             Some(V::Traj(path, _)) => 0.5 + length(path) / 1000.0,
             _ => f64::NAN,

@@ -13,6 +13,7 @@ pub struct StreamMap {
     pub(crate) predicates: BTreeMap<String, PredicateFn>,
     pub(crate) eager: std::collections::BTreeSet<String>,
     pub(crate) shared: std::collections::BTreeSet<String>,
+    pub(crate) optimistic_costs: BTreeMap<String, f64>,
 }
 
 /// Everything wrong with a binding, found at once.
@@ -50,6 +51,15 @@ impl StreamMap {
     /// samplers, so that only the expensive streams stay optimistic.
     pub fn eager(mut self, name: &str) -> Self {
         self.eager.insert(name.to_lowercase());
+        self
+    }
+
+    /// The cost the optimistic search assumes for cost function `name` where it is
+    /// not evaluated yet (PDDLStream's `FunctionInfo(opt_fn=...)`; default 0). A
+    /// lower bound of the real values keeps the searches admissible and makes the
+    /// optimistic plans more realistic.
+    pub fn optimistic_cost(mut self, name: &str, value: f64) -> Self {
+        self.optimistic_costs.insert(name.to_lowercase(), value);
         self
     }
 
@@ -109,6 +119,18 @@ impl StreamMap {
                         "{what} stream `{name}` matches no stream of the file"
                     ));
                 }
+            }
+        }
+        for (name, &v) in &self.optimistic_costs {
+            if !file.functions.iter().any(|f| &f.name == name) {
+                problems.push(format!(
+                    "optimistic cost for `{name}`, which is no function of the file"
+                ));
+            }
+            if !(v.is_finite() && v >= 0.0) {
+                problems.push(format!(
+                    "optimistic cost {v} for `{name}`: costs are finite and non-negative"
+                ));
             }
         }
         for name in self.streams.keys() {

@@ -389,7 +389,12 @@ impl<'p> Focused<'p> {
                     extra.values.push((
                         f.name.clone(),
                         args.iter().map(|&a| self.name(a)).collect(),
-                        0.0,
+                        self.s
+                            .map
+                            .optimistic_costs
+                            .get(&f.name)
+                            .copied()
+                            .unwrap_or(0.0),
                     ));
                 }
             }

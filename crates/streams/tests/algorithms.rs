@@ -190,13 +190,20 @@ fn binding_errors_list_every_problem_at_once() {
     let bad = StreamMap::new()
         .stream("adjacent", from_fn::<1, 1>(|_| None))
         .stream("extra", from_test::<1>(|_| true))
-        .function("dist", |_| 0.0);
+        .function("dist", |_| 0.0)
+        .optimistic_cost("dist", -1.0)
+        .optimistic_cost("speed", 1.0);
     for (_, solve) in SOLVERS {
         let Err(SolveError::Binding(e)) = solve(&mut p, &bad, &Options::default()) else {
             panic!()
         };
-        assert_eq!(e.problems.len(), 3, "{e}");
+        assert_eq!(e.problems.len(), 5, "{e}");
         let text = e.to_string();
+        assert!(text.contains("optimistic cost -1 for `dist`"), "{text}");
+        assert!(
+            text.contains("optimistic cost for `speed`, which is no function"),
+            "{text}"
+        );
         assert!(
             text.contains("stream `adjacent` takes 2 input(s) and produces 0"),
             "{text}"
