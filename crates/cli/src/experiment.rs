@@ -1,7 +1,7 @@
 //! `cocotamp experiment`, `cocotamp report` and `cocotamp merge`: the paper's study
-//! (or one's own) over the experiments crate. The language model is asked first, once
-//! per household, on the main thread (answers are cached); then the episodes run on
-//! worker threads without it.
+//! (or one's own) over the experiments crate. Episodes run on worker threads; the
+//! language model is asked once per household, by the first episode that needs it
+//! (answers are cached).
 
 use crate::llm::BackendArgs;
 use crate::run::{
@@ -13,7 +13,7 @@ use experiments::{Job, Progress, ResultsDir, Shard, Study};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 use world::{GenerationParams, Household, Housekeep, Layout, Placement};
 
 /// Arguments of `cocotamp experiment`.
@@ -127,43 +127,57 @@ fn household(study: &Study, layout: &str, problem: u64) -> Result<Household> {
     Ok(Household::generate(&Housekeep::embedded(), &params)?)
 }
 
-/// Asks the language model, once per household, what the study's methods need.
-fn advise_all(
-    study: &Study,
-    todo: &[Job],
-    backend: &BackendArgs,
-    model: Option<&SharedModel>,
-) -> Result<BTreeMap<(String, u64), Advice>> {
-    let methods = built(&study.methods)?;
-    let needy: Vec<&Method> = methods
-        .iter()
-        .filter(|m| m.prior == PriorSource::Llm || m.colocation)
-        .collect();
-    let mut houses: Vec<(String, u64)> = todo
-        .iter()
-        .filter(|j| needy.iter().any(|m| m.name == j.method))
-        .map(|j| (j.layout.clone(), j.problem))
-        .collect();
-    houses.dedup();
-    let mut out = BTreeMap::new();
-    let Some(model) = model.filter(|_| !houses.is_empty()) else {
-        return Ok(out);
-    };
-    let mut model = model.lock().expect("not poisoned");
-    let mut embedder = backend.embedder()?;
-    for (i, (layout, problem)) in houses.iter().enumerate() {
-        eprint!(
-            "\r\x1b[Klanguage model: household {}/{} ({layout} seed {problem})",
-            i + 1,
-            houses.len()
-        );
-        let h = household(study, layout, *problem)?;
-        let a = advise(&h, &needy, backend, model.as_mut(), embedder.as_mut())
-            .with_context(|| format!("asking about {layout} seed {problem}"))?;
-        out.insert((layout.clone(), *problem), a);
+/// The language model's advice per household, asked the first time an episode of
+/// that household needs it (one household at a time; answers are cached), so that
+/// episodes are recorded as the study goes instead of after every household's
+/// questions.
+struct Advisor<'a> {
+    study: &'a Study,
+    /// The study's methods that need advice (a prior or co-location strengths).
+    needy: Vec<Method>,
+    backend: &'a BackendArgs,
+    model: Option<&'a SharedModel>,
+    embedder: Mutex<Option<Box<dyn llm::Embedder + Send>>>,
+    memo: Mutex<BTreeMap<(String, u64), Arc<Advice>>>,
+    /// The first failure to get advice; it stops the study.
+    failure: Mutex<Option<anyhow::Error>>,
+}
+
+impl Advisor<'_> {
+    /// The advice for `job`'s household, empty when its method needs none.
+    fn get(&self, job: &Job) -> Result<Arc<Advice>> {
+        let none = Arc::new(Advice::default());
+        let Some(model) = self.model else {
+            return Ok(none);
+        };
+        if !self.needy.iter().any(|m| m.name == job.method) {
+            return Ok(none);
+        }
+        let key = (job.layout.clone(), job.problem);
+        if let Some(a) = self.memo.lock().expect("not poisoned").get(&key) {
+            return Ok(a.clone());
+        }
+        let mut model = model.lock().expect("not poisoned");
+        // Another worker may have asked while this one waited for the model.
+        if let Some(a) = self.memo.lock().expect("not poisoned").get(&key) {
+            return Ok(a.clone());
+        }
+        let mut embedder = self.embedder.lock().expect("not poisoned");
+        if embedder.is_none() {
+            *embedder = Some(self.backend.embedder()?);
+        }
+        let h = household(self.study, &job.layout, job.problem)?;
+        let needy: Vec<&Method> = self.needy.iter().collect();
+        let embedder = embedder.as_mut().expect("made above");
+        let a = advise(&h, &needy, self.backend, model.as_mut(), embedder.as_mut())
+            .with_context(|| format!("asking about {} seed {}", job.layout, job.problem))?;
+        let a = Arc::new(a);
+        self.memo
+            .lock()
+            .expect("not poisoned")
+            .insert(key, a.clone());
+        Ok(a)
     }
-    eprintln!();
-    Ok(out)
 }
 
 /// Runs `cocotamp experiment`.
@@ -203,14 +217,26 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
     } else {
         None
     };
-    let advice = advise_all(&study, &todo, &args.backend, model.as_ref())?;
+    let advisor = Advisor {
+        study: &study,
+        needy: methods
+            .iter()
+            .filter(|m| m.prior == PriorSource::Llm || m.colocation)
+            .cloned()
+            .collect(),
+        backend: &args.backend,
+        model: model.as_ref(),
+        embedder: Mutex::new(None),
+        memo: Mutex::new(BTreeMap::new()),
+        failure: Mutex::new(None),
+    };
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     let _ = ctrlc::set_handler(move || {
         eprintln!("\ninterrupted: finishing the episodes in flight (run again with --resume)");
         flag.store(true, Ordering::SeqCst);
     });
-    let run_one = |job: &Job| -> serde_json::Value {
+    let run_one = |job: &Job| -> Result<serde_json::Value, String> {
         let method = methods
             .iter()
             .find(|m| m.name == job.method)
@@ -218,13 +244,26 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         let h = match household(&study, &job.layout, job.problem) {
             Ok(h) => h,
             Err(e) => {
-                return serde_json::json!({"result": {"success": false, "failure": e.to_string()}})
+                return Ok(
+                    serde_json::json!({"result": {"success": false, "failure": e.to_string()}}),
+                )
             }
         };
-        let none = Advice::default();
-        let a = advice
-            .get(&(job.layout.clone(), job.problem))
-            .unwrap_or(&none);
+        let a = match advisor.get(job) {
+            Ok(a) => a,
+            Err(e) => {
+                // Not an episode result: stop, and report the error once the workers end.
+                let msg = format!("{e:#}");
+                advisor
+                    .failure
+                    .lock()
+                    .expect("not poisoned")
+                    .get_or_insert(e);
+                stop.store(true, Ordering::SeqCst);
+                return Err(msg);
+            }
+        };
+        let a = a.as_ref();
         let settings = Settings {
             seed: job.problem,
             max_replans: study.max_replans,
@@ -232,19 +271,23 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         };
         let (params, r, _) = episode(&h, method, &settings, a, model.as_ref());
         let line = Line::new(&h, None, method, &params, a, &r);
-        serde_json::to_value(&line).expect("records serialise")
+        Ok(serde_json::to_value(&line).expect("records serialise"))
     };
     let jobs = args.jobs.unwrap_or_else(|| {
         std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
     });
-    let n = experiments::run(
+    let ran = experiments::run(
         &mut results,
         shard,
         jobs,
         &run_one,
         &stop,
         &mut Progress::stderr(),
-    )?;
+    );
+    if let Some(e) = advisor.failure.lock().expect("not poisoned").take() {
+        return Err(e);
+    }
+    let n = ran?;
     let total = results.done().len();
     eprintln!(
         "{n} episode(s) run; {total} of {} recorded in {}",

@@ -121,7 +121,7 @@ impl BackendArgs {
     }
 
     /// The embedder, behind the cache.
-    pub fn embedder(&self) -> Result<Box<dyn Embedder>> {
+    pub fn embedder(&self) -> Result<Box<dyn Embedder + Send>> {
         let cache = self.cache()?;
         if let Some(url) = &self.server {
             let c = self.http(url);

@@ -159,3 +159,38 @@ fn shards_merge_into_the_whole_study_and_gaps_are_reported() {
     assert!(md.contains("| baseline | "), "{md}");
     assert!(merged.join("report").join("time.svg").exists());
 }
+
+#[test]
+fn an_unreachable_server_stops_the_study_with_its_error_and_nothing_half_recorded() {
+    // A port nothing listens on: the first episode that needs the model's advice
+    // fails, the study stops and says why; baseline episodes that ran are kept, no
+    // language-model episode is recorded without its advice.
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s");
+    let o = cocotamp(&[
+        "experiment",
+        "--layouts",
+        "2/4",
+        "--methods",
+        "baseline,mcqa",
+        "--problems",
+        "2",
+        "--jobs",
+        "1",
+        "--server",
+        "http://127.0.0.1:9",
+        "--timeout",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("cannot reach the server"), "{err}");
+    assert!(err.contains("asking about 2/4 seed 0"), "{err}");
+    let records = lines(&out);
+    assert!(
+        records.iter().all(|r| r["job"]["method"] == "baseline"),
+        "{records:?}"
+    );
+}

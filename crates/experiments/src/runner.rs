@@ -11,15 +11,15 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc;
 
 /// Runs the jobs of `shard` not yet in `results` with `jobs` threads; `episode` turns
-/// a job into its record (an object; `job` is added). `stop` ends the study after
-/// the episodes in flight (for Ctrl-C). An episode that panics is reported and not
-/// recorded (a later `--resume` tries it again); the others go on. Returns the number
-/// of episodes recorded.
+/// a job into its record (an object; `job` is added), or says why it could not run.
+/// `stop` ends the study after the episodes in flight (for Ctrl-C). An episode that
+/// panics or could not run is reported and not recorded (a later `--resume` tries it
+/// again); the others go on. Returns the number of episodes recorded.
 pub fn run(
     results: &mut ResultsDir,
     shard: Shard,
     jobs: usize,
-    episode: &(dyn Fn(&Job) -> Value + Sync),
+    episode: &(dyn Fn(&Job) -> Result<Value, String> + Sync),
     stop: &AtomicBool,
     progress: &mut Progress,
 ) -> Result<usize, Error> {
@@ -56,11 +56,14 @@ pub fn run(
                 let result =
                     std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| episode(job)))
                         .map_err(|p| {
-                            p.downcast_ref::<String>()
+                            let msg = p
+                                .downcast_ref::<String>()
                                 .cloned()
                                 .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-                                .unwrap_or_default()
-                        });
+                                .unwrap_or_default();
+                            format!("panicked: {msg}")
+                        })
+                        .and_then(|r| r);
                 if tx.send((job.clone(), result)).is_err() {
                     return;
                 }
@@ -109,7 +112,7 @@ pub fn run(
     }
     if !panicked.is_empty() {
         return Err(Error::Results(format!(
-            "{} episode(s) panicked and were not recorded (run again with --resume to retry them):\n  {}",
+            "{} episode(s) panicked or could not run and were not recorded (run again with --resume to retry them):\n  {}",
             panicked.len(),
             panicked.join("\n  ")
         )));
@@ -132,9 +135,11 @@ mod tests {
         }
     }
 
-    fn episode(j: &Job) -> Value {
-        json!({"result": {"success": j.problem % 2 == 0, "replans": j.problem * 10,
-                          "planning_time": 1.0, "execution_time": 2.0}})
+    fn episode(j: &Job) -> Result<Value, String> {
+        Ok(
+            json!({"result": {"success": j.problem % 2 == 0, "replans": j.problem * 10,
+                          "planning_time": 1.0, "execution_time": 2.0}}),
+        )
     }
 
     #[test]
@@ -161,11 +166,14 @@ mod tests {
     }
 
     #[test]
-    fn a_panicking_episode_is_reported_not_recorded_and_the_rest_run() {
+    fn panicking_or_failing_episodes_are_reported_not_recorded_and_the_rest_run() {
         let dir = tempfile::tempdir().unwrap();
         let mut r = ResultsDir::open(dir.path(), &study(), false).unwrap();
         let flaky = |j: &Job| {
             assert!(j.problem != 1 || j.method != "co-model", "a bug");
+            if j.problem == 2 && j.method == "co-model" {
+                return Err("no advice".to_string());
+            }
             episode(j)
         };
         let err = run(
@@ -177,8 +185,12 @@ mod tests {
             &mut Progress::quiet(),
         )
         .unwrap_err();
-        assert!(err.to_string().contains("co-model: a bug"), "{err}");
-        assert_eq!(r.done().len(), 10, "the other episodes are recorded");
+        assert!(
+            err.to_string().contains("co-model: panicked: a bug"),
+            "{err}"
+        );
+        assert!(err.to_string().contains("2 co-model: no advice"), "{err}");
+        assert_eq!(r.done().len(), 8, "the other episodes are recorded");
     }
 
     #[test]
