@@ -32,7 +32,8 @@ pub struct ExampleArgs {
     #[arg(long, default_value_t = 60.0)]
     time_limit: f64,
     /// Adaptive: return the first plan cheaper than this; below it, keep the
-    /// cheapest and return it once no optimistic plan is cheaper (default: the first).
+    /// cheapest and return it once the optimistic search at the current level finds
+    /// nothing cheaper (default: the first).
     #[arg(long)]
     success_cost: Option<f64>,
     /// Show the search / sampling interleaving.

@@ -50,7 +50,7 @@ fn blocks_builds_the_tower() {
 fn search_detects_where_move_plus_detect_cost_is_lowest() {
     // Kitchen: p = 0.6 but 8 m away; living room: p = 0.3 at 6 m; bathroom: p = 0.1.
     // Adaptive returns the first plan it binds unless asked for a cheaper one: with
-    // a success cost of 0 it returns the best once no optimistic plan is cheaper.
+    // a success cost of 0 it returns the best once the search finds nothing cheaper.
     let anytime = Options {
         success_cost: 0.0,
         ..Options::default()

@@ -17,9 +17,9 @@
 //! depth-first and one whose sampler keeps failing waits for a higher level. A complete
 //! binding is the optimistic plan with real values, checked on the real facts; it is
 //! the solution if it costs less than `success_cost` (any plan, by default, as in
-//! PDDLStream) or no more than its optimistic cost; otherwise it is kept until no
-//! optimistic plan is cheaper. When the optimistic task has no plan,
-//! every binding within the level is sampled, then the level rises and disabled
+//! PDDLStream) or no more than its optimistic cost; otherwise it is kept until an
+//! optimistic plan is no cheaper or the search at the level finds none. When the
+//! optimistic task has no plan, the queue is sampled, then the level rises and disabled
 //! instances are enabled again.
 
 use crate::bindings::StreamMap;

@@ -31,8 +31,10 @@ pub struct Options {
     pub search_sample_ratio: f64,
     /// The adaptive algorithm returns the first plan it binds that costs less than
     /// this (PDDLStream's `success_cost`; default: any plan). Below that, it keeps
-    /// the cheapest plan found and returns it once no optimistic plan is cheaper (or a
-    /// plan that costs no more than its optimistic bound).
+    /// the cheapest plan found and returns it when an optimistic plan is no cheaper or
+    /// the search at the current level finds none (or at once, a plan that costs no
+    /// more than its optimistic bound). Not a proof of optimality: a higher level
+    /// could still hold a cheaper plan.
     pub success_cost: f64,
     /// Print the search / sampling interleaving on standard error.
     pub verbose: bool,
