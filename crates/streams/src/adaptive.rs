@@ -270,51 +270,67 @@ impl Adaptive<'_> {
         if self.best.as_ref().is_some_and(|b| b.cost <= q.cost + 1e-9) {
             return None;
         }
-        let b = q.binding;
-        let sk = &self.skeletons[b.skeleton];
-        let Some(ach) = sk.plan.get(b.index) else {
-            let raw = self.f.bind(&sk.raw, &b.bound);
-            let optimistic = sk.raw.cost;
-            let Some(plan) = self.f.s.checked_binding(&raw) else {
-                // The lean stream plan missed a fact the plan needs.
-                self.lean = false;
-                return None;
-            };
-            if plan.cost < self.f.s.options.success_cost || plan.cost <= optimistic + 1e-9 {
-                return Some(plan);
-            }
-            if self.best.as_ref().is_none_or(|b| plan.cost < b.cost) {
-                self.best = Some(plan);
-            }
-            return None;
+        let sk = &self.skeletons[q.binding.skeleton];
+        let Some(ach) = sk.plan.get(q.binding.index).cloned() else {
+            return self.complete(&q.binding);
         };
-        let inputs = real_inputs(&ach.inputs, &b.bound)?;
+        let inputs = real_inputs(&ach.inputs, &q.binding.bound)?;
         if ach.kind == Kind::Check {
             if !self.f.s.predicate(ach.stream, &inputs) {
-                let index = b.index + 1;
-                self.push(Binding { index, ..b }, q.attempts);
+                let index = q.binding.index + 1;
+                self.push(Binding { index, ..q.binding }, q.attempts);
             }
             return None;
         }
-        let outputs = ach.outputs.clone();
-        let ach = ach.clone();
-        let ri = self.f.plan_instance(&ach, inputs, &b.bound)?;
+        self.extend(q, &ach, inputs);
+        None
+    }
+
+    /// A complete binding: the plan if it checks and is good enough; otherwise it
+    /// may become the plan in hand.
+    fn complete(&mut self, b: &Binding) -> Option<Plan> {
+        let sk = &self.skeletons[b.skeleton];
+        let raw = self.f.bind(&sk.raw, &b.bound);
+        let optimistic = sk.raw.cost;
+        let Some(plan) = self.f.s.checked_binding(&raw) else {
+            // The lean stream plan missed a fact the plan needs.
+            self.lean = false;
+            return None;
+        };
+        if plan.cost < self.f.s.options.success_cost || plan.cost <= optimistic + 1e-9 {
+            return Some(plan);
+        }
+        if self.best.as_ref().is_none_or(|b| plan.cost < b.cost) {
+            self.best = Some(plan);
+        }
+        None
+    }
+
+    /// Binds entry `ach` of `q`'s binding to the next result of its instance that
+    /// the binding has not branched on (calling the instance if there is none): a
+    /// child binding, and the binding back in the queue with one more attempt while
+    /// more results may come.
+    fn extend(&mut self, q: Queued, ach: &Achiever, inputs: Vec<ObjectId>) {
+        let b = q.binding;
+        let Some(ri) = self.f.plan_instance(ach, inputs, &b.bound) else {
+            return;
+        };
         let inst = &self.f.s.instances[ri];
         if b.tried >= inst.results.len() && !inst.exhausted {
             self.f.s.call(ri);
         }
         let inst = &self.f.s.instances[ri];
-        let exhausted = inst.exhausted;
         let Some(out) = inst.results.get(b.tried).cloned() else {
+            let exhausted = inst.exhausted;
             self.f.note_blocked(q.cost, ri);
             if !exhausted {
                 self.push(b, q.attempts + 1);
             }
-            return None;
+            return;
         };
         let more = !inst.exhausted || b.tried + 1 < inst.results.len();
         let mut bound = b.bound.clone();
-        bound.extend(outputs.iter().copied().zip(out));
+        bound.extend(ach.outputs.iter().copied().zip(out));
         let child = Binding {
             skeleton: b.skeleton,
             index: b.index + 1,
@@ -326,6 +342,5 @@ impl Adaptive<'_> {
             let tried = b.tried + 1;
             self.push(Binding { tried, ..b }, q.attempts + 1);
         }
-        None
     }
 }
