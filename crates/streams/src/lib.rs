@@ -1,7 +1,22 @@
 //! PDDLStream in Rust. A stream problem is a PDDL domain, a stream file whose streams
 //! are bound to Rust code (samplers, generators, tests, cost functions), objects with
-//! opaque values, initial facts and a goal. The algorithms interleave calling streams
-//! (which certify facts about new objects) with classical planning on the facts.
+//! opaque values, initial facts and a goal (given in code, or read from a problem file
+//! with [`StreamProblem::from_pddl`]). The algorithms interleave calling streams
+//! (which certify facts about new objects) with classical planning on the facts:
+//!
+//! - [`solve_incremental`]: call every stream instance up to a complexity level, plan
+//!   on the certified facts, raise the level;
+//! - [`solve_focused`]: plan with optimistic stream outputs, evaluate the streams that
+//!   plan needs (its preimage, replayed step by step), bind the real values, retry with
+//!   the failed instances disabled until the level rises;
+//! - [`solve_adaptive`]: focused with a queue of skeletons whose bindings are sampled
+//!   between searches, deterministic for a seed (the split counts work, not time).
+//!
+//! Streams with `:fluents` ([`from_fluent_fn`], [`from_fluent_gen_fn`]) receive the
+//! facts of those predicates in the state of the plan step that needs them (focused
+//! and adaptive only). Every solve reports per-action costs and, when it fails, which
+//! goals were relaxed-unreachable, the calls and failures per stream and the stream
+//! instance that blocked the cheapest optimistic plan ([`Stats`]).
 //!
 //! ```
 //! use streams::{from_fn, solve_incremental, Options, Outcome, StreamMap, StreamProblem, Value};
