@@ -13,6 +13,19 @@ use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::path::{Path, PathBuf};
 
+/// A short name for a study's language model: the file's stem for a GGUF (also
+/// inside "embedded default (…)"), the description as it is otherwise.
+fn model_name(llm: &str) -> String {
+    let inner = llm
+        .strip_prefix("embedded default (")
+        .and_then(|s| s.strip_suffix(')'))
+        .unwrap_or(llm);
+    match inner.strip_suffix(".gguf") {
+        Some(path) => path.rsplit('/').next().unwrap_or(path).to_string(),
+        None => inner.to_string(),
+    }
+}
+
 /// One episode's numbers.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Episode {
@@ -96,7 +109,7 @@ fn load(dirs: &[PathBuf]) -> Result<(Table, bool), Error> {
             let label = match (dirs.len() > 1, by_name) {
                 (false, _) => job.method.clone(),
                 (true, true) => format!("{} ({})", job.method, study.name),
-                (true, false) => format!("{} ({})", job.method, study.llm),
+                (true, false) => format!("{} ({})", job.method, model_name(&study.llm)),
             };
             table
                 .entry(label)
@@ -470,10 +483,20 @@ mod tests {
     }
 
     #[test]
+    fn models_are_named_by_their_file_stem() {
+        assert_eq!(
+            model_name("embedded default (qwen2.5-coder-1.5b-instruct-q4_k_m.gguf)"),
+            "qwen2.5-coder-1.5b-instruct-q4_k_m"
+        );
+        assert_eq!(model_name("models/SmolLM2.Q4_1.gguf"), "SmolLM2.Q4_1");
+        assert_eq!(model_name("server:x#gpt-4o"), "server:x#gpt-4o");
+    }
+
+    #[test]
     fn folders_of_one_study_per_model_are_told_apart_by_the_model() {
         let root = tempfile::tempdir().unwrap();
         let mut dirs = Vec::new();
-        for model in ["small.gguf", "server:x#gpt-4o"] {
+        for model in ["models/small.gguf", "server:x#gpt-4o"] {
             let study = Study {
                 llm: model.into(),
                 problems: 1,
@@ -487,7 +510,7 @@ mod tests {
             dirs.push(dir);
         }
         let (md, _) = report(&dirs, &root.path().join("report")).unwrap();
-        assert!(md.contains("| mcqa (small.gguf) |"), "{md}");
+        assert!(md.contains("| mcqa (small) |"), "{md}");
         assert!(md.contains("| mcqa (server:x#gpt-4o) |"), "{md}");
     }
 
