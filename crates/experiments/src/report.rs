@@ -515,6 +515,45 @@ mod tests {
     }
 
     #[test]
+    fn a_folder_that_kept_only_its_episodes_csv_reports_the_same_tables() {
+        let dir = tempfile::tempdir().unwrap();
+        let study = Study {
+            layouts: vec!["4/8".into()],
+            methods: vec!["baseline".into(), "co-model".into()],
+            problems: 3,
+            ..Study::paper()
+        };
+        let mut r = ResultsDir::open(dir.path(), &study, false).unwrap();
+        for k in 0..3u64 {
+            for m in ["baseline", "co-model"] {
+                r.append(json!({"job": {"layout": "4/8", "problem": k, "method": m},
+                    "result": {"success": k != 1, "replans": 3.0 * k as f64 + 1.5,
+                               "planning_time": 0.25, "execution_time": 100.0 / (k as f64 + 3.0)}}))
+                    .unwrap();
+            }
+        }
+        drop(r);
+        let first = dir.path().join("first");
+        let (md, files) = report(&[dir.path().to_path_buf()], &first).unwrap();
+        let kept = dir.path().join("kept");
+        std::fs::create_dir(&kept).unwrap();
+        std::fs::copy(
+            files.markdown.with_file_name("episodes.csv"),
+            kept.join("episodes.csv"),
+        )
+        .unwrap();
+        std::fs::copy(dir.path().join("study.toml"), kept.join("study.toml")).unwrap();
+        let (again, _) = report(&[kept.clone()], &kept.join("report")).unwrap();
+        assert_eq!(md, again);
+        std::fs::write(kept.join("episodes.csv"), "method,layout\nbaseline,4/8\n").unwrap();
+        let err = report(&[kept.clone()], &kept.join("report")).unwrap_err();
+        assert!(
+            err.to_string().contains("episodes.csv:2: expected"),
+            "{err}"
+        );
+    }
+
+    #[test]
     fn tables_show_means_paired_differences_and_the_papers_numbers() {
         let dir = tempfile::tempdir().unwrap();
         let study = Study {

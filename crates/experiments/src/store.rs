@@ -15,6 +15,9 @@ use std::path::{Path, PathBuf};
 
 const STUDY: &str = "study.toml";
 const EPISODES: &str = "episodes.jsonl";
+/// The per-episode table a report writes (what a folder keeps when its records are
+/// not kept).
+const EXPORT: &str = "episodes.csv";
 
 /// A results folder open for appending.
 pub struct ResultsDir {
@@ -111,7 +114,38 @@ pub fn read(dir: &Path) -> Result<(Study, Vec<Value>), Error> {
             dir.display()
         ))
     })?;
-    Ok((study, read_records(&dir.join(EPISODES))?.0))
+    let (jsonl, csv) = (dir.join(EPISODES), dir.join(EXPORT));
+    if !jsonl.exists() && csv.exists() {
+        return Ok((study, read_export(&csv)?));
+    }
+    Ok((study, read_records(&jsonl)?.0))
+}
+
+/// Records rebuilt from a report's `episodes.csv` (method, layout, household,
+/// success, replans, planning_time, execution_time): enough for another report.
+fn read_export(path: &Path) -> Result<Vec<Value>, Error> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let mut out = Vec::new();
+    for (k, line) in text.lines().enumerate().skip(1) {
+        let bad = || {
+            Error::Results(format!("{}:{}: expected method,layout,household,success,replans,planning_time,execution_time", path.display(), k + 1))
+        };
+        let f: Vec<&str> = line.split(',').collect();
+        let [method, layout, household, success, replans, planning, execution] = f[..] else {
+            return Err(bad());
+        };
+        let num = |s: &str| s.parse::<f64>().map_err(|_| bad());
+        out.push(serde_json::json!({
+            "job": {"layout": layout, "problem": household.parse::<u64>().map_err(|_| bad())?, "method": method},
+            "result": {
+                "success": success == "true",
+                "replans": num(replans)?,
+                "planning_time": num(planning)?,
+                "execution_time": num(execution)?,
+            }
+        }));
+    }
+    Ok(out)
 }
 
 /// The job a record belongs to.
