@@ -543,10 +543,10 @@ mod tests {
         )
         .unwrap();
         std::fs::copy(dir.path().join("study.toml"), kept.join("study.toml")).unwrap();
-        let (again, _) = report(&[kept.clone()], &kept.join("report")).unwrap();
+        let (again, _) = report(std::slice::from_ref(&kept), &kept.join("report")).unwrap();
         assert_eq!(md, again);
         std::fs::write(kept.join("episodes.csv"), "method,layout\nbaseline,4/8\n").unwrap();
-        let err = report(&[kept.clone()], &kept.join("report")).unwrap_err();
+        let err = report(std::slice::from_ref(&kept), &kept.join("report")).unwrap_err();
         assert!(
             err.to_string().contains("episodes.csv:2: expected"),
             "{err}"
