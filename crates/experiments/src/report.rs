@@ -514,16 +514,20 @@ mod tests {
         assert!(md.contains("| mcqa (server:x#gpt-4o) |"), "{md}");
     }
 
-    #[test]
-    fn a_folder_that_kept_only_its_episodes_csv_reports_the_same_tables() {
-        let dir = tempfile::tempdir().unwrap();
-        let study = Study {
+    /// Baseline and co-model on three 4/8 households.
+    fn baseline_and_co_model() -> Study {
+        Study {
             layouts: vec!["4/8".into()],
             methods: vec!["baseline".into(), "co-model".into()],
             problems: 3,
             ..Study::paper()
-        };
-        let mut r = ResultsDir::open(dir.path(), &study, false).unwrap();
+        }
+    }
+
+    #[test]
+    fn a_folder_that_kept_only_its_episodes_csv_reports_the_same_tables() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut r = ResultsDir::open(dir.path(), &baseline_and_co_model(), false).unwrap();
         for k in 0..3u64 {
             for m in ["baseline", "co-model"] {
                 r.append(json!({"job": {"layout": "4/8", "problem": k, "method": m},
@@ -556,13 +560,7 @@ mod tests {
     #[test]
     fn tables_show_means_paired_differences_and_the_papers_numbers() {
         let dir = tempfile::tempdir().unwrap();
-        let study = Study {
-            layouts: vec!["4/8".into()],
-            methods: vec!["baseline".into(), "co-model".into()],
-            problems: 3,
-            ..Study::paper()
-        };
-        let mut r = ResultsDir::open(dir.path(), &study, false).unwrap();
+        let mut r = ResultsDir::open(dir.path(), &baseline_and_co_model(), false).unwrap();
         // co-model is 10 s faster on every household: the paired CI is exactly 0 wide.
         for (k, base) in [(0u64, 100.0), (1, 200.0), (2, 330.0)] {
             for (m, t) in [("baseline", base), ("co-model", base - 10.0)] {
