@@ -1,6 +1,7 @@
-//! Embedded backend benchmark: load time, one MCQA question (about 80 prompt tokens:
-//! wall and CPU time), generation tokens per second, MiniLM latency (one sentence, a
-//! batch of 100), peak memory. `cargo bench -p llm --bench llm -- [GGUF] [THREADS]`
+//! Embedded backend benchmark: load time, one MCQA question (about 95 prompt tokens:
+//! wall and CPU time, from an empty cache), the same question over its 4 rotations
+//! (the later ones reuse the stem), generation tokens per second, MiniLM latency (one
+//! sentence, a batch of 100), peak memory. `cargo bench -p llm --bench llm -- [GGUF] [THREADS]`
 //! (default: models/qwen2.5-coder-1.5b-instruct-q4_k_m.gguf, 1 thread). Prints one
 //! JSON line for scripts/bench-llm.
 
@@ -61,6 +62,8 @@ fn main() {
     let mut wall = Vec::new();
     let mut cpu = Vec::new();
     for _ in 0..5 {
+        // From scratch: the same prompt again would reuse all but its last tokens.
+        m.clear_cache();
         let (t, c) = (Instant::now(), cpu_seconds());
         m.next_token_logprobs(&chat, &letters).expect("query");
         wall.push(t.elapsed().as_secs_f64());
@@ -68,6 +71,13 @@ fn main() {
     }
     wall.sort_by(f64::total_cmp);
     cpu.sort_by(f64::total_cmp);
+    // A debiased prior: the question over all four rotations of its options, the
+    // later ones starting from the stem the first one left in the cache.
+    m.clear_cache();
+    let t = Instant::now();
+    let params = llm::prior::PriorParams::default();
+    llm::prior::surface_prior(&mut m, "toaster", "kitchen", &surfaces, &params).expect("prior");
+    let rotated = t.elapsed().as_secs_f64();
     let g = Generation {
         max_tokens: 64,
         ..Generation::default()
@@ -101,7 +111,7 @@ fn main() {
         serde_json::json!({
             "backend": "candle", "model": path.display().to_string(), "threads": threads,
             "load_s": load, "prompt_tokens": prompt_ids.len(), "prompt_ids": prompt_ids, "gen_prompt_ids": gen_prompt_ids,
-            "mcqa_wall_s": wall[2], "mcqa_cpu_s": cpu[2],
+            "mcqa_wall_s": wall[2], "mcqa_cpu_s": cpu[2], "mcqa_4_rotations_wall_s": rotated,
             "gen_tokens": gen_tokens, "gen_tokens_per_s": gen_tokens as f64 / gen_s,
             "embedding": emb, "peak_rss_mb": peak_rss_mb(),
         })

@@ -6,12 +6,13 @@
 //! no AMX crash) and its Q4_K kernels are fast; BENCHMARKS.md compares it with
 //! llama.cpp on the same file.
 
+use crate::reuse::PromptCache;
 use crate::template::ChatTemplate;
 use crate::tokenizer::{self, meta_str, meta_u32};
 use crate::{Chat, Generation, LanguageModel, LlmError};
 use candle_core::quantized::gguf_file;
 use candle_core::{Device, Tensor};
-use candle_transformers::models::{quantized_llama, quantized_qwen2};
+use candle_transformers::models::quantized_llama;
 use rand::{Rng, SeedableRng};
 use sha2::{Digest, Sha256};
 use std::io::Read;
@@ -19,7 +20,7 @@ use std::path::{Path, PathBuf};
 use tokenizers::Tokenizer;
 
 enum Weights {
-    Qwen2(quantized_qwen2::ModelWeights),
+    Qwen2(crate::qwen2::Qwen2),
     Llama(quantized_llama::ModelWeights),
 }
 
@@ -36,6 +37,15 @@ impl Weights {
         match self {
             Weights::Qwen2(_) => None,
             Weights::Llama(m) => Some(Weights::Llama(m.clone())),
+        }
+    }
+
+    /// Keeps the cache of the first `len` positions and drops the rest; `false` where
+    /// the model cannot (candle's Llama), which then starts again at position 0.
+    fn truncate(&mut self, len: usize) -> candle_core::Result<bool> {
+        match self {
+            Weights::Qwen2(m) => m.truncate_cache(len).map(|()| true),
+            Weights::Llama(_) => Ok(false),
         }
     }
 
@@ -57,6 +67,8 @@ pub struct EmbeddedModel {
     sha256: String,
     pool: rayon::ThreadPool,
     device: Device,
+    /// The tokens whose keys and values the model holds.
+    cache: PromptCache,
 }
 
 /// Options of [`EmbeddedModel::load`].
@@ -117,7 +129,7 @@ impl EmbeddedModel {
         let device = Device::Cpu;
         let weights = match arch.as_str() {
             "qwen2" => Weights::Qwen2(
-                quantized_qwen2::ModelWeights::from_gguf(ct, &mut file, &device)
+                crate::qwen2::Qwen2::from_gguf(ct, &mut file, &device)
                     .map_err(|e| err(e.to_string()))?,
             ),
             "llama" => Weights::Llama(
@@ -143,6 +155,7 @@ impl EmbeddedModel {
             sha256,
             pool,
             device,
+            cache: PromptCache::default(),
         })
     }
 
@@ -179,8 +192,42 @@ impl EmbeddedModel {
         self.encode(&text)
     }
 
-    /// Log-softmax of the next-token logits after feeding `tokens` at `pos`.
-    fn step(&mut self, tokens: &[u32], pos: usize) -> Result<Vec<f32>, LlmError> {
+    /// Log-softmax of the next-token logits after the whole of `prompt`, reusing the
+    /// cached keys and values of the longest prefix it shares with the prompt before
+    /// (the system prompt, a question's stem before its options) where that gives the
+    /// same bits as running it from position 0 (see [`crate::reuse`]; tested), so an
+    /// answer never depends on the questions asked before it.
+    fn run_prompt(&mut self, prompt: &[u32]) -> Result<Vec<f32>, LlmError> {
+        let shared = self.cache.reusable_prefix(prompt);
+        let reuse = shared > 0
+            && self
+                .weights
+                .truncate(shared)
+                .map_err(|e| self.err(format!("key/value cache: {e}")))?;
+        self.cache.clear();
+        let out = if reuse {
+            self.forward(&prompt[shared..], shared)?
+        } else {
+            self.forward(prompt, 0)?
+        };
+        self.cache
+            .ran_prompt(prompt, if reuse { shared } else { 0 });
+        Ok(out)
+    }
+
+    /// Log-softmax of the next-token logits after one more token.
+    fn feed(&mut self, token: u32, pos: usize) -> Result<Vec<f32>, LlmError> {
+        let mut cache = std::mem::take(&mut self.cache);
+        let out = self.forward(&[token], pos)?;
+        cache.ran_token(token);
+        self.cache = cache;
+        Ok(out)
+    }
+
+    /// Log-softmax of the next-token logits after feeding `tokens` at `pos`. The
+    /// callers take the cache's record out first and put back what the model then
+    /// holds, so that a failed pass leaves nothing to reuse.
+    fn forward(&mut self, tokens: &[u32], pos: usize) -> Result<Vec<f32>, LlmError> {
         let device = self.device.clone();
         let weights = &mut self.weights;
         let out = self.pool.install(|| -> candle_core::Result<Vec<f32>> {
@@ -195,7 +242,17 @@ impl EmbeddedModel {
     /// Log-probabilities of every next token after `chat`.
     pub fn next_token_distribution(&mut self, chat: &Chat) -> Result<Vec<f32>, LlmError> {
         let prompt = self.chat_ids(chat)?;
-        self.step(&prompt, 0)
+        self.run_prompt(&prompt)
+    }
+
+    /// Prompt tokens run so far, and how many of them started from the cache.
+    pub fn reuse_stats(&self) -> crate::reuse::ReuseStats {
+        self.cache.stats()
+    }
+
+    /// Forgets the cached prompt, so that the next query runs from position 0.
+    pub fn clear_cache(&mut self) {
+        self.cache.clear();
     }
 
     /// The text of one token.
@@ -231,7 +288,7 @@ impl LanguageModel for EmbeddedModel {
             .map(|c| self.single_token(c))
             .collect::<Result<_, _>>()?;
         let prompt = self.chat_ids(chat)?;
-        let lp = self.step(&prompt, 0)?;
+        let lp = self.run_prompt(&prompt)?;
         Ok(ids.iter().map(|&i| lp[i as usize] as f64).collect())
     }
 
@@ -258,7 +315,7 @@ impl LanguageModel for EmbeddedModel {
         }
         let common = all.iter().map(|(_, s)| *s).min().unwrap_or(0);
         let first = if self.weights.copyable() {
-            self.step(&prompt[..common], 0)?
+            self.run_prompt(&prompt[..common])?
         } else {
             Vec::new()
         };
@@ -268,18 +325,19 @@ impl LanguageModel for EmbeddedModel {
             let (mut lp, start) = match &snapshot {
                 Some(w) => {
                     self.weights = w.snapshot().expect("snapshots copy");
+                    self.cache.clear();
                     (first.clone(), common)
                 }
-                None => (self.step(&ids[..*shared], 0)?, *shared),
+                None => (self.run_prompt(&ids[..*shared])?, *shared),
             };
             for (k, &tok) in ids[start..*shared].iter().enumerate() {
-                lp = self.step(&[tok], start + k)?;
+                lp = self.feed(tok, start + k)?;
             }
             let mut total = 0.0;
             for (k, &tok) in ids[*shared..].iter().enumerate() {
                 total += lp[tok as usize] as f64;
                 if shared + k + 1 < ids.len() {
-                    lp = self.step(&[tok], shared + k)?;
+                    lp = self.feed(tok, shared + k)?;
                 }
             }
             out.push(total);
@@ -290,7 +348,7 @@ impl LanguageModel for EmbeddedModel {
     fn generate(&mut self, chat: &Chat, params: &Generation) -> Result<String, LlmError> {
         let prompt = self.chat_ids(chat)?;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(params.seed);
-        let mut lp = self.step(&prompt, 0)?;
+        let mut lp = self.run_prompt(&prompt)?;
         let mut out = Vec::new();
         for k in 0..params.max_tokens {
             let tok = pick(&lp, params.temperature, &mut rng);
@@ -298,7 +356,7 @@ impl LanguageModel for EmbeddedModel {
                 break;
             }
             out.push(tok);
-            lp = self.step(&[tok], prompt.len() + k)?;
+            lp = self.feed(tok, prompt.len() + k)?;
         }
         self.decode(&out)
     }

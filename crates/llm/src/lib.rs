@@ -18,6 +18,8 @@ pub mod http;
 pub mod minilm;
 pub mod prior;
 pub mod prompts;
+pub mod qwen2;
+pub mod reuse;
 pub mod server;
 mod template;
 mod tokenizer;

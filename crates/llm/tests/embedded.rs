@@ -102,3 +102,96 @@ fn minilm_embeddings_are_unit_length_and_meaningful() {
     let single = m.embed(&texts[2..]).unwrap();
     assert!(llm::cosine(&single[0], &e[2]) > 0.9999);
 }
+
+/// The tiled Qwen2 forward pass (`llm::qwen2`) gives candle's `quantized_qwen2`
+/// logits bit for bit, on a whole prompt and token by token after it, so answers
+/// cached by either are the same answers.
+#[test]
+fn tiled_qwen2_matches_candle_bit_for_bit() {
+    use candle_core::{quantized::gguf_file, Device, Tensor};
+    use candle_transformers::models::quantized_qwen2;
+    let path = llm::models_dir().join(QWEN);
+    if !path.exists() {
+        eprintln!("skipping: {} absent (scripts/fetch-models)", path.display());
+        return;
+    }
+    let load = || {
+        let mut f = std::fs::File::open(&path).unwrap();
+        let ct = gguf_file::Content::read(&mut f).unwrap();
+        (ct, f)
+    };
+    let dev = Device::Cpu;
+    let (ct, mut f) = load();
+    let mut ours = llm::qwen2::Qwen2::from_gguf(ct, &mut f, &dev).unwrap();
+    let (ct, mut f) = load();
+    let mut candle = quantized_qwen2::ModelWeights::from_gguf(ct, &mut f, &dev).unwrap();
+    let m = model(QWEN).unwrap();
+    let surfaces: Vec<String> = ["counter", "sink", "bottom cabinet", "table", "shelf"]
+        .map(String::from)
+        .to_vec();
+    let ids = m
+        .chat_ids(&llm::prompts::surface_question(
+            "toaster", "kitchen", &surfaces,
+        ))
+        .unwrap();
+    let logits = |x: candle_core::Result<Tensor>| -> Vec<f32> {
+        x.unwrap().squeeze(0).unwrap().to_vec1().unwrap()
+    };
+    let x = Tensor::new(ids.as_slice(), &dev)
+        .unwrap()
+        .unsqueeze(0)
+        .unwrap();
+    let a = logits(ours.forward(&x, 0));
+    let b = logits(candle.forward(&x, 0));
+    assert_eq!(a.len(), 151936);
+    assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
+    for (k, &tok) in [16u32, 17, 18].iter().enumerate() {
+        let x = Tensor::new(&[tok], &dev).unwrap().unsqueeze(0).unwrap();
+        let a = logits(ours.forward(&x, ids.len() + k));
+        let b = logits(candle.forward(&x, ids.len() + k));
+        assert!(
+            a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
+            "step {k}"
+        );
+    }
+}
+
+/// A prompt that shares a prefix with the one before reuses its keys and values, and
+/// gets the same log-probabilities, bit for bit, as the same prompt run from scratch:
+/// rotations of one question, another question, the same prompt again (one new token)
+/// and a prompt that extends the one before.
+#[test]
+fn prefix_reuse_gives_the_same_distribution_bit_for_bit() {
+    let Some(mut reused) = model(QWEN) else {
+        return;
+    };
+    let mut fresh = model(QWEN).unwrap();
+    let opts = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let a = opts(&["counter", "sink", "bottom cabinet", "table"]);
+    let b = opts(&["sink", "bottom cabinet", "table", "counter"]);
+    let rooms = opts(&["kitchen", "bathroom", "bedroom", "living room", "garage"]);
+    let extended = llm::prompts::surface_question("toaster", "kitchen", &a)
+        .with_prefix("The answer is (B) because");
+    let chats = [
+        llm::prompts::surface_question("toaster", "kitchen", &a),
+        llm::prompts::surface_question("toaster", "kitchen", &b),
+        llm::prompts::room_question("toaster", &rooms),
+        llm::prompts::room_question("toaster", &rooms),
+        llm::prompts::surface_question("toaster", "kitchen", &a),
+        extended,
+        llm::prompts::surface_question("toaster", "kitchen", &a).with_prefix("The answer is ((B"),
+        llm::prompts::surface_question("toaster", "kitchen", &a).with_prefix("The answer is ((B)"),
+    ];
+    for (i, chat) in chats.iter().enumerate() {
+        let x = reused.next_token_distribution(chat).unwrap();
+        fresh.clear_cache();
+        let y = fresh.next_token_distribution(chat).unwrap();
+        let same = x.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits());
+        assert!(same, "prompt {i} differs after reuse");
+    }
+    // The rotation reused its stem; the fresh model reused nothing.
+    let (r, f) = (reused.reuse_stats(), fresh.reuse_stats());
+    assert!(r.reused_tokens > 50, "{r:?}");
+    assert_eq!(f.reused_tokens, 0);
+    assert_eq!(r.prompt_tokens, f.prompt_tokens);
+}

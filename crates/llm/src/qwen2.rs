@@ -1,0 +1,410 @@
+//! A quantized Qwen2 forward pass whose matrix products stream each weight row once
+//! per prompt rather than once per prompt token.
+//!
+//! candle's `quantized_qwen2` multiplies a prompt of `m` tokens by a quantized weight
+//! matrix one token at a time, reading the whole matrix (about 1 GB for the 1.5B model)
+//! for every token: prompt evaluation is then bound by memory bandwidth (~15 tokens/s
+//! on this machine). [`TiledMatMul`] computes the same dot products — candle's own
+//! `vec_dot` kernels on the same quantized activations, so every output value is
+//! bit-identical — in tiles of weight rows × tokens, so that a tile of weights is read
+//! from memory once and reused from cache for every token. The rest of the model (norms,
+//! rotary embeddings, grouped-query attention, SiLU MLP, tied output embedding) uses
+//! the same candle operations in the same order as `quantized_qwen2`; the test
+//! `tiled_qwen2_matches_candle_bit_for_bit` checks the log-probabilities against it.
+
+use candle_core::quantized::k_quants::{
+    BlockQ2K, BlockQ3K, BlockQ4K, BlockQ4_0, BlockQ4_1, BlockQ5K, BlockQ5_0, BlockQ5_1, BlockQ6K,
+    BlockQ8K, BlockQ8_0, GgmlType,
+};
+use candle_core::quantized::{gguf_file, GgmlDType, QMatMul, QTensor};
+use candle_core::{CpuStorage, DType, Device, IndexOp, Layout, Module, Result, Shape, Tensor};
+use candle_nn::Embedding;
+use candle_transformers::quantized_nn::RmsNorm;
+use candle_transformers::utils::repeat_kv;
+use rayon::prelude::*;
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// Weight rows per tile: a tile of the widest matrix (8960 columns of Q4_K) is
+/// 16 × 5 kB, which stays in L2 while every token of a block passes over it.
+const TILE_ROWS: usize = 16;
+/// Tokens per tile, so that a block of quantized activations (32 × 10 kB at most)
+/// stays in L2 beside the weight tile.
+const TILE_TOKENS: usize = 32;
+
+/// A quantized matrix product `x · Wᵀ` evaluated tile by tile (see the module docs).
+#[derive(Clone)]
+pub struct TiledMatMul {
+    weight: Arc<QTensor>,
+}
+
+impl TiledMatMul {
+    /// Wraps a quantized weight of shape (out, in).
+    pub fn new(weight: QTensor) -> TiledMatMul {
+        TiledMatMul {
+            weight: Arc::new(weight),
+        }
+    }
+
+    fn tiled<T: GgmlType>(
+        &self,
+        (m, k, n): (usize, usize, usize),
+        lhs: &[f32],
+    ) -> Result<Vec<f32>> {
+        let blocks = k.div_ceil(T::BLCK_SIZE);
+        let weights = typed_blocks::<T>(&self.weight, n * blocks)?;
+        let mut quant = vec![T::VecDotType::zeros(); m * blocks];
+        for (row, out) in lhs.chunks_exact(k).zip(quant.chunks_exact_mut(blocks)) {
+            T::VecDotType::from_float(row, out);
+        }
+        // Column-major tiles (one weight row's outputs for every token together), so
+        // that the parallel loop owns disjoint slices; transposed at the end.
+        let mut by_col = vec![0f32; n * m];
+        by_col
+            .par_chunks_mut(TILE_ROWS * m)
+            .enumerate()
+            .for_each(|(tile, out)| {
+                let first = tile * TILE_ROWS;
+                let cols = out.len() / m;
+                for t0 in (0..m).step_by(TILE_TOKENS) {
+                    let t1 = (t0 + TILE_TOKENS).min(m);
+                    for c in 0..cols {
+                        let w = &weights[(first + c) * blocks..(first + c + 1) * blocks];
+                        for t in t0..t1 {
+                            let x = &quant[t * blocks..(t + 1) * blocks];
+                            out[c * m + t] = T::vec_dot(k, w, x);
+                        }
+                    }
+                }
+            });
+        let mut dst = vec![0f32; m * n];
+        for (c, col) in by_col.chunks_exact(m).enumerate() {
+            for (t, &v) in col.iter().enumerate() {
+                dst[t * n + c] = v;
+            }
+        }
+        Ok(dst)
+    }
+}
+
+/// The weight's blocks as a typed slice.
+#[allow(unsafe_code)]
+fn typed_blocks<T: GgmlType>(weight: &QTensor, count: usize) -> Result<&[T]> {
+    let data = match weight.data()? {
+        std::borrow::Cow::Borrowed(d) => d,
+        std::borrow::Cow::Owned(_) => candle_core::bail!("quantized weight is not on the CPU"),
+    };
+    let ptr = data.as_ptr();
+    if data.len() != count * std::mem::size_of::<T>()
+        || (ptr as usize) % std::mem::align_of::<T>() != 0
+    {
+        candle_core::bail!(
+            "quantized weight of {} bytes is not {count} {:?} blocks",
+            data.len(),
+            T::DTYPE
+        );
+    }
+    // SAFETY: the bytes are candle's own `Vec<T>` storage of this weight (a CPU
+    // `QStorage` borrows it), checked above for length and alignment; every bit
+    // pattern is a valid block (plain integers and half floats).
+    Ok(unsafe { std::slice::from_raw_parts(ptr as *const T, count) })
+}
+
+impl candle_core::CustomOp1 for TiledMatMul {
+    fn name(&self) -> &'static str {
+        "tiled-qmatmul"
+    }
+
+    fn cpu_fwd(&self, storage: &CpuStorage, layout: &Layout) -> Result<(CpuStorage, Shape)> {
+        let (n, k) = self.weight.shape().dims2()?;
+        let mut dims = layout.shape().dims().to_vec();
+        if !layout.is_contiguous() || dims.pop() != Some(k) {
+            candle_core::bail!("tiled matmul: input {layout:?} is not contiguous (…, {k})");
+        }
+        dims.push(n);
+        let shape = Shape::from(dims);
+        let m = shape.elem_count() / n;
+        let start = layout.start_offset();
+        let lhs = &storage.as_slice::<f32>()?[start..start + m * k];
+        let mkn = (m, k, n);
+        let dst = match self.weight.dtype() {
+            GgmlDType::Q4_0 => self.tiled::<BlockQ4_0>(mkn, lhs),
+            GgmlDType::Q4_1 => self.tiled::<BlockQ4_1>(mkn, lhs),
+            GgmlDType::Q5_0 => self.tiled::<BlockQ5_0>(mkn, lhs),
+            GgmlDType::Q5_1 => self.tiled::<BlockQ5_1>(mkn, lhs),
+            GgmlDType::Q8_0 => self.tiled::<BlockQ8_0>(mkn, lhs),
+            GgmlDType::Q2K => self.tiled::<BlockQ2K>(mkn, lhs),
+            GgmlDType::Q3K => self.tiled::<BlockQ3K>(mkn, lhs),
+            GgmlDType::Q4K => self.tiled::<BlockQ4K>(mkn, lhs),
+            GgmlDType::Q5K => self.tiled::<BlockQ5K>(mkn, lhs),
+            GgmlDType::Q6K => self.tiled::<BlockQ6K>(mkn, lhs),
+            GgmlDType::Q8K => self.tiled::<BlockQ8K>(mkn, lhs),
+            other => candle_core::bail!("tiled matmul: {other:?} weights are not tiled"),
+        }?;
+        Ok((CpuStorage::F32(dst), shape))
+    }
+}
+
+/// A linear layer without bias: tiled for quantized weights, candle's dense product
+/// for float ones.
+#[derive(Clone)]
+enum Linear {
+    Tiled(TiledMatMul),
+    Dense(QMatMul),
+}
+
+impl Linear {
+    fn new(weight: QTensor) -> Result<Linear> {
+        Ok(match weight.dtype() {
+            GgmlDType::F32 | GgmlDType::F16 | GgmlDType::BF16 => {
+                Linear::Dense(QMatMul::from_qtensor(weight)?)
+            }
+            _ => Linear::Tiled(TiledMatMul::new(weight)),
+        })
+    }
+
+    fn forward(&self, x: &Tensor) -> Result<Tensor> {
+        match self {
+            Linear::Tiled(t) => x.apply_op1_no_bwd(t),
+            Linear::Dense(d) => d.forward(x),
+        }
+    }
+}
+
+struct Layer {
+    wq: Linear,
+    wk: Linear,
+    wv: Linear,
+    wo: Linear,
+    bq: Tensor,
+    bk: Tensor,
+    bv: Tensor,
+    attn_norm: RmsNorm,
+    ffn_norm: RmsNorm,
+    gate: Linear,
+    down: Linear,
+    up: Linear,
+    kv: Option<(Tensor, Tensor)>,
+}
+
+/// Shapes shared by every layer.
+struct Dims {
+    heads: usize,
+    kv_heads: usize,
+    head_dim: usize,
+}
+
+/// A quantized Qwen2 model with its key/value cache.
+pub struct Qwen2 {
+    embed: Embedding,
+    layers: Vec<Layer>,
+    norm: RmsNorm,
+    output: Linear,
+    dims: Dims,
+    cos: Tensor,
+    sin: Tensor,
+    neg_inf: Tensor,
+    masks: HashMap<(usize, usize), Tensor>,
+}
+
+impl Qwen2 {
+    /// Reads the model from a GGUF file's content.
+    pub fn from_gguf<R: std::io::Seek + std::io::Read>(
+        ct: gguf_file::Content,
+        reader: &mut R,
+        device: &Device,
+    ) -> Result<Qwen2> {
+        let md = |key: &str| match ct.metadata.get(key) {
+            Some(v) => Ok(v),
+            None => candle_core::bail!("cannot find {key} in metadata"),
+        };
+        let heads = md("qwen2.attention.head_count")?.to_u32()? as usize;
+        let kv_heads = md("qwen2.attention.head_count_kv")?.to_u32()? as usize;
+        let hidden = md("qwen2.embedding_length")?.to_u32()? as usize;
+        let context = md("qwen2.context_length")?.to_u32()? as usize;
+        let blocks = md("qwen2.block_count")?.to_u32()? as usize;
+        let eps = md("qwen2.attention.layer_norm_rms_epsilon")?.to_f32()? as f64;
+        let base = md("qwen2.rope.freq_base")
+            .and_then(|m| m.to_f32())
+            .unwrap_or(10000.0);
+        let head_dim = hidden / heads;
+        let mut tensor = |name: &str| ct.tensor(reader, name, device);
+        let embed = Embedding::new(tensor("token_embd.weight")?.dequantize(device)?, hidden);
+        let norm = RmsNorm::from_qtensor(tensor("output_norm.weight")?, eps)?;
+        let output = match tensor("output.weight") {
+            Ok(w) => Linear::new(w)?,
+            Err(_) => Linear::new(tensor("token_embd.weight")?)?,
+        };
+        let mut layers = Vec::with_capacity(blocks);
+        for i in 0..blocks {
+            let mut t = |part: &str| tensor(&format!("blk.{i}.{part}"));
+            layers.push(Layer {
+                wq: Linear::new(t("attn_q.weight")?)?,
+                wk: Linear::new(t("attn_k.weight")?)?,
+                wv: Linear::new(t("attn_v.weight")?)?,
+                wo: Linear::new(t("attn_output.weight")?)?,
+                bq: t("attn_q.bias")?.dequantize(device)?,
+                bk: t("attn_k.bias")?.dequantize(device)?,
+                bv: t("attn_v.bias")?.dequantize(device)?,
+                attn_norm: RmsNorm::from_qtensor(t("attn_norm.weight")?, eps)?,
+                ffn_norm: RmsNorm::from_qtensor(t("ffn_norm.weight")?, eps)?,
+                gate: Linear::new(t("ffn_gate.weight")?)?,
+                down: Linear::new(t("ffn_down.weight")?)?,
+                up: Linear::new(t("ffn_up.weight")?)?,
+                kv: None,
+            });
+        }
+        let (cos, sin) = rotary_tables(head_dim, base, context, device)?;
+        Ok(Qwen2 {
+            embed,
+            layers,
+            norm,
+            output,
+            dims: Dims {
+                heads,
+                kv_heads,
+                head_dim,
+            },
+            cos,
+            sin,
+            neg_inf: Tensor::new(f32::NEG_INFINITY, device)?,
+            masks: HashMap::new(),
+        })
+    }
+
+    /// The causal mask of `seq` new tokens after `past` cached ones (1 = hidden).
+    fn mask(&mut self, seq: usize, past: usize, device: &Device) -> Result<Tensor> {
+        if let Some(m) = self.masks.get(&(seq, past)) {
+            return Ok(m.clone());
+        }
+        let total = past + seq;
+        let m: Vec<u8> = (0..seq)
+            .flat_map(|i| (0..total).map(move |j| u8::from(j > i + past)))
+            .collect();
+        let m = Tensor::from_slice(&m, (seq, total), device)?;
+        self.masks.insert((seq, past), m.clone());
+        Ok(m)
+    }
+
+    /// Forgets the cached keys and values past the first `len` positions, so that
+    /// the next [`Qwen2::forward`] at position `len` continues that prefix.
+    pub fn truncate_cache(&mut self, len: usize) -> Result<()> {
+        for layer in &mut self.layers {
+            if let Some((k, v)) = &layer.kv {
+                let keep = len.min(k.dim(2)?);
+                layer.kv = Some((k.narrow(2, 0, keep)?, v.narrow(2, 0, keep)?));
+            }
+        }
+        Ok(())
+    }
+
+    /// Logits of the token after `x` (shape (1, seq)), the first token at position
+    /// `pos`; position 0 starts a new sequence, any other continues the cached one.
+    pub fn forward(&mut self, x: &Tensor, pos: usize) -> Result<Tensor> {
+        let (_, seq) = x.dims2()?;
+        let mask = if seq == 1 {
+            None
+        } else {
+            Some(self.mask(seq, pos, x.device())?)
+        };
+        let mut h = self.embed.forward(x)?;
+        let rope = Rope {
+            cos: self.cos.narrow(0, pos, seq)?,
+            sin: self.sin.narrow(0, pos, seq)?,
+        };
+        for layer in &mut self.layers {
+            let residual = &h;
+            let x = layer.attn_norm.forward(&h)?;
+            let attn = layer.attention(&x, mask.as_ref(), pos, &self.dims, &rope, &self.neg_inf)?;
+            let x = (attn + residual)?;
+            let residual = &x;
+            let y = layer.mlp(&layer.ffn_norm.forward(&x)?)?;
+            h = (y + residual)?;
+        }
+        let x = self.norm.forward(&h)?;
+        self.output.forward(&x.i((.., seq - 1, ..))?)
+    }
+}
+
+/// The rotary tables of the positions being run.
+struct Rope {
+    cos: Tensor,
+    sin: Tensor,
+}
+
+impl Rope {
+    fn apply(&self, x: &Tensor) -> Result<Tensor> {
+        candle_nn::rotary_emb::rope(&x.contiguous()?, &self.cos, &self.sin)
+    }
+}
+
+impl Layer {
+    fn mlp(&self, x: &Tensor) -> Result<Tensor> {
+        let g = self.gate.forward(x)?;
+        let u = self.up.forward(x)?;
+        self.down.forward(&(candle_nn::ops::silu(&g)? * u)?)
+    }
+
+    fn heads(x: Tensor, b: usize, seq: usize, heads: usize, dim: usize) -> Result<Tensor> {
+        x.reshape((b, seq, heads, dim))?
+            .transpose(1, 2)?
+            .contiguous()
+    }
+
+    fn attention(
+        &mut self,
+        x: &Tensor,
+        mask: Option<&Tensor>,
+        pos: usize,
+        d: &Dims,
+        rope: &Rope,
+        neg_inf: &Tensor,
+    ) -> Result<Tensor> {
+        let (b, seq, hidden) = x.dims3()?;
+        let q = self.wq.forward(x)?.broadcast_add(&self.bq)?;
+        let k = self.wk.forward(x)?.broadcast_add(&self.bk)?;
+        let v = self.wv.forward(x)?.broadcast_add(&self.bv)?;
+        let q = rope.apply(&Self::heads(q, b, seq, d.heads, d.head_dim)?)?;
+        let k = rope.apply(&Self::heads(k, b, seq, d.kv_heads, d.head_dim)?)?;
+        let v = Self::heads(v, b, seq, d.kv_heads, d.head_dim)?;
+        let (k, v) = match (&self.kv, pos) {
+            (Some((kc, vc)), p) if p > 0 => {
+                (Tensor::cat(&[kc, &k], 2)?, Tensor::cat(&[vc, &v], 2)?)
+            }
+            _ => (k, v),
+        };
+        self.kv = Some((k.clone(), v.clone()));
+        let k = repeat_kv(k, d.heads / d.kv_heads)?;
+        let v = repeat_kv(v, d.heads / d.kv_heads)?;
+        let att = (q.matmul(&k.t()?)? / (d.head_dim as f64).sqrt())?;
+        let att = match mask {
+            None => att,
+            Some(m) => {
+                let m = m.broadcast_as(att.shape())?;
+                m.where_cond(&neg_inf.broadcast_as(att.shape().dims())?, &att)?
+            }
+        };
+        let att = candle_nn::ops::softmax_last_dim(&att)?;
+        let y = att.matmul(&v.contiguous()?)?;
+        let y = y.transpose(1, 2)?.reshape(&[b, seq, hidden])?;
+        self.wo.forward(&y)
+    }
+}
+
+fn rotary_tables(
+    dim: usize,
+    base: f32,
+    context: usize,
+    device: &Device,
+) -> Result<(Tensor, Tensor)> {
+    let theta: Vec<f32> = (0..dim)
+        .step_by(2)
+        .map(|i| 1.0 / base.powf(i as f32 / dim as f32))
+        .collect();
+    let theta = Tensor::new(theta.as_slice(), device)?;
+    let angles = Tensor::arange(0, context as u32, device)?
+        .to_dtype(DType::F32)?
+        .reshape((context, 1))?
+        .matmul(&theta.reshape((1, theta.elem_count()))?)?;
+    Ok((angles.cos()?, angles.sin()?))
+}
