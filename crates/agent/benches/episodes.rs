@@ -4,6 +4,9 @@
 //! each of 4/8, 6/12 and 8/32).
 
 use agent::executive::{run_episode, EpisodeParams, Priors};
+
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 use std::time::Instant;
 use world::{Household, Layout};
 

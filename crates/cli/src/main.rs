@@ -20,6 +20,11 @@ mod view;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+/// The planner allocates many small sets and vectors per replan; mimalloc cuts the
+/// time of an 8/32 replan by about 30 % against the system allocator (BENCHMARKS.md).
+#[global_allocator]
+static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// Process exit codes.
 pub mod exit {
     /// Success.
