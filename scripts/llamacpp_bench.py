@@ -1,6 +1,7 @@
 """llama.cpp side of scripts/bench-llm: the same prompt (token ids from our JSON) on
 the same GGUF, one thread: load time, prompt evaluation (median of 5 after a
-warm-up, wall and CPU), 64 generated tokens, peak RSS. Prints one JSON line."""
+warm-up, wall and CPU), the question's four rotations (prefix reused), 64 generated
+tokens, peak RSS. Prints one JSON line."""
 import json
 import resource
 import statistics
@@ -22,6 +23,13 @@ for i in range(6):
     if i:
         walls.append(time.perf_counter() - t)
         cpus.append(time.process_time() - c)
+# The four rotations of the question, llama-cpp-python reusing the prefix each shares
+# with the one before (as its generate() does), as ours does.
+llm.reset()
+t = time.perf_counter()
+for rot in ours["rotation_prompt_ids"]:
+    next(iter(llm.generate(rot, temp=0.0, top_k=1, reset=True)))
+rotated = time.perf_counter() - t
 llm.reset()
 gen_ids = ours["gen_prompt_ids"]
 t = time.perf_counter()
@@ -34,6 +42,7 @@ gen = time.perf_counter() - t
 print(json.dumps({
     "backend": "llama.cpp (llama-cpp-python)", "model": path, "load_s": load,
     "mcqa_wall_s": statistics.median(walls), "mcqa_cpu_s": statistics.median(cpus),
+    "mcqa_4_rotations_wall_s": rotated,
     "gen_tokens_per_s": n / gen,
     "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
 }))

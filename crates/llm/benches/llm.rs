@@ -78,6 +78,15 @@ fn main() {
     let params = llm::prior::PriorParams::default();
     llm::prior::surface_prior(&mut m, "toaster", "kitchen", &surfaces, &params).expect("prior");
     let rotated = t.elapsed().as_secs_f64();
+    let rotation_ids: Vec<Vec<u32>> = (0..surfaces.len())
+        .map(|r| {
+            let shown: Vec<String> = (0..surfaces.len())
+                .map(|k| surfaces[(k + r) % surfaces.len()].clone())
+                .collect();
+            m.chat_ids(&llm::prompts::surface_question("toaster", "kitchen", &shown))
+                .expect("prompt")
+        })
+        .collect();
     let g = Generation {
         max_tokens: 64,
         ..Generation::default()
@@ -111,7 +120,7 @@ fn main() {
         serde_json::json!({
             "backend": "candle", "model": path.display().to_string(), "threads": threads,
             "load_s": load, "prompt_tokens": prompt_ids.len(), "prompt_ids": prompt_ids, "gen_prompt_ids": gen_prompt_ids,
-            "mcqa_wall_s": wall[2], "mcqa_cpu_s": cpu[2], "mcqa_4_rotations_wall_s": rotated,
+            "mcqa_wall_s": wall[2], "mcqa_cpu_s": cpu[2], "mcqa_4_rotations_wall_s": rotated, "rotation_prompt_ids": rotation_ids,
             "gen_tokens": gen_tokens, "gen_tokens_per_s": gen_tokens as f64 / gen_s,
             "embedding": emb, "peak_rss_mb": peak_rss_mb(),
         })
