@@ -20,8 +20,9 @@ mod view;
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
-/// The planner allocates many small sets and vectors per replan; mimalloc cuts the
-/// time of an 8/32 replan by about 30 % against the system allocator (BENCHMARKS.md).
+/// The planner allocates many small sets and vectors per replan; with mimalloc an
+/// 8/32 episode takes about a quarter less time than with the system allocator
+/// (BENCHMARKS.md).
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
