@@ -1,7 +1,7 @@
 //! `cocotamp experiment`, `cocotamp report` and `cocotamp merge`: the paper's study
 //! (or one's own) over the experiments crate. Episodes run on worker threads; the
-//! language model is asked once per household, by the first episode that needs it
-//! (answers are cached).
+//! language model is asked once per household, ahead of its episodes, by one or more
+//! advice workers (answers are cached).
 
 use crate::llm::BackendArgs;
 use crate::run::{
@@ -10,10 +10,11 @@ use crate::run::{
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use experiments::{Job, Progress, ResultsDir, Shard, Study};
+use llm::LanguageModel;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Arc, Condvar, Mutex};
 use world::{GenerationParams, Household, Housekeep, Layout, Placement};
 
 /// Arguments of `cocotamp experiment`.
@@ -52,6 +53,12 @@ pub struct ExperimentArgs {
     /// Episodes in parallel (default: all cores).
     #[arg(long)]
     jobs: Option<usize>,
+    /// Copies of the language model asking ahead for the households to come, each on
+    /// --threads threads (the embedded Qwen takes about 2 GB per copy). Answers do
+    /// not depend on it. On this 2-core machine two copies of one thread were 8 %
+    /// faster than one copy of two (BENCHMARKS.md); more cores gain more.
+    #[arg(long, default_value_t = 1)]
+    llm_workers: usize,
     /// Continue an interrupted study in --out, running only its missing episodes.
     #[arg(long)]
     resume: bool,
@@ -127,56 +134,136 @@ fn household(study: &Study, layout: &str, problem: u64) -> Result<Household> {
     Ok(Household::generate(&Housekeep::embedded(), &params)?)
 }
 
-/// The language model's advice per household, asked the first time an episode of
-/// that household needs it (one household at a time; answers are cached), so that
-/// episodes are recorded as the study goes instead of after every household's
-/// questions.
+/// The language model's advice per household, asked ahead of the episodes by
+/// `--llm-workers` threads, each with its own copy of the model, household by household
+/// in the order the episodes come (answers are cached): episodes are recorded as the
+/// study goes, and the model does not wait for the planner between households.
 struct Advisor<'a> {
     study: &'a Study,
     /// The study's methods that need advice (a prior or co-location strengths).
     needy: Vec<Method>,
     backend: &'a BackendArgs,
-    model: Option<&'a SharedModel>,
-    embedder: Mutex<Option<Box<dyn llm::Embedder + Send>>>,
-    memo: Mutex<BTreeMap<(String, u64), Arc<Advice>>>,
+    /// The households to ask about, in the order of their first episode.
+    queue: Vec<(String, u64)>,
+    /// The next entry of `queue` to take.
+    next: AtomicUsize,
+    state: Mutex<AdviceState>,
+    ready: Condvar,
+    /// Set when the episodes are over, so that workers stop asking ahead.
+    done: AtomicBool,
     /// The first failure to get advice; it stops the study.
     failure: Mutex<Option<anyhow::Error>>,
 }
 
-impl Advisor<'_> {
-    /// The advice for `job`'s household, empty when its method needs none.
-    fn get(&self, job: &Job) -> Result<Arc<Advice>> {
-        let none = Arc::new(Advice::default());
-        let Some(model) = self.model else {
-            return Ok(none);
-        };
+#[derive(Default)]
+struct AdviceState {
+    advice: BTreeMap<(String, u64), Result<Arc<Advice>, String>>,
+    /// Advice workers still running.
+    running: usize,
+}
+
+impl<'a> Advisor<'a> {
+    fn new(study: &'a Study, methods: &[Method], backend: &'a BackendArgs, todo: &[Job]) -> Self {
+        let needy: Vec<Method> = methods
+            .iter()
+            .filter(|m| m.prior == PriorSource::Llm || m.colocation)
+            .cloned()
+            .collect();
+        let mut queue: Vec<(String, u64)> = Vec::new();
+        for j in todo
+            .iter()
+            .filter(|j| needy.iter().any(|m| m.name == j.method))
+        {
+            let key = (j.layout.clone(), j.problem);
+            if !queue.contains(&key) {
+                queue.push(key);
+            }
+        }
+        Advisor {
+            study,
+            needy,
+            backend,
+            queue,
+            next: AtomicUsize::new(0),
+            state: Mutex::new(AdviceState::default()),
+            ready: Condvar::new(),
+            done: AtomicBool::new(false),
+            failure: Mutex::new(None),
+        }
+    }
+
+    /// Registers `n` workers before they start, so that no episode gives up waiting
+    /// for one that has not begun.
+    fn expect_workers(&self, n: usize) {
+        self.state.lock().expect("not poisoned").running = n;
+    }
+
+    /// One advice worker: asks `model` about the next household in the queue until
+    /// none is left, the study stops, or an answer fails (which stops the study).
+    fn work(&self, model: Result<Box<dyn LanguageModel + Send>>, stop: &AtomicBool) {
+        if let Err(e) = self.ask_all(model, stop) {
+            self.failure.lock().expect("not poisoned").get_or_insert(e);
+            stop.store(true, Ordering::SeqCst);
+        }
+        self.state.lock().expect("not poisoned").running -= 1;
+        self.ready.notify_all();
+    }
+
+    fn ask_all(
+        &self,
+        model: Result<Box<dyn LanguageModel + Send>>,
+        stop: &AtomicBool,
+    ) -> Result<()> {
+        let mut model = model?;
+        let mut embedder = self.backend.embedder()?;
+        let needy: Vec<&Method> = self.needy.iter().collect();
+        while !stop.load(Ordering::SeqCst) && !self.done.load(Ordering::SeqCst) {
+            let i = self.next.fetch_add(1, Ordering::SeqCst);
+            let Some((layout, problem)) = self.queue.get(i) else {
+                break;
+            };
+            let asked = household(self.study, layout, *problem).and_then(|h| {
+                advise(&h, &needy, self.backend, model.as_mut(), embedder.as_mut())
+                    .with_context(|| format!("asking about {layout} seed {problem}"))
+            });
+            let (entry, failed) = match asked {
+                Ok(a) => (Ok(Arc::new(a)), None),
+                Err(e) => (Err(format!("{e:#}")), Some(e)),
+            };
+            let key = (layout.clone(), *problem);
+            self.state
+                .lock()
+                .expect("not poisoned")
+                .advice
+                .insert(key, entry);
+            self.ready.notify_all();
+            if let Some(e) = failed {
+                return Err(e);
+            }
+        }
+        Ok(())
+    }
+
+    /// The advice for `job`'s household (empty when its method needs none), waiting
+    /// for a worker to give it.
+    fn get(&self, job: &Job) -> Result<Arc<Advice>, String> {
         if !self.needy.iter().any(|m| m.name == job.method) {
-            return Ok(none);
+            return Ok(Arc::new(Advice::default()));
         }
         let key = (job.layout.clone(), job.problem);
-        if let Some(a) = self.memo.lock().expect("not poisoned").get(&key) {
-            return Ok(a.clone());
+        let mut state = self.state.lock().expect("not poisoned");
+        loop {
+            if let Some(a) = state.advice.get(&key) {
+                return a.clone();
+            }
+            if state.running == 0 {
+                return Err(format!(
+                    "the language model stopped before {} seed {}",
+                    job.layout, job.problem
+                ));
+            }
+            state = self.ready.wait(state).expect("not poisoned");
         }
-        let mut model = model.lock().expect("not poisoned");
-        // Another worker may have asked while this one waited for the model.
-        if let Some(a) = self.memo.lock().expect("not poisoned").get(&key) {
-            return Ok(a.clone());
-        }
-        let mut embedder = self.embedder.lock().expect("not poisoned");
-        if embedder.is_none() {
-            *embedder = Some(self.backend.embedder()?);
-        }
-        let h = household(self.study, &job.layout, job.problem)?;
-        let needy: Vec<&Method> = self.needy.iter().collect();
-        let embedder = embedder.as_mut().expect("made above");
-        let a = advise(&h, &needy, self.backend, model.as_mut(), embedder.as_mut())
-            .with_context(|| format!("asking about {} seed {}", job.layout, job.problem))?;
-        let a = Arc::new(a);
-        self.memo
-            .lock()
-            .expect("not poisoned")
-            .insert(key, a.clone());
-        Ok(a)
     }
 }
 
@@ -209,26 +296,22 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         }
     );
     let methods = built(&study.methods)?;
-    let needs_llm = todo
+    // LGBU asks the model during its episodes: one copy shared by the episode workers.
+    let lgbu = todo
         .iter()
-        .any(|j| methods.iter().any(|m| m.name == j.method && m.needs_llm()));
-    let model: Option<SharedModel> = if needs_llm {
+        .any(|j| methods.iter().any(|m| m.name == j.method && m.lgbu));
+    let model: Option<SharedModel> = if lgbu {
         Some(std::sync::Mutex::new(args.backend.language_model()?))
     } else {
         None
     };
-    let advisor = Advisor {
-        study: &study,
-        needy: methods
-            .iter()
-            .filter(|m| m.prior == PriorSource::Llm || m.colocation)
-            .cloned()
-            .collect(),
-        backend: &args.backend,
-        model: model.as_ref(),
-        embedder: Mutex::new(None),
-        memo: Mutex::new(BTreeMap::new()),
-        failure: Mutex::new(None),
+    let advisor = Advisor::new(&study, &methods, &args.backend, &todo);
+    // The first advice worker's model is loaded here, so that a missing model or an
+    // unreachable server fails the command before any episode starts.
+    let first = if advisor.queue.is_empty() {
+        None
+    } else {
+        Some(args.backend.language_model()?)
     };
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
@@ -252,15 +335,9 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         let a = match advisor.get(job) {
             Ok(a) => a,
             Err(e) => {
-                // Not an episode result: stop, and report the error once the workers end.
-                let msg = format!("{e:#}");
-                advisor
-                    .failure
-                    .lock()
-                    .expect("not poisoned")
-                    .get_or_insert(e);
+                // Not an episode result: stop; the advice worker reports its error.
                 stop.store(true, Ordering::SeqCst);
-                return Err(msg);
+                return Err(e);
             }
         };
         let a = a.as_ref();
@@ -276,14 +353,31 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
     let jobs = args.jobs.unwrap_or_else(|| {
         std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
     });
-    let ran = experiments::run(
-        &mut results,
-        shard,
-        jobs,
-        &run_one,
-        &stop,
-        &mut Progress::stderr(),
-    );
+    let workers = if first.is_some() {
+        args.llm_workers.clamp(1, advisor.queue.len())
+    } else {
+        0
+    };
+    advisor.expect_workers(workers);
+    let ran = std::thread::scope(|s| {
+        let (advisor, stop, backend) = (&advisor, &stop, &args.backend);
+        if let Some(m) = first {
+            s.spawn(move || advisor.work(Ok(m), stop));
+        }
+        for _ in 1..workers {
+            s.spawn(move || advisor.work(backend.language_model(), stop));
+        }
+        let ran = experiments::run(
+            &mut results,
+            shard,
+            jobs,
+            &run_one,
+            stop,
+            &mut Progress::stderr(),
+        );
+        advisor.done.store(true, Ordering::SeqCst);
+        ran
+    });
     if let Some(e) = advisor.failure.lock().expect("not poisoned").take() {
         return Err(e);
     }

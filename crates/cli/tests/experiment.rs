@@ -194,3 +194,57 @@ fn an_unreachable_server_stops_the_study_with_its_error_and_nothing_half_recorde
         "{records:?}"
     );
 }
+
+#[test]
+fn two_advice_workers_give_the_same_episodes_as_one() {
+    // Each worker has its own copy of the embedded model and its own fresh answer
+    // cache here, so both really ask; households are asked about in parallel and out
+    // of order, and every episode must still be the same, bit for bit.
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models");
+    if !models
+        .join("qwen2.5-coder-1.5b-instruct-q4_k_m.gguf")
+        .exists()
+        || !models.join("all-MiniLM-L6-v2").exists()
+    {
+        eprintln!("skipping: the embedded models are absent (scripts/fetch-models)");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let study = |workers: &str| -> Vec<serde_json::Value> {
+        let out = dir.path().join(format!("w{workers}"));
+        let cache = dir.path().join(format!("answers-{workers}.sqlite"));
+        let o = cocotamp(&[
+            "experiment",
+            "--layouts",
+            "2/4",
+            "--methods",
+            "mcqa,baseline",
+            "--problems",
+            "3",
+            "--jobs",
+            "2",
+            "--llm-workers",
+            workers,
+            "--cache",
+            cache.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let mut records = lines(&out);
+        for r in &mut records {
+            // Wall-clock times are the only fields allowed to differ.
+            for k in ["plan_times", "planning_time"] {
+                r["result"].as_object_mut().unwrap().remove(k);
+            }
+            r.as_object_mut().unwrap().remove("llm_time");
+        }
+        records.sort_by_key(|r| r["job"].to_string());
+        records
+    };
+    let (one, two) = (study("1"), study("2"));
+    assert_eq!(one.len(), 6);
+    assert_eq!(one, two);
+    let mcqa = one.iter().find(|r| r["job"]["method"] == "mcqa").unwrap();
+    assert!(mcqa["llm_model"].is_string(), "{mcqa}");
+}

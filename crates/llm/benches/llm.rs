@@ -83,8 +83,10 @@ fn main() {
             let shown: Vec<String> = (0..surfaces.len())
                 .map(|k| surfaces[(k + r) % surfaces.len()].clone())
                 .collect();
-            m.chat_ids(&llm::prompts::surface_question("toaster", "kitchen", &shown))
-                .expect("prompt")
+            m.chat_ids(&llm::prompts::surface_question(
+                "toaster", "kitchen", &shown,
+            ))
+            .expect("prompt")
         })
         .collect();
     let g = Generation {
