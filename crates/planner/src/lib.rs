@@ -94,7 +94,31 @@ pub fn solve(
     budget: &Budget,
 ) -> Result<PlanResult, PlanError> {
     let t0 = Instant::now();
-    let task = Arc::new(ground_task(domain, problem)?);
+    let task = ground_task(domain, problem)?;
+    solve_task(task, t0, config, budget)
+}
+
+/// [`solve`] for a problem given as interned [`normalize::Facts`] and a goal.
+pub fn solve_facts(
+    domain: &pddl::Domain,
+    facts: &normalize::Facts,
+    goal: &pddl::ast::Formula,
+    config: &SearchConfig,
+    budget: &Budget,
+) -> Result<PlanResult, PlanError> {
+    let t0 = Instant::now();
+    let task = ground::ground(&normalize::normalize_facts(domain, facts, goal)?)?;
+    solve_task(task, t0, config, budget)
+}
+
+/// Searches a grounded task (grounding began at `t0`).
+fn solve_task(
+    task: Task,
+    t0: Instant,
+    config: &SearchConfig,
+    budget: &Budget,
+) -> Result<PlanResult, PlanError> {
+    let task = Arc::new(task);
     let ground_time = t0.elapsed();
     let mut budget = *budget;
     if let Some(t) = budget.time {

@@ -304,16 +304,13 @@ struct Normalizer {
 
 /// Normalises a parsed domain and problem.
 pub fn normalize(domain: &ast::Domain, problem: &ast::Problem) -> Result<NormTask, PlanError> {
-    let mut n = Normalizer::new(domain, problem);
-    let actions = domain
-        .actions
+    let objects: Vec<(&str, &[String])> = problem
+        .objects
         .iter()
-        .map(|a| n.action(a, domain.has_action_costs()))
-        .collect::<Result<Vec<_>, _>>()?;
-    for ax in &domain.axioms {
-        n.derived(ax);
-    }
-    let goal = n.goal(&problem.goal);
+        .map(|o| (o.name.as_str(), o.types.as_slice()))
+        .collect();
+    let mut n = Normalizer::new(domain, &objects);
+    let (actions, goal) = n.lifted(domain, &problem.goal)?;
     let init = problem
         .init
         .iter()
@@ -327,45 +324,98 @@ pub fn normalize(domain: &ast::Domain, problem: &ast::Problem) -> Result<NormTas
         .iter()
         .filter_map(|f| match f {
             ast::InitFact::Function(t, v) => {
-                let fid = n
-                    .functions
-                    .iter()
-                    .position(|f| *f == t.name)
-                    .expect("declared") as u32;
+                let fid = n.function(&t.name).expect("declared");
                 Some(((fid, n.ground_terms(&t.args)), *v))
             }
             ast::InitFact::Atom(_) => None,
         })
         .collect();
-    Ok(NormTask {
-        objects: n.objects,
-        types: n.types.sets,
-        preds: n.preds,
-        functions: n.functions,
-        actions,
-        axioms: n.axioms,
-        init,
-        function_values,
-        goal,
-        action_costs: domain.has_action_costs(),
-    })
+    Ok(n.finish(domain, actions, goal, init, function_values))
+}
+
+/// A problem given by interned facts rather than a parsed `pddl::Problem`: what a
+/// caller that keeps its own fact store (the stream planner) hands over on every
+/// search, without spelling each fact out as PDDL.
+#[derive(Clone, Debug, Default)]
+pub struct Facts<'a> {
+    /// Untyped objects by name; an argument below is an index into this list. A name
+    /// that is also a domain constant is that constant.
+    pub objects: Vec<&'a str>,
+    /// Initial atoms: predicate name and argument indices.
+    pub atoms: Vec<(&'a str, Vec<u32>)>,
+    /// Function values: function name, argument indices and value.
+    pub values: Vec<(&'a str, Vec<u32>, f64)>,
+}
+
+/// Normalises a domain with a problem given as [`Facts`] and `goal`.
+pub fn normalize_facts(
+    domain: &ast::Domain,
+    facts: &Facts,
+    goal: &Formula,
+) -> Result<NormTask, PlanError> {
+    let untyped = ["object".to_string()];
+    let objects: Vec<(&str, &[String])> = facts
+        .objects
+        .iter()
+        .map(|&o| (o, untyped.as_slice()))
+        .collect();
+    let mut n = Normalizer::new(domain, &objects);
+    let (actions, goal) = n.lifted(domain, goal)?;
+    let ids: Vec<ObjId> = facts.objects.iter().map(|&o| n.obj_index[o]).collect();
+    let remap = |args: &[u32]| -> Result<Vec<ObjId>, PlanError> {
+        args.iter()
+            .map(|&a| {
+                ids.get(a as usize).copied().ok_or_else(|| {
+                    PlanError::Unsupported(format!("fact argument {a} names no object"))
+                })
+            })
+            .collect()
+    };
+    let unknown =
+        |what: &str, name: &str| PlanError::Unsupported(format!("{what} `{name}` is not declared"));
+    let init = facts
+        .atoms
+        .iter()
+        .map(|(p, args)| {
+            let pid = *n
+                .pred_index
+                .get(*p)
+                .ok_or_else(|| unknown("predicate", p))?;
+            Ok((pid, remap(args)?))
+        })
+        .collect::<Result<_, PlanError>>()?;
+    let function_values = facts
+        .values
+        .iter()
+        .map(|(f, args, v)| {
+            let fid = n.function(f).ok_or_else(|| unknown("function", f))?;
+            Ok(((fid, remap(args)?), *v))
+        })
+        .collect::<Result<_, PlanError>>()?;
+    Ok(n.finish(domain, actions, goal, init, function_values))
 }
 
 impl Normalizer {
-    fn new(domain: &ast::Domain, problem: &ast::Problem) -> Self {
-        let mut objects = Vec::new();
+    /// The normaliser of `domain` with the problem's `objects` (name, types).
+    fn new(domain: &ast::Domain, objects: &[(&str, &[String])]) -> Self {
+        let mut names = Vec::new();
         let mut object_types: Vec<Vec<String>> = Vec::new();
         let mut obj_index = FxHashMap::default();
-        for o in domain.constants.iter().chain(&problem.objects) {
-            match obj_index.get(&o.name) {
-                Some(&id) => object_types[id as usize].extend(o.types.iter().cloned()),
+        let constants = domain
+            .constants
+            .iter()
+            .map(|c| (c.name.as_str(), c.types.as_slice()));
+        for (name, types) in constants.chain(objects.iter().copied()) {
+            match obj_index.get(name) {
+                Some(&id) => object_types[id as usize].extend(types.iter().cloned()),
                 None => {
-                    obj_index.insert(o.name.clone(), objects.len() as ObjId);
-                    objects.push(o.name.clone());
-                    object_types.push(o.types.clone());
+                    obj_index.insert(name.to_string(), names.len() as ObjId);
+                    names.push(name.to_string());
+                    object_types.push(types.to_vec());
                 }
             }
         }
+        let objects = names;
         let derived: Vec<&str> = domain.derived_predicates().collect();
         let preds: Vec<PredInfo> = domain
             .predicates
@@ -394,6 +444,53 @@ impl Normalizer {
                 object_types,
             },
             axioms: Vec::new(),
+        }
+    }
+
+    /// The lifted actions (with the domain's axioms) and the goal.
+    fn lifted(
+        &mut self,
+        domain: &ast::Domain,
+        goal: &Formula,
+    ) -> Result<(Vec<NormAction>, Vec<Lit>), PlanError> {
+        let actions = domain
+            .actions
+            .iter()
+            .map(|a| self.action(a, domain.has_action_costs()))
+            .collect::<Result<Vec<_>, _>>()?;
+        for ax in &domain.axioms {
+            self.derived(ax);
+        }
+        Ok((actions, self.goal(goal)))
+    }
+
+    /// The index of a declared function.
+    fn function(&self, name: &str) -> Option<u32> {
+        self.functions
+            .iter()
+            .position(|f| f == name)
+            .map(|i| i as u32)
+    }
+
+    fn finish(
+        self,
+        domain: &ast::Domain,
+        actions: Vec<NormAction>,
+        goal: Vec<Lit>,
+        init: Vec<(PredId, Vec<ObjId>)>,
+        function_values: FxHashMap<(u32, Vec<ObjId>), f64>,
+    ) -> NormTask {
+        NormTask {
+            objects: self.objects,
+            types: self.types.sets,
+            preds: self.preds,
+            functions: self.functions,
+            actions,
+            axioms: self.axioms,
+            init,
+            function_values,
+            goal,
+            action_costs: domain.has_action_costs(),
         }
     }
 

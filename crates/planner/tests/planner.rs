@@ -49,7 +49,7 @@ fn default_search_solves_small_and_medium_benchmarks_with_valid_plans() {
         "logistics00/probLOGISTICS-15-0",
         "miconic/s30-0",
         "miconic-fulladl/f1-0",
-        "psr-middle/p01-s17-n2-l2-f30",
+        "depot/p01",
         "rovers/p20",
         "satellite/p20-pfile20",
     ] {
@@ -276,4 +276,58 @@ fn names_relaxed_unreachable_goals() {
     .unwrap();
     assert_eq!(r.outcome, Outcome::Unsolvable);
     assert_eq!(r.unreachable_goals, vec!["(at c)", "(link b c)"]);
+}
+
+/// The problem's objects and init as interned facts, as the stream planner hands them.
+fn as_facts<'a>(d: &'a pddl::Domain, p: &'a pddl::Problem) -> planner::normalize::Facts<'a> {
+    let objects: Vec<&str> = d
+        .constants
+        .iter()
+        .chain(&p.objects)
+        .map(|o| o.name.as_str())
+        .collect();
+    let id = |t: &pddl::ast::Term| objects.iter().position(|o| *o == t.name()).unwrap() as u32;
+    let mut facts = planner::normalize::Facts::default();
+    for f in &p.init {
+        match f {
+            pddl::ast::InitFact::Atom(a) => facts
+                .atoms
+                .push((a.predicate.as_str(), a.args.iter().map(id).collect())),
+            pddl::ast::InitFact::Function(t, v) => {
+                facts
+                    .values
+                    .push((t.name.as_str(), t.args.iter().map(id).collect(), *v))
+            }
+        }
+    }
+    facts.objects = objects;
+    facts
+}
+
+#[test]
+fn interned_facts_give_the_same_task_and_plan_as_the_parsed_problem() {
+    // Untyped STRIPS domains (interned facts are untyped, as PDDLStream's), with
+    // unary type predicates instead.
+    for name in ["gripper/prob01", "depot/p01", "blocks/probBLOCKS-8-0"] {
+        let (d, p) = bench(name);
+        let config = SearchConfig::preset("lama-first").unwrap();
+        let parsed = solve(&d, &p, &config, &Budget::default()).unwrap();
+        let facts = as_facts(&d, &p);
+        let interned =
+            planner::solve_facts(&d, &facts, &p.goal, &config, &Budget::default()).unwrap();
+        assert_eq!(parsed.task_size, interned.task_size, "{name}");
+        assert_eq!(parsed.outcome, interned.outcome, "{name}");
+    }
+    // An argument that names no object is an error, not a panic.
+    let (d, p) = bench("gripper/prob01");
+    let mut facts = as_facts(&d, &p);
+    facts.atoms.push(("at-robby", vec![999]));
+    let e = planner::solve_facts(
+        &d,
+        &facts,
+        &p.goal,
+        &SearchConfig::preset("default").unwrap(),
+        &Budget::default(),
+    );
+    assert!(e.unwrap_err().to_string().contains("names no object"));
 }

@@ -164,14 +164,6 @@ impl<'p> Focused<'p> {
         }
     }
 
-    fn name(&self, o: ObjectId) -> String {
-        if o >= OPT {
-            self.names[(o - OPT) as usize].clone()
-        } else {
-            self.s.problem.objects.get(o).name.clone()
-        }
-    }
-
     /// The report of a solve that found no plan, naming the stream instance that
     /// blocked the cheapest optimistic plan.
     pub fn fail(self, outcome: Outcome) -> Report {
@@ -376,9 +368,7 @@ impl<'p> Focused<'p> {
             ..Extra::default()
         };
         for (p, args) in &o.facts {
-            extra
-                .facts
-                .push((p.clone(), args.iter().map(|&a| self.name(a)).collect()));
+            extra.facts.push((p.clone(), args.clone()));
         }
         for f in &self.s.problem.streams.functions {
             for (args, _) in o
@@ -388,7 +378,7 @@ impl<'p> Focused<'p> {
                 if !self.s.values.contains_key(&(f.name.clone(), args.clone())) {
                     extra.values.push((
                         f.name.clone(),
-                        args.iter().map(|&a| self.name(a)).collect(),
+                        args.clone(),
                         self.s
                             .map
                             .optimistic_costs

@@ -3,6 +3,7 @@
 //! facts into a classical planning problem.
 
 use crate::bindings::StreamMap;
+use crate::focused::OPT;
 use crate::incremental::Options;
 use crate::problem::{Fact, StreamProblem};
 use crate::report::{Outcome, Plan, Report, Stats, Step};
@@ -18,9 +19,12 @@ use std::time::Instant;
 /// Optimistic additions to the classical problem.
 #[derive(Clone, Debug, Default)]
 pub(crate) struct Extra {
+    /// Names of the optimistic objects: object `OPT + k` is `objects[k]`.
     pub objects: Vec<String>,
-    pub facts: Vec<(String, Vec<String>)>,
-    pub values: Vec<(String, Vec<String>, f64)>,
+    /// Facts over real and optimistic objects.
+    pub facts: Vec<(String, Vec<ObjectId>)>,
+    /// Cost values over real and optimistic objects.
+    pub values: Vec<(String, Vec<ObjectId>, f64)>,
 }
 
 /// A classical plan in object names.
@@ -399,10 +403,9 @@ impl<'p> Session<'p> {
         v
     }
 
-    /// The classical problem over every fact so far.
-    /// The classical problem over every real fact, plus `extra` (optimistic) objects,
-    /// facts and cost values.
-    pub fn pddl_problem(&self, extra: Option<&Extra>) -> Problem {
+    /// The classical problem over every real fact so far, as PDDL (what plans are
+    /// validated against).
+    pub fn pddl_problem(&self) -> Problem {
         let objects = &self.problem.objects;
         let name = |o: ObjectId| objects.get(o).name.clone();
         let atom = |p: &str, args: Vec<String>| {
@@ -439,19 +442,10 @@ impl<'p> Session<'p> {
                 .iter()
                 .map(|((f, args), &v)| value(f, args.iter().map(|&o| name(o)).collect(), v)),
         );
-        let mut names: Vec<String> = (0..objects.len() as ObjectId)
+        let names: Vec<String> = (0..objects.len() as ObjectId)
             .map(name)
             .filter(|n| !constants.contains(&n.as_str()))
             .collect();
-        if let Some(x) = extra {
-            names.extend(x.objects.iter().cloned());
-            init.extend(x.facts.iter().map(|(p, args)| atom(p, args.clone())));
-            init.extend(
-                x.values
-                    .iter()
-                    .map(|(f, args, v)| value(f, args.clone(), *v)),
-            );
-        }
         Problem {
             name: format!("{}-streams", self.problem.domain.name),
             domain: self.problem.domain.name.clone(),
@@ -473,6 +467,43 @@ impl<'p> Session<'p> {
         }
     }
 
+    /// The classical problem over every real fact, plus `extra` (optimistic) objects,
+    /// facts and cost values, as interned facts for the planner: object `k` is the
+    /// table's object `k`, optimistic object `OPT + k` comes after them.
+    fn facts<'a>(&'a self, extra: Option<&'a Extra>) -> planner::normalize::Facts<'a> {
+        let objects = &self.problem.objects;
+        let real = objects.len() as ObjectId;
+        let mut f = planner::normalize::Facts {
+            objects: (0..real).map(|k| objects.get(k).name.as_str()).collect(),
+            atoms: self
+                .facts
+                .iter()
+                .map(|((p, args), _)| (p, args.to_vec()))
+                .collect(),
+            values: self
+                .values
+                .iter()
+                .map(|((name, args), &v)| (name.as_str(), args.clone(), v))
+                .collect(),
+        };
+        if let Some(x) = extra {
+            let id = |args: &[ObjectId]| -> Vec<u32> {
+                args.iter()
+                    .map(|&o| if o >= OPT { real + (o - OPT) } else { o })
+                    .collect()
+            };
+            f.objects.extend(x.objects.iter().map(String::as_str));
+            f.atoms
+                .extend(x.facts.iter().map(|(p, args)| (p.as_str(), id(args))));
+            f.values.extend(
+                x.values
+                    .iter()
+                    .map(|(n, args, v)| (n.as_str(), id(args), *v)),
+            );
+        }
+        f
+    }
+
     /// Searches the classical problem (with `extra` facts); the plan in object names.
     pub fn search_raw(
         &mut self,
@@ -480,14 +511,14 @@ impl<'p> Session<'p> {
         extra: Option<&Extra>,
     ) -> Result<Option<RawPlan>, SolveError> {
         let t = Instant::now();
-        let problem = self.pddl_problem(extra);
         let budget = Budget {
             time: Some(self.options.time_limit.saturating_sub(start.elapsed())),
             ..Budget::default()
         };
-        let result = planner::solve(
+        let result = planner::solve_facts(
             &self.problem.domain,
-            &problem,
+            &self.facts(extra),
+            &self.problem.goal,
             &self.options.search,
             &budget,
         );
@@ -540,7 +571,7 @@ impl<'p> Session<'p> {
 
     fn check(&mut self, raw: &RawPlan, report: bool) -> Option<Plan> {
         let mut plan = self.real_plan(raw)?;
-        match planner::validate_steps(&self.problem.domain, &self.pddl_problem(None), &raw.steps) {
+        match planner::validate_steps(&self.problem.domain, &self.pddl_problem(), &raw.steps) {
             Ok(costs) => {
                 // The costs on the real facts (the search may have seen optimistic ones).
                 for (step, c) in plan.steps.iter_mut().zip(&costs) {
