@@ -138,11 +138,11 @@ fn household(study: &Study, layout: &str, problem: u64) -> Result<Household> {
 /// `--llm-workers` threads, each with its own copy of the model, household by household
 /// in the order the episodes come (answers are cached): episodes are recorded as the
 /// study goes, and the model does not wait for the planner between households.
-struct Advisor<'a> {
-    study: &'a Study,
+struct Advisor {
+    study: Study,
     /// The study's methods that need advice (a prior or co-location strengths).
     needy: Vec<Method>,
-    backend: &'a BackendArgs,
+    backend: BackendArgs,
     /// The households to ask about, in the order of their first episode.
     queue: Vec<(String, u64)>,
     /// The next entry of `queue` to take.
@@ -162,8 +162,8 @@ struct AdviceState {
     running: usize,
 }
 
-impl<'a> Advisor<'a> {
-    fn new(study: &'a Study, methods: &[Method], backend: &'a BackendArgs, todo: &[Job]) -> Self {
+impl Advisor {
+    fn new(study: &Study, methods: &[Method], backend: &BackendArgs, todo: &[Job]) -> Self {
         let needy: Vec<Method> = methods
             .iter()
             .filter(|m| m.prior == PriorSource::Llm || m.colocation)
@@ -180,9 +180,9 @@ impl<'a> Advisor<'a> {
             }
         }
         Advisor {
-            study,
+            study: study.clone(),
             needy,
-            backend,
+            backend: backend.clone(),
             queue,
             next: AtomicUsize::new(0),
             state: Mutex::new(AdviceState::default()),
@@ -202,8 +202,7 @@ impl<'a> Advisor<'a> {
     /// none is left, the study stops, or an answer fails (which stops the study).
     fn work(&self, model: Result<Box<dyn LanguageModel + Send>>, stop: &AtomicBool) {
         if let Err(e) = self.ask_all(model, stop) {
-            self.failure.lock().expect("not poisoned").get_or_insert(e);
-            stop.store(true, Ordering::SeqCst);
+            self.fail(e, stop);
         }
         self.state.lock().expect("not poisoned").running -= 1;
         self.ready.notify_all();
@@ -222,14 +221,18 @@ impl<'a> Advisor<'a> {
             let Some((layout, problem)) = self.queue.get(i) else {
                 break;
             };
-            let asked = household(self.study, layout, *problem).and_then(|h| {
-                advise(&h, &needy, self.backend, model.as_mut(), embedder.as_mut())
+            let asked = household(&self.study, layout, *problem).and_then(|h| {
+                advise(&h, &needy, &self.backend, model.as_mut(), embedder.as_mut())
                     .with_context(|| format!("asking about {layout} seed {problem}"))
             });
-            let (entry, failed) = match asked {
-                Ok(a) => (Ok(Arc::new(a)), None),
-                Err(e) => (Err(format!("{e:#}")), Some(e)),
-            };
+            // A failure is recorded before the episodes waiting for it hear of it,
+            // so that the study reports this error rather than an interruption.
+            let failed = asked.is_err();
+            let entry = asked.map(Arc::new).map_err(|e| {
+                let msg = format!("{e:#}");
+                self.fail(e, stop);
+                msg
+            });
             let key = (layout.clone(), *problem);
             self.state
                 .lock()
@@ -237,16 +240,22 @@ impl<'a> Advisor<'a> {
                 .advice
                 .insert(key, entry);
             self.ready.notify_all();
-            if let Some(e) = failed {
-                return Err(e);
+            if failed {
+                break;
             }
         }
         Ok(())
     }
 
+    /// Records the study's first advice failure and stops the study.
+    fn fail(&self, e: anyhow::Error, stop: &AtomicBool) {
+        self.failure.lock().expect("not poisoned").get_or_insert(e);
+        stop.store(true, Ordering::SeqCst);
+    }
+
     /// The advice for `job`'s household (empty when its method needs none), waiting
-    /// for a worker to give it.
-    fn get(&self, job: &Job) -> Result<Arc<Advice>, String> {
+    /// for a worker to give it, or until the study is stopped.
+    fn get(&self, job: &Job, stop: &AtomicBool) -> Result<Arc<Advice>, String> {
         if !self.needy.iter().any(|m| m.name == job.method) {
             return Ok(Arc::new(Advice::default()));
         }
@@ -256,13 +265,19 @@ impl<'a> Advisor<'a> {
             if let Some(a) = state.advice.get(&key) {
                 return a.clone();
             }
-            if state.running == 0 {
+            if state.running == 0 || stop.load(Ordering::SeqCst) {
                 return Err(format!(
                     "the language model stopped before {} seed {}",
                     job.layout, job.problem
                 ));
             }
-            state = self.ready.wait(state).expect("not poisoned");
+            // Ctrl-C sets `stop` without a notification: look again now and then.
+            let wait = std::time::Duration::from_millis(200);
+            state = self
+                .ready
+                .wait_timeout(state, wait)
+                .expect("not poisoned")
+                .0;
         }
     }
 }
@@ -305,7 +320,7 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
     } else {
         None
     };
-    let advisor = Advisor::new(&study, &methods, &args.backend, &todo);
+    let advisor = Arc::new(Advisor::new(&study, &methods, &args.backend, &todo));
     // The first advice worker's model is loaded here, so that a missing model or an
     // unreachable server fails the command before any episode starts.
     let first = if advisor.queue.is_empty() {
@@ -332,7 +347,7 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
                 )
             }
         };
-        let a = match advisor.get(job) {
+        let a = match advisor.get(job, &stop) {
             Ok(a) => a,
             Err(e) => {
                 // Not an episode result: stop; the advice worker reports its error.
@@ -359,25 +374,26 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         0
     };
     advisor.expect_workers(workers);
-    let ran = std::thread::scope(|s| {
-        let (advisor, stop, backend) = (&advisor, &stop, &args.backend);
-        if let Some(m) = first {
-            s.spawn(move || advisor.work(Ok(m), stop));
-        }
-        for _ in 1..workers {
-            s.spawn(move || advisor.work(backend.language_model(), stop));
-        }
-        let ran = experiments::run(
-            &mut results,
-            shard,
-            jobs,
-            &run_one,
-            stop,
-            &mut Progress::stderr(),
-        );
-        advisor.done.store(true, Ordering::SeqCst);
-        ran
-    });
+    // Detached: once the episodes are over (or interrupted) nothing waits for a
+    // worker's current household; its answers so far are in the cache, each stored
+    // whole.
+    let mut first = first;
+    for _ in 0..workers {
+        let (advisor, stop, model) = (advisor.clone(), stop.clone(), first.take());
+        std::thread::spawn(move || {
+            let m = model.map_or_else(|| advisor.backend.language_model(), Ok);
+            advisor.work(m, &stop);
+        });
+    }
+    let ran = experiments::run(
+        &mut results,
+        shard,
+        jobs,
+        &run_one,
+        &stop,
+        &mut Progress::stderr(),
+    );
+    advisor.done.store(true, Ordering::SeqCst);
     if let Some(e) = advisor.failure.lock().expect("not poisoned").take() {
         return Err(e);
     }

@@ -38,7 +38,8 @@ pub fn run(
         progress.expect(layout, n);
     }
     let next = AtomicUsize::new(0);
-    let (tx, rx) = mpsc::channel::<(Job, Result<Value, String>)>();
+    // Err(true, …): panicked; Err(false, …): could not run.
+    let (tx, rx) = mpsc::channel::<(Job, Result<Value, (bool, String)>)>();
     let mut written = 0;
     let mut failure = None;
     let mut panicked: Vec<String> = Vec::new();
@@ -61,9 +62,9 @@ pub fn run(
                                 .cloned()
                                 .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
                                 .unwrap_or_default();
-                            format!("panicked: {msg}")
+                            (true, format!("panicked: {msg}"))
                         })
-                        .and_then(|r| r);
+                        .and_then(|r| r.map_err(|e| (false, e)));
                 if tx.send((job.clone(), result)).is_err() {
                     return;
                 }
@@ -76,7 +77,10 @@ pub fn run(
             }
             let mut record = match result {
                 Ok(r) => r,
-                Err(msg) => {
+                // An episode the study's stop kept from starting (Ctrl-C while it
+                // waited for its advice) is just not run yet: --resume runs it.
+                Err((false, _)) if stop.load(Ordering::SeqCst) => continue,
+                Err((_, msg)) => {
                     panicked.push(format!(
                         "{} {} {}: {msg}",
                         job.layout, job.problem, job.method
