@@ -55,8 +55,8 @@ pub struct ExperimentArgs {
     jobs: Option<usize>,
     /// Copies of the language model asking ahead for the households to come, each on
     /// --threads threads (the embedded Qwen takes about 2 GB per copy). Answers do
-    /// not depend on it. On this 2-core machine two copies of one thread were 8 %
-    /// faster than one copy of two (BENCHMARKS.md); more cores gain more.
+    /// not depend on it. On a 2-core machine two copies of one thread were 8 %
+    /// faster than one copy of two (BENCHMARKS.md).
     #[arg(long, default_value_t = 1)]
     llm_workers: usize,
     /// Continue an interrupted study in --out, running only its missing episodes.
