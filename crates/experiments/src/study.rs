@@ -30,7 +30,9 @@ pub struct Study {
     pub methods: Vec<String>,
     /// Problems (households) per layout.
     pub problems: u64,
-    /// Households are seeds `seed`, `seed + 1`, …; every method sees the same ones.
+    /// Households are seeds `seed`, `seed + 1`, … (default 0); every method sees the
+    /// same ones.
+    #[serde(default)]
     pub seed: u64,
     /// Objects placed uniformly at random instead of by Housekeep (figure 10).
     #[serde(default)]
@@ -210,5 +212,14 @@ mod tests {
         .unwrap_err();
         assert!(err.to_string().contains("s.toml"), "{err}");
         assert!(err.to_string().contains("bogus"), "{err}");
+        // The optional keys take their defaults.
+        let minimal = Study::from_toml(
+            "name = \"x\"\nlayouts = [\"2/4\"]\nmethods = [\"baseline\"]\nproblems = 2\n",
+            "s.toml",
+        )
+        .unwrap();
+        assert_eq!(minimal.seed, 0);
+        assert_eq!(minimal.max_replans, 100);
+        assert!(!minimal.randomized);
     }
 }
