@@ -1,13 +1,16 @@
-//! A quantized Qwen2 forward pass whose matrix products stream each weight row once
-//! per prompt rather than once per prompt token.
+//! A quantized Qwen2 forward pass whose key/value cache can be cut back to a prefix
+//! (so that a prompt can start from the prefix it shares with the prompt before, see
+//! [`crate::reuse`]; candle's `quantized_qwen2` can only start again at position 0),
+//! and whose matrix products read each weight row once per prompt rather than once per
+//! prompt token.
 //!
 //! candle's `quantized_qwen2` multiplies a prompt of `m` tokens by a quantized weight
 //! matrix one token at a time, reading the whole matrix (about 1 GB for the 1.5B model)
-//! for every token: prompt evaluation is then bound by memory bandwidth (~15 tokens/s
-//! on this machine). [`TiledMatMul`] computes the same dot products — candle's own
+//! for every token. [`TiledMatMul`] computes the same dot products — candle's own
 //! `vec_dot` kernels on the same quantized activations, so every output value is
 //! bit-identical — in tiles of weight rows × tokens, so that a tile of weights is read
-//! from memory once and reused from cache for every token. The rest of the model (norms,
+//! from memory once and reused from cache for every token (about 11 % less time per
+//! prompt here: the dot products themselves are the bigger cost). The rest of the model (norms,
 //! rotary embeddings, grouped-query attention, SiLU MLP, tied output embedding) uses
 //! the same candle operations in the same order as `quantized_qwen2`; the test
 //! `tiled_qwen2_matches_candle_bit_for_bit` checks the log-probabilities against it.
