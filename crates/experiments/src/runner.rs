@@ -198,6 +198,32 @@ mod tests {
     }
 
     #[test]
+    fn an_episode_that_could_not_start_because_the_study_stopped_is_not_an_error() {
+        // As after Ctrl-C while an episode waits for its advice: not run, not failed.
+        let dir = tempfile::tempdir().unwrap();
+        let mut r = ResultsDir::open(dir.path(), &study(), false).unwrap();
+        let stop = AtomicBool::new(false);
+        let stopping = |j: &Job| {
+            if j.problem == 1 {
+                stop.store(true, Ordering::SeqCst);
+                return Err("stopped before its advice".to_string());
+            }
+            episode(j)
+        };
+        let n = run(
+            &mut r,
+            Shard::ALL,
+            1,
+            &stopping,
+            &stop,
+            &mut Progress::quiet(),
+        )
+        .unwrap();
+        assert_eq!(n, 2, "problem 0's two episodes, then the stop");
+        assert_eq!(r.done().len(), 2);
+    }
+
+    #[test]
     fn resuming_runs_only_the_missing_jobs() {
         let dir = tempfile::tempdir().unwrap();
         let stop = AtomicBool::new(false);
