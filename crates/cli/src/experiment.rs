@@ -4,9 +4,7 @@
 //! advice workers (answers are cached).
 
 use crate::llm::BackendArgs;
-use crate::run::{
-    advise, episode, parse_method, Advice, Line, Method, PriorSource, Settings, SharedModel,
-};
+use crate::run::{advise, episode, parse_method, Advice, Line, Method, Settings, SharedModel};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use experiments::{Job, Progress, ResultsDir, Shard, Study};
@@ -32,7 +30,8 @@ pub struct ExperimentArgs {
     #[arg(long, value_delimiter = ',')]
     layouts: Option<Vec<String>>,
     /// Methods, comma-separated (default: the paper's six: baseline, co-model, mcqa,
-    /// mcqa+co-model, lgbu, mcqa+lgbu; also oracle, oracle+co-model).
+    /// mcqa+co-model, lgbu, mcqa+lgbu; also cloze, cloze+co-model, cloze+lgbu (the
+    /// prior read by cloze) and oracle, oracle+co-model).
     #[arg(long, value_delimiter = ',')]
     methods: Option<Vec<String>>,
     /// Problems (households) per layout.
@@ -166,7 +165,7 @@ impl Advisor {
     fn new(study: &Study, methods: &[Method], backend: &BackendArgs, todo: &[Job]) -> Self {
         let needy: Vec<Method> = methods
             .iter()
-            .filter(|m| m.prior == PriorSource::Llm || m.colocation)
+            .filter(|m| m.llm_prior() || m.colocation)
             .cloned()
             .collect();
         let mut queue: Vec<(String, u64)> = Vec::new();

@@ -455,7 +455,7 @@ fn eval(a: EvalArgs) -> Result<u8> {
                 .map(|(i, n)| format!("{}:{n}", llm::prompts::letter(i)))
                 .collect();
             println!(
-                "{name:40} {kind:8}  raw {}/{} ({:.0} %)  debiased {}/{} ({:.0} %)  cloze {}  raw letters {}",
+                "{name:40} {kind:8}  raw {}/{} ({:.0} %)  debiased {}/{} ({:.0} %)  cloze {}  raw letters {}  mean p(right): debiased {:.2}, cloze {}",
                 r.raw_correct,
                 r.questions,
                 pct(r.raw_correct),
@@ -463,7 +463,9 @@ fn eval(a: EvalArgs) -> Result<u8> {
                 r.questions,
                 pct(r.debiased_correct),
                 r.cloze_correct.map_or("-".into(), |c| format!("{c}/{} ({:.0} %)", r.questions, pct(c))),
-                letters.join(" ")
+                letters.join(" "),
+                r.debiased_mass,
+                r.cloze_mass.map_or("-".into(), |m| format!("{m:.2}"))
             );
         }
     }

@@ -24,8 +24,12 @@ use world::{Household, Housekeep};
 pub enum PriorSource {
     /// Uniform over rooms and surfaces.
     Uniform,
-    /// The language model's MCQA (or cloze) answers.
+    /// The language model's answers, read as the backend's default reading: letter
+    /// MCQA, or cloze for small embedded models (`--prior-method auto`).
     Llm,
+    /// The language model's answers, read by cloze: each option's likelihood as the
+    /// end of a sentence ("… a toaster in the kitchen is usually found on the counter.").
+    LlmCloze,
     /// The Housekeep placement probabilities: an upper bound, not a method.
     Oracle,
 }
@@ -48,7 +52,12 @@ pub struct Method {
 impl Method {
     /// Whether the method asks a language model anything.
     pub fn needs_llm(&self) -> bool {
-        self.prior == PriorSource::Llm || self.colocation || self.lgbu
+        self.llm_prior() || self.colocation || self.lgbu
+    }
+
+    /// Whether the initial belief comes from the language model.
+    pub fn llm_prior(&self) -> bool {
+        matches!(self.prior, PriorSource::Llm | PriorSource::LlmCloze)
     }
 }
 
@@ -67,6 +76,9 @@ pub fn methods() -> Vec<Method> {
         m("mcqa+co-model", PriorSource::Llm, true, false),
         m("lgbu", PriorSource::Uniform, false, true),
         m("mcqa+lgbu", PriorSource::Llm, false, true),
+        m("cloze", PriorSource::LlmCloze, false, false),
+        m("cloze+co-model", PriorSource::LlmCloze, true, false),
+        m("cloze+lgbu", PriorSource::LlmCloze, false, true),
         m("oracle", PriorSource::Oracle, false, false),
         m("oracle+co-model", PriorSource::Oracle, true, false),
     ]
@@ -168,6 +180,8 @@ impl<'a> Line<'a> {
 pub struct Advice {
     /// MCQA priors (for methods with an LLM prior).
     pub priors: Option<Priors>,
+    /// Cloze priors (for methods with an LLM prior read by cloze).
+    pub cloze_priors: Option<Priors>,
     /// Co-location strength per class (for methods with the co-model).
     pub strength: BTreeMap<String, f64>,
     /// Seconds it took.
@@ -198,11 +212,7 @@ pub fn episode(
     advice: &Advice,
     model: Option<&SharedModel>,
 ) -> (EpisodeParams, EpisodeRecord, Household) {
-    let priors = match method.prior {
-        PriorSource::Uniform => Priors::uniform(h),
-        PriorSource::Oracle => oracle(h),
-        PriorSource::Llm => advice.priors.clone().expect("LLM priors computed"),
-    };
+    let priors = initial_belief(h, method, advice);
     let mut params = EpisodeParams {
         seed: settings.seed,
         max_replans: settings.max_replans,
@@ -222,6 +232,17 @@ pub fn episode(
     };
     let (r, end) = run_episode_with(h, &priors, &params, hooks);
     (params, r, end)
+}
+
+/// The room and surface priors `method` starts from in `h`; `advice` holds the
+/// language model's priors its `prior` needs (computed by [`advise`]).
+fn initial_belief(h: &Household, method: &Method, advice: &Advice) -> Priors {
+    match method.prior {
+        PriorSource::Uniform => Priors::uniform(h),
+        PriorSource::Oracle => oracle(h),
+        PriorSource::Llm => advice.priors.clone().expect("LLM priors computed"),
+        PriorSource::LlmCloze => advice.cloze_priors.clone().expect("cloze priors computed"),
+    }
 }
 
 /// LGBU (the seed's appendix J): the model's new beliefs over the rooms and over the
@@ -254,7 +275,11 @@ pub fn advise(
     let t = Instant::now();
     let mut advice = Advice::default();
     if methods.iter().any(|m| m.prior == PriorSource::Llm) {
-        advice.priors = Some(llm_priors(h, model, backend)?);
+        let reading = backend.resolve(crate::llm::Method::Auto);
+        advice.priors = Some(llm_priors(h, model, reading)?);
+    }
+    if methods.iter().any(|m| m.prior == PriorSource::LlmCloze) {
+        advice.cloze_priors = Some(llm_priors(h, model, llm::prior::PriorMethod::Cloze)?);
     }
     if methods.iter().any(|m| m.colocation) {
         advice.strength = similarities(h, model, embedder)?;
@@ -347,9 +372,15 @@ pub fn run(args: RunArgs) -> Result<u8> {
     })
 }
 
-fn llm_priors(h: &Household, m: &mut dyn LanguageModel, backend: &BackendArgs) -> Result<Priors> {
+/// The target's priors over the household's rooms and each room's surfaces, read by
+/// `method`.
+fn llm_priors(
+    h: &Household,
+    m: &mut dyn LanguageModel,
+    method: llm::prior::PriorMethod,
+) -> Result<Priors> {
     let params = PriorParams {
-        method: backend.resolve(crate::llm::Method::Auto),
+        method,
         ..PriorParams::default()
     };
     let rooms: Vec<String> = h.rooms.iter().map(|r| r.name.clone()).collect();
@@ -446,4 +477,89 @@ pub fn draw(h: &Household, r: &EpisodeRecord, path: &std::path::Path) -> Result<
     world::render::render_with(h, &overlay)
         .save(path)
         .with_context(|| format!("cannot write {}", path.display()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+    use llm::{Chat, Generation, LlmError};
+
+    /// Indifferent between option letters, sure of the first continuation in cloze
+    /// sentences: a fake model inside a unit test of how priors reach methods.
+    struct FlatLetters;
+
+    impl LanguageModel for FlatLetters {
+        fn model_id(&self) -> String {
+            "flat-letters".into()
+        }
+        fn next_token_logprobs(&mut self, _: &Chat, c: &[String]) -> Result<Vec<f64>, LlmError> {
+            Ok(vec![(1.0 / c.len() as f64).ln(); c.len()])
+        }
+        fn continuation_logprobs(&mut self, _: &Chat, c: &[String]) -> Result<Vec<f64>, LlmError> {
+            Ok((0..c.len())
+                .map(|i| if i == 0 { 0.0 } else { -10.0 })
+                .collect())
+        }
+        fn generate(&mut self, _: &Chat, _: &Generation) -> Result<String, LlmError> {
+            Ok(String::new())
+        }
+    }
+
+    #[derive(Parser)]
+    struct Backend {
+        #[command(flatten)]
+        b: BackendArgs,
+    }
+
+    #[test]
+    fn cloze_methods_start_from_the_cloze_prior_and_mcqa_from_the_letters() {
+        let params = world::GenerationParams::new(world::Layout::parse("4/8").unwrap(), 3);
+        let h = Household::generate(&Housekeep::embedded(), &params).unwrap();
+        // A server backend: `auto` reads MCQA without looking at a file.
+        let backend = Backend::parse_from(["t", "--server", "http://127.0.0.1:9"]).b;
+        let (mcqa, cloze) = (
+            parse_method("mcqa").unwrap(),
+            parse_method("cloze").unwrap(),
+        );
+        struct NoEmbedder;
+        impl llm::Embedder for NoEmbedder {
+            fn model_id(&self) -> String {
+                "none".into()
+            }
+            fn embed(&mut self, _: &[String]) -> Result<Vec<Vec<f32>>, LlmError> {
+                Err(LlmError::Unsupported {
+                    backend: "none".into(),
+                    what: "embed".into(),
+                })
+            }
+        }
+        let advice = advise(
+            &h,
+            &[&mcqa, &cloze],
+            &backend,
+            &mut FlatLetters,
+            &mut NoEmbedder,
+        )
+        .unwrap();
+        let letters = initial_belief(&h, &mcqa, &advice);
+        let sure = initial_belief(&h, &cloze, &advice);
+        let n = h.rooms.len() as f64;
+        assert!(
+            letters.rooms.iter().all(|p| (p - 1.0 / n).abs() < 1e-9),
+            "{:?}",
+            letters.rooms
+        );
+        assert!(sure.rooms[0] > 0.9, "{:?}", sure.rooms);
+        assert!(
+            sure.surfaces.iter().all(|s| s[0] > s[1]),
+            "{:?}",
+            sure.surfaces
+        );
+        assert!(cloze.needs_llm() && cloze.llm_prior());
+        assert!(!parse_method("cloze+lgbu").unwrap().colocation);
+        // Only what the methods need is asked.
+        let only = advise(&h, &[&mcqa], &backend, &mut FlatLetters, &mut NoEmbedder).unwrap();
+        assert!(only.priors.is_some() && only.cloze_priors.is_none());
+    }
 }

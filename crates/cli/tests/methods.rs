@@ -47,6 +47,8 @@ fn every_method_plays_a_two_room_episode() {
         "co-model",
         "mcqa",
         "mcqa+co-model",
+        "cloze",
+        "cloze+co-model",
         "oracle",
         "oracle+co-model",
     ] {

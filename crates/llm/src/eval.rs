@@ -30,6 +30,13 @@ pub struct EvalReport {
     pub debiased_correct: usize,
     /// Right by cloze scoring (none when the backend cannot score continuations).
     pub cloze_correct: Option<usize>,
+    /// Mean probability the debiased MCQA prior puts on the right option: how much a
+    /// planner is told, where `debiased_correct` only says which option is ranked first.
+    #[serde(default)]
+    pub debiased_mass: f64,
+    /// Mean probability the cloze prior puts on the right option.
+    #[serde(default)]
+    pub cloze_mass: Option<f64>,
     /// How often each letter was the raw answer (A first).
     pub raw_letters: Vec<usize>,
 }
@@ -59,6 +66,7 @@ pub fn evaluate(
         questions: questions.len(),
         raw_letters: vec![0; width],
         cloze_correct: with_cloze.then_some(0),
+        cloze_mass: with_cloze.then_some(0.0),
         ..EvalReport::default()
     };
     let mcqa = PriorParams {
@@ -75,10 +83,69 @@ pub fn evaluate(
         r.raw_letters[raw_best] += 1;
         r.raw_correct += usize::from(raw_best == q.answer);
         r.debiased_correct += usize::from(p.best() == q.answer);
-        if let Some(c) = r.cloze_correct.as_mut() {
-            *c += usize::from(ask(model, q, &cloze)?.best() == q.answer);
+        r.debiased_mass += p.probs[q.answer];
+        if let (Some(c), Some(mass)) = (r.cloze_correct.as_mut(), r.cloze_mass.as_mut()) {
+            let p = ask(model, q, &cloze)?;
+            *c += usize::from(p.best() == q.answer);
+            *mass += p.probs[q.answer];
         }
         progress(i + 1);
     }
+    let n = questions.len().max(1) as f64;
+    r.debiased_mass /= n;
+    if let Some(m) = r.cloze_mass.as_mut() {
+        *m /= n;
+    }
     Ok(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Chat, Generation};
+
+    /// Indifferent between letters, sure of " counter." in a cloze sentence: a fake
+    /// model inside a unit test of the evaluation's bookkeeping.
+    struct KnowsCounters;
+
+    impl LanguageModel for KnowsCounters {
+        fn model_id(&self) -> String {
+            "knows-counters".into()
+        }
+        fn next_token_logprobs(&mut self, _: &Chat, c: &[String]) -> Result<Vec<f64>, LlmError> {
+            Ok(vec![(0.5 / c.len() as f64).ln(); c.len()])
+        }
+        fn continuation_logprobs(&mut self, _: &Chat, c: &[String]) -> Result<Vec<f64>, LlmError> {
+            Ok(c.iter()
+                .map(|s| if s.contains("counter") { -0.1 } else { -8.0 })
+                .collect())
+        }
+        fn generate(&mut self, _: &Chat, _: &Generation) -> Result<String, LlmError> {
+            Ok(String::new())
+        }
+    }
+
+    #[test]
+    fn flat_letters_carry_no_mass_and_a_sure_cloze_carries_nearly_all() {
+        let q = |answer: usize| {
+            let mut options: Vec<String> = ["sink", "shelf", "table"].map(String::from).to_vec();
+            options.insert(answer, "counter".into());
+            Question {
+                object: "toaster".into(),
+                room: Some("kitchen".into()),
+                options,
+                answer,
+            }
+        };
+        let qs = [q(1), q(3)];
+        let mut seen = Vec::new();
+        let r = evaluate(&mut KnowsCounters, &qs, 0, true, &mut |i| seen.push(i)).unwrap();
+        assert_eq!(seen, [1, 2]);
+        assert_eq!(r.questions, 2);
+        assert!((r.debiased_mass - 0.25).abs() < 1e-9, "{}", r.debiased_mass);
+        assert_eq!(r.cloze_correct, Some(2));
+        assert!(r.cloze_mass.unwrap() > 0.95, "{:?}", r.cloze_mass);
+        let without = evaluate(&mut KnowsCounters, &qs, 0, false, &mut |_| {}).unwrap();
+        assert_eq!((without.cloze_correct, without.cloze_mass), (None, None));
+    }
 }
