@@ -407,7 +407,11 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         return Ok(crate::exit::INTERRUPTED);
     }
     if args.report && total == study.jobs().len() {
-        let (md, files) = experiments::report(std::slice::from_ref(&out), &out.join("report"))?;
+        let (md, files) = experiments::report(
+            std::slice::from_ref(&out),
+            &out.join("report"),
+            Some(&mut truth()),
+        )?;
         println!("{md}");
         eprintln!("report: {}", files.markdown.display());
     }
@@ -425,10 +429,27 @@ pub struct ReportArgs {
     out: Option<PathBuf>,
 }
 
+/// Where each record's target was at the start, from its household regenerated from
+/// the record's generation parameters (none for scripted scenarios).
+fn truth() -> impl FnMut(&serde_json::Value) -> Option<(usize, usize)> {
+    let mut seen: BTreeMap<String, Option<(usize, usize)>> = BTreeMap::new();
+    move |r| {
+        if r.get("scenario").is_some() {
+            return None;
+        }
+        let params = r.get("household")?;
+        *seen.entry(params.to_string()).or_insert_with(|| {
+            let p: GenerationParams = serde_json::from_value(params.clone()).ok()?;
+            let h = Household::generate(&Housekeep::embedded(), &p).ok()?;
+            h.place_of(&h.target)
+        })
+    }
+}
+
 /// Runs `cocotamp report`.
 pub fn report(args: ReportArgs) -> Result<u8> {
     let out = args.out.unwrap_or_else(|| args.dirs[0].join("report"));
-    let (md, files) = experiments::report(&args.dirs, &out)?;
+    let (md, files) = experiments::report(&args.dirs, &out, Some(&mut truth()))?;
     println!("{md}");
     eprintln!(
         "wrote {}, {} and {} plots",

@@ -33,7 +33,28 @@ struct Episode {
     replans: f64,
     planning: f64,
     execution: f64,
+    /// How the initial belief scored the target's true place, where known.
+    prior: Option<PriorScore>,
 }
+
+/// What an episode's initial belief said about where its target really was.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PriorScore {
+    /// Belief in the target's room.
+    room: f64,
+    /// Belief in its surface, given the room.
+    surface: f64,
+    /// Rank of its surface among all surfaces by bel(room) · bel(surface | room), ties
+    /// sharing the mean of their ranks (a uniform belief ranks it (N + 1) / 2).
+    rank: f64,
+    /// Surfaces in the house.
+    surfaces: usize,
+}
+
+/// Where a record's target was at the start: its room's index and its surface's index
+/// in that room, or `None` where unknown. The report scores each method's initial
+/// belief by it.
+pub type Truth<'a> = &'a mut dyn FnMut(&Value) -> Option<(usize, usize)>;
 
 impl Episode {
     fn time(&self) -> f64 {
@@ -66,9 +87,14 @@ pub struct ReportFiles {
 
 /// Reads the results folders `dirs` and writes the report into `out`; returns the
 /// markdown and the files. Rows are the methods; with several folders (e.g. one per
-/// language model) each row is labelled with its study's name as well.
-pub fn report(dirs: &[PathBuf], out: &Path) -> Result<(String, ReportFiles), Error> {
-    let (table, randomized) = load(dirs)?;
+/// language model) each row is labelled with its study's name as well. With `truth`,
+/// a table scores each method's initial belief at the target's true place.
+pub fn report(
+    dirs: &[PathBuf],
+    out: &Path,
+    truth: Option<Truth>,
+) -> Result<(String, ReportFiles), Error> {
+    let (table, randomized) = load(dirs, truth)?;
     // The paper's tables are of commonsense placements only.
     let paper = !randomized;
     std::fs::create_dir_all(out).map_err(|e| Error::io(out, e))?;
@@ -89,7 +115,7 @@ pub fn report(dirs: &[PathBuf], out: &Path) -> Result<(String, ReportFiles), Err
 }
 
 /// The episodes of every folder, and whether any study placed objects at random.
-fn load(dirs: &[PathBuf]) -> Result<(Table, bool), Error> {
+fn load(dirs: &[PathBuf], mut truth: Option<Truth>) -> Result<(Table, bool), Error> {
     let mut table = Table::new();
     let studies = dirs
         .iter()
@@ -116,7 +142,14 @@ fn load(dirs: &[PathBuf]) -> Result<(Table, bool), Error> {
                 .or_default()
                 .entry(job.layout.clone())
                 .or_default()
-                .insert(job.problem, episode(r));
+                .insert(job.problem, {
+                    let mut e = episode(r);
+                    e.prior = truth
+                        .as_mut()
+                        .and_then(|t| t(r))
+                        .and_then(|at| prior_score(r, at));
+                    e
+                });
         }
     }
     Ok((table, studies.iter().any(|(_, s, _)| s.randomized)))
@@ -132,7 +165,45 @@ fn episode(r: &Value) -> Episode {
         replans: num("replans").unwrap_or(f64::NAN),
         planning: num("planning_time").unwrap_or(f64::NAN),
         execution: num("execution_time").unwrap_or(f64::NAN),
+        prior: None,
     }
+}
+
+/// Scores the record's `/result/initial_belief` at the target's true place `at`.
+fn prior_score(r: &Value, at: (usize, usize)) -> Option<PriorScore> {
+    let numbers = |v: &Value| -> Option<Vec<f64>> {
+        let v: Vec<f64> = v
+            .as_array()?
+            .iter()
+            .map(Value::as_f64)
+            .collect::<Option<_>>()?;
+        let sum: f64 = v.iter().sum();
+        (sum > 0.0).then(|| v.iter().map(|x| x / sum).collect())
+    };
+    let b = r.pointer("/result/initial_belief")?;
+    let rooms = numbers(b.get("rooms")?)?;
+    let surfaces: Vec<Vec<f64>> = b
+        .get("surfaces")?
+        .as_array()?
+        .iter()
+        .map(numbers)
+        .collect::<Option<_>>()?;
+    let (room, surface) = (*rooms.get(at.0)?, *surfaces.get(at.0)?.get(at.1)?);
+    let joint: Vec<f64> = rooms
+        .iter()
+        .zip(&surfaces)
+        .flat_map(|(r, s)| s.iter().map(move |x| r * x))
+        .collect();
+    let mine = room * surface;
+    let tie = |x: f64| (x - mine).abs() <= 1e-12 * mine.max(1e-300);
+    let above = joint.iter().filter(|&&x| x > mine && !tie(x)).count();
+    let tied = joint.iter().filter(|&&x| tie(x)).count();
+    Some(PriorScore {
+        room,
+        surface,
+        rank: 1.0 + above as f64 + (tied as f64 - 1.0) / 2.0,
+        surfaces: joint.len(),
+    })
 }
 
 /// Rooms and surfaces of a layout name (`R/S`).
@@ -268,6 +339,7 @@ fn markdown(t: &Table, layouts: &[String], paper: bool) -> String {
             let _ = writeln!(s, "| {label} | {} |", cells.join(" | "));
         }
     }
+    prior_table(&mut s, t, layouts);
     head(&mut s, "Success rate");
     for label in t.keys() {
         let cells: Vec<String> = layouts
@@ -295,6 +367,48 @@ fn markdown(t: &Table, layouts: &[String], paper: bool) -> String {
         let _ = writeln!(s, "| {label} | {} |", cells.join(" | "));
     }
     s
+}
+
+/// The initial beliefs' scores at the targets' true places, where any is known.
+fn prior_table(s: &mut String, t: &Table, layouts: &[String]) {
+    let scores = |label: &str, layout: &str| -> Vec<PriorScore> {
+        t.get(label)
+            .and_then(|m| m.get(layout))
+            .map(|eps| eps.values().filter_map(|e| e.prior).collect())
+            .unwrap_or_default()
+    };
+    if !t
+        .keys()
+        .any(|l| layouts.iter().any(|y| !scores(l, y).is_empty()))
+    {
+        return;
+    }
+    let _ = writeln!(
+        s,
+        "\n### Initial belief at the target's true place: bel(room) · bel(surface | room) · rank of its surface (ties share their mean rank; uniform: (N + 1) / 2 of N), means\n\n| method | {} |",
+        layouts.join(" | ")
+    );
+    let _ = writeln!(s, "|---|{}", "---|".repeat(layouts.len()));
+    for label in t.keys() {
+        let cells: Vec<String> = layouts
+            .iter()
+            .map(|l| {
+                let v = scores(label, l);
+                if v.is_empty() {
+                    return "–".into();
+                }
+                let m = |f: fn(&PriorScore) -> f64| mean(&v.iter().map(f).collect::<Vec<_>>());
+                format!(
+                    "{:.2} · {:.2} · {:.1} of {}",
+                    m(|p| p.room),
+                    m(|p| p.surface),
+                    m(|p| p.rank),
+                    v[0].surfaces
+                )
+            })
+            .collect();
+        let _ = writeln!(s, "| {label} | {} |", cells.join(" | "));
+    }
 }
 
 fn episodes_csv(t: &Table) -> String {
@@ -475,11 +589,62 @@ mod tests {
             .unwrap()
             .append(one_episode("baseline"))
             .unwrap();
-        let (md, files) = report(&[dir.path().to_path_buf()], &dir.path().join("r")).unwrap();
+        let (md, files) = report(&[dir.path().to_path_buf()], &dir.path().join("r"), None).unwrap();
         assert!(md.contains("do not apply"), "{md}");
         assert!(!md.contains('['), "{md}");
         let csv = std::fs::read_to_string(files.csv).unwrap();
         assert!(csv.lines().nth(1).unwrap().ends_with(",,,,"), "{csv}");
+    }
+
+    #[test]
+    fn initial_beliefs_are_scored_at_the_targets_true_place() {
+        let dir = tempfile::tempdir().unwrap();
+        let study = Study {
+            layouts: vec!["4/8".into()],
+            methods: vec!["baseline".into(), "mcqa".into()],
+            problems: 2,
+            ..Study::paper()
+        };
+        let mut store = ResultsDir::open(dir.path(), &study, false).unwrap();
+        for problem in 0..2 {
+            for (method, rooms, surfaces) in [
+                (
+                    "baseline",
+                    json!([1.0, 1.0]),
+                    json!([[1.0, 1.0], [1.0, 1.0]]),
+                ),
+                ("mcqa", json!([0.5, 0.5]), json!([[0.9, 0.1], [0.5, 0.5]])),
+            ] {
+                let mut r = one_episode(method);
+                r["job"] = json!({"layout": "4/8", "problem": problem, "method": method});
+                r["result"]["initial_belief"] = json!({"rooms": rooms, "surfaces": surfaces});
+                store.append(r).unwrap();
+            }
+        }
+        // Household 0's target is on room 0's first surface, household 1's on its second.
+        let mut truth = |r: &Value| {
+            let p = r.pointer("/job/problem")?.as_u64()?;
+            Some((0, p as usize))
+        };
+        let (md, _) = report(
+            &[dir.path().to_path_buf()],
+            &dir.path().join("r"),
+            Some(&mut truth),
+        )
+        .unwrap();
+        assert!(md.contains("| baseline | 0.50 · 0.50 · 2.5 of 4 |"), "{md}");
+        // Household 0: 0.45, first of 4; household 1: 0.05, last of 4.
+        assert!(md.contains("| mcqa | 0.50 · 0.50 · 2.5 of 4 |"), "{md}");
+        let mut first = |_: &Value| Some((0, 0));
+        let (md, _) = report(
+            &[dir.path().to_path_buf()],
+            &dir.path().join("r"),
+            Some(&mut first),
+        )
+        .unwrap();
+        assert!(md.contains("| mcqa | 0.50 · 0.90 · 1.0 of 4 |"), "{md}");
+        let (md, _) = report(&[dir.path().to_path_buf()], &dir.path().join("r"), None).unwrap();
+        assert!(!md.contains("true place"), "{md}");
     }
 
     #[test]
@@ -509,7 +674,7 @@ mod tests {
                 .unwrap();
             dirs.push(dir);
         }
-        let (md, _) = report(&dirs, &root.path().join("report")).unwrap();
+        let (md, _) = report(&dirs, &root.path().join("report"), None).unwrap();
         assert!(md.contains("| mcqa (small) |"), "{md}");
         assert!(md.contains("| mcqa (server:x#gpt-4o) |"), "{md}");
     }
@@ -538,7 +703,7 @@ mod tests {
         }
         drop(r);
         let first = dir.path().join("first");
-        let (md, files) = report(&[dir.path().to_path_buf()], &first).unwrap();
+        let (md, files) = report(&[dir.path().to_path_buf()], &first, None).unwrap();
         let kept = dir.path().join("kept");
         std::fs::create_dir(&kept).unwrap();
         std::fs::copy(
@@ -547,10 +712,10 @@ mod tests {
         )
         .unwrap();
         std::fs::copy(dir.path().join("study.toml"), kept.join("study.toml")).unwrap();
-        let (again, _) = report(std::slice::from_ref(&kept), &kept.join("report")).unwrap();
+        let (again, _) = report(std::slice::from_ref(&kept), &kept.join("report"), None).unwrap();
         assert_eq!(md, again);
         std::fs::write(kept.join("episodes.csv"), "method,layout\nbaseline,4/8\n").unwrap();
-        let err = report(std::slice::from_ref(&kept), &kept.join("report")).unwrap_err();
+        let err = report(std::slice::from_ref(&kept), &kept.join("report"), None).unwrap_err();
         assert!(
             err.to_string().contains("episodes.csv:2: expected"),
             "{err}"
@@ -570,7 +735,12 @@ mod tests {
                     .unwrap();
             }
         }
-        let (md, files) = report(&[dir.path().to_path_buf()], &dir.path().join("report")).unwrap();
+        let (md, files) = report(
+            &[dir.path().to_path_buf()],
+            &dir.path().join("report"),
+            None,
+        )
+        .unwrap();
         assert!(
             md.contains("| baseline | 210 ± 115 [1021.5 ± 377.7] |"),
             "{md}"

@@ -376,6 +376,17 @@ impl Household {
             .flat_map(|r| &r.surfaces)
             .find(|s| s.objects.iter().any(|o| o.name == object))
     }
+
+    /// Where an object is: its room's index and its surface's index in that room (the
+    /// order of the belief's rooms and surfaces).
+    pub fn place_of(&self, object: &str) -> Option<(usize, usize)> {
+        self.rooms.iter().enumerate().find_map(|(i, r)| {
+            r.surfaces
+                .iter()
+                .position(|s| s.objects.iter().any(|o| o.name == object))
+                .map(|j| (i, j))
+        })
+    }
 }
 
 /// Draws one object from a distribution, skipping those already used.
@@ -501,6 +512,11 @@ mod tests {
                     unique.dedup();
                     assert_eq!(unique.len(), objects.len(), "object types are distinct");
                     assert!(h.surface_of(&h.target).is_some());
+                    let (i, j) = h.place_of(&h.target).unwrap();
+                    assert_eq!(
+                        h.rooms[i].surfaces[j].name,
+                        h.surface_of(&h.target).unwrap().name
+                    );
                     assert_ne!(h.surface_of(&h.target).unwrap().name, h.goal_surface);
                     assert!(h.surface(&h.goal_surface).is_some());
                 }
