@@ -13,7 +13,6 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::sync::Arc;
-use std::time::Instant;
 use streams::{solve_focused, Options, Outcome};
 use world::household::OBJECT_SIZE;
 use world::{HouseScene, Household, MotionParams, SimParams, Simulator};
@@ -149,9 +148,12 @@ pub struct EpisodeRecord {
     pub replans: usize,
     /// Detect actions executed.
     pub detects: usize,
-    /// Wall-clock planning time, seconds.
+    /// Planning time, seconds: the CPU time of the episode's thread while it planned,
+    /// so that a stopped or suspended process (`kill -STOP`, a scheduler's suspend)
+    /// or a busy machine does not count (builds before 2026-12-13 measured wall-clock
+    /// time).
     pub planning_time: f64,
-    /// Wall-clock time of each plan, seconds.
+    /// Planning time of each plan, seconds (as `planning_time`).
     pub plan_times: Vec<f64>,
     /// Simulated execution time, seconds.
     pub execution_time: f64,
@@ -444,7 +446,7 @@ impl Run<'_> {
             initial_level: bindings::STREAM_DEPTH,
             ..Options::default()
         };
-        let t = Instant::now();
+        let t = cpu_time::ThreadTime::now();
         let report = solve_focused(&mut problem, &map, &options).map_err(|e| e.to_string())?;
         let seconds = t.elapsed().as_secs_f64();
         self.record.planning_time += seconds;
