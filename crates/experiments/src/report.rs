@@ -144,10 +144,12 @@ fn load(dirs: &[PathBuf], mut truth: Option<Truth>) -> Result<(Table, bool), Err
                 .or_default()
                 .insert(job.problem, {
                     let mut e = episode(r);
-                    e.prior = truth
-                        .as_mut()
-                        .and_then(|t| t(r))
-                        .and_then(|at| prior_score(r, at));
+                    e.prior = exported_prior(r).or_else(|| {
+                        truth
+                            .as_mut()
+                            .and_then(|t| t(r))
+                            .and_then(|at| prior_score(r, at))
+                    });
                     e
                 });
         }
@@ -167,6 +169,18 @@ fn episode(r: &Value) -> Episode {
         execution: num("execution_time").unwrap_or(f64::NAN),
         prior: None,
     }
+}
+
+/// A score read back from a report's `episodes.csv` (`/prior_score`).
+fn exported_prior(r: &Value) -> Option<PriorScore> {
+    let p = r.get("prior_score")?;
+    let num = |k: &str| p.get(k).and_then(Value::as_f64);
+    Some(PriorScore {
+        room: num("room")?,
+        surface: num("surface")?,
+        rank: num("rank")?,
+        surfaces: usize::try_from(p.get("surfaces")?.as_u64()?).ok()?,
+    })
 }
 
 /// Scores the record's `/result/initial_belief` at the target's true place `at`.
@@ -412,14 +426,18 @@ fn prior_table(s: &mut String, t: &Table, layouts: &[String]) {
 }
 
 fn episodes_csv(t: &Table) -> String {
-    let mut s =
-        String::from("method,layout,household,success,replans,planning_time,execution_time\n");
+    let mut s = String::from(
+        "method,layout,household,success,replans,planning_time,execution_time,prior_room,prior_surface,prior_rank,surfaces\n",
+    );
     for (label, layouts) in t {
         for (layout, eps) in layouts {
             for (k, e) in eps {
+                let prior = e.prior.map_or(",,,".into(), |p| {
+                    format!("{},{},{},{}", p.room, p.surface, p.rank, p.surfaces)
+                });
                 let _ = writeln!(
                     s,
-                    "{label},{layout},{k},{},{},{},{}",
+                    "{label},{layout},{k},{},{},{},{},{prior}",
                     e.success, e.replans, e.planning, e.execution
                 );
             }
@@ -697,13 +715,15 @@ mod tests {
             for m in ["baseline", "co-model"] {
                 r.append(json!({"job": {"layout": "4/8", "problem": k, "method": m},
                     "result": {"success": k != 1, "replans": 3.0 * k as f64 + 1.5,
-                               "planning_time": 0.25, "execution_time": 100.0 / (k as f64 + 3.0)}}))
+                               "planning_time": 0.25, "execution_time": 100.0 / (k as f64 + 3.0),
+                               "initial_belief": {"rooms": [1.0, 3.0], "surfaces": [[1.0, 1.0], [1.0, 1.0]]}}}))
                     .unwrap();
             }
         }
         drop(r);
         let first = dir.path().join("first");
-        let (md, files) = report(&[dir.path().to_path_buf()], &first, None).unwrap();
+        let mut truth = |_: &Value| Some((0, 0));
+        let (md, files) = report(&[dir.path().to_path_buf()], &first, Some(&mut truth)).unwrap();
         let kept = dir.path().join("kept");
         std::fs::create_dir(&kept).unwrap();
         std::fs::copy(
@@ -714,6 +734,19 @@ mod tests {
         std::fs::copy(dir.path().join("study.toml"), kept.join("study.toml")).unwrap();
         let (again, _) = report(std::slice::from_ref(&kept), &kept.join("report"), None).unwrap();
         assert_eq!(md, again);
+        assert!(md.contains("true place"), "{md}");
+        // Exports of reports made before the prior columns existed still read.
+        let old: String = std::fs::read_to_string(kept.join("episodes.csv"))
+            .unwrap()
+            .lines()
+            .map(|l| l.splitn(8, ',').take(7).collect::<Vec<_>>().join(",") + "\n")
+            .collect();
+        std::fs::write(kept.join("episodes.csv"), old).unwrap();
+        let (older, _) = report(std::slice::from_ref(&kept), &kept.join("report"), None).unwrap();
+        assert!(
+            !older.contains("true place") && older.contains("Replans"),
+            "{older}"
+        );
         std::fs::write(kept.join("episodes.csv"), "method,layout\nbaseline,4/8\n").unwrap();
         let err = report(std::slice::from_ref(&kept), &kept.join("report"), None).unwrap_err();
         assert!(

@@ -122,20 +122,24 @@ pub fn read(dir: &Path) -> Result<(Study, Vec<Value>), Error> {
 }
 
 /// Records rebuilt from a report's `episodes.csv` (method, layout, household,
-/// success, replans, planning_time, execution_time): enough for another report.
+/// success, replans, planning_time, execution_time, and where known the initial
+/// belief's score: prior_room, prior_surface, prior_rank, surfaces): enough for
+/// another report.
 fn read_export(path: &Path) -> Result<Vec<Value>, Error> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let mut out = Vec::new();
     for (k, line) in text.lines().enumerate().skip(1) {
         let bad = || {
-            Error::Results(format!("{}:{}: expected method,layout,household,success,replans,planning_time,execution_time", path.display(), k + 1))
+            Error::Results(format!("{}:{}: expected method,layout,household,success,replans,planning_time,execution_time[,prior_room,prior_surface,prior_rank,surfaces]", path.display(), k + 1))
         };
         let f: Vec<&str> = line.split(',').collect();
-        let [method, layout, household, success, replans, planning, execution] = f[..] else {
+        let (&[method, layout, household, success, replans, planning, execution], prior) =
+            (f.get(..7).ok_or_else(bad)?, f.get(7..).unwrap_or_default())
+        else {
             return Err(bad());
         };
         let num = |s: &str| s.parse::<f64>().map_err(|_| bad());
-        out.push(serde_json::json!({
+        let mut record = serde_json::json!({
             "job": {"layout": layout, "problem": household.parse::<u64>().map_err(|_| bad())?, "method": method},
             "result": {
                 "success": success == "true",
@@ -143,7 +147,18 @@ fn read_export(path: &Path) -> Result<Vec<Value>, Error> {
                 "planning_time": num(planning)?,
                 "execution_time": num(execution)?,
             }
-        }));
+        });
+        match prior {
+            [] | ["", "", "", ""] => {}
+            [room, surface, rank, surfaces] => {
+                record["prior_score"] = serde_json::json!({
+                    "room": num(room)?, "surface": num(surface)?, "rank": num(rank)?,
+                    "surfaces": surfaces.parse::<u64>().map_err(|_| bad())?,
+                });
+            }
+            _ => return Err(bad()),
+        }
+        out.push(record);
     }
     Ok(out)
 }
