@@ -67,9 +67,10 @@ impl Color {
         Color::rgb(mix(a.0, b.0), mix(a.1, b.1), mix(a.2, b.2))
     }
 
-    /// A categorical palette colour.
+    /// A categorical palette colour: twelve distinct ones (Tableau's ten, then navy
+    /// and light orange), repeating after that.
     pub fn palette(i: usize) -> Self {
-        const P: [(u8, u8, u8); 8] = [
+        const P: [(u8, u8, u8); 12] = [
             (31, 119, 180),
             (255, 127, 14),
             (44, 160, 44),
@@ -78,6 +79,10 @@ impl Color {
             (140, 86, 75),
             (227, 119, 194),
             (127, 127, 127),
+            (188, 189, 34),
+            (23, 190, 207),
+            (0, 0, 128),
+            (255, 187, 120),
         ];
         let (r, g, b) = P[i % P.len()];
         Color::rgb(r, g, b)
@@ -318,5 +323,23 @@ fn svg_shape(shape: &Shape) -> String {
                 escape(text)
             )
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_first_twelve_palette_colours_are_distinct_then_repeat() {
+        let rgb = |i| {
+            let c = Color::palette(i);
+            (c.r, c.g, c.b)
+        };
+        let mut first: Vec<_> = (0..12).map(rgb).collect();
+        first.sort_unstable();
+        first.dedup();
+        assert_eq!(first.len(), 12);
+        assert_eq!(rgb(12), rgb(0));
     }
 }

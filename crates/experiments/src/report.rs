@@ -68,8 +68,40 @@ type Metric = fn(&Episode) -> f64;
 /// The paper's (mean, std) of a metric for a method and layout.
 type Paper = fn(&str, &str) -> Option<(f64, f64)>;
 
-/// Episodes per row label, then layout, then household.
-type Table = BTreeMap<String, BTreeMap<String, BTreeMap<u64, Episode>>>;
+/// One row's episodes per layout, then household.
+type Row = BTreeMap<String, BTreeMap<u64, Episode>>;
+
+/// Episodes per row label, then layout, then household; rows in the order of the
+/// studies' method lists (the order the user asked for them).
+#[derive(Default)]
+struct Table {
+    rows: BTreeMap<String, Row>,
+    order: Vec<String>,
+}
+
+impl Table {
+    fn get(&self, label: &str) -> Option<&Row> {
+        self.rows.get(label)
+    }
+
+    /// Row labels, in order.
+    fn keys(&self) -> impl Iterator<Item = &String> {
+        self.order.iter()
+    }
+
+    /// Rows, in order.
+    fn values(&self) -> impl Iterator<Item = &Row> {
+        self.order.iter().filter_map(|l| self.rows.get(l))
+    }
+
+    /// The row `label`, added last if new.
+    fn row(&mut self, label: String) -> &mut Row {
+        if !self.rows.contains_key(&label) {
+            self.order.push(label.clone());
+        }
+        self.rows.entry(label).or_default()
+    }
+}
 
 /// The files a report wrote.
 #[derive(Clone, Debug, PartialEq)]
@@ -116,7 +148,7 @@ pub fn report(
 
 /// The episodes of every folder, and whether any study placed objects at random.
 fn load(dirs: &[PathBuf], mut truth: Option<Truth>) -> Result<(Table, bool), Error> {
-    let mut table = Table::new();
+    let mut table = Table::default();
     let studies = dirs
         .iter()
         .map(|d| read(d).map(|(s, r)| (d, s, r)))
@@ -128,18 +160,20 @@ fn load(dirs: &[PathBuf], mut truth: Option<Truth>) -> Result<(Table, bool), Err
     names.dedup();
     let by_name = names.len() == studies.len();
     for (dir, study, records) in &studies {
+        let label = |method: &str| match (dirs.len() > 1, by_name) {
+            (false, _) => method.to_string(),
+            (true, true) => format!("{method} ({})", study.name),
+            (true, false) => format!("{method} ({})", model_name(&study.llm)),
+        };
+        for m in &study.methods {
+            table.row(label(m));
+        }
         for r in records {
             let job = job_of(r).ok_or_else(|| {
                 Error::Results(format!("{}: a record without its job", dir.display()))
             })?;
-            let label = match (dirs.len() > 1, by_name) {
-                (false, _) => job.method.clone(),
-                (true, true) => format!("{} ({})", job.method, study.name),
-                (true, false) => format!("{} ({})", job.method, model_name(&study.llm)),
-            };
             table
-                .entry(label)
-                .or_default()
+                .row(label(&job.method))
                 .entry(job.layout.clone())
                 .or_default()
                 .insert(job.problem, {
@@ -429,7 +463,7 @@ fn episodes_csv(t: &Table) -> String {
     let mut s = String::from(
         "method,layout,household,success,replans,planning_time,execution_time,prior_room,prior_surface,prior_rank,surfaces\n",
     );
-    for (label, layouts) in t {
+    for (label, layouts) in t.keys().zip(t.values()) {
         for (layout, eps) in layouts {
             for (k, e) in eps {
                 let prior = e.prior.map_or(",,,".into(), |p| {
@@ -663,6 +697,37 @@ mod tests {
         assert!(md.contains("| mcqa | 0.50 · 0.90 · 1.0 of 4 |"), "{md}");
         let (md, _) = report(&[dir.path().to_path_buf()], &dir.path().join("r"), None).unwrap();
         assert!(!md.contains("true place"), "{md}");
+    }
+
+    #[test]
+    fn rows_follow_the_studys_method_order() {
+        let dir = tempfile::tempdir().unwrap();
+        let study = Study {
+            layouts: vec!["6/12".into()],
+            methods: vec!["mcqa".into(), "baseline".into(), "co-model".into()],
+            problems: 1,
+            ..Study::paper()
+        };
+        let mut store = ResultsDir::open(dir.path(), &study, false).unwrap();
+        for m in ["baseline", "mcqa"] {
+            store.append(one_episode(m)).unwrap();
+        }
+        let (md, _) = report(&[dir.path().to_path_buf()], &dir.path().join("r"), None).unwrap();
+        let rows: Vec<&str> = md
+            .lines()
+            .skip_while(|l| !l.starts_with("### Replans: mean"))
+            .filter(|l| l.starts_with("| ") && !l.starts_with("| method"))
+            .take(3)
+            .collect();
+        assert_eq!(
+            rows,
+            [
+                "| mcqa | 3.0 ± 0.0 [18.9 ± 18.1] |",
+                "| baseline | 3.0 ± 0.0 [33.1 ± 14.8] |",
+                "| co-model | – [21.4 ± 9.3] |"
+            ],
+            "{md}"
+        );
     }
 
     #[test]
