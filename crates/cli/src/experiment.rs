@@ -4,7 +4,8 @@
 //! advice workers (answers are cached).
 
 use crate::llm::BackendArgs;
-use crate::run::{advise, episode, parse_method, Advice, Line, Method, Settings, SharedModel};
+use crate::pool::{Loader, ModelPool};
+use crate::run::{advise, episode, parse_method, Advice, Line, Method, Settings};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use experiments::{Job, Progress, ResultsDir, Shard, Study};
@@ -49,7 +50,9 @@ pub struct ExperimentArgs {
     /// Results folder (default: results/STUDY-NAME).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Episodes in parallel (default: all cores).
+    /// Episodes in parallel (default: all cores). LGBU episodes ask the model as
+    /// they go: up to one copy per job is loaded as they need it (about 2 GB each for
+    /// the embedded Qwen, on --threads threads).
     #[arg(long)]
     jobs: Option<usize>,
     /// Copies of the language model asking ahead for the households to come, each on
@@ -310,12 +313,18 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         }
     );
     let methods = built(&study.methods)?;
-    // LGBU asks the model during its episodes: one copy shared by the episode workers.
+    let jobs = args.jobs.unwrap_or_else(|| {
+        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
+    });
+    // LGBU asks the model during its episodes: up to one copy per episode worker,
+    // loaded as they are needed (the first now, so that a missing model fails here).
     let lgbu = todo
         .iter()
         .any(|j| methods.iter().any(|m| m.name == j.method && m.lgbu));
-    let model: Option<SharedModel> = if lgbu {
-        Some(std::sync::Mutex::new(args.backend.language_model()?))
+    let model: Option<ModelPool> = if lgbu {
+        let backend = args.backend.clone();
+        let load: Loader = Box::new(move || backend.language_model());
+        Some(ModelPool::new(args.backend.language_model()?, jobs, load))
     } else {
         None
     };
@@ -364,9 +373,6 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         let line = Line::new(&h, None, method, &params, a, &r);
         Ok(serde_json::to_value(&line).expect("records serialise"))
     };
-    let jobs = args.jobs.unwrap_or_else(|| {
-        std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
-    });
     let workers = if first.is_some() {
         args.llm_workers.clamp(1, advisor.queue.len())
     } else {

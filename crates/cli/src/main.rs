@@ -12,6 +12,7 @@ mod household;
 mod housekeep;
 mod llm;
 mod plan;
+mod pool;
 mod questions;
 mod render;
 mod run;

@@ -3,6 +3,7 @@
 
 use crate::exit;
 use crate::llm::BackendArgs;
+use crate::pool::ModelPool;
 use agent::executive::{
     run_episode_with, Advice as BeliefAdvice, Consultation, EpisodeParams, EpisodeRecord, Hooks,
     Priors,
@@ -190,9 +191,6 @@ pub struct Advice {
     pub model: Option<String>,
 }
 
-/// A language model shared by the episodes of a study.
-pub type SharedModel = std::sync::Mutex<Box<dyn LanguageModel + Send>>;
-
 /// The episode parameters a caller chooses.
 pub struct Settings {
     /// The episode's seed.
@@ -210,7 +208,7 @@ pub fn episode(
     method: &Method,
     settings: &Settings,
     advice: &Advice,
-    model: Option<&SharedModel>,
+    model: Option<&ModelPool>,
 ) -> (EpisodeParams, EpisodeRecord, Household) {
     let priors = initial_belief(h, method, advice);
     let mut params = EpisodeParams {
@@ -222,9 +220,8 @@ pub fn episode(
     params.belief.colocation = method.colocation;
     let f = |c: &str| advice.strength.get(c).copied().unwrap_or(0.0);
     let mut ask = |c: &Consultation| -> Result<BeliefAdvice, String> {
-        let model = model.ok_or("LGBU needs a language model")?;
-        let mut m = model.lock().map_err(|_| "the language model panicked")?;
-        lgbu(m.as_mut(), c).map_err(|e| e.to_string())
+        let pool = model.ok_or("LGBU needs a language model")?;
+        pool.with(|m| lgbu(m, c))?.map_err(|e| e.to_string())
     };
     let hooks = Hooks {
         strength: method.colocation.then_some(&f as &dyn Fn(&str) -> f64),
@@ -317,7 +314,8 @@ pub fn run(args: RunArgs) -> Result<u8> {
             model.as_mut(),
             embedder.as_mut(),
         )?;
-        (advice, Some(std::sync::Mutex::new(model)))
+        let one: crate::pool::Loader = Box::new(|| unreachable!("one episode, one copy"));
+        (advice, Some(ModelPool::new(model, 1, one)))
     } else {
         (Advice::default(), None)
     };

@@ -233,7 +233,7 @@ fn two_advice_workers_give_the_same_episodes_as_one() {
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         let mut records = lines(&out);
         for r in &mut records {
-            // Wall-clock times are the only fields allowed to differ.
+            // Measured times are the only fields allowed to differ.
             for k in ["plan_times", "planning_time"] {
                 r["result"].as_object_mut().unwrap().remove(k);
             }
@@ -247,4 +247,59 @@ fn two_advice_workers_give_the_same_episodes_as_one() {
     assert_eq!(one, two);
     let mcqa = one.iter().find(|r| r["job"]["method"] == "mcqa").unwrap();
     assert!(mcqa["llm_model"].is_string(), "{mcqa}");
+}
+
+#[test]
+fn lgbu_on_two_jobs_with_two_model_copies_gives_the_same_episodes_as_one_job() {
+    // LGBU asks during its episodes; with two jobs the two episodes ask at once, so a
+    // second copy of the model is loaded. Fresh caches: every answer is computed.
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models");
+    if !models
+        .join("qwen2.5-coder-1.5b-instruct-q4_k_m.gguf")
+        .exists()
+    {
+        eprintln!("skipping: the embedded model is absent (scripts/fetch-models)");
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let study = |jobs: &str| -> Vec<serde_json::Value> {
+        let out = dir.path().join(format!("j{jobs}"));
+        let cache = dir.path().join(format!("answers-{jobs}.sqlite"));
+        let o = cocotamp(&[
+            "experiment",
+            "--layouts",
+            "2/4",
+            "--methods",
+            "lgbu",
+            "--problems",
+            "2",
+            "--max-replans",
+            "1",
+            "--jobs",
+            jobs,
+            "--threads",
+            "1",
+            "--cache",
+            cache.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let mut records = lines(&out);
+        for r in &mut records {
+            for k in ["plan_times", "planning_time"] {
+                r["result"].as_object_mut().unwrap().remove(k);
+            }
+        }
+        records.sort_by_key(|r| r["job"].to_string());
+        records
+    };
+    let (one, two) = (study("1"), study("2"));
+    assert_eq!(one.len(), 2);
+    assert_eq!(one, two);
+    assert!(
+        one.iter()
+            .all(|r| r["result"]["detects"].as_u64().unwrap() >= 1),
+        "{one:?}"
+    );
 }
