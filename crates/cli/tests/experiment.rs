@@ -195,52 +195,71 @@ fn an_unreachable_server_stops_the_study_with_its_error_and_nothing_half_recorde
     );
 }
 
+/// Whether the embedded Qwen model (and with `minilm` the embedding model) is
+/// installed; `.ci/run` fetches them.
+fn models_present(minilm: bool) -> bool {
+    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models");
+    let ok = models
+        .join("qwen2.5-coder-1.5b-instruct-q4_k_m.gguf")
+        .exists()
+        && (!minilm || models.join("all-MiniLM-L6-v2").exists());
+    if !ok {
+        eprintln!("skipping: the embedded models are absent (scripts/fetch-models)");
+    }
+    ok
+}
+
+/// Runs `experiment ARGS` into `dir/name` with a fresh answer cache of its own, so
+/// that every answer is computed; its records in job order without the measured
+/// times, the only fields allowed to differ between runs.
+fn fresh_study(dir: &Path, name: &str, args: &[&str]) -> Vec<serde_json::Value> {
+    let out = dir.join(name);
+    let cache = dir.join(format!("answers-{name}.sqlite"));
+    let mut all = vec!["experiment"];
+    all.extend_from_slice(args);
+    all.extend([
+        "--cache",
+        cache.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let o = cocotamp(&all);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut records = lines(&out);
+    for r in &mut records {
+        for k in ["plan_times", "planning_time"] {
+            r["result"].as_object_mut().unwrap().remove(k);
+        }
+        r.as_object_mut().unwrap().remove("llm_time");
+    }
+    records.sort_by_key(|r| r["job"].to_string());
+    records
+}
+
 #[test]
 fn two_advice_workers_give_the_same_episodes_as_one() {
     // Each worker has its own copy of the embedded model and its own fresh answer
     // cache here, so both really ask; households are asked about in parallel and out
     // of order, and every episode must still be the same, bit for bit.
-    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models");
-    if !models
-        .join("qwen2.5-coder-1.5b-instruct-q4_k_m.gguf")
-        .exists()
-        || !models.join("all-MiniLM-L6-v2").exists()
-    {
-        eprintln!("skipping: the embedded models are absent (scripts/fetch-models)");
+    if !models_present(true) {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let study = |workers: &str| -> Vec<serde_json::Value> {
-        let out = dir.path().join(format!("w{workers}"));
-        let cache = dir.path().join(format!("answers-{workers}.sqlite"));
-        let o = cocotamp(&[
-            "experiment",
+    let study = |workers: &str| {
+        let args = [
             "--layouts",
             "2/4",
             "--methods",
             "mcqa,baseline",
             "--problems",
             "3",
-            "--jobs",
-            "2",
-            "--llm-workers",
-            workers,
-            "--cache",
-            cache.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let mut records = lines(&out);
-        for r in &mut records {
-            // Measured times are the only fields allowed to differ.
-            for k in ["plan_times", "planning_time"] {
-                r["result"].as_object_mut().unwrap().remove(k);
-            }
-            r.as_object_mut().unwrap().remove("llm_time");
-        }
-        records.sort_by_key(|r| r["job"].to_string());
-        records
+        ];
+        let more = ["--jobs", "2", "--llm-workers", workers];
+        fresh_study(
+            dir.path(),
+            &format!("w{workers}"),
+            &[&args[..], &more].concat(),
+        )
     };
     let (one, two) = (study("1"), study("2"));
     assert_eq!(one.len(), 6);
@@ -253,46 +272,18 @@ fn two_advice_workers_give_the_same_episodes_as_one() {
 fn lgbu_on_two_jobs_with_two_model_copies_gives_the_same_episodes_as_one_job() {
     // LGBU asks during its episodes; with two jobs the two episodes ask at once, so a
     // second copy of the model is loaded. Fresh caches: every answer is computed.
-    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models");
-    if !models
-        .join("qwen2.5-coder-1.5b-instruct-q4_k_m.gguf")
-        .exists()
-    {
-        eprintln!("skipping: the embedded model is absent (scripts/fetch-models)");
+    if !models_present(false) {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
-    let study = |jobs: &str| -> Vec<serde_json::Value> {
-        let out = dir.path().join(format!("j{jobs}"));
-        let cache = dir.path().join(format!("answers-{jobs}.sqlite"));
-        let o = cocotamp(&[
-            "experiment",
-            "--layouts",
-            "2/4",
-            "--methods",
-            "lgbu",
-            "--problems",
-            "2",
-            "--max-replans",
-            "1",
-            "--jobs",
-            jobs,
-            "--threads",
-            "1",
-            "--cache",
-            cache.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-        ]);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let mut records = lines(&out);
-        for r in &mut records {
-            for k in ["plan_times", "planning_time"] {
-                r["result"].as_object_mut().unwrap().remove(k);
-            }
-        }
-        records.sort_by_key(|r| r["job"].to_string());
-        records
+    let study = |jobs: &str| {
+        let args = ["--layouts", "2/4", "--methods", "lgbu", "--problems", "2"];
+        let more = ["--max-replans", "1", "--jobs", jobs, "--threads", "1"];
+        fresh_study(
+            dir.path(),
+            &format!("j{jobs}"),
+            &[&args[..], &more].concat(),
+        )
     };
     let (one, two) = (study("1"), study("2"));
     assert_eq!(one.len(), 2);
