@@ -50,11 +50,15 @@ pub struct ExperimentArgs {
     /// Results folder (default: results/STUDY-NAME).
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Episodes in parallel (default: all cores). LGBU episodes ask the model as
-    /// they go: up to one copy per job is loaded as they need it (about 2 GB each for
-    /// the embedded Qwen, on --threads threads).
+    /// Episodes in parallel (default: all cores).
     #[arg(long)]
     jobs: Option<usize>,
+    /// Copies of the language model for the LGBU episodes, which ask as they go
+    /// (default: one per job; loaded as they are needed, about 2 GB each for the
+    /// embedded Qwen, on --threads threads). Fewer copies save memory; the episodes
+    /// then wait for a free one. Answers do not depend on it.
+    #[arg(long)]
+    lgbu_copies: Option<usize>,
     /// Copies of the language model asking ahead for the households to come, each on
     /// --threads threads (the embedded Qwen takes about 2 GB per copy). Answers do
     /// not depend on it. On a 2-core machine two copies of one thread were 8 %
@@ -324,7 +328,8 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
     let model: Option<ModelPool> = if lgbu {
         let backend = args.backend.clone();
         let load: Loader = Box::new(move || backend.language_model());
-        Some(ModelPool::new(args.backend.language_model()?, jobs, load))
+        let copies = args.lgbu_copies.unwrap_or(jobs);
+        Some(ModelPool::new(args.backend.language_model()?, copies, load))
     } else {
         None
     };
