@@ -32,7 +32,7 @@ pub struct ExperimentArgs {
     layouts: Option<Vec<String>>,
     /// Methods, comma-separated (default: the paper's six: baseline, co-model, mcqa,
     /// mcqa+co-model, lgbu, mcqa+lgbu; also cloze, cloze+co-model, cloze+lgbu (the
-    /// prior read by cloze) and oracle, oracle+co-model).
+    /// prior read by cloze) and oracle, oracle+co-model, oracle-posterior).
     #[arg(long, value_delimiter = ',')]
     methods: Option<Vec<String>>,
     /// Problems (households) per layout.

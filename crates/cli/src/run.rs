@@ -33,6 +33,10 @@ pub enum PriorSource {
     LlmCloze,
     /// The Housekeep placement probabilities: an upper bound, not a method.
     Oracle,
+    /// The household generator's own odds: each surface weighted by the chance that
+    /// one of its draws picks the target's class, its room by the sum (uniform for
+    /// randomized placements). What any prior could know here; not a method.
+    Posterior,
 }
 
 /// A method: data, not a code path.
@@ -82,6 +86,7 @@ pub fn methods() -> Vec<Method> {
         m("cloze+lgbu", PriorSource::LlmCloze, false, true),
         m("oracle", PriorSource::Oracle, false, false),
         m("oracle+co-model", PriorSource::Oracle, true, false),
+        m("oracle-posterior", PriorSource::Posterior, false, false),
     ]
 }
 
@@ -237,6 +242,7 @@ fn initial_belief(h: &Household, method: &Method, advice: &Advice) -> Priors {
     match method.prior {
         PriorSource::Uniform => Priors::uniform(h),
         PriorSource::Oracle => oracle(h),
+        PriorSource::Posterior => posterior(h),
         PriorSource::Llm => advice.priors.clone().expect("LLM priors computed"),
         PriorSource::LlmCloze => advice.cloze_priors.clone().expect("cloze priors computed"),
     }
@@ -394,6 +400,38 @@ fn llm_priors(
     })
 }
 
+/// The generator's odds of the target's place: per surface the probability that one
+/// draw of `Housekeep::object_distribution` there picks the target's class, relative
+/// to the house's most likely surface and floored at 0.01; per room their sum.
+fn posterior(h: &Household) -> Priors {
+    if h.params.placement == world::Placement::Randomized {
+        return Priors::uniform(h);
+    }
+    let data = Housekeep::embedded();
+    let draw: Vec<Vec<f64>> = h
+        .rooms
+        .iter()
+        .map(|r| {
+            r.surfaces
+                .iter()
+                .map(|s| {
+                    data.object_distribution(&r.name, &s.kind)
+                        .iter()
+                        .find(|(o, _)| *o == h.target)
+                        .map_or(0.0, |(_, p)| *p)
+                })
+                .collect()
+        })
+        .collect();
+    let best = draw.iter().flatten().copied().fold(0.0, f64::max);
+    let surfaces: Vec<Vec<f64>> = draw
+        .iter()
+        .map(|v| v.iter().map(|p| (p / best).max(0.01)).collect())
+        .collect();
+    let rooms = surfaces.iter().map(|v| v.iter().sum()).collect();
+    Priors { rooms, surfaces }
+}
+
 /// Housekeep's placement values of the target: per surface v(room, receptacle,
 /// target) (0 where dropped), floored at 0.01; per room their maximum.
 fn oracle(h: &Household) -> Priors {
@@ -508,6 +546,48 @@ mod tests {
     struct Backend {
         #[command(flatten)]
         b: BackendArgs,
+    }
+
+    #[test]
+    fn the_posterior_prior_follows_the_generators_odds() {
+        let data = Housekeep::embedded();
+        let params = world::GenerationParams::new(world::Layout::parse("6/12").unwrap(), 5);
+        let h = Household::generate(&data, &params).unwrap();
+        let p = initial_belief(
+            &h,
+            &parse_method("oracle-posterior").unwrap(),
+            &Advice::default(),
+        );
+        let (i, j) = h.place_of(&h.target).unwrap();
+        let odds = |r: usize, s: usize| {
+            let room = &h.rooms[r];
+            data.object_distribution(&room.name, &room.surfaces[s].kind)
+                .iter()
+                .find(|(o, _)| *o == h.target)
+                .map_or(0.0, |x| x.1)
+        };
+        // The target was drawn on its surface, so its odds there are positive.
+        assert!(odds(i, j) > 0.0);
+        for (r, room) in h.rooms.iter().enumerate() {
+            assert!((p.rooms[r] - p.surfaces[r].iter().sum::<f64>()).abs() < 1e-12);
+            for s in 0..room.surfaces.len() {
+                // Surfaces compare by their odds (above the floor).
+                if odds(r, s) > odds(i, j) {
+                    assert!(p.surfaces[r][s] > p.surfaces[i][j]);
+                }
+            }
+        }
+        let random = world::GenerationParams {
+            placement: world::Placement::Randomized,
+            ..params
+        };
+        let h = Household::generate(&data, &random).unwrap();
+        let p = initial_belief(
+            &h,
+            &parse_method("oracle-posterior").unwrap(),
+            &Advice::default(),
+        );
+        assert_eq!(p.rooms, Priors::uniform(&h).rooms);
     }
 
     #[test]
