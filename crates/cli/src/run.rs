@@ -400,6 +400,14 @@ fn llm_priors(
     })
 }
 
+/// `f(room, receptacle)` for every surface of `h`, room by room.
+fn per_surface(h: &Household, f: impl Fn(&str, &str) -> f64) -> Vec<Vec<f64>> {
+    h.rooms
+        .iter()
+        .map(|r| r.surfaces.iter().map(|s| f(&r.name, &s.kind)).collect())
+        .collect()
+}
+
 /// The generator's odds of the target's place: per surface the probability that one
 /// draw of `Housekeep::object_distribution` there picks the target's class, relative
 /// to the house's most likely surface and floored at 0.01; per room their sum.
@@ -408,21 +416,12 @@ fn posterior(h: &Household) -> Priors {
         return Priors::uniform(h);
     }
     let data = Housekeep::embedded();
-    let draw: Vec<Vec<f64>> = h
-        .rooms
-        .iter()
-        .map(|r| {
-            r.surfaces
-                .iter()
-                .map(|s| {
-                    data.object_distribution(&r.name, &s.kind)
-                        .iter()
-                        .find(|(o, _)| *o == h.target)
-                        .map_or(0.0, |(_, p)| *p)
-                })
-                .collect()
-        })
-        .collect();
+    let draw = per_surface(h, |room, kind| {
+        data.object_distribution(room, kind)
+            .iter()
+            .find(|(o, _)| *o == h.target)
+            .map_or(0.0, |(_, p)| *p)
+    });
     let best = draw.iter().flatten().copied().fold(0.0, f64::max);
     let surfaces: Vec<Vec<f64>> = draw
         .iter()
@@ -436,20 +435,11 @@ fn posterior(h: &Household) -> Priors {
 /// target) (0 where dropped), floored at 0.01; per room their maximum.
 fn oracle(h: &Household) -> Priors {
     let data = Housekeep::embedded();
-    let surfaces: Vec<Vec<f64>> = h
-        .rooms
-        .iter()
-        .map(|r| {
-            r.surfaces
-                .iter()
-                .map(|s| {
-                    data.entry(&r.name, &s.kind, &h.target)
-                        .map_or(0.0, |e| e.value)
-                        .max(0.01)
-                })
-                .collect()
-        })
-        .collect();
+    let surfaces = per_surface(h, |room, kind| {
+        data.entry(room, kind, &h.target)
+            .map_or(0.0, |e| e.value)
+            .max(0.01)
+    });
     let rooms = surfaces
         .iter()
         .map(|v| v.iter().copied().fold(0.0, f64::max))
