@@ -59,6 +59,12 @@ impl ModelPool {
         }
     }
 
+    /// A pool of just `only`: its questions take turns.
+    pub fn one(only: Model) -> Self {
+        let none: Loader = Box::new(|| anyhow::bail!("a pool of one copy loads no other"));
+        ModelPool::new(only, 1, none)
+    }
+
     /// Runs `f` with a copy of the model; an error if no copy could be loaded.
     pub fn with<R>(&self, f: impl FnOnce(&mut dyn LanguageModel) -> R) -> Result<R, String> {
         let mut lent = self.take()?;

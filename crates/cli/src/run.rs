@@ -25,8 +25,8 @@ use world::{Household, Housekeep};
 pub enum PriorSource {
     /// Uniform over rooms and surfaces.
     Uniform,
-    /// The language model's answers, read as the backend's default reading: letter
-    /// MCQA, or cloze for small embedded models (`--prior-method auto`).
+    /// The language model's answers, read the backend's default way (`auto`): letter
+    /// MCQA for servers and embedded models of 500 MB or more, cloze for smaller ones.
     Llm,
     /// The language model's answers, read by cloze: each option's likelihood as the
     /// end of a sentence ("… a toaster in the kitchen is usually found on the counter.").
@@ -320,8 +320,7 @@ pub fn run(args: RunArgs) -> Result<u8> {
             model.as_mut(),
             embedder.as_mut(),
         )?;
-        let one: crate::pool::Loader = Box::new(|| unreachable!("one episode, one copy"));
-        (advice, Some(ModelPool::new(model, 1, one)))
+        (advice, Some(ModelPool::one(model)))
     } else {
         (Advice::default(), None)
     };
