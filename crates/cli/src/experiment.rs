@@ -5,7 +5,7 @@
 
 use crate::llm::BackendArgs;
 use crate::pool::{Loader, ModelPool};
-use crate::run::{advise, episode, parse_method, Advice, Line, Method, Settings};
+use crate::run::{advise, base_params, episode, parse_method, Advice, Line, Method, Settings};
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use experiments::{Job, Progress, ResultsDir, Shard, Study};
@@ -47,6 +47,15 @@ pub struct ExperimentArgs {
     /// Replan cap per episode.
     #[arg(long)]
     max_replans: Option<usize>,
+    /// Change an episode parameter for every episode, by its name in the records
+    /// (repeatable; the study file's `[episode]` table), e.g.
+    /// `--set belief.detect_cost_base=10`.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
+    /// The study's name (its rows' label when reports combine folders; default: the
+    /// study file's or preset's name, or `custom` for flags).
+    #[arg(long)]
+    name: Option<String>,
     /// Results folder (default: results/STUDY-NAME).
     #[arg(long)]
     out: Option<PathBuf>,
@@ -100,10 +109,18 @@ fn study(args: &ExperimentArgs) -> Result<Study> {
         || args.methods.is_some()
         || args.problems.is_some()
         || args.seed.is_some()
-        || args.randomized;
+        || args.randomized
+        || !args.set.is_empty();
     if args.study.is_none() && args.preset.is_none() && flags {
         s.name = "custom".into();
     }
+    if let Some(n) = &args.name {
+        s.name = n.clone();
+    }
+    for a in &args.set {
+        s.episode.set(a)?;
+    }
+    base_params(&s.episode)?;
     if let Some(l) = &args.layouts {
         s.layouts = l.clone();
     }
@@ -347,6 +364,7 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         eprintln!("\ninterrupted: finishing the episodes in flight (run again with --resume)");
         flag.store(true, Ordering::SeqCst);
     });
+    let base = base_params(&study.episode)?;
     let run_one = |job: &Job| -> Result<serde_json::Value, String> {
         let method = methods
             .iter()
@@ -373,6 +391,7 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
             seed: job.problem,
             max_replans: study.max_replans,
             snapshot_particles: 0,
+            base: base.clone(),
         };
         let (params, r, _) = episode(&h, method, &settings, a, model.as_ref());
         let line = Line::new(&h, None, method, &params, a, &r);

@@ -126,6 +126,10 @@ pub struct RunArgs {
     /// Pose particles per surface kept in each step's belief (for `cocotamp view`).
     #[arg(long, default_value_t = 40)]
     snapshot_particles: usize,
+    /// Change an episode parameter, by its name in the record (repeatable), e.g.
+    /// `--set belief.detect_cost_base=10 --set sim.robot.linear_speed=0.5`.
+    #[arg(long = "set", value_name = "PATH=VALUE")]
+    set: Vec<String>,
     #[command(flatten)]
     backend: BackendArgs,
 }
@@ -204,6 +208,24 @@ pub struct Settings {
     pub max_replans: usize,
     /// Particles per surface kept in the belief snapshots.
     pub snapshot_particles: usize,
+    /// The other parameters (the defaults with a study's overrides): seed, replan cap,
+    /// snapshots and the method's co-location switch are set on top of them.
+    pub base: EpisodeParams,
+}
+
+/// Episode parameters that overrides may not change: the study's and the method's
+/// (`sim.seed` is derived from `seed`).
+pub const RESERVED: [&str; 5] = [
+    "seed",
+    "max_replans",
+    "snapshot_particles",
+    "belief.colocation",
+    "sim.seed",
+];
+
+/// The default episode parameters with `overrides`.
+pub fn base_params(overrides: &experiments::Overrides) -> Result<EpisodeParams> {
+    Ok(overrides.apply(&EpisodeParams::default(), &RESERVED)?)
 }
 
 /// Runs one episode of `method` in `h` with `advice` (and `model` for LGBU); the
@@ -220,7 +242,7 @@ pub fn episode(
         seed: settings.seed,
         max_replans: settings.max_replans,
         snapshot_particles: settings.snapshot_particles,
-        ..EpisodeParams::default()
+        ..settings.base.clone()
     };
     params.belief.colocation = method.colocation;
     let f = |c: &str| advice.strength.get(c).copied().unwrap_or(0.0);
@@ -296,6 +318,11 @@ pub fn advise(
 
 /// Runs `cocotamp run`.
 pub fn run(args: RunArgs) -> Result<u8> {
+    let mut overrides = experiments::Overrides::default();
+    for a in &args.set {
+        overrides.set(a)?;
+    }
+    let base = base_params(&overrides)?;
     let h = match &args.scenario {
         Some(name) => world::scenario::by_name(name).expect("checked by clap"),
         None => args.generate.generate()?,
@@ -328,6 +355,7 @@ pub fn run(args: RunArgs) -> Result<u8> {
         seed: args.episode_seed,
         max_replans: args.max_replans,
         snapshot_particles: args.snapshot_particles,
+        base,
     };
     let (params, r, end) = episode(&h, &args.method, &settings, &advice, model.as_ref());
     for (i, s) in r.steps.iter().enumerate() {

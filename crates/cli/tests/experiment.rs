@@ -294,3 +294,62 @@ fn lgbu_on_two_jobs_with_two_model_copies_gives_the_same_episodes_as_one_job() {
         "{one:?}"
     );
 }
+
+#[test]
+fn episode_parameters_set_for_a_study_reach_its_file_and_records_and_typos_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("ca50");
+    let base = [
+        "experiment",
+        "--layouts",
+        "2/4",
+        "--methods",
+        "baseline",
+        "--problems",
+        "2",
+        "--jobs",
+        "1",
+        "--offline",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let run = |extra: &[&str]| cocotamp(&[&base[..], extra].concat());
+    let typo = run(&["--set", "belief.detect_cost_bsae=50"]);
+    assert!(!typo.status.success());
+    let err = String::from_utf8_lossy(&typo.stderr);
+    assert!(
+        err.contains("unknown episode parameter `belief.detect_cost_bsae`")
+            && err.contains("detect_cost_base"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing is written for a refused study");
+    let reserved = run(&["--set", "seed=3"]);
+    assert!(String::from_utf8_lossy(&reserved.stderr).contains("set by the study"));
+
+    let ok = run(&["--set", "belief.detect_cost_base=50", "--name", "c_a 50"]);
+    assert!(
+        ok.status.success(),
+        "{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    let study = std::fs::read_to_string(out.join("study.toml")).unwrap();
+    assert!(study.contains("name = \"c_a 50\""), "{study}");
+    assert!(
+        study.contains("[episode.belief]\ndetect_cost_base = 50"),
+        "{study}"
+    );
+    let records = lines(&out);
+    assert_eq!(records.len(), 2);
+    for r in &records {
+        assert_eq!(r["episode"]["belief"]["detect_cost_base"], 50.0);
+    }
+    // The same folder with another value is another study.
+    let other = run(&[
+        "--set",
+        "belief.detect_cost_base=5",
+        "--name",
+        "c_a 50",
+        "--resume",
+    ]);
+    assert!(!other.status.success());
+}

@@ -12,6 +12,7 @@
 //! from a [`Job`] to a JSON record with a `result` object (`success`, `replans`,
 //! `planning_time`, `execution_time`).
 
+mod overrides;
 mod paper;
 mod progress;
 pub mod report;
@@ -20,6 +21,7 @@ pub mod stats;
 mod store;
 mod study;
 
+pub use overrides::Overrides;
 pub use progress::Progress;
 pub use report::{report, ReportFiles};
 pub use runner::run;

@@ -153,17 +153,16 @@ fn load(dirs: &[PathBuf], mut truth: Option<Truth>) -> Result<(Table, bool), Err
         .iter()
         .map(|d| read(d).map(|(s, r)| (d, s, r)))
         .collect::<Result<Vec<_>, Error>>()?;
-    // Rows of several folders are told apart by the study's name, or by its language
-    // model when the names agree (the LLM comparison: one folder per model).
-    let mut names: Vec<&str> = studies.iter().map(|(_, s, _)| s.name.as_str()).collect();
-    names.sort_unstable();
-    names.dedup();
-    let by_name = names.len() == studies.len();
-    for (dir, study, records) in &studies {
-        let label = |method: &str| match (dirs.len() > 1, by_name) {
-            (false, _) => method.to_string(),
-            (true, true) => format!("{method} ({})", study.name),
-            (true, false) => format!("{method} ({})", model_name(&study.llm)),
+    // The LLM comparison: one folder per model, told apart by the model.
+    let tags = tags(
+        studies
+            .iter()
+            .map(|(d, s, _)| (s.name.clone(), model_name(&s.llm), folder_name(d))),
+    );
+    for ((dir, study, records), tag) in studies.iter().zip(&tags) {
+        let label = |method: &str| match dirs.len() > 1 {
+            false => method.to_string(),
+            true => format!("{method} ({tag})"),
         };
         for m in &study.methods {
             table.row(label(m));
@@ -189,6 +188,31 @@ fn load(dirs: &[PathBuf], mut truth: Option<Truth>) -> Result<(Table, bool), Err
         }
     }
     Ok((table, studies.iter().any(|(_, s, _)| s.randomized)))
+}
+
+/// What tells several folders' rows apart: the studies' names, or else their
+/// language models, or else the folders' names (the first of these that differ
+/// between all folders).
+fn tags(of: impl Iterator<Item = (String, String, String)>) -> Vec<String> {
+    let (names, (models, folders)): (Vec<_>, (Vec<_>, Vec<_>)) =
+        of.map(|(n, m, f)| (n, (m, f))).unzip();
+    let distinct = |v: &Vec<String>| {
+        let mut u = v.clone();
+        u.sort_unstable();
+        u.dedup();
+        u.len() == v.len()
+    };
+    [names, models]
+        .into_iter()
+        .find(distinct)
+        .unwrap_or(folders)
+}
+
+fn folder_name(d: &Path) -> String {
+    d.file_name().map_or_else(
+        || d.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
 }
 
 fn episode(r: &Value) -> Episode {
@@ -760,6 +784,30 @@ mod tests {
         let (md, _) = report(&dirs, &root.path().join("report"), None).unwrap();
         assert!(md.contains("| mcqa (small) |"), "{md}");
         assert!(md.contains("| mcqa (server:x#gpt-4o) |"), "{md}");
+    }
+
+    #[test]
+    fn folders_of_the_same_name_and_model_are_told_apart_by_the_folder() {
+        let root = tempfile::tempdir().unwrap();
+        let dirs: Vec<PathBuf> = ["ca-1", "ca-10"]
+            .iter()
+            .map(|name| {
+                let study = Study {
+                    name: "custom".into(),
+                    problems: 1,
+                    ..Study::preset("llm-comparison").unwrap()
+                };
+                let dir = root.path().join(name);
+                ResultsDir::open(&dir, &study, false)
+                    .unwrap()
+                    .append(one_episode("mcqa"))
+                    .unwrap();
+                dir
+            })
+            .collect();
+        let (md, _) = report(&dirs, &root.path().join("report"), None).unwrap();
+        assert!(md.contains("| mcqa (ca-1) |"), "{md}");
+        assert!(md.contains("| mcqa (ca-10) |"), "{md}");
     }
 
     /// Baseline and co-model on three 4/8 households.

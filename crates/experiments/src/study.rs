@@ -1,7 +1,7 @@
 //! A study: which layouts, methods and problems, and the parameters every episode
 //! shares; its expansion into jobs and deterministic shards.
 
-use crate::Error;
+use crate::{Error, Overrides};
 use serde::{Deserialize, Serialize};
 
 /// The paper's six layouts (rooms / surfaces).
@@ -44,6 +44,10 @@ pub struct Study {
     /// embedded default).
     #[serde(default)]
     pub llm: String,
+    /// Episode parameters changed from their defaults (`[episode]`, by the records'
+    /// names, e.g. `[episode.belief] detect_cost_base = 10`).
+    #[serde(default, skip_serializing_if = "Overrides::is_empty")]
+    pub episode: Overrides,
 }
 
 fn default_replans() -> usize {
@@ -62,6 +66,7 @@ impl Study {
             randomized: false,
             max_replans: 100,
             llm: String::new(),
+            episode: Overrides::default(),
         }
     }
 
@@ -221,5 +226,18 @@ mod tests {
         assert_eq!(minimal.seed, 0);
         assert_eq!(minimal.max_replans, 100);
         assert!(!minimal.randomized);
+        assert!(minimal.episode.is_empty());
+        assert!(!minimal.to_toml().contains("episode"));
+    }
+
+    #[test]
+    fn episode_overrides_reach_the_study_file_and_back() {
+        let mut s = Study::paper();
+        s.episode.set("belief.detect_cost_base=10").unwrap();
+        s.episode.set("sim.robot.linear_speed=0.5").unwrap();
+        let text = s.to_toml();
+        assert!(text.contains("[episode.belief]"), "{text}");
+        assert_eq!(Study::from_toml(&text, "s.toml").unwrap(), s);
+        assert_ne!(s, Study::paper());
     }
 }
