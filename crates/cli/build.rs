@@ -9,6 +9,15 @@ fn main() {
         .map(|o| String::from_utf8_lossy(&o.stdout).trim().to_string())
         .unwrap_or_else(|| "unknown".into());
     println!("cargo:rustc-env=COCOTAMP_COMMIT={describe}");
-    println!("cargo:rerun-if-changed=../../.git/HEAD");
-    println!("cargo:rerun-if-changed=../../.git/index");
+    // A commit moves HEAD's branch and rewrites the index; an edit anywhere in the
+    // sources makes the tree dirty (directories are scanned whole).
+    for path in [
+        "../../.git/HEAD",
+        "../../.git/index",
+        "../../.git/refs/heads",
+        "../../crates",
+        "../../Cargo.lock",
+    ] {
+        println!("cargo:rerun-if-changed={path}");
+    }
 }
