@@ -20,7 +20,8 @@ use world::{GenerationParams, Household, Housekeep, Layout, Placement};
 #[derive(Args)]
 pub struct ExperimentArgs {
     /// A study file (TOML: name, layouts, methods, problems, seed, randomized,
-    /// max_replans, llm); flags below override its keys.
+    /// max_replans, llm, and an [episode] table of episode parameters); flags below
+    /// override its keys.
     #[arg(long, conflicts_with = "preset")]
     study: Option<PathBuf>,
     /// A preset: paper (6 layouts × the methods × 50 problems), randomized (figure 10),
