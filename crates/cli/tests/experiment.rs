@@ -352,4 +352,30 @@ fn episode_parameters_set_for_a_study_reach_its_file_and_records_and_typos_are_r
         "--resume",
     ]);
     assert!(!other.status.success());
+    // The study file the folder keeps runs the same study elsewhere.
+    let again = dir.path().join("again");
+    let file = out.join("study.toml");
+    let from_file = cocotamp(&[
+        "experiment",
+        "--study",
+        file.to_str().unwrap(),
+        "--jobs",
+        "1",
+        "--offline",
+        "--out",
+        again.to_str().unwrap(),
+    ]);
+    assert!(from_file.status.success());
+    let strip = |r: &serde_json::Value| {
+        (
+            r["job"].clone(),
+            r["episode"].clone(),
+            r["result"]["replans"].clone(),
+        )
+    };
+    let mut a: Vec<_> = records.iter().map(strip).collect();
+    let mut b: Vec<_> = lines(&again).iter().map(strip).collect();
+    a.sort_by_key(|x| x.0.to_string());
+    b.sort_by_key(|x| x.0.to_string());
+    assert_eq!(a, b);
 }
