@@ -121,7 +121,6 @@ fn study(args: &ExperimentArgs) -> Result<Study> {
     for a in &args.set {
         s.episode.set(a)?;
     }
-    base_params(&s.episode)?;
     if let Some(l) = &args.layouts {
         s.layouts = l.clone();
     }
@@ -309,6 +308,8 @@ impl Advisor {
 /// Runs `cocotamp experiment`.
 pub fn run(args: ExperimentArgs) -> Result<u8> {
     let study = study(&args)?;
+    // Overrides are checked before anything is written.
+    let base = base_params(&study.episode)?;
     let out = args
         .out
         .clone()
@@ -365,7 +366,6 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         eprintln!("\ninterrupted: finishing the episodes in flight (run again with --resume)");
         flag.store(true, Ordering::SeqCst);
     });
-    let base = base_params(&study.episode)?;
     let run_one = |job: &Job| -> Result<serde_json::Value, String> {
         let method = methods
             .iter()

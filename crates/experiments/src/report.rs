@@ -153,11 +153,10 @@ fn load(dirs: &[PathBuf], mut truth: Option<Truth>) -> Result<(Table, bool), Err
         .iter()
         .map(|d| read(d).map(|(s, r)| (d, s, r)))
         .collect::<Result<Vec<_>, Error>>()?;
-    // The LLM comparison: one folder per model, told apart by the model.
     let tags = tags(
-        studies
-            .iter()
-            .map(|(d, s, _)| (s.name.clone(), model_name(&s.llm), folder_name(d))),
+        studies.iter().map(|(_, s, _)| s.name.clone()).collect(),
+        studies.iter().map(|(_, s, _)| model_name(&s.llm)).collect(),
+        studies.iter().map(|(d, _, _)| folder_name(d)).collect(),
     );
     for ((dir, study, records), tag) in studies.iter().zip(&tags) {
         let label = |method: &str| match dirs.len() > 1 {
@@ -192,10 +191,8 @@ fn load(dirs: &[PathBuf], mut truth: Option<Truth>) -> Result<(Table, bool), Err
 
 /// What tells several folders' rows apart: the studies' names, or else their
 /// language models, or else the folders' names (the first of these that differ
-/// between all folders).
-fn tags(of: impl Iterator<Item = (String, String, String)>) -> Vec<String> {
-    let (names, (models, folders)): (Vec<_>, (Vec<_>, Vec<_>)) =
-        of.map(|(n, m, f)| (n, (m, f))).unzip();
+/// between all folders; the LLM comparison's folders differ by model only).
+fn tags(names: Vec<String>, models: Vec<String>, folders: Vec<String>) -> Vec<String> {
     let distinct = |v: &Vec<String>| {
         let mut u = v.clone();
         u.sort_unstable();
