@@ -141,7 +141,7 @@ mod tests {
 
     fn episode(j: &Job) -> Result<Value, String> {
         Ok(
-            json!({"result": {"success": j.problem % 2 == 0, "replans": j.problem * 10,
+            json!({"result": {"success": j.problem.is_multiple_of(2), "replans": j.problem * 10,
                           "planning_time": 1.0, "execution_time": 2.0}}),
         )
     }

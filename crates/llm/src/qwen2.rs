@@ -53,6 +53,7 @@ impl TiledMatMul {
         &self,
         (m, k, n): (usize, usize, usize),
         lhs: &[f32],
+        kernel: RowKernel<T>,
     ) -> Result<Vec<f32>> {
         let blocks = k.div_ceil(T::BLCK_SIZE);
         let weights = typed_blocks::<T>(&self.weight, n * blocks)?;
@@ -71,12 +72,12 @@ impl TiledMatMul {
                 let cols = out.len() / m;
                 for t0 in (0..m).step_by(TILE_TOKENS) {
                     let t1 = (t0 + TILE_TOKENS).min(m);
+                    let xs: Vec<&[T::VecDotType]> = (t0..t1)
+                        .map(|t| &quant[t * blocks..(t + 1) * blocks])
+                        .collect();
                     for c in 0..cols {
                         let w = &weights[(first + c) * blocks..(first + c + 1) * blocks];
-                        for t in t0..t1 {
-                            let x = &quant[t * blocks..(t + 1) * blocks];
-                            out[c * m + t] = T::vec_dot(k, w, x);
-                        }
+                        kernel(w, &xs, &mut out[c * m + t0..c * m + t1]);
                     }
                 }
             });
@@ -90,6 +91,30 @@ impl TiledMatMul {
     }
 }
 
+/// One weight row times the quantized activations of several tokens.
+type RowKernel<T> = fn(&[T], &[&[<T as GgmlType>::VecDotType]], &mut [f32]);
+
+/// candle's `vec_dot`, token by token.
+fn candle_row<T: GgmlType>(w: &[T], xs: &[&[T::VecDotType]], out: &mut [f32]) {
+    for (x, o) in xs.iter().zip(out) {
+        *o = T::vec_dot(w.len() * T::BLCK_SIZE, w, x);
+    }
+}
+
+/// Tokens from which unpacking a Q4_K row once for all of them ([`crate::q4k_vnni`])
+/// pays: a single token (generation) keeps candle's kernel.
+const VNNI_MIN_TOKENS: usize = 4;
+
+/// The Q4_K kernel for `m` tokens: the AVX-512 VNNI one where the CPU has it (the same
+/// bits as candle's, tested), else candle's.
+fn q4k_kernel(m: usize) -> RowKernel<BlockQ4K> {
+    if m >= VNNI_MIN_TOKENS && crate::q4k_vnni::available() {
+        crate::q4k_vnni::dot_row
+    } else {
+        candle_row::<BlockQ4K>
+    }
+}
+
 /// The weight's blocks as a typed slice.
 #[allow(unsafe_code)]
 fn typed_blocks<T: GgmlType>(weight: &QTensor, count: usize) -> Result<&[T]> {
@@ -99,7 +124,7 @@ fn typed_blocks<T: GgmlType>(weight: &QTensor, count: usize) -> Result<&[T]> {
     };
     let ptr = data.as_ptr();
     if data.len() != count * std::mem::size_of::<T>()
-        || (ptr as usize) % std::mem::align_of::<T>() != 0
+        || !(ptr as usize).is_multiple_of(std::mem::align_of::<T>())
     {
         candle_core::bail!(
             "quantized weight of {} bytes is not {count} {:?} blocks",
@@ -131,17 +156,17 @@ impl candle_core::CustomOp1 for TiledMatMul {
         let lhs = &storage.as_slice::<f32>()?[start..start + m * k];
         let mkn = (m, k, n);
         let dst = match self.weight.dtype() {
-            GgmlDType::Q4_0 => self.tiled::<BlockQ4_0>(mkn, lhs),
-            GgmlDType::Q4_1 => self.tiled::<BlockQ4_1>(mkn, lhs),
-            GgmlDType::Q5_0 => self.tiled::<BlockQ5_0>(mkn, lhs),
-            GgmlDType::Q5_1 => self.tiled::<BlockQ5_1>(mkn, lhs),
-            GgmlDType::Q8_0 => self.tiled::<BlockQ8_0>(mkn, lhs),
-            GgmlDType::Q2K => self.tiled::<BlockQ2K>(mkn, lhs),
-            GgmlDType::Q3K => self.tiled::<BlockQ3K>(mkn, lhs),
-            GgmlDType::Q4K => self.tiled::<BlockQ4K>(mkn, lhs),
-            GgmlDType::Q5K => self.tiled::<BlockQ5K>(mkn, lhs),
-            GgmlDType::Q6K => self.tiled::<BlockQ6K>(mkn, lhs),
-            GgmlDType::Q8K => self.tiled::<BlockQ8K>(mkn, lhs),
+            GgmlDType::Q4_0 => self.tiled::<BlockQ4_0>(mkn, lhs, candle_row),
+            GgmlDType::Q4_1 => self.tiled::<BlockQ4_1>(mkn, lhs, candle_row),
+            GgmlDType::Q5_0 => self.tiled::<BlockQ5_0>(mkn, lhs, candle_row),
+            GgmlDType::Q5_1 => self.tiled::<BlockQ5_1>(mkn, lhs, candle_row),
+            GgmlDType::Q8_0 => self.tiled::<BlockQ8_0>(mkn, lhs, candle_row),
+            GgmlDType::Q2K => self.tiled::<BlockQ2K>(mkn, lhs, candle_row),
+            GgmlDType::Q3K => self.tiled::<BlockQ3K>(mkn, lhs, candle_row),
+            GgmlDType::Q4K => self.tiled::<BlockQ4K>(mkn, lhs, q4k_kernel(m)),
+            GgmlDType::Q5K => self.tiled::<BlockQ5K>(mkn, lhs, candle_row),
+            GgmlDType::Q6K => self.tiled::<BlockQ6K>(mkn, lhs, candle_row),
+            GgmlDType::Q8K => self.tiled::<BlockQ8K>(mkn, lhs, candle_row),
             other => candle_core::bail!("tiled matmul: {other:?} weights are not tiled"),
         }?;
         Ok((CpuStorage::F32(dst), shape))

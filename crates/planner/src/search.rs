@@ -94,7 +94,7 @@ pub fn run(engine: &mut dyn SearchEngine, budget: &Budget) -> Status {
         {
             return Status::BudgetExhausted(Exhausted::Expansions);
         }
-        if steps % 128 == 0 {
+        if steps.is_multiple_of(128) {
             if budget.time.is_some_and(|t| start.elapsed() >= t) {
                 return Status::BudgetExhausted(Exhausted::Time);
             }

@@ -71,7 +71,7 @@ impl Architecture {
         let (a, b, fixed, along_x) = side.segment(room);
         let offset = if along_x {
             ROW_DOOR_OFFSET
-        } else if rooms.0 % 2 == 0 {
+        } else if rooms.0.is_multiple_of(2) {
             SIDE_DOOR_OFFSET
         } else {
             -SIDE_DOOR_OFFSET

@@ -74,7 +74,7 @@ impl Layout {
                 GRID.len()
             ));
         }
-        if t % r != 0 || t / r == 0 || t / r > OFFSETS.len() {
+        if !t.is_multiple_of(r) || t / r == 0 || t / r > OFFSETS.len() {
             return Err(format!(
                 "layout `{s}`: the surfaces must be 1 to {} per room, the same in every room",
                 OFFSETS.len()

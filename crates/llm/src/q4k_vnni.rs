@@ -1,0 +1,301 @@
+//! candle's Q4_K × Q8_K dot product with AVX-512 VNNI, bit for bit.
+//!
+//! candle's AVX2 kernel (`k_quants::avx::vec_dot_q4k_q8k`) unpacks a weight block's
+//! nibbles and six-bit scales again for every token, and multiplies with
+//! `maddubs`/`madd` pairs. Here a weight row is unpacked once ([`decode_row`]) and
+//! then dotted with each token of a tile ([`dot`]) by `vpdpbusd`, which sums the same
+//! groups of four byte products as candle's `madd` lanes. The integer lane sums are
+//! exact in both (no saturation is reachable: nibbles ≤ 15, |q8| ≤ 128, scales ≤ 63),
+//! and the floating-point part — the block scales' products, one `fma` per block into
+//! eight (and four) lanes, the same horizontal sums — is candle's, operation for
+//! operation, so every output equals candle's to the bit (tested on random and extreme
+//! blocks, and on the whole model by `tiled_qwen2_matches_candle_bit_for_bit`).
+
+use candle_core::quantized::k_quants::{BlockQ4K, BlockQ8K};
+use std::cell::RefCell;
+
+/// Values per block.
+const QK_K: usize = 256;
+
+/// candle's `BlockQ4K` (`#[repr(C)]`): half-float scale and minimum, twelve bytes of
+/// packed six-bit sub-block scales and minimums, 128 bytes of nibbles.
+#[repr(C)]
+struct RawQ4K {
+    d: u16,
+    dmin: u16,
+    scales: [u8; 12],
+    qs: [u8; QK_K / 2],
+}
+
+/// candle's `BlockQ8K` (`#[repr(C)]`): scale, 256 signed bytes, sums of 16.
+#[repr(C)]
+struct RawQ8K {
+    d: f32,
+    qs: [i8; QK_K],
+    bsums: [i16; QK_K / 16],
+}
+
+const _: () = assert!(
+    std::mem::size_of::<RawQ4K>() == std::mem::size_of::<BlockQ4K>()
+        && std::mem::align_of::<RawQ4K>() == std::mem::align_of::<BlockQ4K>()
+        && std::mem::size_of::<RawQ8K>() == std::mem::size_of::<BlockQ8K>()
+        && std::mem::align_of::<RawQ8K>() == std::mem::align_of::<BlockQ8K>()
+);
+
+/// One weight block unpacked for [`dot`].
+#[repr(C, align(64))]
+#[derive(Clone, Copy)]
+struct Decoded {
+    /// For each 64 values: the low nibbles of 32 bytes, then their high nibbles.
+    nibbles: [[u8; 64]; 4],
+    /// For each 64 values: the scale of the first 32 in eight lanes, then the second's.
+    scales: [[i32; 16]; 4],
+    /// The eight sub-block minimums.
+    mins: [i16; 8],
+    d: f32,
+    dmin: f32,
+}
+
+impl Default for Decoded {
+    fn default() -> Decoded {
+        Decoded {
+            nibbles: [[0; 64]; 4],
+            scales: [[0; 16]; 4],
+            mins: [0; 8],
+            d: 0.0,
+            dmin: 0.0,
+        }
+    }
+}
+
+/// Whether this CPU has the instructions [`dot`] needs, and `COCOTAMP_Q4K` does not
+/// ask for candle's kernel (`COCOTAMP_Q4K=candle`, for comparisons: the bits are the
+/// same either way).
+pub(crate) fn available() -> bool {
+    static WANTED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
+    *WANTED.get_or_init(|| std::env::var("COCOTAMP_Q4K").as_deref() != Ok("candle")) && cpu_has()
+}
+
+/// Whether this CPU has the instructions [`dot`] needs.
+fn cpu_has() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        is_x86_feature_detected!("avx512f")
+            && is_x86_feature_detected!("avx512bw")
+            && is_x86_feature_detected!("avx512vnni")
+            && is_x86_feature_detected!("avx2")
+            && is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// candle's blocks as their layouts.
+#[allow(unsafe_code)]
+fn raw<'a>(w: &'a [BlockQ4K], x: &'a [BlockQ8K]) -> (&'a [RawQ4K], &'a [RawQ8K]) {
+    // SAFETY: both candle types are `#[repr(C)]` with exactly these fields (sizes and
+    // alignments asserted above); every bit pattern is valid for the raw layouts.
+    unsafe {
+        (
+            std::slice::from_raw_parts(w.as_ptr().cast(), w.len()),
+            std::slice::from_raw_parts(x.as_ptr().cast(), x.len()),
+        )
+    }
+}
+
+/// Unpacks one block: candle's scale shuffle (`utmp`), then nibbles and scales laid
+/// out per 64 values.
+fn decode(x: &RawQ4K, out: &mut Decoded) {
+    const KMASK1: u32 = 0x3f3f3f3f;
+    const KMASK2: u32 = 0x0f0f0f0f;
+    const KMASK3: u32 = 0x03030303;
+    let word = |i: usize| u32::from_le_bytes(x.scales[4 * i..4 * i + 4].try_into().unwrap());
+    let mut utmp = [word(0), word(1), word(2), 0];
+    utmp[3] = ((utmp[2] >> 4) & KMASK2) | (((utmp[1] >> 6) & KMASK3) << 4);
+    let uaux = utmp[1] & KMASK1;
+    utmp[1] = (utmp[2] & KMASK2) | (((utmp[0] >> 6) & KMASK3) << 4);
+    utmp[2] = uaux;
+    utmp[0] &= KMASK1;
+    let mut bytes = [0u8; 16];
+    for (chunk, u) in bytes.chunks_exact_mut(4).zip(utmp) {
+        chunk.copy_from_slice(&u.to_le_bytes());
+    }
+    for j in 0..4 {
+        let q = &x.qs[32 * j..32 * j + 32];
+        let (lo, hi) = out.nibbles[j].split_at_mut(32);
+        for ((l, h), b) in lo.iter_mut().zip(hi.iter_mut()).zip(q) {
+            *l = b & 0xf;
+            *h = b >> 4;
+        }
+        let (first, second) = out.scales[j].split_at_mut(8);
+        first.fill(i32::from(bytes[2 * j]));
+        second.fill(i32::from(bytes[2 * j + 1]));
+    }
+    for (m, &b) in out.mins.iter_mut().zip(&bytes[8..]) {
+        *m = i16::from(b);
+    }
+    out.d = half::f16::from_bits(x.d).to_f32();
+    out.dmin = half::f16::from_bits(x.dmin).to_f32();
+}
+
+thread_local! {
+    /// The row being dotted, unpacked (one per rayon worker).
+    static ROW: RefCell<Vec<Decoded>> = const { RefCell::new(Vec::new()) };
+}
+
+/// `out[i] = vec_dot(w, xs[i])` for one weight row `w` and the quantized activations
+/// of several tokens, each `w.len()` blocks, equal to candle's `BlockQ4K::vec_dot`
+/// to the bit. Only call where [`available`] is true.
+pub(crate) fn dot_row(w: &[BlockQ4K], xs: &[&[BlockQ8K]], out: &mut [f32]) {
+    assert!(available(), "q4k_vnni::dot_row without AVX-512 VNNI");
+    ROW.with_borrow_mut(|row| {
+        row.resize(w.len(), Decoded::default());
+        let (w, _) = raw(w, &[]);
+        for (x, d) in w.iter().zip(row.iter_mut()) {
+            decode(x, d);
+        }
+        for (x, o) in xs.iter().zip(out) {
+            assert_eq!(x.len(), row.len(), "token and weight rows differ in length");
+            let (_, x) = raw(&[], x);
+            *o = dot_checked(row, x);
+        }
+    });
+}
+
+/// [`dot`] behind the feature check done in [`dot_row`].
+#[allow(unsafe_code)]
+fn dot_checked(row: &[Decoded], ys: &[RawQ8K]) -> f32 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: `dot_row` asserted that the CPU has every feature `dot` enables.
+        unsafe { dot(row, ys) }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        unreachable!("q4k_vnni is x86-64 only ({} blocks)", row.len() + ys.len())
+    }
+}
+
+/// The dot product of an unpacked row with one token's blocks, in candle's order.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+#[target_feature(enable = "avx512f,avx512bw,avx512vnni,avx2,fma")]
+fn dot(row: &[Decoded], ys: &[RawQ8K]) -> f32 {
+    use std::arch::x86_64::*;
+    let mut acc = _mm256_setzero_ps();
+    let mut acc_m = _mm_setzero_ps();
+    for (x, y) in row.iter().zip(ys) {
+        let d = y.d * x.d;
+        let dmin = -y.d * x.dmin;
+        // SAFETY: every load reads inside `x` or `y` (64, 32 or 16 bytes of arrays of
+        // that size or more); unaligned loads throughout.
+        unsafe {
+            let bsums = _mm256_loadu_si256(y.bsums.as_ptr().cast());
+            let q8s = _mm_hadd_epi16(
+                _mm256_extracti128_si256::<0>(bsums),
+                _mm256_extracti128_si256::<1>(bsums),
+            );
+            let prod = _mm_madd_epi16(_mm_loadu_si128(x.mins.as_ptr().cast()), q8s);
+            acc_m = _mm_fmadd_ps(_mm_set1_ps(dmin), _mm_cvtepi32_ps(prod), acc_m);
+            let mut sum = _mm512_setzero_si512();
+            for j in 0..4 {
+                let q4 = _mm512_loadu_si512(x.nibbles[j].as_ptr().cast());
+                let q8 = _mm512_loadu_si512(y.qs[64 * j..].as_ptr().cast());
+                let p = _mm512_dpbusd_epi32(_mm512_setzero_si512(), q4, q8);
+                let sc = _mm512_loadu_si512(x.scales[j].as_ptr().cast());
+                sum = _mm512_add_epi32(sum, _mm512_mullo_epi32(p, sc));
+            }
+            let sumi = _mm256_add_epi32(
+                _mm512_castsi512_si256(sum),
+                _mm512_extracti64x4_epi64::<1>(sum),
+            );
+            acc = _mm256_fmadd_ps(_mm256_set1_ps(d), _mm256_cvtepi32_ps(sumi), acc);
+        }
+    }
+    // candle's `hsum_float_8(acc)` and its reduction of `acc_m`, in that order.
+    let hi = _mm256_extractf128_ps::<1>(acc);
+    let s = _mm_add_ps(hi, _mm256_castps256_ps128(acc));
+    let s = _mm_add_ps(s, _mm_movehl_ps(s, s));
+    let s = _mm_add_ss(s, _mm_movehdup_ps(s));
+    let m = _mm_add_ps(acc_m, _mm_movehl_ps(acc_m, acc_m));
+    let m = _mm_add_ss(m, _mm_movehdup_ps(m));
+    _mm_cvtss_f32(s) + _mm_cvtss_f32(m)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use candle_core::quantized::k_quants::GgmlType;
+    use rand::{Rng, SeedableRng};
+
+    fn blocks<T: GgmlType>(values: &[f32]) -> Vec<T> {
+        let mut b = vec![T::zeros(); values.len() / QK_K];
+        T::from_float(values, &mut b);
+        b
+    }
+
+    /// Random weights and activations of `n` blocks, quantized by candle.
+    fn random(n: usize, seed: u64) -> (Vec<BlockQ4K>, Vec<BlockQ8K>) {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let mut v = |scale: f32| -> Vec<f32> {
+            (0..n * QK_K)
+                .map(|_| rng.random_range(-1.0..1.0f32) * scale)
+                .collect()
+        };
+        (blocks(&v(0.05)), blocks(&v(3.0)))
+    }
+
+    fn check(w: &[BlockQ4K], xs: &[Vec<BlockQ8K>]) {
+        let refs: Vec<&[BlockQ8K]> = xs.iter().map(|x| x.as_slice()).collect();
+        let mut ours = vec![0f32; xs.len()];
+        dot_row(w, &refs, &mut ours);
+        for (x, o) in xs.iter().zip(&ours) {
+            let theirs = BlockQ4K::vec_dot(w.len() * QK_K, w, x);
+            assert_eq!(o.to_bits(), theirs.to_bits(), "{o} vs candle's {theirs}");
+        }
+    }
+
+    #[test]
+    fn equals_candles_kernel_bit_for_bit_on_random_blocks() {
+        if !available() {
+            eprintln!("skipping: no AVX-512 VNNI here");
+            return;
+        }
+        for (n, seed) in [(1, 1), (6, 2), (35, 3)] {
+            let (w, _) = random(n, seed);
+            let xs: Vec<Vec<BlockQ8K>> = (0..5).map(|t| random(n, seed * 10 + t).1).collect();
+            check(&w, &xs);
+        }
+    }
+
+    #[allow(unsafe_code)]
+    fn as_raw_mut<T, R>(b: &mut [T]) -> &mut [R] {
+        assert_eq!(std::mem::size_of::<T>(), std::mem::size_of::<R>());
+        // SAFETY: only called with a candle block type and its raw layout above.
+        unsafe { std::slice::from_raw_parts_mut(b.as_mut_ptr().cast(), b.len()) }
+    }
+
+    #[test]
+    fn equals_candles_kernel_at_the_extremes_of_every_field() {
+        if !available() {
+            eprintln!("skipping: no AVX-512 VNNI here");
+            return;
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let (mut w, mut x) = random(4, 9);
+        for (i, b) in as_raw_mut::<_, RawQ4K>(&mut w).iter_mut().enumerate() {
+            b.scales = [0xff; 12];
+            b.qs = [if i % 2 == 0 { 0xff } else { 0x0f }; QK_K / 2];
+            b.d = half::f16::from_f32(rng.random_range(-2.0..2.0)).to_bits();
+            b.dmin = half::f16::from_f32(-1.5).to_bits();
+        }
+        for (i, b) in as_raw_mut::<_, RawQ8K>(&mut x).iter_mut().enumerate() {
+            b.qs = [if i % 2 == 0 { -128 } else { 127 }; QK_K];
+            b.bsums = [if i % 2 == 0 { -2048 } else { 2032 }; 16];
+            b.d = rng.random_range(-10.0..10.0);
+        }
+        check(&w, &[x]);
+    }
+}
