@@ -2,14 +2,17 @@
 //!
 //! candle's AVX2 kernel (`k_quants::avx::vec_dot_q4k_q8k`) unpacks a weight block's
 //! nibbles and six-bit scales again for every token, and multiplies with
-//! `maddubs`/`madd` pairs. Here a weight row is unpacked once ([`decode_row`]) and
-//! then dotted with each token of a tile ([`dot`]) by `vpdpbusd`, which sums the same
-//! groups of four byte products as candle's `madd` lanes. The integer lane sums are
-//! exact in both (no saturation is reachable: nibbles ≤ 15, |q8| ≤ 128, scales ≤ 63),
-//! and the floating-point part — the block scales' products, one `fma` per block into
-//! eight (and four) lanes, the same horizontal sums — is candle's, operation for
-//! operation, so every output equals candle's to the bit (tested on random and extreme
-//! blocks, and on the whole model by `tiled_qwen2_matches_candle_bit_for_bit`).
+//! `maddubs`/`madd` pairs and one scale multiplication per 32 values. Here a weight row
+//! is unpacked once per tile of tokens ([`decode`]: nibble × scale, the scale split in
+//! two parts of three bits so that the products stay bytes) and then dotted with four
+//! tokens at a time ([`dot`]) by `vpdpbusd`, which sums the same groups of four byte
+//! products as candle's `madd` lanes, into two accumulators for the whole block. The
+//! integer lane sums are exact in both (nothing saturates: nibbles ≤ 15, |q8| ≤ 128,
+//! scales ≤ 63), and the floating-point part — the block scales' products, one `fma`
+//! per block into eight (and four) lanes, the same horizontal sums — is candle's,
+//! operation for operation, so every output equals candle's to the bit (tested on
+//! random and extreme blocks, and on the whole model by
+//! `tiled_qwen2_matches_candle_bit_for_bit`).
 
 use candle_core::quantized::k_quants::{BlockQ4K, BlockQ8K};
 use std::cell::RefCell;
@@ -42,14 +45,18 @@ const _: () = assert!(
         && std::mem::align_of::<RawQ8K>() == std::mem::align_of::<BlockQ8K>()
 );
 
-/// One weight block unpacked for [`dot`].
+/// One weight block unpacked for [`dot`]: each nibble times its sub-block's six-bit
+/// scale, split as `scale = 8 · (scale >> 3) + (scale & 7)` so that both products fit
+/// the unsigned bytes `vpdpbusd` takes (≤ 15 · 7), and every sub-block can go into
+/// the same two accumulators.
 #[repr(C, align(64))]
 #[derive(Clone, Copy)]
 struct Decoded {
-    /// For each 64 values: the low nibbles of 32 bytes, then their high nibbles.
-    nibbles: [[u8; 64]; 4],
-    /// For each 64 values: the scale of the first 32 in eight lanes, then the second's.
-    scales: [[i32; 16]; 4],
+    /// For each 64 values, nibble × (scale >> 3): the low nibbles of 32 bytes (with
+    /// sub-block 2j's scale), then their high nibbles (sub-block 2j + 1's).
+    hi: [[u8; 64]; 4],
+    /// The same, nibble × (scale & 7).
+    lo: [[u8; 64]; 4],
     /// The eight sub-block minimums.
     mins: [i16; 8],
     d: f32,
@@ -59,8 +66,8 @@ struct Decoded {
 impl Default for Decoded {
     fn default() -> Decoded {
         Decoded {
-            nibbles: [[0; 64]; 4],
-            scales: [[0; 16]; 4],
+            hi: [[0; 64]; 4],
+            lo: [[0; 64]; 4],
             mins: [0; 8],
             d: 0.0,
             dmin: 0.0,
@@ -124,14 +131,14 @@ fn decode(x: &RawQ4K, out: &mut Decoded) {
     }
     for j in 0..4 {
         let q = &x.qs[32 * j..32 * j + 32];
-        let (lo, hi) = out.nibbles[j].split_at_mut(32);
-        for ((l, h), b) in lo.iter_mut().zip(hi.iter_mut()).zip(q) {
-            *l = b & 0xf;
-            *h = b >> 4;
+        let (s0, s1) = (bytes[2 * j], bytes[2 * j + 1]);
+        for (i, &b) in q.iter().enumerate() {
+            let (l, h) = (b & 0xf, b >> 4);
+            out.hi[j][i] = l * (s0 >> 3);
+            out.lo[j][i] = l * (s0 & 7);
+            out.hi[j][32 + i] = h * (s1 >> 3);
+            out.lo[j][32 + i] = h * (s1 & 7);
         }
-        let (first, second) = out.scales[j].split_at_mut(8);
-        first.fill(i32::from(bytes[2 * j]));
-        second.fill(i32::from(bytes[2 * j + 1]));
     }
     for (m, &b) in out.mins.iter_mut().zip(&bytes[8..]) {
         *m = i16::from(b);
@@ -148,7 +155,7 @@ thread_local! {
 /// `out[i] = vec_dot(w, xs[i])` for one weight row `w` and the quantized activations
 /// of several tokens, each `w.len()` blocks, equal to candle's `BlockQ4K::vec_dot`
 /// to the bit. Only call where [`available`] is true.
-pub(crate) fn dot_row(w: &[BlockQ4K], xs: &[&[BlockQ8K]], out: &mut [f32]) {
+pub(crate) fn dot_row<'a>(w: &[BlockQ4K], xs: &[&'a [BlockQ8K]], out: &mut [f32]) {
     assert!(available(), "q4k_vnni::dot_row without AVX-512 VNNI");
     ROW.with_borrow_mut(|row| {
         row.resize(w.len(), Decoded::default());
@@ -156,17 +163,28 @@ pub(crate) fn dot_row(w: &[BlockQ4K], xs: &[&[BlockQ8K]], out: &mut [f32]) {
         for (x, d) in w.iter().zip(row.iter_mut()) {
             decode(x, d);
         }
-        for (x, o) in xs.iter().zip(out) {
-            assert_eq!(x.len(), row.len(), "token and weight rows differ in length");
-            let (_, x) = raw(&[], x);
-            *o = dot_checked(row, x);
+        let blocks = row.len();
+        let token = |x: &'a [BlockQ8K]| -> &'a [RawQ8K] {
+            assert_eq!(x.len(), blocks, "token and weight rows differ in length");
+            raw(&[], x).1
+        };
+        let mut i = 0;
+        while i < xs.len() {
+            if xs.len() - i >= 4 {
+                let four: [&[RawQ8K]; 4] = std::array::from_fn(|k| token(xs[i + k]));
+                out[i..i + 4].copy_from_slice(&dot_checked(row, four));
+                i += 4;
+            } else {
+                out[i] = dot_checked(row, [token(xs[i])])[0];
+                i += 1;
+            }
         }
     });
 }
 
 /// [`dot`] behind the feature check done in [`dot_row`].
 #[allow(unsafe_code)]
-fn dot_checked(row: &[Decoded], ys: &[RawQ8K]) -> f32 {
+fn dot_checked<const N: usize>(row: &[Decoded], ys: [&[RawQ8K]; N]) -> [f32; N] {
     #[cfg(target_arch = "x86_64")]
     {
         // SAFETY: `dot_row` asserted that the CPU has every feature `dot` enables.
@@ -174,54 +192,71 @@ fn dot_checked(row: &[Decoded], ys: &[RawQ8K]) -> f32 {
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        unreachable!("q4k_vnni is x86-64 only ({} blocks)", row.len() + ys.len())
+        unreachable!(
+            "q4k_vnni is x86-64 only ({} blocks, {:?})",
+            row.len(),
+            ys.map(|y| y.len())
+        )
     }
 }
 
-/// The dot product of an unpacked row with one token's blocks, in candle's order.
+/// The dot products of an unpacked row with `N` tokens' blocks, each in candle's
+/// order: per block, the integer lane sums (`8 · hi + lo`, the eight lanes of candle's
+/// `sumi`; the four of its minimum products) and one `fma` each into the lanes.
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 #[target_feature(enable = "avx512f,avx512bw,avx512vnni,avx2,fma")]
-fn dot(row: &[Decoded], ys: &[RawQ8K]) -> f32 {
+fn dot<const N: usize>(row: &[Decoded], ys: [&[RawQ8K]; N]) -> [f32; N] {
     use std::arch::x86_64::*;
-    let mut acc = _mm256_setzero_ps();
-    let mut acc_m = _mm_setzero_ps();
-    for (x, y) in row.iter().zip(ys) {
-        let d = y.d * x.d;
-        let dmin = -y.d * x.dmin;
-        // SAFETY: every load reads inside `x` or `y` (64, 32 or 16 bytes of arrays of
-        // that size or more); unaligned loads throughout.
+    let mut acc = [_mm256_setzero_ps(); N];
+    let mut acc_m = [_mm_setzero_ps(); N];
+    for (b, x) in row.iter().enumerate() {
+        // SAFETY: every load reads inside `x` or a token's block `b` (64, 32 or 16
+        // bytes of arrays of that size or more; `dot_row` checked the lengths);
+        // unaligned loads throughout.
         unsafe {
-            let bsums = _mm256_loadu_si256(y.bsums.as_ptr().cast());
-            let q8s = _mm_hadd_epi16(
-                _mm256_extracti128_si256::<0>(bsums),
-                _mm256_extracti128_si256::<1>(bsums),
-            );
-            let prod = _mm_madd_epi16(_mm_loadu_si128(x.mins.as_ptr().cast()), q8s);
-            acc_m = _mm_fmadd_ps(_mm_set1_ps(dmin), _mm_cvtepi32_ps(prod), acc_m);
-            let mut sum = _mm512_setzero_si512();
-            for j in 0..4 {
-                let q4 = _mm512_loadu_si512(x.nibbles[j].as_ptr().cast());
-                let q8 = _mm512_loadu_si512(y.qs[64 * j..].as_ptr().cast());
-                let p = _mm512_dpbusd_epi32(_mm512_setzero_si512(), q4, q8);
-                let sc = _mm512_loadu_si512(x.scales[j].as_ptr().cast());
-                sum = _mm512_add_epi32(sum, _mm512_mullo_epi32(p, sc));
+            let hi: [__m512i; 4] =
+                std::array::from_fn(|j| _mm512_loadu_si512(x.hi[j].as_ptr().cast()));
+            let lo: [__m512i; 4] =
+                std::array::from_fn(|j| _mm512_loadu_si512(x.lo[j].as_ptr().cast()));
+            let mins = _mm_loadu_si128(x.mins.as_ptr().cast());
+            for t in 0..N {
+                let y = &ys[t][b];
+                let d = y.d * x.d;
+                let dmin = -y.d * x.dmin;
+                let bsums = _mm256_loadu_si256(y.bsums.as_ptr().cast());
+                let q8s = _mm_hadd_epi16(
+                    _mm256_extracti128_si256::<0>(bsums),
+                    _mm256_extracti128_si256::<1>(bsums),
+                );
+                let prod = _mm_madd_epi16(mins, q8s);
+                acc_m[t] = _mm_fmadd_ps(_mm_set1_ps(dmin), _mm_cvtepi32_ps(prod), acc_m[t]);
+                let (mut h, mut l) = (_mm512_setzero_si512(), _mm512_setzero_si512());
+                for j in 0..4 {
+                    let q8 = _mm512_loadu_si512(y.qs[64 * j..].as_ptr().cast());
+                    h = _mm512_dpbusd_epi32(h, hi[j], q8);
+                    l = _mm512_dpbusd_epi32(l, lo[j], q8);
+                }
+                let sum = _mm512_add_epi32(_mm512_slli_epi32::<3>(h), l);
+                let sumi = _mm256_add_epi32(
+                    _mm512_castsi512_si256(sum),
+                    _mm512_extracti64x4_epi64::<1>(sum),
+                );
+                acc[t] = _mm256_fmadd_ps(_mm256_set1_ps(d), _mm256_cvtepi32_ps(sumi), acc[t]);
             }
-            let sumi = _mm256_add_epi32(
-                _mm512_castsi512_si256(sum),
-                _mm512_extracti64x4_epi64::<1>(sum),
-            );
-            acc = _mm256_fmadd_ps(_mm256_set1_ps(d), _mm256_cvtepi32_ps(sumi), acc);
         }
     }
-    // candle's `hsum_float_8(acc)` and its reduction of `acc_m`, in that order.
-    let hi = _mm256_extractf128_ps::<1>(acc);
-    let s = _mm_add_ps(hi, _mm256_castps256_ps128(acc));
-    let s = _mm_add_ps(s, _mm_movehl_ps(s, s));
-    let s = _mm_add_ss(s, _mm_movehdup_ps(s));
-    let m = _mm_add_ps(acc_m, _mm_movehl_ps(acc_m, acc_m));
-    let m = _mm_add_ss(m, _mm_movehdup_ps(m));
-    _mm_cvtss_f32(s) + _mm_cvtss_f32(m)
+    std::array::from_fn(|t| {
+        // candle's `hsum_float_8(acc)` and its reduction of `acc_m`, in that order.
+        let (acc, acc_m) = (acc[t], acc_m[t]);
+        let hi = _mm256_extractf128_ps::<1>(acc);
+        let s = _mm_add_ps(hi, _mm256_castps256_ps128(acc));
+        let s = _mm_add_ps(s, _mm_movehl_ps(s, s));
+        let s = _mm_add_ss(s, _mm_movehdup_ps(s));
+        let m = _mm_add_ps(acc_m, _mm_movehl_ps(acc_m, acc_m));
+        let m = _mm_add_ss(m, _mm_movehdup_ps(m));
+        _mm_cvtss_f32(s) + _mm_cvtss_f32(m)
+    })
 }
 
 #[cfg(test)]
