@@ -99,17 +99,19 @@ fn cpu_has() -> bool {
     }
 }
 
-/// candle's blocks as their layouts.
+/// candle's weight blocks as their layout.
 #[allow(unsafe_code)]
-fn raw<'a>(w: &'a [BlockQ4K], x: &'a [BlockQ8K]) -> (&'a [RawQ4K], &'a [RawQ8K]) {
-    // SAFETY: both candle types are `#[repr(C)]` with exactly these fields (sizes and
-    // alignments asserted above); every bit pattern is valid for the raw layouts.
-    unsafe {
-        (
-            std::slice::from_raw_parts(w.as_ptr().cast(), w.len()),
-            std::slice::from_raw_parts(x.as_ptr().cast(), x.len()),
-        )
-    }
+fn raw_weights(w: &[BlockQ4K]) -> &[RawQ4K] {
+    // SAFETY: `BlockQ4K` is `#[repr(C)]` with exactly these fields (size and alignment
+    // asserted above); every bit pattern is valid for the raw layout.
+    unsafe { std::slice::from_raw_parts(w.as_ptr().cast(), w.len()) }
+}
+
+/// candle's activation blocks as their layout.
+#[allow(unsafe_code)]
+fn raw_tokens(x: &[BlockQ8K]) -> &[RawQ8K] {
+    // SAFETY: as for `raw_weights`, with `BlockQ8K`.
+    unsafe { std::slice::from_raw_parts(x.as_ptr().cast(), x.len()) }
 }
 
 /// Unpacks one block: candle's scale shuffle (`utmp`), then nibbles and scales laid
@@ -156,17 +158,16 @@ thread_local! {
 /// of several tokens, each `w.len()` blocks, equal to candle's `BlockQ4K::vec_dot`
 /// to the bit. Only call where [`available`] is true.
 pub(crate) fn dot_row<'a>(w: &[BlockQ4K], xs: &[&'a [BlockQ8K]], out: &mut [f32]) {
-    assert!(available(), "q4k_vnni::dot_row without AVX-512 VNNI");
+    assert!(cpu_has(), "q4k_vnni::dot_row without AVX-512 VNNI");
     ROW.with_borrow_mut(|row| {
         row.resize(w.len(), Decoded::default());
-        let (w, _) = raw(w, &[]);
-        for (x, d) in w.iter().zip(row.iter_mut()) {
+        for (x, d) in raw_weights(w).iter().zip(row.iter_mut()) {
             decode(x, d);
         }
         let blocks = row.len();
         let token = |x: &'a [BlockQ8K]| -> &'a [RawQ8K] {
             assert_eq!(x.len(), blocks, "token and weight rows differ in length");
-            raw(&[], x).1
+            raw_tokens(x)
         };
         let mut i = 0;
         while i < xs.len() {
