@@ -1,6 +1,7 @@
 """llama.cpp side of scripts/bench-llm: the same prompt (token ids from our JSON) on
 the same GGUF, one thread: load time, prompt evaluation (median of 5 after a
-warm-up, wall and CPU), the question's four rotations (prefix reused), 64 generated
+warm-up, wall and CPU), the question's four rotations (prefix reused), one LGBU
+belief update (median of 3), 64 generated
 tokens, peak RSS. Prints one JSON line."""
 import json
 import resource
@@ -23,6 +24,13 @@ for i in range(6):
     if i:
         walls.append(time.perf_counter() - t)
         cpus.append(time.process_time() - c)
+# One LGBU belief update from scratch (median of 3).
+lgbu = []
+for _ in range(3):
+    llm.reset()
+    t = time.perf_counter()
+    llm.eval(ours["lgbu_prompt_ids"])
+    lgbu.append(time.perf_counter() - t)
 # The four rotations of the question, llama-cpp-python reusing the prefix each shares
 # with the one before (as its generate() does), as ours does.
 llm.reset()
@@ -42,7 +50,7 @@ gen = time.perf_counter() - t
 print(json.dumps({
     "backend": "llama.cpp (llama-cpp-python)", "model": path, "load_s": load,
     "mcqa_wall_s": statistics.median(walls), "mcqa_cpu_s": statistics.median(cpus),
-    "mcqa_4_rotations_wall_s": rotated,
+    "mcqa_4_rotations_wall_s": rotated, "lgbu_wall_s": statistics.median(lgbu),
     "gen_tokens_per_s": n / gen,
     "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
 }))

@@ -89,6 +89,31 @@ fn main() {
             .expect("prompt")
         })
         .collect();
+    // One appendix-J belief update (what LGBU asks after every look that finds
+    // nothing), from scratch: the median of 3.
+    let rooms: Vec<(String, f64)> = ["kitchen", "bathroom", "bedroom", "living_room"]
+        .iter()
+        .zip([0.4, 0.3, 0.2, 0.1])
+        .map(|(r, p)| (r.to_string(), p))
+        .collect();
+    let update = llm::prompts::LgbuObservation {
+        object: "toaster".into(),
+        belief: rooms.clone(),
+        location: "counter in the kitchen".into(),
+        visibility: 0.85,
+        found: false,
+        co_detected: vec!["bread".into(), "kettle".into()],
+        options: rooms.iter().map(|(r, _)| r.clone()).collect(),
+    };
+    let mut lgbu = Vec::new();
+    for _ in 0..3 {
+        m.clear_cache();
+        let t = Instant::now();
+        llm::prior::lgbu(&mut m, &update, 0.01).expect("belief update");
+        lgbu.push(t.elapsed().as_secs_f64());
+    }
+    lgbu.sort_by(f64::total_cmp);
+    let lgbu_ids = m.chat_ids(&llm::prompts::lgbu(&update)).expect("prompt");
     let g = Generation {
         max_tokens: 64,
         ..Generation::default()
@@ -123,6 +148,7 @@ fn main() {
             "backend": "candle", "model": path.display().to_string(), "threads": threads,
             "load_s": load, "prompt_tokens": prompt_ids.len(), "prompt_ids": prompt_ids, "gen_prompt_ids": gen_prompt_ids,
             "mcqa_wall_s": wall[2], "mcqa_cpu_s": cpu[2], "mcqa_4_rotations_wall_s": rotated, "rotation_prompt_ids": rotation_ids,
+            "lgbu_wall_s": lgbu[1], "lgbu_prompt_ids": lgbu_ids,
             "gen_tokens": gen_tokens, "gen_tokens_per_s": gen_tokens as f64 / gen_s,
             "embedding": emb, "peak_rss_mb": peak_rss_mb(),
         })

@@ -18,12 +18,12 @@ pub mod http;
 pub mod minilm;
 pub mod prior;
 pub mod prompts;
-mod q4k_vnni;
 pub mod qwen2;
 pub mod reuse;
 pub mod server;
 mod template;
 mod tokenizer;
+mod vnni;
 
 use serde::{Deserialize, Serialize};
 

@@ -101,17 +101,26 @@ fn candle_row<T: GgmlType>(w: &[T], xs: &[&[T::VecDotType]], out: &mut [f32]) {
     }
 }
 
-/// Tokens from which unpacking a Q4_K row once for all of them ([`crate::q4k_vnni`])
-/// pays: a single token (generation) keeps candle's kernel.
+/// Tokens from which unpacking a weight row once for all of them ([`crate::vnni`])
+/// pays: a single token (generation) keeps candle's kernels.
 const VNNI_MIN_TOKENS: usize = 4;
 
 /// The Q4_K kernel for `m` tokens: the AVX-512 VNNI one where the CPU has it (the same
 /// bits as candle's, tested), else candle's.
 fn q4k_kernel(m: usize) -> RowKernel<BlockQ4K> {
-    if m >= VNNI_MIN_TOKENS && crate::q4k_vnni::available() {
-        crate::q4k_vnni::dot_row
+    if m >= VNNI_MIN_TOKENS && crate::vnni::available() {
+        crate::vnni::q4k::dot_row
     } else {
         candle_row::<BlockQ4K>
+    }
+}
+
+/// The Q6_K kernel for `m` tokens, chosen as [`q4k_kernel`].
+fn q6k_kernel(m: usize) -> RowKernel<BlockQ6K> {
+    if m >= VNNI_MIN_TOKENS && crate::vnni::available() {
+        crate::vnni::q6k::dot_row
+    } else {
+        candle_row::<BlockQ6K>
     }
 }
 
@@ -165,7 +174,7 @@ impl candle_core::CustomOp1 for TiledMatMul {
             GgmlDType::Q3K => self.tiled::<BlockQ3K>(mkn, lhs, candle_row),
             GgmlDType::Q4K => self.tiled::<BlockQ4K>(mkn, lhs, q4k_kernel(m)),
             GgmlDType::Q5K => self.tiled::<BlockQ5K>(mkn, lhs, candle_row),
-            GgmlDType::Q6K => self.tiled::<BlockQ6K>(mkn, lhs, candle_row),
+            GgmlDType::Q6K => self.tiled::<BlockQ6K>(mkn, lhs, q6k_kernel(m)),
             GgmlDType::Q8K => self.tiled::<BlockQ8K>(mkn, lhs, candle_row),
             other => candle_core::bail!("tiled matmul: {other:?} weights are not tiled"),
         }?;

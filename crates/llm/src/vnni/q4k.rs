@@ -1,24 +1,14 @@
-//! candle's Q4_K × Q8_K dot product with AVX-512 VNNI, bit for bit.
+//! candle's Q4_K × Q8_K dot product (`vec_dot_q4k_q8k`) with `vpdpbusd`.
 //!
-//! candle's AVX2 kernel (`k_quants::avx::vec_dot_q4k_q8k`) unpacks a weight block's
-//! nibbles and six-bit scales again for every token, and multiplies with
-//! `maddubs`/`madd` pairs and one scale multiplication per 32 values. Here a weight row
-//! is unpacked once per tile of tokens ([`decode`]: nibble × scale, the scale split in
-//! two parts of three bits so that the products stay bytes) and then dotted with four
-//! tokens at a time ([`dot`]) by `vpdpbusd`, which sums the same groups of four byte
-//! products as candle's `madd` lanes, into two accumulators for the whole block. The
-//! integer lane sums are exact in both (nothing saturates: nibbles ≤ 15, |q8| ≤ 128,
-//! scales ≤ 63), and the floating-point part — the block scales' products, one `fma`
-//! per block into eight (and four) lanes, the same horizontal sums — is candle's,
-//! operation for operation, so every output equals candle's to the bit (tested on
-//! random and extreme blocks, and on the whole model by
-//! `tiled_qwen2_matches_candle_bit_for_bit`).
+//! A weight row is unpacked once per tile of tokens ([`decode`]: nibble × scale, the
+//! scale split in two parts of three bits so that the products stay bytes) and then
+//! dotted with four tokens at a time ([`dot`]) by `vpdpbusd`, which sums the same
+//! groups of four byte products as candle's `madd` lanes, into two accumulators for
+//! the whole block. Nothing saturates (nibbles ≤ 15, |q8| ≤ 128, scales ≤ 63).
 
+use super::{by_fours, cpu_has, hsum_float_8, RawQ8K, QK_K};
 use candle_core::quantized::k_quants::{BlockQ4K, BlockQ8K};
 use std::cell::RefCell;
-
-/// Values per block.
-const QK_K: usize = 256;
 
 /// candle's `BlockQ4K` (`#[repr(C)]`): half-float scale and minimum, twelve bytes of
 /// packed six-bit sub-block scales and minimums, 128 bytes of nibbles.
@@ -30,19 +20,9 @@ struct RawQ4K {
     qs: [u8; QK_K / 2],
 }
 
-/// candle's `BlockQ8K` (`#[repr(C)]`): scale, 256 signed bytes, sums of 16.
-#[repr(C)]
-struct RawQ8K {
-    d: f32,
-    qs: [i8; QK_K],
-    bsums: [i16; QK_K / 16],
-}
-
 const _: () = assert!(
     std::mem::size_of::<RawQ4K>() == std::mem::size_of::<BlockQ4K>()
         && std::mem::align_of::<RawQ4K>() == std::mem::align_of::<BlockQ4K>()
-        && std::mem::size_of::<RawQ8K>() == std::mem::size_of::<BlockQ8K>()
-        && std::mem::align_of::<RawQ8K>() == std::mem::align_of::<BlockQ8K>()
 );
 
 /// One weight block unpacked for [`dot`]: each nibble times its sub-block's six-bit
@@ -75,43 +55,12 @@ impl Default for Decoded {
     }
 }
 
-/// Whether this CPU has the instructions [`dot`] needs, and `COCOTAMP_Q4K` does not
-/// ask for candle's kernel (`COCOTAMP_Q4K=candle`, for comparisons: the bits are the
-/// same either way).
-pub(crate) fn available() -> bool {
-    static WANTED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *WANTED.get_or_init(|| std::env::var("COCOTAMP_Q4K").as_deref() != Ok("candle")) && cpu_has()
-}
-
-/// Whether this CPU has the instructions [`dot`] needs.
-fn cpu_has() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        is_x86_feature_detected!("avx512f")
-            && is_x86_feature_detected!("avx512bw")
-            && is_x86_feature_detected!("avx512vnni")
-            && is_x86_feature_detected!("avx2")
-            && is_x86_feature_detected!("fma")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
 /// candle's weight blocks as their layout.
 #[allow(unsafe_code)]
 fn raw_weights(w: &[BlockQ4K]) -> &[RawQ4K] {
     // SAFETY: `BlockQ4K` is `#[repr(C)]` with exactly these fields (size and alignment
     // asserted above); every bit pattern is valid for the raw layout.
     unsafe { std::slice::from_raw_parts(w.as_ptr().cast(), w.len()) }
-}
-
-/// candle's activation blocks as their layout.
-#[allow(unsafe_code)]
-fn raw_tokens(x: &[BlockQ8K]) -> &[RawQ8K] {
-    // SAFETY: as for `raw_weights`, with `BlockQ8K`.
-    unsafe { std::slice::from_raw_parts(x.as_ptr().cast(), x.len()) }
 }
 
 /// Unpacks one block: candle's scale shuffle (`utmp`), then nibbles and scales laid
@@ -156,7 +105,7 @@ thread_local! {
 
 /// `out[i] = vec_dot(w, xs[i])` for one weight row `w` and the quantized activations
 /// of several tokens, each `w.len()` blocks, equal to candle's `BlockQ4K::vec_dot`
-/// to the bit. Only call where [`available`] is true.
+/// to the bit. Only call where [`super::available`] is true.
 pub(crate) fn dot_row<'a>(w: &[BlockQ4K], xs: &[&'a [BlockQ8K]], out: &mut [f32]) {
     assert!(cpu_has(), "q4k_vnni::dot_row without AVX-512 VNNI");
     ROW.with_borrow_mut(|row| {
@@ -164,22 +113,14 @@ pub(crate) fn dot_row<'a>(w: &[BlockQ4K], xs: &[&'a [BlockQ8K]], out: &mut [f32]
         for (x, d) in raw_weights(w).iter().zip(row.iter_mut()) {
             decode(x, d);
         }
-        let blocks = row.len();
-        let token = |x: &'a [BlockQ8K]| -> &'a [RawQ8K] {
-            assert_eq!(x.len(), blocks, "token and weight rows differ in length");
-            raw_tokens(x)
-        };
-        let mut i = 0;
-        while i < xs.len() {
-            if xs.len() - i >= 4 {
-                let four: [&[RawQ8K]; 4] = std::array::from_fn(|k| token(xs[i + k]));
-                out[i..i + 4].copy_from_slice(&dot_checked(row, four));
-                i += 4;
-            } else {
-                out[i] = dot_checked(row, [token(xs[i])])[0];
-                i += 1;
-            }
-        }
+        let row = &*row;
+        by_fours(
+            row.len(),
+            xs,
+            out,
+            |four| dot_checked(row, four),
+            |one| dot_checked(row, one),
+        );
     });
 }
 
@@ -249,38 +190,27 @@ fn dot<const N: usize>(row: &[Decoded], ys: [&[RawQ8K]; N]) -> [f32; N] {
     }
     std::array::from_fn(|t| {
         // candle's `hsum_float_8(acc)` and its reduction of `acc_m`, in that order.
-        let (acc, acc_m) = (acc[t], acc_m[t]);
-        let hi = _mm256_extractf128_ps::<1>(acc);
-        let s = _mm_add_ps(hi, _mm256_castps256_ps128(acc));
-        let s = _mm_add_ps(s, _mm_movehl_ps(s, s));
-        let s = _mm_add_ss(s, _mm_movehdup_ps(s));
+        let acc_m = acc_m[t];
         let m = _mm_add_ps(acc_m, _mm_movehl_ps(acc_m, acc_m));
         let m = _mm_add_ss(m, _mm_movehdup_ps(m));
-        _mm_cvtss_f32(s) + _mm_cvtss_f32(m)
+        hsum_float_8(acc[t]) + _mm_cvtss_f32(m)
     })
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::available;
+    use super::super::tests::{as_raw_mut, blocks, uniform};
     use super::*;
     use candle_core::quantized::k_quants::GgmlType;
     use rand::{Rng, SeedableRng};
 
-    fn blocks<T: GgmlType>(values: &[f32]) -> Vec<T> {
-        let mut b = vec![T::zeros(); values.len() / QK_K];
-        T::from_float(values, &mut b);
-        b
-    }
-
     /// Random weights and activations of `n` blocks, quantized by candle.
     fn random(n: usize, seed: u64) -> (Vec<BlockQ4K>, Vec<BlockQ8K>) {
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let mut v = |scale: f32| -> Vec<f32> {
-            (0..n * QK_K)
-                .map(|_| rng.random_range(-1.0..1.0f32) * scale)
-                .collect()
-        };
-        (blocks(&v(0.05)), blocks(&v(3.0)))
+        (
+            blocks(&uniform(n, 0.05, seed)),
+            blocks(&uniform(n, 3.0, seed + 1000)),
+        )
     }
 
     fn check(w: &[BlockQ4K], xs: &[Vec<BlockQ8K>]) {
@@ -304,13 +234,6 @@ mod tests {
             let xs: Vec<Vec<BlockQ8K>> = (0..5).map(|t| random(n, seed * 10 + t).1).collect();
             check(&w, &xs);
         }
-    }
-
-    #[allow(unsafe_code)]
-    fn as_raw_mut<T, R>(b: &mut [T]) -> &mut [R] {
-        assert_eq!(std::mem::size_of::<T>(), std::mem::size_of::<R>());
-        // SAFETY: only called with a candle block type and its raw layout above.
-        unsafe { std::slice::from_raw_parts_mut(b.as_mut_ptr().cast(), b.len()) }
     }
 
     #[test]

@@ -1,0 +1,225 @@
+//! candle's Q6_K × Q8_K dot product (`vec_dot_q6k_q8k`) with `vpdpwssd`.
+//!
+//! candle rebuilds each six-bit value from its low nibble and high two bits, subtracts
+//! 32 through a second `maddubs` with the token, and multiplies by the sub-block
+//! scales, for every token. Here a weight row is unpacked once per tile of tokens into
+//! sixteen-bit products `(q6 − 32) · scale` (|·| ≤ 4096, [`decode`]), and [`dot`] takes
+//! the token's bytes widened to sixteen bits, so that `vpdpwssd` sums pairs of products;
+//! adding neighbouring lanes at the end of a block gives candle's lanes of four.
+
+use super::{by_fours, cpu_has, hsum_float_8, RawQ8K, QK_K};
+use candle_core::quantized::k_quants::{BlockQ6K, BlockQ8K};
+use std::cell::RefCell;
+
+/// candle's `BlockQ6K` (`#[repr(C)]`): 128 bytes of low nibbles, 64 of high bit
+/// pairs, sixteen signed sub-block scales, a half-float scale.
+#[repr(C)]
+struct RawQ6K {
+    ql: [u8; QK_K / 2],
+    qh: [u8; QK_K / 4],
+    scales: [i8; QK_K / 16],
+    d: u16,
+}
+
+const _: () = assert!(
+    std::mem::size_of::<RawQ6K>() == std::mem::size_of::<BlockQ6K>()
+        && std::mem::align_of::<RawQ6K>() == std::mem::align_of::<BlockQ6K>()
+);
+
+/// One weight block unpacked for [`dot`]: `(q6 − 32) · scale` for the 256 values,
+/// in candle's eight vectors of 32 (vector `4j + c` holds values `128j + 32c ..`).
+#[repr(C, align(64))]
+#[derive(Clone, Copy)]
+struct Decoded {
+    w: [[i16; 32]; 8],
+    d: f32,
+}
+
+impl Default for Decoded {
+    fn default() -> Decoded {
+        Decoded {
+            w: [[0; 32]; 8],
+            d: 0.0,
+        }
+    }
+}
+
+/// candle's weight blocks as their layout.
+#[allow(unsafe_code)]
+fn raw_weights(w: &[BlockQ6K]) -> &[RawQ6K] {
+    // SAFETY: `BlockQ6K` is `#[repr(C)]` with exactly these fields (size and alignment
+    // asserted above); every bit pattern is valid for the raw layout.
+    unsafe { std::slice::from_raw_parts(w.as_ptr().cast(), w.len()) }
+}
+
+/// Unpacks one block as candle's kernel reads it: for half `j` and vector `c`, the low
+/// nibble (`c < 2`) or high nibble of `ql[64j + 32(c mod 2) + i]`, bits `2c, 2c + 1` of
+/// `qh[32j + i]` above it, and scale `8j + 2c` for the first sixteen values, `8j + 2c + 1`
+/// for the rest.
+fn decode(x: &RawQ6K, out: &mut Decoded) {
+    for j in 0..2 {
+        let (ql, qh) = (&x.ql[64 * j..64 * j + 64], &x.qh[32 * j..32 * j + 32]);
+        for c in 0..4 {
+            let w = &mut out.w[4 * j + c];
+            for (i, v) in w.iter_mut().enumerate() {
+                let l = ql[32 * (c % 2) + i];
+                let low = if c < 2 { l & 0xf } else { l >> 4 };
+                let q6 = low | (((qh[i] >> (2 * c)) & 3) << 4);
+                let s = x.scales[8 * j + 2 * c + i / 16];
+                *v = (i16::from(q6) - 32) * i16::from(s);
+            }
+        }
+    }
+    out.d = half::f16::from_bits(x.d).to_f32();
+}
+
+thread_local! {
+    /// The row being dotted, unpacked (one per rayon worker).
+    static ROW: RefCell<Vec<Decoded>> = const { RefCell::new(Vec::new()) };
+}
+
+/// `out[i] = vec_dot(w, xs[i])` for one weight row `w` and the quantized activations
+/// of several tokens, each `w.len()` blocks, equal to candle's `BlockQ6K::vec_dot`
+/// to the bit. Only call where [`super::available`] is true.
+pub(crate) fn dot_row(w: &[BlockQ6K], xs: &[&[BlockQ8K]], out: &mut [f32]) {
+    assert!(cpu_has(), "vnni::q6k::dot_row without AVX-512 VNNI");
+    ROW.with_borrow_mut(|row| {
+        row.resize(w.len(), Decoded::default());
+        for (x, d) in raw_weights(w).iter().zip(row.iter_mut()) {
+            decode(x, d);
+        }
+        let row = &*row;
+        by_fours(
+            row.len(),
+            xs,
+            out,
+            |four| dot_checked(row, four),
+            |one| dot_checked(row, one),
+        );
+    });
+}
+
+/// [`dot`] behind the feature check done in [`dot_row`].
+#[allow(unsafe_code)]
+fn dot_checked<const N: usize>(row: &[Decoded], ys: [&[RawQ8K]; N]) -> [f32; N] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        // SAFETY: `dot_row` asserted that the CPU has every feature `dot` enables.
+        unsafe { dot(row, ys) }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        unreachable!(
+            "vnni::q6k is x86-64 only ({} blocks, {:?})",
+            row.len(),
+            ys.map(|y| y.len())
+        )
+    }
+}
+
+/// The dot products of an unpacked row with `N` tokens' blocks, each in candle's
+/// order: per block, the integer lane sums (sixteen lanes of pairs, then neighbours
+/// added: candle's eight lanes of four) and one `fma` into the eight float lanes.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+#[target_feature(enable = "avx512f,avx512bw,avx512vnni,avx2,fma")]
+fn dot<const N: usize>(row: &[Decoded], ys: [&[RawQ8K]; N]) -> [f32; N] {
+    use std::arch::x86_64::*;
+    let mut acc = [_mm256_setzero_ps(); N];
+    for (b, x) in row.iter().enumerate() {
+        // SAFETY: every load reads inside `x` or a token's block `b` (64 bytes of a
+        // vector of 32 `i16`, 32 bytes of the 256 `qs`; `dot_row` checked the
+        // lengths); unaligned loads throughout.
+        unsafe {
+            let w: [__m512i; 8] =
+                std::array::from_fn(|v| _mm512_loadu_si512(x.w[v].as_ptr().cast()));
+            for t in 0..N {
+                let y = &ys[t][b];
+                let mut s = _mm512_setzero_si512();
+                for (v, w) in w.iter().enumerate() {
+                    let q8 = _mm256_loadu_si256(y.qs[32 * v..].as_ptr().cast());
+                    s = _mm512_dpwssd_epi32(s, *w, _mm512_cvtepi8_epi16(q8));
+                }
+                let fours = _mm512_add_epi32(s, _mm512_srli_epi64::<32>(s));
+                let sumi = _mm512_cvtepi64_epi32(fours);
+                let d = y.d * x.d;
+                acc[t] = _mm256_fmadd_ps(_mm256_set1_ps(d), _mm256_cvtepi32_ps(sumi), acc[t]);
+            }
+        }
+    }
+    std::array::from_fn(|t| hsum_float_8(acc[t]))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::available;
+    use super::super::tests::{as_raw_mut, blocks, uniform};
+    use super::*;
+    use candle_core::quantized::k_quants::GgmlType;
+    use rand::{Rng, SeedableRng};
+
+    fn check(w: &[BlockQ6K], xs: &[Vec<BlockQ8K>]) {
+        let refs: Vec<&[BlockQ8K]> = xs.iter().map(|x| x.as_slice()).collect();
+        let mut ours = vec![0f32; xs.len()];
+        dot_row(w, &refs, &mut ours);
+        for (x, o) in xs.iter().zip(&ours) {
+            let theirs = BlockQ6K::vec_dot(w.len() * QK_K, w, x);
+            assert_eq!(o.to_bits(), theirs.to_bits(), "{o} vs candle's {theirs}");
+        }
+    }
+
+    #[test]
+    fn equals_candles_kernel_bit_for_bit_on_random_blocks() {
+        if !available() {
+            eprintln!("skipping: no AVX-512 VNNI here");
+            return;
+        }
+        for (n, seed) in [(1, 1), (6, 2), (35, 3)] {
+            let w: Vec<BlockQ6K> = blocks(&uniform(n, 0.05, seed));
+            let xs: Vec<Vec<BlockQ8K>> = (0..6)
+                .map(|t| blocks(&uniform(n, 3.0, seed * 10 + t)))
+                .collect();
+            check(&w, &xs);
+        }
+    }
+
+    #[test]
+    fn equals_candles_kernel_at_the_extremes_of_every_field() {
+        if !available() {
+            eprintln!("skipping: no AVX-512 VNNI here");
+            return;
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut w: Vec<BlockQ6K> = blocks(&uniform(4, 0.05, 9));
+        let mut x: Vec<BlockQ8K> = blocks(&uniform(4, 3.0, 10));
+        for (i, b) in as_raw_mut::<_, RawQ6K>(&mut w).iter_mut().enumerate() {
+            let (bits, scale) = [(0xff, -128), (0x00, -128), (0xff, 127), (0x00, 127)][i];
+            b.ql = [bits; QK_K / 2];
+            b.qh = [bits; QK_K / 4];
+            b.scales = [scale; QK_K / 16];
+            b.d = half::f16::from_f32(rng.random_range(-2.0..2.0)).to_bits();
+        }
+        for (i, b) in as_raw_mut::<_, RawQ8K>(&mut x).iter_mut().enumerate() {
+            b.qs = [if i % 2 == 0 { -128 } else { 127 }; QK_K];
+            b.d = rng.random_range(-10.0..10.0);
+        }
+        check(&w, &[x]);
+    }
+
+    #[test]
+    fn every_value_and_scale_position_is_read_where_candle_reads_it() {
+        if !available() {
+            eprintln!("skipping: no AVX-512 VNNI here");
+            return;
+        }
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut w: Vec<BlockQ6K> = blocks(&uniform(2, 0.05, 12));
+        for b in as_raw_mut::<_, RawQ6K>(&mut w) {
+            b.ql.iter_mut().for_each(|q| *q = rng.random());
+            b.qh.iter_mut().for_each(|q| *q = rng.random());
+            b.scales.iter_mut().for_each(|s| *s = rng.random());
+        }
+        let xs: Vec<Vec<BlockQ8K>> = (0..5).map(|t| blocks(&uniform(2, 3.0, 20 + t))).collect();
+        check(&w, &xs);
+    }
+}
