@@ -31,9 +31,11 @@ use std::sync::Arc;
 /// Weight rows per tile: a tile of the widest matrix (8960 columns of Q4_K) is
 /// 16 × 5 kB, which stays in L2 while every token of a block passes over it.
 const TILE_ROWS: usize = 16;
-/// Tokens per tile, so that a block of quantized activations (32 × 10 kB at most)
-/// stays in L2 beside the weight tile.
-const TILE_TOKENS: usize = 32;
+/// Tokens per tile, so that a block of quantized activations (128 × 10 kB at most)
+/// stays in L2 beside the weight tile, and a row unpacked for the VNNI kernels serves
+/// a whole prompt of up to 128 tokens (7 % less time on a 227-token LGBU prompt than
+/// with 32 here, the same bits).
+const TILE_TOKENS: usize = 128;
 
 /// A quantized matrix product `x · Wᵀ` evaluated tile by tile (see the module docs).
 #[derive(Clone)]
@@ -75,10 +77,8 @@ impl TiledMatMul {
                     let xs: Vec<&[T::VecDotType]> = (t0..t1)
                         .map(|t| &quant[t * blocks..(t + 1) * blocks])
                         .collect();
-                    for c in 0..cols {
-                        let w = &weights[(first + c) * blocks..(first + c + 1) * blocks];
-                        kernel(w, &xs, &mut out[c * m + t0..c * m + t1]);
-                    }
+                    let w = &weights[first * blocks..(first + cols) * blocks];
+                    kernel(w, blocks, &xs, &mut out[t0..], m);
                 }
             });
         let mut dst = vec![0f32; m * n];
@@ -91,13 +91,22 @@ impl TiledMatMul {
     }
 }
 
-/// One weight row times the quantized activations of several tokens.
-type RowKernel<T> = fn(&[T], &[&[<T as GgmlType>::VecDotType]], &mut [f32]);
+/// Consecutive weight rows (of the given number of blocks each) times the quantized
+/// activations of several tokens: row `r`'s products go to `out[r · stride ..]`.
+type RowKernel<T> = fn(&[T], usize, &[&[<T as GgmlType>::VecDotType]], &mut [f32], usize);
 
-/// candle's `vec_dot`, token by token.
-fn candle_row<T: GgmlType>(w: &[T], xs: &[&[T::VecDotType]], out: &mut [f32]) {
-    for (x, o) in xs.iter().zip(out) {
-        *o = T::vec_dot(w.len() * T::BLCK_SIZE, w, x);
+/// candle's `vec_dot`, row by row and token by token.
+fn candle_row<T: GgmlType>(
+    w: &[T],
+    blocks: usize,
+    xs: &[&[T::VecDotType]],
+    out: &mut [f32],
+    stride: usize,
+) {
+    for (r, row) in w.chunks_exact(blocks).enumerate() {
+        for (x, o) in xs.iter().zip(&mut out[r * stride..]) {
+            *o = T::vec_dot(blocks * T::BLCK_SIZE, row, x);
+        }
     }
 }
 
@@ -109,7 +118,7 @@ const VNNI_MIN_TOKENS: usize = 4;
 /// bits as candle's, tested), else candle's.
 fn q4k_kernel(m: usize) -> RowKernel<BlockQ4K> {
     if m >= VNNI_MIN_TOKENS && crate::vnni::available() {
-        crate::vnni::q4k::dot_row
+        crate::vnni::q4k::dot_rows
     } else {
         candle_row::<BlockQ4K>
     }
@@ -118,7 +127,7 @@ fn q4k_kernel(m: usize) -> RowKernel<BlockQ4K> {
 /// The Q6_K kernel for `m` tokens, chosen as [`q4k_kernel`].
 fn q6k_kernel(m: usize) -> RowKernel<BlockQ6K> {
     if m >= VNNI_MIN_TOKENS && crate::vnni::available() {
-        crate::vnni::q6k::dot_row
+        crate::vnni::q6k::dot_rows
     } else {
         candle_row::<BlockQ6K>
     }

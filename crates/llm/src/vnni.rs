@@ -2,8 +2,8 @@
 //!
 //! candle's AVX2 kernels (`k_quants::avx::vec_dot_q4k_q8k`, `vec_dot_q6k_q8k`) unpack
 //! a weight block's packed values and scales again for every token. The kernels here
-//! unpack a weight row once for a tile of tokens and then dot it with four tokens at a
-//! time, with `vpdpbusd` ([`q4k`]) or `vpdpwssd` ([`q6k`]). Their integer lane sums
+//! unpack weight rows once for a tile of tokens and then dot four rows at a time with
+//! each token, with `vpdpbusd` ([`q4k`]) or `vpdpwssd` ([`q6k`]). Their integer lane sums
 //! are exact and group the same products into the same eight lanes as candle's, and the
 //! floating-point part — the block scales' products, one `fma` per block into the
 //! lanes, the same horizontal sums — is candle's, operation for operation, so every
@@ -67,28 +67,53 @@ fn raw_tokens(x: &[BlockQ8K]) -> &[RawQ8K] {
     unsafe { std::slice::from_raw_parts(x.as_ptr().cast(), x.len()) }
 }
 
-/// `out[i] = dot(xs[i])` for tokens of `blocks` blocks each, four at a time where
-/// there are four left (`dot4`), else one (`dot1`).
-fn by_fours<'a>(
-    blocks: usize,
-    xs: &[&'a [BlockQ8K]],
-    out: &mut [f32],
-    dot4: impl Fn([&'a [RawQ8K]; 4]) -> [f32; 4],
-    dot1: impl Fn([&'a [RawQ8K]; 1]) -> [f32; 1],
+/// The tokens' blocks as their layout, each checked to have `blocks` blocks.
+fn tokens<'a>(blocks: usize, xs: &[&'a [BlockQ8K]]) -> Vec<&'a [RawQ8K]> {
+    xs.iter()
+        .map(|x| {
+            assert_eq!(x.len(), blocks, "token and weight rows differ in length");
+            raw_tokens(x)
+        })
+        .collect()
+}
+
+/// Weight rows dotted together with each token: a token's bytes are read once for
+/// all of them, and their accumulators stay in registers.
+const ROW_GROUP: usize = 4;
+
+/// `out[r · stride + i] = dot(row r, ys[i])` for consecutive weight rows `w` of
+/// `blocks` blocks each: rows unpacked by `decode` into `rows`, [`ROW_GROUP`] at a time
+/// (`group`), the last few one by one (`one`).
+#[allow(clippy::too_many_arguments)]
+fn dot_rows_by_groups<W, D: Default + Clone>(
+    (w, blocks): (&[W], usize),
+    ys: &[&[RawQ8K]],
+    (out, stride): (&mut [f32], usize),
+    rows: &mut Vec<D>,
+    decode: impl Fn(&W, &mut D),
+    group: impl Fn([&[D]; ROW_GROUP], &[RawQ8K]) -> [f32; ROW_GROUP],
+    one: impl Fn(&[D], &[RawQ8K]) -> f32,
 ) {
-    let token = |x: &'a [BlockQ8K]| -> &'a [RawQ8K] {
-        assert_eq!(x.len(), blocks, "token and weight rows differ in length");
-        raw_tokens(x)
-    };
-    let mut i = 0;
-    while i < xs.len() {
-        if xs.len() - i >= 4 {
-            let four: [&[RawQ8K]; 4] = std::array::from_fn(|k| token(xs[i + k]));
-            out[i..i + 4].copy_from_slice(&dot4(four));
-            i += 4;
+    rows.resize(ROW_GROUP * blocks, D::default());
+    for (g, raw) in w.chunks(ROW_GROUP * blocks).enumerate() {
+        for (x, d) in raw.iter().zip(rows.iter_mut()) {
+            decode(x, d);
+        }
+        let out = &mut out[ROW_GROUP * g * stride..];
+        if raw.len() == ROW_GROUP * blocks {
+            let some: [&[D]; ROW_GROUP] =
+                std::array::from_fn(|r| &rows[r * blocks..(r + 1) * blocks]);
+            for (i, y) in ys.iter().enumerate() {
+                for (r, v) in group(some, y).into_iter().enumerate() {
+                    out[r * stride + i] = v;
+                }
+            }
         } else {
-            out[i] = dot1([token(xs[i])])[0];
-            i += 1;
+            for (r, row) in rows[..raw.len()].chunks_exact(blocks).enumerate() {
+                for (i, y) in ys.iter().enumerate() {
+                    out[r * stride + i] = one(row, y);
+                }
+            }
         }
     }
 }

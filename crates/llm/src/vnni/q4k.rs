@@ -2,11 +2,11 @@
 //!
 //! A weight row is unpacked once per tile of tokens ([`decode`]: nibble × scale, the
 //! scale split in two parts of three bits so that the products stay bytes) and then
-//! dotted with four tokens at a time ([`dot`]) by `vpdpbusd`, which sums the same
-//! groups of four byte products as candle's `madd` lanes, into two accumulators for
-//! the whole block. Nothing saturates (nibbles ≤ 15, |q8| ≤ 128, scales ≤ 63).
+//! dotted, four rows at a time, with each token ([`dot`]) by `vpdpbusd`, which sums
+//! the same groups of four byte products as candle's `madd` lanes, into two
+//! accumulators per row for the whole block. Nothing saturates (nibbles ≤ 15, |q8| ≤ 128, scales ≤ 63).
 
-use super::{by_fours, cpu_has, hsum_float_8, RawQ8K, QK_K};
+use super::{cpu_has, dot_rows_by_groups, hsum_float_8, tokens, RawQ8K, QK_K};
 use candle_core::quantized::k_quants::{BlockQ4K, BlockQ8K};
 use std::cell::RefCell;
 
@@ -99,101 +99,105 @@ fn decode(x: &RawQ4K, out: &mut Decoded) {
 }
 
 thread_local! {
-    /// The row being dotted, unpacked (one per rayon worker).
-    static ROW: RefCell<Vec<Decoded>> = const { RefCell::new(Vec::new()) };
+    /// The rows being dotted, unpacked (one group per rayon worker).
+    static ROWS: RefCell<Vec<Decoded>> = const { RefCell::new(Vec::new()) };
 }
 
-/// `out[i] = vec_dot(w, xs[i])` for one weight row `w` and the quantized activations
-/// of several tokens, each `w.len()` blocks, equal to candle's `BlockQ4K::vec_dot`
-/// to the bit. Only call where [`super::available`] is true.
-pub(crate) fn dot_row<'a>(w: &[BlockQ4K], xs: &[&'a [BlockQ8K]], out: &mut [f32]) {
-    assert!(cpu_has(), "q4k_vnni::dot_row without AVX-512 VNNI");
-    ROW.with_borrow_mut(|row| {
-        row.resize(w.len(), Decoded::default());
-        for (x, d) in raw_weights(w).iter().zip(row.iter_mut()) {
-            decode(x, d);
-        }
-        let row = &*row;
-        by_fours(
-            row.len(),
-            xs,
-            out,
-            |four| dot_checked(row, four),
-            |one| dot_checked(row, one),
+/// `out[r · stride + i] = vec_dot(row r, xs[i])` for the consecutive weight rows `w` of
+/// `blocks` blocks each and the quantized activations of several tokens, equal to
+/// candle's `BlockQ4K::vec_dot` to the bit. Only call where [`super::available`] is
+/// true.
+pub(crate) fn dot_rows(
+    w: &[BlockQ4K],
+    blocks: usize,
+    xs: &[&[BlockQ8K]],
+    out: &mut [f32],
+    stride: usize,
+) {
+    assert!(cpu_has(), "vnni::q4k::dot_rows without AVX-512 VNNI");
+    let ys = tokens(blocks, xs);
+    ROWS.with_borrow_mut(|rows| {
+        dot_rows_by_groups(
+            (raw_weights(w), blocks),
+            &ys,
+            (out, stride),
+            rows,
+            decode,
+            dot_checked,
+            |row, y| dot_checked([row], y)[0],
         );
     });
 }
 
-/// [`dot`] behind the feature check done in [`dot_row`].
+/// [`dot`] behind the feature check done in [`dot_rows`].
 #[allow(unsafe_code)]
-fn dot_checked<const N: usize>(row: &[Decoded], ys: [&[RawQ8K]; N]) -> [f32; N] {
+fn dot_checked<const R: usize>(rows: [&[Decoded]; R], y: &[RawQ8K]) -> [f32; R] {
     #[cfg(target_arch = "x86_64")]
     {
-        // SAFETY: `dot_row` asserted that the CPU has every feature `dot` enables.
-        unsafe { dot(row, ys) }
+        // SAFETY: `dot_rows` asserted that the CPU has every feature `dot` enables.
+        unsafe { dot(rows, y) }
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
         unreachable!(
-            "q4k_vnni is x86-64 only ({} blocks, {:?})",
-            row.len(),
-            ys.map(|y| y.len())
+            "vnni::q4k is x86-64 only ({:?} blocks, {})",
+            rows.map(|r| r.len()),
+            y.len()
         )
     }
 }
 
-/// The dot products of an unpacked row with `N` tokens' blocks, each in candle's
+/// The dot products of `R` unpacked rows with one token's blocks, each in candle's
 /// order: per block, the integer lane sums (`8 · hi + lo`, the eight lanes of candle's
 /// `sumi`; the four of its minimum products) and one `fma` each into the lanes.
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 #[target_feature(enable = "avx512f,avx512bw,avx512vnni,avx2,fma")]
-fn dot<const N: usize>(row: &[Decoded], ys: [&[RawQ8K]; N]) -> [f32; N] {
+fn dot<const R: usize>(rows: [&[Decoded]; R], y: &[RawQ8K]) -> [f32; R] {
     use std::arch::x86_64::*;
-    let mut acc = [_mm256_setzero_ps(); N];
-    let mut acc_m = [_mm_setzero_ps(); N];
-    for (b, x) in row.iter().enumerate() {
-        // SAFETY: every load reads inside `x` or a token's block `b` (64, 32 or 16
-        // bytes of arrays of that size or more; `dot_row` checked the lengths);
-        // unaligned loads throughout.
+    let mut acc = [_mm256_setzero_ps(); R];
+    let mut acc_m = [_mm_setzero_ps(); R];
+    for (b, y) in y.iter().enumerate() {
+        let x: [&Decoded; R] = std::array::from_fn(|r| &rows[r][b]);
+        // SAFETY: every load reads inside a row's block `b` or the token's block `b`
+        // (64, 32 or 16 bytes of arrays of that size or more; `tokens` checked the
+        // lengths, the rows have as many blocks); unaligned loads throughout.
         unsafe {
-            let hi: [__m512i; 4] =
-                std::array::from_fn(|j| _mm512_loadu_si512(x.hi[j].as_ptr().cast()));
-            let lo: [__m512i; 4] =
-                std::array::from_fn(|j| _mm512_loadu_si512(x.lo[j].as_ptr().cast()));
-            let mins = _mm_loadu_si128(x.mins.as_ptr().cast());
-            for t in 0..N {
-                let y = &ys[t][b];
-                let d = y.d * x.d;
-                let dmin = -y.d * x.dmin;
-                let bsums = _mm256_loadu_si256(y.bsums.as_ptr().cast());
-                let q8s = _mm_hadd_epi16(
-                    _mm256_extracti128_si256::<0>(bsums),
-                    _mm256_extracti128_si256::<1>(bsums),
-                );
-                let prod = _mm_madd_epi16(mins, q8s);
-                acc_m[t] = _mm_fmadd_ps(_mm_set1_ps(dmin), _mm_cvtepi32_ps(prod), acc_m[t]);
-                let (mut h, mut l) = (_mm512_setzero_si512(), _mm512_setzero_si512());
-                for j in 0..4 {
-                    let q8 = _mm512_loadu_si512(y.qs[64 * j..].as_ptr().cast());
-                    h = _mm512_dpbusd_epi32(h, hi[j], q8);
-                    l = _mm512_dpbusd_epi32(l, lo[j], q8);
+            let bsums = _mm256_loadu_si256(y.bsums.as_ptr().cast());
+            let q8s = _mm_hadd_epi16(
+                _mm256_extracti128_si256::<0>(bsums),
+                _mm256_extracti128_si256::<1>(bsums),
+            );
+            let mut h = [_mm512_setzero_si512(); R];
+            let mut l = [_mm512_setzero_si512(); R];
+            for j in 0..4 {
+                let q8 = _mm512_loadu_si512(y.qs[64 * j..].as_ptr().cast());
+                for r in 0..R {
+                    let hi = _mm512_loadu_si512(x[r].hi[j].as_ptr().cast());
+                    let lo = _mm512_loadu_si512(x[r].lo[j].as_ptr().cast());
+                    h[r] = _mm512_dpbusd_epi32(h[r], hi, q8);
+                    l[r] = _mm512_dpbusd_epi32(l[r], lo, q8);
                 }
-                let sum = _mm512_add_epi32(_mm512_slli_epi32::<3>(h), l);
+            }
+            for r in 0..R {
+                let (d, dmin) = (y.d * x[r].d, -y.d * x[r].dmin);
+                let mins = _mm_loadu_si128(x[r].mins.as_ptr().cast());
+                let prod = _mm_madd_epi16(mins, q8s);
+                acc_m[r] = _mm_fmadd_ps(_mm_set1_ps(dmin), _mm_cvtepi32_ps(prod), acc_m[r]);
+                let sum = _mm512_add_epi32(_mm512_slli_epi32::<3>(h[r]), l[r]);
                 let sumi = _mm256_add_epi32(
                     _mm512_castsi512_si256(sum),
                     _mm512_extracti64x4_epi64::<1>(sum),
                 );
-                acc[t] = _mm256_fmadd_ps(_mm256_set1_ps(d), _mm256_cvtepi32_ps(sumi), acc[t]);
+                acc[r] = _mm256_fmadd_ps(_mm256_set1_ps(d), _mm256_cvtepi32_ps(sumi), acc[r]);
             }
         }
     }
-    std::array::from_fn(|t| {
+    std::array::from_fn(|r| {
         // candle's `hsum_float_8(acc)` and its reduction of `acc_m`, in that order.
-        let acc_m = acc_m[t];
-        let m = _mm_add_ps(acc_m, _mm_movehl_ps(acc_m, acc_m));
+        let m = _mm_add_ps(acc_m[r], _mm_movehl_ps(acc_m[r], acc_m[r]));
         let m = _mm_add_ss(m, _mm_movehdup_ps(m));
-        hsum_float_8(acc[t]) + _mm_cvtss_f32(m)
+        hsum_float_8(acc[r]) + _mm_cvtss_f32(m)
     })
 }
 
@@ -213,13 +217,20 @@ mod tests {
         )
     }
 
-    fn check(w: &[BlockQ4K], xs: &[Vec<BlockQ8K>]) {
+    /// Checks every row of `w` (rows of `blocks`) against candle's kernel.
+    fn check(w: &[BlockQ4K], blocks: usize, xs: &[Vec<BlockQ8K>]) {
         let refs: Vec<&[BlockQ8K]> = xs.iter().map(|x| x.as_slice()).collect();
-        let mut ours = vec![0f32; xs.len()];
-        dot_row(w, &refs, &mut ours);
-        for (x, o) in xs.iter().zip(&ours) {
-            let theirs = BlockQ4K::vec_dot(w.len() * QK_K, w, x);
-            assert_eq!(o.to_bits(), theirs.to_bits(), "{o} vs candle's {theirs}");
+        let stride = xs.len() + 3;
+        let mut ours = vec![0f32; stride * w.len() / blocks];
+        dot_rows(w, blocks, &refs, &mut ours, stride);
+        for (r, row) in w.chunks_exact(blocks).enumerate() {
+            for (i, x) in xs.iter().enumerate() {
+                let (o, theirs) = (
+                    ours[r * stride + i],
+                    BlockQ4K::vec_dot(blocks * QK_K, row, x),
+                );
+                assert_eq!(o.to_bits(), theirs.to_bits(), "{o} vs candle's {theirs}");
+            }
         }
     }
 
@@ -230,9 +241,9 @@ mod tests {
             return;
         }
         for (n, seed) in [(1, 1), (6, 2), (35, 3)] {
-            let (w, _) = random(n, seed);
-            let xs: Vec<Vec<BlockQ8K>> = (0..5).map(|t| random(n, seed * 10 + t).1).collect();
-            check(&w, &xs);
+            let w: Vec<BlockQ4K> = blocks(&uniform(6 * n, 0.05, seed));
+            let xs: Vec<Vec<BlockQ8K>> = (0..6).map(|t| random(n, seed * 10 + t).1).collect();
+            check(&w, n, &xs);
         }
     }
 
@@ -255,6 +266,9 @@ mod tests {
             b.bsums = [if i % 2 == 0 { -2048 } else { 2032 }; 16];
             b.d = rng.random_range(-10.0..10.0);
         }
-        check(&w, &[x]);
+        // As one row of four blocks, and as four rows of one block (dotted together).
+        let singles: Vec<Vec<BlockQ8K>> = x.chunks(1).map(|b| b.to_vec()).collect();
+        check(&w, 1, &singles);
+        check(&w, 4, &[x]);
     }
 }

@@ -4,10 +4,10 @@
 //! 32 through a second `maddubs` with the token, and multiplies by the sub-block
 //! scales, for every token. Here a weight row is unpacked once per tile of tokens into
 //! sixteen-bit products `(q6 − 32) · scale` (|·| ≤ 4096, [`decode`]), and [`dot`] takes
-//! the token's bytes widened to sixteen bits, so that `vpdpwssd` sums pairs of products;
+//! four rows and the token's bytes widened to sixteen bits, so that `vpdpwssd` sums pairs of products;
 //! adding neighbouring lanes at the end of a block gives candle's lanes of four.
 
-use super::{by_fours, cpu_has, hsum_float_8, RawQ8K, QK_K};
+use super::{cpu_has, dot_rows_by_groups, hsum_float_8, tokens, RawQ8K, QK_K};
 use candle_core::quantized::k_quants::{BlockQ6K, BlockQ8K};
 use std::cell::RefCell;
 
@@ -74,80 +74,86 @@ fn decode(x: &RawQ6K, out: &mut Decoded) {
 }
 
 thread_local! {
-    /// The row being dotted, unpacked (one per rayon worker).
-    static ROW: RefCell<Vec<Decoded>> = const { RefCell::new(Vec::new()) };
+    /// The rows being dotted, unpacked (one group per rayon worker).
+    static ROWS: RefCell<Vec<Decoded>> = const { RefCell::new(Vec::new()) };
 }
 
-/// `out[i] = vec_dot(w, xs[i])` for one weight row `w` and the quantized activations
-/// of several tokens, each `w.len()` blocks, equal to candle's `BlockQ6K::vec_dot`
-/// to the bit. Only call where [`super::available`] is true.
-pub(crate) fn dot_row(w: &[BlockQ6K], xs: &[&[BlockQ8K]], out: &mut [f32]) {
-    assert!(cpu_has(), "vnni::q6k::dot_row without AVX-512 VNNI");
-    ROW.with_borrow_mut(|row| {
-        row.resize(w.len(), Decoded::default());
-        for (x, d) in raw_weights(w).iter().zip(row.iter_mut()) {
-            decode(x, d);
-        }
-        let row = &*row;
-        by_fours(
-            row.len(),
-            xs,
-            out,
-            |four| dot_checked(row, four),
-            |one| dot_checked(row, one),
+/// `out[r · stride + i] = vec_dot(row r, xs[i])` for the consecutive weight rows `w` of
+/// `blocks` blocks each and the quantized activations of several tokens, equal to
+/// candle's `BlockQ6K::vec_dot` to the bit. Only call where [`super::available`] is
+/// true.
+pub(crate) fn dot_rows(
+    w: &[BlockQ6K],
+    blocks: usize,
+    xs: &[&[BlockQ8K]],
+    out: &mut [f32],
+    stride: usize,
+) {
+    assert!(cpu_has(), "vnni::q6k::dot_rows without AVX-512 VNNI");
+    let ys = tokens(blocks, xs);
+    ROWS.with_borrow_mut(|rows| {
+        dot_rows_by_groups(
+            (raw_weights(w), blocks),
+            &ys,
+            (out, stride),
+            rows,
+            decode,
+            dot_checked,
+            |row, y| dot_checked([row], y)[0],
         );
     });
 }
 
-/// [`dot`] behind the feature check done in [`dot_row`].
+/// [`dot`] behind the feature check done in [`dot_rows`].
 #[allow(unsafe_code)]
-fn dot_checked<const N: usize>(row: &[Decoded], ys: [&[RawQ8K]; N]) -> [f32; N] {
+fn dot_checked<const R: usize>(rows: [&[Decoded]; R], y: &[RawQ8K]) -> [f32; R] {
     #[cfg(target_arch = "x86_64")]
     {
-        // SAFETY: `dot_row` asserted that the CPU has every feature `dot` enables.
-        unsafe { dot(row, ys) }
+        // SAFETY: `dot_rows` asserted that the CPU has every feature `dot` enables.
+        unsafe { dot(rows, y) }
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
         unreachable!(
-            "vnni::q6k is x86-64 only ({} blocks, {:?})",
-            row.len(),
-            ys.map(|y| y.len())
+            "vnni::q6k is x86-64 only ({:?} blocks, {})",
+            rows.map(|r| r.len()),
+            y.len()
         )
     }
 }
 
-/// The dot products of an unpacked row with `N` tokens' blocks, each in candle's
+/// The dot products of `R` unpacked rows with one token's blocks, each in candle's
 /// order: per block, the integer lane sums (sixteen lanes of pairs, then neighbours
 /// added: candle's eight lanes of four) and one `fma` into the eight float lanes.
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 #[target_feature(enable = "avx512f,avx512bw,avx512vnni,avx2,fma")]
-fn dot<const N: usize>(row: &[Decoded], ys: [&[RawQ8K]; N]) -> [f32; N] {
+fn dot<const R: usize>(rows: [&[Decoded]; R], y: &[RawQ8K]) -> [f32; R] {
     use std::arch::x86_64::*;
-    let mut acc = [_mm256_setzero_ps(); N];
-    for (b, x) in row.iter().enumerate() {
-        // SAFETY: every load reads inside `x` or a token's block `b` (64 bytes of a
-        // vector of 32 `i16`, 32 bytes of the 256 `qs`; `dot_row` checked the
-        // lengths); unaligned loads throughout.
+    let mut acc = [_mm256_setzero_ps(); R];
+    for (b, y) in y.iter().enumerate() {
+        let x: [&Decoded; R] = std::array::from_fn(|r| &rows[r][b]);
+        // SAFETY: every load reads inside a row's block `b` or the token's block `b`
+        // (64 bytes of a vector of 32 `i16`, 32 bytes of the 256 `qs`; `tokens` checked
+        // the lengths, the rows have as many blocks); unaligned loads throughout.
         unsafe {
-            let w: [__m512i; 8] =
-                std::array::from_fn(|v| _mm512_loadu_si512(x.w[v].as_ptr().cast()));
-            for t in 0..N {
-                let y = &ys[t][b];
-                let mut s = _mm512_setzero_si512();
-                for (v, w) in w.iter().enumerate() {
-                    let q8 = _mm256_loadu_si256(y.qs[32 * v..].as_ptr().cast());
-                    s = _mm512_dpwssd_epi32(s, *w, _mm512_cvtepi8_epi16(q8));
+            let mut s = [_mm512_setzero_si512(); R];
+            for v in 0..8 {
+                let q8 = _mm512_cvtepi8_epi16(_mm256_loadu_si256(y.qs[32 * v..].as_ptr().cast()));
+                for r in 0..R {
+                    let w = _mm512_loadu_si512(x[r].w[v].as_ptr().cast());
+                    s[r] = _mm512_dpwssd_epi32(s[r], w, q8);
                 }
-                let fours = _mm512_add_epi32(s, _mm512_srli_epi64::<32>(s));
+            }
+            for r in 0..R {
+                let fours = _mm512_add_epi32(s[r], _mm512_srli_epi64::<32>(s[r]));
                 let sumi = _mm512_cvtepi64_epi32(fours);
-                let d = y.d * x.d;
-                acc[t] = _mm256_fmadd_ps(_mm256_set1_ps(d), _mm256_cvtepi32_ps(sumi), acc[t]);
+                let d = y.d * x[r].d;
+                acc[r] = _mm256_fmadd_ps(_mm256_set1_ps(d), _mm256_cvtepi32_ps(sumi), acc[r]);
             }
         }
     }
-    std::array::from_fn(|t| hsum_float_8(acc[t]))
+    std::array::from_fn(|r| hsum_float_8(acc[r]))
 }
 
 #[cfg(test)]
@@ -158,13 +164,20 @@ mod tests {
     use candle_core::quantized::k_quants::GgmlType;
     use rand::{Rng, SeedableRng};
 
-    fn check(w: &[BlockQ6K], xs: &[Vec<BlockQ8K>]) {
+    /// Checks every row of `w` (rows of `blocks`) against candle's kernel.
+    fn check(w: &[BlockQ6K], blocks: usize, xs: &[Vec<BlockQ8K>]) {
         let refs: Vec<&[BlockQ8K]> = xs.iter().map(|x| x.as_slice()).collect();
-        let mut ours = vec![0f32; xs.len()];
-        dot_row(w, &refs, &mut ours);
-        for (x, o) in xs.iter().zip(&ours) {
-            let theirs = BlockQ6K::vec_dot(w.len() * QK_K, w, x);
-            assert_eq!(o.to_bits(), theirs.to_bits(), "{o} vs candle's {theirs}");
+        let stride = xs.len() + 3;
+        let mut ours = vec![0f32; stride * w.len() / blocks];
+        dot_rows(w, blocks, &refs, &mut ours, stride);
+        for (r, row) in w.chunks_exact(blocks).enumerate() {
+            for (i, x) in xs.iter().enumerate() {
+                let (o, theirs) = (
+                    ours[r * stride + i],
+                    BlockQ6K::vec_dot(blocks * QK_K, row, x),
+                );
+                assert_eq!(o.to_bits(), theirs.to_bits(), "{o} vs candle's {theirs}");
+            }
         }
     }
 
@@ -175,11 +188,11 @@ mod tests {
             return;
         }
         for (n, seed) in [(1, 1), (6, 2), (35, 3)] {
-            let w: Vec<BlockQ6K> = blocks(&uniform(n, 0.05, seed));
+            let w: Vec<BlockQ6K> = blocks(&uniform(6 * n, 0.05, seed));
             let xs: Vec<Vec<BlockQ8K>> = (0..6)
                 .map(|t| blocks(&uniform(n, 3.0, seed * 10 + t)))
                 .collect();
-            check(&w, &xs);
+            check(&w, n, &xs);
         }
     }
 
@@ -203,7 +216,10 @@ mod tests {
             b.qs = [if i % 2 == 0 { -128 } else { 127 }; QK_K];
             b.d = rng.random_range(-10.0..10.0);
         }
-        check(&w, &[x]);
+        // As one row of four blocks, and as four rows of one block (dotted together).
+        let singles: Vec<Vec<BlockQ8K>> = x.chunks(1).map(|b| b.to_vec()).collect();
+        check(&w, 1, &singles);
+        check(&w, 4, &[x]);
     }
 
     #[test]
@@ -220,6 +236,6 @@ mod tests {
             b.scales.iter_mut().for_each(|s| *s = rng.random());
         }
         let xs: Vec<Vec<BlockQ8K>> = (0..5).map(|t| blocks(&uniform(2, 3.0, 20 + t))).collect();
-        check(&w, &xs);
+        check(&w, 2, &xs);
     }
 }
