@@ -394,8 +394,8 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
             snapshot_particles: 0,
             base: base.clone(),
         };
-        let (params, r, _) = episode(&h, method, &settings, a, model.as_ref());
-        let line = Line::new(&h, None, method, &params, a, &r);
+        let played = episode(&h, method, &settings, a, model.as_ref());
+        let line = Line::new(&h, None, method, a, &played);
         Ok(serde_json::to_value(&line).expect("records serialise"))
     };
     let workers = if first.is_some() {

@@ -152,24 +152,30 @@ pub struct Line<'a> {
     pub method: &'a Method,
     /// Every parameter of the episode.
     pub episode: &'a EpisodeParams,
-    /// Seconds spent asking the language model (0 with cached answers... as measured).
+    /// Seconds spent asking the language model for the priors and co-location
+    /// strengths, before the episode (as measured: cached answers take almost none).
     pub llm_time: f64,
-    /// The language model's id, when one was asked.
+    /// Seconds LGBU spent asking the language model during the episode (LGBU methods
+    /// only; records from before session 9 lack it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub lgbu_time: Option<f64>,
+    /// The language model's id, when one was asked (before session 9, LGBU episodes
+    /// without an LLM prior left it empty; the study's `llm` names the model).
     pub llm_model: Option<String>,
     /// The outcome.
     pub result: &'a EpisodeRecord,
 }
 
 impl<'a> Line<'a> {
-    /// The record of episode `result` of `method` in `h`.
+    /// The record of episode `played` of `method` in `h`.
     pub fn new(
         h: &'a Household,
         scenario: Option<&'a str>,
         method: &'a Method,
-        episode: &'a EpisodeParams,
         advice: &Advice,
-        result: &'a EpisodeRecord,
+        played: &'a Played,
     ) -> Self {
+        let lgbu = played.lgbu.as_ref();
         Line {
             version: concat!(env!("CARGO_PKG_VERSION"), " ", env!("COCOTAMP_COMMIT")),
             scenario,
@@ -177,10 +183,13 @@ impl<'a> Line<'a> {
             target: &h.target,
             goal_surface: &h.goal_surface,
             method,
-            episode,
+            episode: &played.params,
             llm_time: advice.llm_time,
-            llm_model: advice.model.clone(),
-            result,
+            lgbu_time: lgbu.map(|(_, t)| *t),
+            llm_model: lgbu
+                .map(|(id, _)| id.clone())
+                .or_else(|| advice.model.clone()),
+            result: &played.record,
         }
     }
 }
@@ -228,15 +237,27 @@ pub fn base_params(overrides: &experiments::Overrides) -> Result<EpisodeParams> 
     Ok(overrides.apply(&EpisodeParams::default(), &RESERVED)?)
 }
 
-/// Runs one episode of `method` in `h` with `advice` (and `model` for LGBU); the
-/// record and the final world.
+/// One episode played.
+pub struct Played {
+    /// Its parameters.
+    pub params: EpisodeParams,
+    /// What happened.
+    pub record: EpisodeRecord,
+    /// The world at the end.
+    pub end: Household,
+    /// What LGBU asked during the episode: the model's id and the seconds it took
+    /// (none for the other methods).
+    pub lgbu: Option<(String, f64)>,
+}
+
+/// Runs one episode of `method` in `h` with `advice` (and `model` for LGBU).
 pub fn episode(
     h: &Household,
     method: &Method,
     settings: &Settings,
     advice: &Advice,
     model: Option<&ModelPool>,
-) -> (EpisodeParams, EpisodeRecord, Household) {
+) -> Played {
     let priors = initial_belief(h, method, advice);
     let mut params = EpisodeParams {
         seed: settings.seed,
@@ -246,16 +267,35 @@ pub fn episode(
     };
     params.belief.colocation = method.colocation;
     let f = |c: &str| advice.strength.get(c).copied().unwrap_or(0.0);
+    let (mut asked, mut id) = (0.0, String::new());
     let mut ask = |c: &Consultation| -> Result<BeliefAdvice, String> {
         let pool = model.ok_or("LGBU needs a language model")?;
-        pool.with(|m| lgbu(m, c))?.map_err(|e| e.to_string())
+        let t = Instant::now();
+        let answer = pool.with(|m| {
+            id = m.model_id();
+            lgbu(m, c)
+        });
+        asked += t.elapsed().as_secs_f64();
+        answer?.map_err(|e| e.to_string())
     };
     let hooks = Hooks {
         strength: method.colocation.then_some(&f as &dyn Fn(&str) -> f64),
         advisor: if method.lgbu { Some(&mut ask) } else { None },
     };
-    let (r, end) = run_episode_with(h, &priors, &params, hooks);
-    (params, r, end)
+    let (record, end) = run_episode_with(h, &priors, &params, hooks);
+    let lgbu = method.lgbu.then(|| {
+        let id = (!id.is_empty()).then_some(id);
+        (
+            id.or_else(|| advice.model.clone()).unwrap_or_default(),
+            asked,
+        )
+    });
+    Played {
+        params,
+        record,
+        end,
+        lgbu,
+    }
 }
 
 /// The room and surface priors `method` starts from in `h`; `advice` holds the
@@ -357,7 +397,8 @@ pub fn run(args: RunArgs) -> Result<u8> {
         snapshot_particles: args.snapshot_particles,
         base,
     };
-    let (params, r, end) = episode(&h, &args.method, &settings, &advice, model.as_ref());
+    let played = episode(&h, &args.method, &settings, &advice, model.as_ref());
+    let (r, end) = (&played.record, &played.end);
     for (i, s) in r.steps.iter().enumerate() {
         println!(
             "{:3}. {:9} {}  [{:.1} s]",
@@ -378,14 +419,7 @@ pub fn run(args: RunArgs) -> Result<u8> {
         r.failure.as_deref().map(|f| format!(" — {f}")).unwrap_or_default()
     );
     if let Some(path) = &args.record {
-        let line = Line::new(
-            &h,
-            args.scenario.as_deref(),
-            &args.method,
-            &params,
-            &advice,
-            &r,
-        );
+        let line = Line::new(&h, args.scenario.as_deref(), &args.method, &advice, &played);
         let mut f = std::fs::OpenOptions::new()
             .create(true)
             .append(true)
@@ -394,7 +428,7 @@ pub fn run(args: RunArgs) -> Result<u8> {
         writeln!(f, "{}", serde_json::to_string(&line)?)?;
     }
     if let Some(path) = &args.render {
-        draw(&end, &r, path)?;
+        draw(end, r, path)?;
     }
     Ok(if r.success {
         exit::OK

@@ -230,7 +230,9 @@ fn fresh_study(dir: &Path, name: &str, args: &[&str]) -> Vec<serde_json::Value> 
         for k in ["plan_times", "planning_time"] {
             r["result"].as_object_mut().unwrap().remove(k);
         }
-        r.as_object_mut().unwrap().remove("llm_time");
+        for k in ["llm_time", "lgbu_time"] {
+            r.as_object_mut().unwrap().remove(k);
+        }
     }
     records.sort_by_key(|r| r["job"].to_string());
     records
@@ -288,6 +290,18 @@ fn lgbu_on_two_jobs_with_two_model_copies_gives_the_same_episodes_as_one_job() {
     let (one, two) = (study("1"), study("2"));
     assert_eq!(one.len(), 2);
     assert_eq!(one, two);
+    // The model LGBU asked reaches the record (its seconds too, checked below).
+    assert!(
+        one.iter().all(|r| r["llm_model"]
+            .as_str()
+            .is_some_and(|m| m.starts_with("embedded:"))),
+        "{one:?}"
+    );
+    let timed = lines(&dir.path().join("j1"));
+    assert!(
+        timed.iter().all(|r| r["lgbu_time"].as_f64().unwrap() > 0.0),
+        "{timed:?}"
+    );
     assert!(
         one.iter()
             .all(|r| r["result"]["detects"].as_u64().unwrap() >= 1),
