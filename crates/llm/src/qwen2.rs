@@ -15,6 +15,7 @@
 //! the same candle operations in the same order as `quantized_qwen2`; the test
 //! `tiled_qwen2_matches_candle_bit_for_bit` checks the log-probabilities against it.
 
+use crate::vnni;
 use candle_core::quantized::k_quants::{
     BlockQ2K, BlockQ3K, BlockQ4K, BlockQ4_0, BlockQ4_1, BlockQ5K, BlockQ5_0, BlockQ5_1, BlockQ6K,
     BlockQ8K, BlockQ8_0, GgmlType,
@@ -55,13 +56,13 @@ impl TiledMatMul {
         &self,
         (m, k, n): (usize, usize, usize),
         lhs: &[f32],
-        kernel: RowKernel<T>,
+        (quantize, kernel): (Quantizer<T>, RowKernel<T>),
     ) -> Result<Vec<f32>> {
         let blocks = k.div_ceil(T::BLCK_SIZE);
         let weights = typed_blocks::<T>(&self.weight, n * blocks)?;
         let mut quant = vec![T::VecDotType::zeros(); m * blocks];
         for (row, out) in lhs.chunks_exact(k).zip(quant.chunks_exact_mut(blocks)) {
-            T::VecDotType::from_float(row, out);
+            quantize(row, out);
         }
         // Column-major tiles (one weight row's outputs for every token together), so
         // that the parallel loop owns disjoint slices; transposed at the end.
@@ -114,23 +115,28 @@ fn candle_row<T: GgmlType>(
 /// pays: a single token (generation) keeps candle's kernels.
 const VNNI_MIN_TOKENS: usize = 4;
 
-/// The Q4_K kernel for `m` tokens: the AVX-512 VNNI one where the CPU has it (the same
-/// bits as candle's, tested), else candle's.
-fn q4k_kernel(m: usize) -> RowKernel<BlockQ4K> {
-    if m >= VNNI_MIN_TOKENS && crate::vnni::available() {
-        crate::vnni::q4k::dot_rows
+/// Quantizes one token's activations for a weight type's dot products.
+type Quantizer<T> = fn(&[f32], &mut [<T as GgmlType>::VecDotType]);
+
+/// The K-quant kernels (activations quantized to Q8_K) for `m` tokens: the AVX-512
+/// VNNI ones where the CPU has them (the same bits as candle's, tested; `rows` from
+/// [`VNNI_MIN_TOKENS`] tokens on), else candle's.
+fn k_kernels<T: GgmlType<VecDotType = BlockQ8K>>(
+    m: usize,
+    rows: RowKernel<T>,
+) -> (Quantizer<T>, RowKernel<T>) {
+    if !vnni::available() {
+        (BlockQ8K::from_float, candle_row::<T>)
+    } else if m < VNNI_MIN_TOKENS {
+        (vnni::q8k::from_float, candle_row::<T>)
     } else {
-        candle_row::<BlockQ4K>
+        (vnni::q8k::from_float, rows)
     }
 }
 
-/// The Q6_K kernel for `m` tokens, chosen as [`q4k_kernel`].
-fn q6k_kernel(m: usize) -> RowKernel<BlockQ6K> {
-    if m >= VNNI_MIN_TOKENS && crate::vnni::available() {
-        crate::vnni::q6k::dot_rows
-    } else {
-        candle_row::<BlockQ6K>
-    }
+/// candle's kernels for weight type `T`.
+fn candle_kernels<T: GgmlType>() -> (Quantizer<T>, RowKernel<T>) {
+    (T::VecDotType::from_float, candle_row::<T>)
 }
 
 /// The weight's blocks as a typed slice.
@@ -174,17 +180,17 @@ impl candle_core::CustomOp1 for TiledMatMul {
         let lhs = &storage.as_slice::<f32>()?[start..start + m * k];
         let mkn = (m, k, n);
         let dst = match self.weight.dtype() {
-            GgmlDType::Q4_0 => self.tiled::<BlockQ4_0>(mkn, lhs, candle_row),
-            GgmlDType::Q4_1 => self.tiled::<BlockQ4_1>(mkn, lhs, candle_row),
-            GgmlDType::Q5_0 => self.tiled::<BlockQ5_0>(mkn, lhs, candle_row),
-            GgmlDType::Q5_1 => self.tiled::<BlockQ5_1>(mkn, lhs, candle_row),
-            GgmlDType::Q8_0 => self.tiled::<BlockQ8_0>(mkn, lhs, candle_row),
-            GgmlDType::Q2K => self.tiled::<BlockQ2K>(mkn, lhs, candle_row),
-            GgmlDType::Q3K => self.tiled::<BlockQ3K>(mkn, lhs, candle_row),
-            GgmlDType::Q4K => self.tiled::<BlockQ4K>(mkn, lhs, q4k_kernel(m)),
-            GgmlDType::Q5K => self.tiled::<BlockQ5K>(mkn, lhs, candle_row),
-            GgmlDType::Q6K => self.tiled::<BlockQ6K>(mkn, lhs, q6k_kernel(m)),
-            GgmlDType::Q8K => self.tiled::<BlockQ8K>(mkn, lhs, candle_row),
+            GgmlDType::Q4_0 => self.tiled::<BlockQ4_0>(mkn, lhs, candle_kernels()),
+            GgmlDType::Q4_1 => self.tiled::<BlockQ4_1>(mkn, lhs, candle_kernels()),
+            GgmlDType::Q5_0 => self.tiled::<BlockQ5_0>(mkn, lhs, candle_kernels()),
+            GgmlDType::Q5_1 => self.tiled::<BlockQ5_1>(mkn, lhs, candle_kernels()),
+            GgmlDType::Q8_0 => self.tiled::<BlockQ8_0>(mkn, lhs, candle_kernels()),
+            GgmlDType::Q2K => self.tiled::<BlockQ2K>(mkn, lhs, candle_kernels()),
+            GgmlDType::Q3K => self.tiled::<BlockQ3K>(mkn, lhs, candle_kernels()),
+            GgmlDType::Q4K => self.tiled::<BlockQ4K>(mkn, lhs, k_kernels(m, vnni::q4k::dot_rows)),
+            GgmlDType::Q5K => self.tiled::<BlockQ5K>(mkn, lhs, candle_kernels()),
+            GgmlDType::Q6K => self.tiled::<BlockQ6K>(mkn, lhs, k_kernels(m, vnni::q6k::dot_rows)),
+            GgmlDType::Q8K => self.tiled::<BlockQ8K>(mkn, lhs, candle_kernels()),
             other => candle_core::bail!("tiled matmul: {other:?} weights are not tiled"),
         }?;
         Ok((CpuStorage::F32(dst), shape))

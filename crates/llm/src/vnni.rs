@@ -3,7 +3,8 @@
 //! candle's AVX2 kernels (`k_quants::avx::vec_dot_q4k_q8k`, `vec_dot_q6k_q8k`) unpack
 //! a weight block's packed values and scales again for every token. The kernels here
 //! unpack weight rows once for a tile of tokens and then dot four rows at a time with
-//! each token, with `vpdpbusd` ([`q4k`]) or `vpdpwssd` ([`q6k`]). Their integer lane sums
+//! each token, with `vpdpbusd` ([`q4k`]) or `vpdpwssd` ([`q6k`]); the activations are
+//! quantized to Q8_K first by [`q8k`], candle's scalar quantization vectorized. Their integer lane sums
 //! are exact and group the same products into the same eight lanes as candle's, and the
 //! floating-point part — the block scales' products, one `fma` per block into the
 //! lanes, the same horizontal sums — is candle's, operation for operation, so every
@@ -16,6 +17,7 @@
 
 pub(crate) mod q4k;
 pub(crate) mod q6k;
+pub(crate) mod q8k;
 
 use candle_core::quantized::k_quants::BlockQ8K;
 

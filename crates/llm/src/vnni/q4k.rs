@@ -4,7 +4,8 @@
 //! scale split in two parts of three bits so that the products stay bytes) and then
 //! dotted, four rows at a time, with each token ([`dot`]) by `vpdpbusd`, which sums
 //! the same groups of four byte products as candle's `madd` lanes, into two
-//! accumulators per row for the whole block. Nothing saturates (nibbles ≤ 15, |q8| ≤ 128, scales ≤ 63).
+//! accumulators per row for the whole block. Nothing saturates (nibbles ≤ 15,
+//! |q8| ≤ 128, scales ≤ 63).
 
 use super::{cpu_has, dot_rows_by_groups, hsum_float_8, tokens, RawQ8K, QK_K};
 use candle_core::quantized::k_quants::{BlockQ4K, BlockQ8K};

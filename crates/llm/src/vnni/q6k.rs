@@ -4,8 +4,9 @@
 //! 32 through a second `maddubs` with the token, and multiplies by the sub-block
 //! scales, for every token. Here a weight row is unpacked once per tile of tokens into
 //! sixteen-bit products `(q6 − 32) · scale` (|·| ≤ 4096, [`decode`]), and [`dot`] takes
-//! four rows and the token's bytes widened to sixteen bits, so that `vpdpwssd` sums pairs of products;
-//! adding neighbouring lanes at the end of a block gives candle's lanes of four.
+//! four rows and the token's bytes widened to sixteen bits, so that `vpdpwssd` sums
+//! pairs of products; adding neighbouring lanes at the end of a block gives candle's
+//! lanes of four.
 
 use super::{cpu_has, dot_rows_by_groups, hsum_float_8, tokens, RawQ8K, QK_K};
 use candle_core::quantized::k_quants::{BlockQ6K, BlockQ8K};
