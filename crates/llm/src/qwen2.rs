@@ -187,9 +187,9 @@ impl candle_core::CustomOp1 for TiledMatMul {
             GgmlDType::Q8_0 => self.tiled::<BlockQ8_0>(mkn, lhs, candle_kernels()),
             GgmlDType::Q2K => self.tiled::<BlockQ2K>(mkn, lhs, candle_kernels()),
             GgmlDType::Q3K => self.tiled::<BlockQ3K>(mkn, lhs, candle_kernels()),
-            GgmlDType::Q4K => self.tiled::<BlockQ4K>(mkn, lhs, k_kernels(m, vnni::q4k::dot_rows)),
+            GgmlDType::Q4K => self.tiled::<BlockQ4K>(mkn, lhs, k_kernels(m, vnni::q4k_rows)),
             GgmlDType::Q5K => self.tiled::<BlockQ5K>(mkn, lhs, candle_kernels()),
-            GgmlDType::Q6K => self.tiled::<BlockQ6K>(mkn, lhs, k_kernels(m, vnni::q6k::dot_rows)),
+            GgmlDType::Q6K => self.tiled::<BlockQ6K>(mkn, lhs, k_kernels(m, vnni::q6k_rows)),
             GgmlDType::Q8K => self.tiled::<BlockQ8K>(mkn, lhs, candle_kernels()),
             other => candle_core::bail!("tiled matmul: {other:?} weights are not tiled"),
         }?;

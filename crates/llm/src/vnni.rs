@@ -19,7 +19,7 @@ pub(crate) mod q4k;
 pub(crate) mod q6k;
 pub(crate) mod q8k;
 
-use candle_core::quantized::k_quants::BlockQ8K;
+use candle_core::quantized::k_quants::{BlockQ4K, BlockQ6K, BlockQ8K};
 
 /// Values per block.
 const QK_K: usize = 256;
@@ -83,41 +83,84 @@ fn tokens<'a>(blocks: usize, xs: &[&'a [BlockQ8K]]) -> Vec<&'a [RawQ8K]> {
 /// all of them, and their accumulators stay in registers.
 const ROW_GROUP: usize = 4;
 
-/// `out[r · stride + i] = dot(row r, ys[i])` for consecutive weight rows `w` of
-/// `blocks` blocks each: rows unpacked by `decode` into `rows`, [`ROW_GROUP`] at a time
-/// (`group`), the last few one by one (`one`).
-#[allow(clippy::too_many_arguments)]
-fn dot_rows_by_groups<W, D: Default + Clone>(
-    (w, blocks): (&[W], usize),
-    ys: &[&[RawQ8K]],
-    (out, stride): (&mut [f32], usize),
-    rows: &mut Vec<D>,
-    decode: impl Fn(&W, &mut D),
-    group: impl Fn([&[D]; ROW_GROUP], &[RawQ8K]) -> [f32; ROW_GROUP],
-    one: impl Fn(&[D], &[RawQ8K]) -> f32,
+/// A weight type's blocks unpacked for a VNNI kernel.
+trait Unpacked: Default + Clone {
+    /// candle's block.
+    type Block;
+    /// Its layout.
+    type Raw;
+    /// candle's blocks as their layout.
+    fn raw(w: &[Self::Block]) -> &[Self::Raw];
+    /// Unpacks one block.
+    fn decode(x: &Self::Raw, out: &mut Self);
+    /// Runs `f` on this thread's buffer of unpacked rows.
+    fn with_rows<T>(f: impl FnOnce(&mut Vec<Self>) -> T) -> T;
+    /// The dot products of `R` unpacked rows with one token's blocks; only called once
+    /// [`cpu_has`] was checked.
+    fn dot<const R: usize>(rows: [&[Self]; R], y: &[RawQ8K]) -> [f32; R];
+}
+
+/// `out[r · stride + i] = vec_dot(row r, xs[i])` for the consecutive weight rows `w` of
+/// `blocks` blocks each and the quantized activations of several tokens, equal to
+/// candle's `vec_dot` to the bit: rows unpacked [`ROW_GROUP`] at a time and dotted
+/// together with each token, the last few one by one.
+fn dot_rows<D: Unpacked>(
+    w: &[D::Block],
+    blocks: usize,
+    xs: &[&[BlockQ8K]],
+    out: &mut [f32],
+    stride: usize,
 ) {
-    rows.resize(ROW_GROUP * blocks, D::default());
-    for (g, raw) in w.chunks(ROW_GROUP * blocks).enumerate() {
-        for (x, d) in raw.iter().zip(rows.iter_mut()) {
-            decode(x, d);
-        }
-        let out = &mut out[ROW_GROUP * g * stride..];
-        if raw.len() == ROW_GROUP * blocks {
-            let some: [&[D]; ROW_GROUP] =
-                std::array::from_fn(|r| &rows[r * blocks..(r + 1) * blocks]);
-            for (i, y) in ys.iter().enumerate() {
-                for (r, v) in group(some, y).into_iter().enumerate() {
-                    out[r * stride + i] = v;
-                }
+    assert!(cpu_has(), "a VNNI kernel without AVX-512 VNNI");
+    let ys = tokens(blocks, xs);
+    D::with_rows(|rows| {
+        rows.resize(ROW_GROUP * blocks, D::default());
+        for (g, raw) in D::raw(w).chunks(ROW_GROUP * blocks).enumerate() {
+            for (x, d) in raw.iter().zip(rows.iter_mut()) {
+                D::decode(x, d);
             }
-        } else {
-            for (r, row) in rows[..raw.len()].chunks_exact(blocks).enumerate() {
+            let out = &mut out[ROW_GROUP * g * stride..];
+            if raw.len() == ROW_GROUP * blocks {
+                let some: [&[D]; ROW_GROUP] =
+                    std::array::from_fn(|r| &rows[r * blocks..(r + 1) * blocks]);
                 for (i, y) in ys.iter().enumerate() {
-                    out[r * stride + i] = one(row, y);
+                    for (r, v) in D::dot(some, y).into_iter().enumerate() {
+                        out[r * stride + i] = v;
+                    }
+                }
+            } else {
+                for (r, row) in rows[..raw.len()].chunks_exact(blocks).enumerate() {
+                    for (i, y) in ys.iter().enumerate() {
+                        out[r * stride + i] = D::dot([row], y)[0];
+                    }
                 }
             }
         }
-    }
+    });
+}
+
+/// Q4_K rows times tokens ([`q4k`]), as [`dot_rows`]. Only call where [`available`]
+/// is true.
+pub(crate) fn q4k_rows(
+    w: &[BlockQ4K],
+    blocks: usize,
+    xs: &[&[BlockQ8K]],
+    out: &mut [f32],
+    stride: usize,
+) {
+    dot_rows::<q4k::Decoded>(w, blocks, xs, out, stride);
+}
+
+/// Q6_K rows times tokens ([`q6k`]), as [`dot_rows`]. Only call where [`available`]
+/// is true.
+pub(crate) fn q6k_rows(
+    w: &[BlockQ6K],
+    blocks: usize,
+    xs: &[&[BlockQ8K]],
+    out: &mut [f32],
+    stride: usize,
+) {
+    dot_rows::<q6k::Decoded>(w, blocks, xs, out, stride);
 }
 
 /// candle's `hsum_float_8`.

@@ -7,14 +7,14 @@
 //! accumulators per row for the whole block. Nothing saturates (nibbles ≤ 15,
 //! |q8| ≤ 128, scales ≤ 63).
 
-use super::{cpu_has, dot_rows_by_groups, hsum_float_8, tokens, RawQ8K, QK_K};
-use candle_core::quantized::k_quants::{BlockQ4K, BlockQ8K};
+use super::{hsum_float_8, RawQ8K, Unpacked, QK_K};
+use candle_core::quantized::k_quants::BlockQ4K;
 use std::cell::RefCell;
 
 /// candle's `BlockQ4K` (`#[repr(C)]`): half-float scale and minimum, twelve bytes of
 /// packed six-bit sub-block scales and minimums, 128 bytes of nibbles.
 #[repr(C)]
-struct RawQ4K {
+pub(super) struct RawQ4K {
     d: u16,
     dmin: u16,
     scales: [u8; 12],
@@ -32,7 +32,7 @@ const _: () = assert!(
 /// the same two accumulators.
 #[repr(C, align(64))]
 #[derive(Clone, Copy)]
-struct Decoded {
+pub(super) struct Decoded {
     /// For each 64 values, nibble × (scale >> 3): the low nibbles of 32 bytes (with
     /// sub-block 2j's scale), then their high nibbles (sub-block 2j + 1's).
     hi: [[u8; 64]; 4],
@@ -104,47 +104,38 @@ thread_local! {
     static ROWS: RefCell<Vec<Decoded>> = const { RefCell::new(Vec::new()) };
 }
 
-/// `out[r · stride + i] = vec_dot(row r, xs[i])` for the consecutive weight rows `w` of
-/// `blocks` blocks each and the quantized activations of several tokens, equal to
-/// candle's `BlockQ4K::vec_dot` to the bit. Only call where [`super::available`] is
-/// true.
-pub(crate) fn dot_rows(
-    w: &[BlockQ4K],
-    blocks: usize,
-    xs: &[&[BlockQ8K]],
-    out: &mut [f32],
-    stride: usize,
-) {
-    assert!(cpu_has(), "vnni::q4k::dot_rows without AVX-512 VNNI");
-    let ys = tokens(blocks, xs);
-    ROWS.with_borrow_mut(|rows| {
-        dot_rows_by_groups(
-            (raw_weights(w), blocks),
-            &ys,
-            (out, stride),
-            rows,
-            decode,
-            dot_checked,
-            |row, y| dot_checked([row], y)[0],
-        );
-    });
-}
+impl Unpacked for Decoded {
+    type Block = BlockQ4K;
+    type Raw = RawQ4K;
 
-/// [`dot`] behind the feature check done in [`dot_rows`].
-#[allow(unsafe_code)]
-fn dot_checked<const R: usize>(rows: [&[Decoded]; R], y: &[RawQ8K]) -> [f32; R] {
-    #[cfg(target_arch = "x86_64")]
-    {
-        // SAFETY: `dot_rows` asserted that the CPU has every feature `dot` enables.
-        unsafe { dot(rows, y) }
+    fn raw(w: &[BlockQ4K]) -> &[RawQ4K] {
+        raw_weights(w)
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        unreachable!(
-            "vnni::q4k is x86-64 only ({:?} blocks, {})",
-            rows.map(|r| r.len()),
-            y.len()
-        )
+
+    fn decode(x: &RawQ4K, out: &mut Decoded) {
+        decode(x, out);
+    }
+
+    fn with_rows<T>(f: impl FnOnce(&mut Vec<Decoded>) -> T) -> T {
+        ROWS.with_borrow_mut(f)
+    }
+
+    #[allow(unsafe_code)]
+    fn dot<const R: usize>(rows: [&[Decoded]; R], y: &[RawQ8K]) -> [f32; R] {
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: `vnni::dot_rows`, the only caller, asserted that the CPU has
+            // every feature `dot` enables.
+            unsafe { dot(rows, y) }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            unreachable!(
+                "vnni::q4k is x86-64 only ({:?}, {})",
+                rows.map(|r| r.len()),
+                y.len()
+            )
+        }
     }
 }
 
@@ -161,7 +152,7 @@ fn dot<const R: usize>(rows: [&[Decoded]; R], y: &[RawQ8K]) -> [f32; R] {
     for (b, y) in y.iter().enumerate() {
         let x: [&Decoded; R] = std::array::from_fn(|r| &rows[r][b]);
         // SAFETY: every load reads inside a row's block `b` or the token's block `b`
-        // (64, 32 or 16 bytes of arrays of that size or more; `tokens` checked the
+        // (64, 32 or 16 bytes of arrays of that size or more; `vnni::tokens` checked the
         // lengths, the rows have as many blocks); unaligned loads throughout.
         unsafe {
             let bsums = _mm256_loadu_si256(y.bsums.as_ptr().cast());
@@ -207,7 +198,7 @@ mod tests {
     use super::super::available;
     use super::super::tests::{as_raw_mut, blocks, uniform};
     use super::*;
-    use candle_core::quantized::k_quants::GgmlType;
+    use candle_core::quantized::k_quants::{BlockQ8K, GgmlType};
     use rand::{Rng, SeedableRng};
 
     /// Random weights and activations of `n` blocks, quantized by candle.
@@ -223,7 +214,7 @@ mod tests {
         let refs: Vec<&[BlockQ8K]> = xs.iter().map(|x| x.as_slice()).collect();
         let stride = xs.len() + 3;
         let mut ours = vec![0f32; stride * w.len() / blocks];
-        dot_rows(w, blocks, &refs, &mut ours, stride);
+        super::super::q4k_rows(w, blocks, &refs, &mut ours, stride);
         for (r, row) in w.chunks_exact(blocks).enumerate() {
             for (i, x) in xs.iter().enumerate() {
                 let (o, theirs) = (

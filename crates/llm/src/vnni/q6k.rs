@@ -8,14 +8,14 @@
 //! pairs of products; adding neighbouring lanes at the end of a block gives candle's
 //! lanes of four.
 
-use super::{cpu_has, dot_rows_by_groups, hsum_float_8, tokens, RawQ8K, QK_K};
-use candle_core::quantized::k_quants::{BlockQ6K, BlockQ8K};
+use super::{hsum_float_8, RawQ8K, Unpacked, QK_K};
+use candle_core::quantized::k_quants::BlockQ6K;
 use std::cell::RefCell;
 
 /// candle's `BlockQ6K` (`#[repr(C)]`): 128 bytes of low nibbles, 64 of high bit
 /// pairs, sixteen signed sub-block scales, a half-float scale.
 #[repr(C)]
-struct RawQ6K {
+pub(super) struct RawQ6K {
     ql: [u8; QK_K / 2],
     qh: [u8; QK_K / 4],
     scales: [i8; QK_K / 16],
@@ -31,7 +31,7 @@ const _: () = assert!(
 /// in candle's eight vectors of 32 (vector `4j + c` holds values `128j + 32c ..`).
 #[repr(C, align(64))]
 #[derive(Clone, Copy)]
-struct Decoded {
+pub(super) struct Decoded {
     w: [[i16; 32]; 8],
     d: f32,
 }
@@ -79,47 +79,38 @@ thread_local! {
     static ROWS: RefCell<Vec<Decoded>> = const { RefCell::new(Vec::new()) };
 }
 
-/// `out[r · stride + i] = vec_dot(row r, xs[i])` for the consecutive weight rows `w` of
-/// `blocks` blocks each and the quantized activations of several tokens, equal to
-/// candle's `BlockQ6K::vec_dot` to the bit. Only call where [`super::available`] is
-/// true.
-pub(crate) fn dot_rows(
-    w: &[BlockQ6K],
-    blocks: usize,
-    xs: &[&[BlockQ8K]],
-    out: &mut [f32],
-    stride: usize,
-) {
-    assert!(cpu_has(), "vnni::q6k::dot_rows without AVX-512 VNNI");
-    let ys = tokens(blocks, xs);
-    ROWS.with_borrow_mut(|rows| {
-        dot_rows_by_groups(
-            (raw_weights(w), blocks),
-            &ys,
-            (out, stride),
-            rows,
-            decode,
-            dot_checked,
-            |row, y| dot_checked([row], y)[0],
-        );
-    });
-}
+impl Unpacked for Decoded {
+    type Block = BlockQ6K;
+    type Raw = RawQ6K;
 
-/// [`dot`] behind the feature check done in [`dot_rows`].
-#[allow(unsafe_code)]
-fn dot_checked<const R: usize>(rows: [&[Decoded]; R], y: &[RawQ8K]) -> [f32; R] {
-    #[cfg(target_arch = "x86_64")]
-    {
-        // SAFETY: `dot_rows` asserted that the CPU has every feature `dot` enables.
-        unsafe { dot(rows, y) }
+    fn raw(w: &[BlockQ6K]) -> &[RawQ6K] {
+        raw_weights(w)
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        unreachable!(
-            "vnni::q6k is x86-64 only ({:?} blocks, {})",
-            rows.map(|r| r.len()),
-            y.len()
-        )
+
+    fn decode(x: &RawQ6K, out: &mut Decoded) {
+        decode(x, out);
+    }
+
+    fn with_rows<T>(f: impl FnOnce(&mut Vec<Decoded>) -> T) -> T {
+        ROWS.with_borrow_mut(f)
+    }
+
+    #[allow(unsafe_code)]
+    fn dot<const R: usize>(rows: [&[Decoded]; R], y: &[RawQ8K]) -> [f32; R] {
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: `vnni::dot_rows`, the only caller, asserted that the CPU has
+            // every feature `dot` enables.
+            unsafe { dot(rows, y) }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            unreachable!(
+                "vnni::q6k is x86-64 only ({:?}, {})",
+                rows.map(|r| r.len()),
+                y.len()
+            )
+        }
     }
 }
 
@@ -162,7 +153,7 @@ mod tests {
     use super::super::available;
     use super::super::tests::{as_raw_mut, blocks, uniform};
     use super::*;
-    use candle_core::quantized::k_quants::GgmlType;
+    use candle_core::quantized::k_quants::{BlockQ8K, GgmlType};
     use rand::{Rng, SeedableRng};
 
     /// Checks every row of `w` (rows of `blocks`) against candle's kernel.
@@ -170,7 +161,7 @@ mod tests {
         let refs: Vec<&[BlockQ8K]> = xs.iter().map(|x| x.as_slice()).collect();
         let stride = xs.len() + 3;
         let mut ours = vec![0f32; stride * w.len() / blocks];
-        dot_rows(w, blocks, &refs, &mut ours, stride);
+        super::super::q6k_rows(w, blocks, &refs, &mut ours, stride);
         for (r, row) in w.chunks_exact(blocks).enumerate() {
             for (i, x) in xs.iter().enumerate() {
                 let (o, theirs) = (
