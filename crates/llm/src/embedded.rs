@@ -40,6 +40,21 @@ impl Weights {
         }
     }
 
+    /// The key/value cache, where the model can be given one back (Qwen2).
+    fn kv_cache(&self) -> Option<crate::qwen2::KvCache> {
+        match self {
+            Weights::Qwen2(m) => Some(m.kv_cache()),
+            Weights::Llama(_) => None,
+        }
+    }
+
+    /// Gives back a key/value cache from [`Weights::kv_cache`].
+    fn set_kv_cache(&mut self, kv: crate::qwen2::KvCache) {
+        if let Weights::Qwen2(m) = self {
+            m.set_kv_cache(kv);
+        }
+    }
+
     /// Keeps the cache of the first `len` positions and drops the rest; `false` where
     /// the model cannot (candle's Llama), which then starts again at position 0.
     fn truncate(&mut self, len: usize) -> candle_core::Result<bool> {
@@ -69,7 +84,15 @@ pub struct EmbeddedModel {
     device: Device,
     /// The tokens whose keys and values the model holds.
     cache: PromptCache,
+    /// Earlier prompts' keys and values, most recent first (see [`PARKED`]).
+    parked: Vec<(PromptCache, crate::qwen2::KvCache)>,
 }
+
+/// Earlier prompts whose keys and values are kept besides the model's own, so that a
+/// prompt can start from whichever of them shares the longest reusable prefix with it
+/// (LGBU asks two kinds of question by turns, each sharing more with the one of its
+/// kind before). About 60 kB per token each for Qwen2.5-1.5B.
+const PARKED: usize = 3;
 
 /// Options of [`EmbeddedModel::load`].
 #[derive(Clone, Debug)]
@@ -156,6 +179,7 @@ impl EmbeddedModel {
             pool,
             device,
             cache: PromptCache::default(),
+            parked: Vec::new(),
         })
     }
 
@@ -198,6 +222,7 @@ impl EmbeddedModel {
     /// same bits as running it from position 0 (see [`crate::reuse`]; tested), so an
     /// answer never depends on the questions asked before it.
     fn run_prompt(&mut self, prompt: &[u32]) -> Result<Vec<f32>, LlmError> {
+        self.choose_cache(prompt);
         let shared = self.cache.reusable_prefix(prompt);
         let reuse = shared > 0
             && self
@@ -239,6 +264,30 @@ impl EmbeddedModel {
         out.map_err(|e| self.err(format!("forward pass: {e}")))
     }
 
+    /// Makes the cached prompt with the longest reusable prefix of `prompt` (the
+    /// model's own or a parked one) the model's own, and parks the one it held, which
+    /// `prompt` is about to overwrite past that prefix.
+    fn choose_cache(&mut self, prompt: &[u32]) {
+        let Some(own) = self.weights.kv_cache() else {
+            return;
+        };
+        let here = self.cache.reusable_prefix(prompt);
+        let best = (0..self.parked.len())
+            .map(|i| (self.parked[i].0.reusable_prefix(prompt), i))
+            .filter(|&(s, _)| s > here)
+            .max_by_key(|&(s, i)| (s, std::cmp::Reverse(i)));
+        let held = (self.cache.clone(), own);
+        if let Some((_, i)) = best {
+            let (cache, kv) = self.parked.remove(i);
+            self.weights.set_kv_cache(kv);
+            self.cache = cache.with_stats(self.cache.stats());
+        }
+        if !held.0.is_empty() {
+            self.parked.insert(0, held);
+            self.parked.truncate(PARKED);
+        }
+    }
+
     /// Log-probabilities of every next token after `chat`.
     pub fn next_token_distribution(&mut self, chat: &Chat) -> Result<Vec<f32>, LlmError> {
         let prompt = self.chat_ids(chat)?;
@@ -253,6 +302,7 @@ impl EmbeddedModel {
     /// Forgets the cached prompt, so that the next query runs from position 0.
     pub fn clear_cache(&mut self) {
         self.cache.clear();
+        self.parked.clear();
     }
 
     /// The text of one token.

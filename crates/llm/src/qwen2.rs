@@ -246,6 +246,10 @@ struct Dims {
     head_dim: usize,
 }
 
+/// The keys and values of every layer, as a model held them.
+#[derive(Clone)]
+pub struct KvCache(Vec<Option<(Tensor, Tensor)>>);
+
 /// A quantized Qwen2 model with its key/value cache.
 pub struct Qwen2 {
     embed: Embedding,
@@ -336,6 +340,19 @@ impl Qwen2 {
         let m = Tensor::from_slice(&m, (seq, total), device)?;
         self.masks.insert((seq, past), m.clone());
         Ok(m)
+    }
+
+    /// The cached keys and values (shared, not copied: later passes replace them
+    /// rather than write into them).
+    pub fn kv_cache(&self) -> KvCache {
+        KvCache(self.layers.iter().map(|l| l.kv.clone()).collect())
+    }
+
+    /// Makes `kv` (from [`Qwen2::kv_cache`]) the cached keys and values.
+    pub fn set_kv_cache(&mut self, kv: KvCache) {
+        for (layer, kv) in self.layers.iter_mut().zip(kv.0) {
+            layer.kv = kv;
+        }
     }
 
     /// Forgets the cached keys and values past the first `len` positions, so that

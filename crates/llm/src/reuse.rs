@@ -93,6 +93,16 @@ impl PromptCache {
         };
     }
 
+    /// This cache with the counts of `stats` (a parked cache taking over).
+    pub(crate) fn with_stats(self, stats: ReuseStats) -> Self {
+        PromptCache { stats, ..self }
+    }
+
+    /// Whether no tokens are cached.
+    pub(crate) fn is_empty(&self) -> bool {
+        self.tokens.is_empty()
+    }
+
     /// Prompt tokens run and reused so far.
     pub(crate) fn stats(&self) -> ReuseStats {
         self.stats

@@ -156,6 +156,61 @@ fn tiled_qwen2_matches_candle_bit_for_bit() {
     }
 }
 
+/// LGBU asks about rooms and about surfaces by turns: each prompt starts from the
+/// earlier prompt that shares the most with it (the one of its kind, parked while the
+/// other kind ran), and gets the same bits as from scratch.
+#[test]
+fn alternating_questions_start_from_the_parked_prompt_of_their_kind() {
+    let Some(mut reused) = model(QWEN) else {
+        return;
+    };
+    let mut fresh = model(QWEN).unwrap();
+    let update = |belief: &[(&str, f64)], visibility: f64| {
+        llm::prompts::lgbu(&llm::prompts::LgbuObservation {
+            object: "toaster".into(),
+            belief: belief.iter().map(|(l, p)| (l.to_string(), *p)).collect(),
+            location: "counter in the kitchen".into(),
+            visibility,
+            found: false,
+            co_detected: vec!["kettle".into()],
+            options: belief.iter().map(|(l, _)| l.to_string()).collect(),
+        })
+    };
+    let rooms = [
+        ("kitchen", 0.4),
+        ("bathroom", 0.3),
+        ("bedroom", 0.2),
+        ("garage", 0.1),
+    ];
+    let surfaces = [("counter", 0.5), ("sink", 0.3), ("cabinet", 0.2)];
+    let chats = [
+        update(&rooms, 0.85),
+        update(&surfaces, 0.85),
+        update(&rooms, 0.6),
+        update(&surfaces, 0.6),
+    ];
+    let ids: Vec<Vec<u32>> = chats.iter().map(|c| reused.chat_ids(c).unwrap()).collect();
+    let common = |a: &[u32], b: &[u32]| a.iter().zip(b).take_while(|(x, y)| x == y).count();
+    let mut before = 0;
+    for (i, chat) in chats.iter().enumerate() {
+        let x = reused.next_token_distribution(chat).unwrap();
+        fresh.clear_cache();
+        let y = fresh.next_token_distribution(chat).unwrap();
+        let same = x.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits());
+        assert!(same, "prompt {i} differs after reuse");
+        let now = reused.reuse_stats().reused_tokens;
+        if i >= 2 {
+            let just_before = common(&ids[i - 1], &ids[i]);
+            assert!(
+                now - before > just_before,
+                "prompt {i}: {} reused, {just_before} shared with the one before",
+                now - before
+            );
+        }
+        before = now;
+    }
+}
+
 /// A prompt that shares a prefix with the one before reuses its keys and values, and
 /// gets the same log-probabilities, bit for bit, as the same prompt run from scratch:
 /// rotations of one question, another question, the same prompt again (one new token)
