@@ -156,6 +156,15 @@ fn tiled_qwen2_matches_candle_bit_for_bit() {
     }
 }
 
+/// Whether `reused` (with whatever it has cached) gives the same next-token
+/// distribution after `chat`, bit for bit, as `fresh` from an empty cache.
+fn same_as_fresh(reused: &mut EmbeddedModel, fresh: &mut EmbeddedModel, chat: &Chat) -> bool {
+    let x = reused.next_token_distribution(chat).unwrap();
+    fresh.clear_cache();
+    let y = fresh.next_token_distribution(chat).unwrap();
+    x.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits())
+}
+
 /// LGBU asks about rooms and about surfaces by turns: each prompt starts from the
 /// earlier prompt that shares the most with it (the one of its kind, parked while the
 /// other kind ran), and gets the same bits as from scratch.
@@ -193,11 +202,10 @@ fn alternating_questions_start_from_the_parked_prompt_of_their_kind() {
     let common = |a: &[u32], b: &[u32]| a.iter().zip(b).take_while(|(x, y)| x == y).count();
     let mut before = 0;
     for (i, chat) in chats.iter().enumerate() {
-        let x = reused.next_token_distribution(chat).unwrap();
-        fresh.clear_cache();
-        let y = fresh.next_token_distribution(chat).unwrap();
-        let same = x.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits());
-        assert!(same, "prompt {i} differs after reuse");
+        assert!(
+            same_as_fresh(&mut reused, &mut fresh, chat),
+            "prompt {i} differs after reuse"
+        );
         let now = reused.reuse_stats().reused_tokens;
         if i >= 2 {
             let just_before = common(&ids[i - 1], &ids[i]);
@@ -238,11 +246,10 @@ fn prefix_reuse_gives_the_same_distribution_bit_for_bit() {
         llm::prompts::surface_question("toaster", "kitchen", &a).with_prefix("The answer is ((B)"),
     ];
     for (i, chat) in chats.iter().enumerate() {
-        let x = reused.next_token_distribution(chat).unwrap();
-        fresh.clear_cache();
-        let y = fresh.next_token_distribution(chat).unwrap();
-        let same = x.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits());
-        assert!(same, "prompt {i} differs after reuse");
+        assert!(
+            same_as_fresh(&mut reused, &mut fresh, chat),
+            "prompt {i} differs after reuse"
+        );
     }
     // The rotation reused its stem; the fresh model reused nothing.
     let (r, f) = (reused.reuse_stats(), fresh.reuse_stats());
