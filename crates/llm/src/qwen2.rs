@@ -82,10 +82,15 @@ impl TiledMatMul {
                     kernel(w, blocks, &xs, &mut out[t0..], m);
                 }
             });
+        // Transposed a tile at a time, so that each token's outputs are written as
+        // runs of TILE_ROWS.
         let mut dst = vec![0f32; m * n];
-        for (c, col) in by_col.chunks_exact(m).enumerate() {
-            for (t, &v) in col.iter().enumerate() {
-                dst[t * n + c] = v;
+        for (tile, cols) in by_col.chunks(TILE_ROWS * m).enumerate() {
+            let first = tile * TILE_ROWS;
+            for (t, run) in dst.chunks_exact_mut(n).enumerate() {
+                for (k, d) in run[first..first + cols.len() / m].iter_mut().enumerate() {
+                    *d = cols[k * m + t];
+                }
             }
         }
         Ok(dst)
