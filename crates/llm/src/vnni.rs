@@ -4,8 +4,9 @@
 //! a weight block's packed values and scales again for every token. The kernels here
 //! unpack weight rows once for a tile of tokens and then dot four rows at a time with
 //! each token, with `vpdpbusd` ([`q4k`]) or `vpdpwssd` ([`q6k`]); the activations are
-//! quantized to Q8_K first by [`q8k`], candle's scalar quantization vectorized. Their integer lane sums
-//! are exact and group the same products into the same eight lanes as candle's, and the
+//! quantized to Q8_K first by [`q8k`], candle's scalar quantization vectorized. Their
+//! integer lane sums are exact and group the same products into the same eight lanes
+//! as candle's, and the
 //! floating-point part — the block scales' products, one `fma` per block into the
 //! lanes, the same horizontal sums — is candle's, operation for operation, so every
 //! output equals candle's to the bit (tested on random and extreme blocks, and on the
@@ -32,11 +33,6 @@ struct RawQ8K {
     bsums: [i16; QK_K / 16],
 }
 
-const _: () = assert!(
-    std::mem::size_of::<RawQ8K>() == std::mem::size_of::<BlockQ8K>()
-        && std::mem::align_of::<RawQ8K>() == std::mem::align_of::<BlockQ8K>()
-);
-
 /// Whether this CPU has the instructions the kernels need, and `COCOTAMP_KERNELS` does
 /// not ask for candle's.
 pub(crate) fn available() -> bool {
@@ -61,12 +57,28 @@ fn cpu_has() -> bool {
     }
 }
 
+/// candle's blocks `x` as `R`, their layout (sizes and alignments checked here).
+///
+/// # Safety
+/// `R` must be `#[repr(C)]` with exactly the fields of `T` (itself `#[repr(C)]`) in the
+/// same order, each valid for every bit pattern.
+#[allow(unsafe_code)]
+unsafe fn as_layout<T, R>(x: &[T]) -> &[R] {
+    const {
+        assert!(
+            std::mem::size_of::<T>() == std::mem::size_of::<R>()
+                && std::mem::align_of::<T>() == std::mem::align_of::<R>()
+        )
+    };
+    // SAFETY: the caller's promise, and the sizes and alignments agree.
+    unsafe { std::slice::from_raw_parts(x.as_ptr().cast(), x.len()) }
+}
+
 /// candle's activation blocks as their layout.
 #[allow(unsafe_code)]
 fn raw_tokens(x: &[BlockQ8K]) -> &[RawQ8K] {
-    // SAFETY: `BlockQ8K` is `#[repr(C)]` with exactly these fields (size and alignment
-    // asserted above); every bit pattern is valid for the raw layout.
-    unsafe { std::slice::from_raw_parts(x.as_ptr().cast(), x.len()) }
+    // SAFETY: `BlockQ8K` is `#[repr(C)]` with exactly `RawQ8K`'s fields.
+    unsafe { as_layout(x) }
 }
 
 /// The tokens' blocks as their layout, each checked to have `blocks` blocks.
@@ -84,13 +96,20 @@ fn tokens<'a>(blocks: usize, xs: &[&'a [BlockQ8K]]) -> Vec<&'a [RawQ8K]> {
 const ROW_GROUP: usize = 4;
 
 /// A weight type's blocks unpacked for a VNNI kernel.
-trait Unpacked: Default + Clone {
+///
+/// # Safety
+/// `Raw` must be the layout of `Block`, as [`as_layout`] requires.
+#[allow(unsafe_code)]
+unsafe trait Unpacked: Default + Clone {
     /// candle's block.
     type Block;
     /// Its layout.
     type Raw;
     /// candle's blocks as their layout.
-    fn raw(w: &[Self::Block]) -> &[Self::Raw];
+    fn raw(w: &[Self::Block]) -> &[Self::Raw] {
+        // SAFETY: the trait's promise.
+        unsafe { as_layout(w) }
+    }
     /// Unpacks one block.
     fn decode(x: &Self::Raw, out: &mut Self);
     /// Runs `f` on this thread's buffer of unpacked rows.

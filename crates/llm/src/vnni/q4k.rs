@@ -1,6 +1,6 @@
 //! candle's Q4_K × Q8_K dot product (`vec_dot_q4k_q8k`) with `vpdpbusd`.
 //!
-//! A weight row is unpacked once per tile of tokens ([`decode`]: nibble × scale, the
+//! A weight row is unpacked once per tile of tokens (each nibble times its scale, the
 //! scale split in two parts of three bits so that the products stay bytes) and then
 //! dotted, four rows at a time, with each token ([`dot`]) by `vpdpbusd`, which sums
 //! the same groups of four byte products as candle's `madd` lanes, into two
@@ -20,11 +20,6 @@ pub(super) struct RawQ4K {
     scales: [u8; 12],
     qs: [u8; QK_K / 2],
 }
-
-const _: () = assert!(
-    std::mem::size_of::<RawQ4K>() == std::mem::size_of::<BlockQ4K>()
-        && std::mem::align_of::<RawQ4K>() == std::mem::align_of::<BlockQ4K>()
-);
 
 /// One weight block unpacked for [`dot`]: each nibble times its sub-block's six-bit
 /// scale, split as `scale = 8 · (scale >> 3) + (scale & 7)` so that both products fit
@@ -56,64 +51,51 @@ impl Default for Decoded {
     }
 }
 
-/// candle's weight blocks as their layout.
-#[allow(unsafe_code)]
-fn raw_weights(w: &[BlockQ4K]) -> &[RawQ4K] {
-    // SAFETY: `BlockQ4K` is `#[repr(C)]` with exactly these fields (size and alignment
-    // asserted above); every bit pattern is valid for the raw layout.
-    unsafe { std::slice::from_raw_parts(w.as_ptr().cast(), w.len()) }
-}
-
-/// Unpacks one block: candle's scale shuffle (`utmp`), then nibbles and scales laid
-/// out per 64 values.
-fn decode(x: &RawQ4K, out: &mut Decoded) {
-    const KMASK1: u32 = 0x3f3f3f3f;
-    const KMASK2: u32 = 0x0f0f0f0f;
-    const KMASK3: u32 = 0x03030303;
-    let word = |i: usize| u32::from_le_bytes(x.scales[4 * i..4 * i + 4].try_into().unwrap());
-    let mut utmp = [word(0), word(1), word(2), 0];
-    utmp[3] = ((utmp[2] >> 4) & KMASK2) | (((utmp[1] >> 6) & KMASK3) << 4);
-    let uaux = utmp[1] & KMASK1;
-    utmp[1] = (utmp[2] & KMASK2) | (((utmp[0] >> 6) & KMASK3) << 4);
-    utmp[2] = uaux;
-    utmp[0] &= KMASK1;
-    let mut bytes = [0u8; 16];
-    for (chunk, u) in bytes.chunks_exact_mut(4).zip(utmp) {
-        chunk.copy_from_slice(&u.to_le_bytes());
-    }
-    for j in 0..4 {
-        let q = &x.qs[32 * j..32 * j + 32];
-        let (s0, s1) = (bytes[2 * j], bytes[2 * j + 1]);
-        for (i, &b) in q.iter().enumerate() {
-            let (l, h) = (b & 0xf, b >> 4);
-            out.hi[j][i] = l * (s0 >> 3);
-            out.lo[j][i] = l * (s0 & 7);
-            out.hi[j][32 + i] = h * (s1 >> 3);
-            out.lo[j][32 + i] = h * (s1 & 7);
-        }
-    }
-    for (m, &b) in out.mins.iter_mut().zip(&bytes[8..]) {
-        *m = i16::from(b);
-    }
-    out.d = half::f16::from_bits(x.d).to_f32();
-    out.dmin = half::f16::from_bits(x.dmin).to_f32();
-}
-
 thread_local! {
     /// The rows being dotted, unpacked (one group per rayon worker).
     static ROWS: RefCell<Vec<Decoded>> = const { RefCell::new(Vec::new()) };
 }
 
-impl Unpacked for Decoded {
+// SAFETY: `RawQ4K` is `#[repr(C)]` with exactly the fields of `BlockQ4K` (layout
+// checked by `as_layout`); every bit pattern is valid for them.
+#[allow(unsafe_code)]
+unsafe impl Unpacked for Decoded {
     type Block = BlockQ4K;
     type Raw = RawQ4K;
 
-    fn raw(w: &[BlockQ4K]) -> &[RawQ4K] {
-        raw_weights(w)
-    }
-
+    /// Unpacks one block: candle's scale shuffle (`utmp`), then nibbles and scales laid
+    /// out per 64 values.
     fn decode(x: &RawQ4K, out: &mut Decoded) {
-        decode(x, out);
+        const KMASK1: u32 = 0x3f3f3f3f;
+        const KMASK2: u32 = 0x0f0f0f0f;
+        const KMASK3: u32 = 0x03030303;
+        let word = |i: usize| u32::from_le_bytes(x.scales[4 * i..4 * i + 4].try_into().unwrap());
+        let mut utmp = [word(0), word(1), word(2), 0];
+        utmp[3] = ((utmp[2] >> 4) & KMASK2) | (((utmp[1] >> 6) & KMASK3) << 4);
+        let uaux = utmp[1] & KMASK1;
+        utmp[1] = (utmp[2] & KMASK2) | (((utmp[0] >> 6) & KMASK3) << 4);
+        utmp[2] = uaux;
+        utmp[0] &= KMASK1;
+        let mut bytes = [0u8; 16];
+        for (chunk, u) in bytes.chunks_exact_mut(4).zip(utmp) {
+            chunk.copy_from_slice(&u.to_le_bytes());
+        }
+        for j in 0..4 {
+            let q = &x.qs[32 * j..32 * j + 32];
+            let (s0, s1) = (bytes[2 * j], bytes[2 * j + 1]);
+            for (i, &b) in q.iter().enumerate() {
+                let (l, h) = (b & 0xf, b >> 4);
+                out.hi[j][i] = l * (s0 >> 3);
+                out.lo[j][i] = l * (s0 & 7);
+                out.hi[j][32 + i] = h * (s1 >> 3);
+                out.lo[j][32 + i] = h * (s1 & 7);
+            }
+        }
+        for (m, &b) in out.mins.iter_mut().zip(&bytes[8..]) {
+            *m = i16::from(b);
+        }
+        out.d = half::f16::from_bits(x.d).to_f32();
+        out.dmin = half::f16::from_bits(x.dmin).to_f32();
     }
 
     fn with_rows<T>(f: impl FnOnce(&mut Vec<Decoded>) -> T) -> T {

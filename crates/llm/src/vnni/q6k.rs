@@ -3,7 +3,7 @@
 //! candle rebuilds each six-bit value from its low nibble and high two bits, subtracts
 //! 32 through a second `maddubs` with the token, and multiplies by the sub-block
 //! scales, for every token. Here a weight row is unpacked once per tile of tokens into
-//! sixteen-bit products `(q6 − 32) · scale` (|·| ≤ 4096, [`decode`]), and [`dot`] takes
+//! sixteen-bit products `(q6 − 32) · scale` (|·| ≤ 4096), and [`dot`] takes
 //! four rows and the token's bytes widened to sixteen bits, so that `vpdpwssd` sums
 //! pairs of products; adding neighbouring lanes at the end of a block gives candle's
 //! lanes of four.
@@ -21,11 +21,6 @@ pub(super) struct RawQ6K {
     scales: [i8; QK_K / 16],
     d: u16,
 }
-
-const _: () = assert!(
-    std::mem::size_of::<RawQ6K>() == std::mem::size_of::<BlockQ6K>()
-        && std::mem::align_of::<RawQ6K>() == std::mem::align_of::<BlockQ6K>()
-);
 
 /// One weight block unpacked for [`dot`]: `(q6 − 32) · scale` for the 256 values,
 /// in candle's eight vectors of 32 (vector `4j + c` holds values `128j + 32c ..`).
@@ -45,50 +40,37 @@ impl Default for Decoded {
     }
 }
 
-/// candle's weight blocks as their layout.
-#[allow(unsafe_code)]
-fn raw_weights(w: &[BlockQ6K]) -> &[RawQ6K] {
-    // SAFETY: `BlockQ6K` is `#[repr(C)]` with exactly these fields (size and alignment
-    // asserted above); every bit pattern is valid for the raw layout.
-    unsafe { std::slice::from_raw_parts(w.as_ptr().cast(), w.len()) }
-}
-
-/// Unpacks one block as candle's kernel reads it: for half `j` and vector `c`, the low
-/// nibble (`c < 2`) or high nibble of `ql[64j + 32(c mod 2) + i]`, bits `2c, 2c + 1` of
-/// `qh[32j + i]` above it, and scale `8j + 2c` for the first sixteen values, `8j + 2c + 1`
-/// for the rest.
-fn decode(x: &RawQ6K, out: &mut Decoded) {
-    for j in 0..2 {
-        let (ql, qh) = (&x.ql[64 * j..64 * j + 64], &x.qh[32 * j..32 * j + 32]);
-        for c in 0..4 {
-            let w = &mut out.w[4 * j + c];
-            for (i, v) in w.iter_mut().enumerate() {
-                let l = ql[32 * (c % 2) + i];
-                let low = if c < 2 { l & 0xf } else { l >> 4 };
-                let q6 = low | (((qh[i] >> (2 * c)) & 3) << 4);
-                let s = x.scales[8 * j + 2 * c + i / 16];
-                *v = (i16::from(q6) - 32) * i16::from(s);
-            }
-        }
-    }
-    out.d = half::f16::from_bits(x.d).to_f32();
-}
-
 thread_local! {
     /// The rows being dotted, unpacked (one group per rayon worker).
     static ROWS: RefCell<Vec<Decoded>> = const { RefCell::new(Vec::new()) };
 }
 
-impl Unpacked for Decoded {
+// SAFETY: `RawQ6K` is `#[repr(C)]` with exactly the fields of `BlockQ6K` (layout
+// checked by `as_layout`); every bit pattern is valid for them.
+#[allow(unsafe_code)]
+unsafe impl Unpacked for Decoded {
     type Block = BlockQ6K;
     type Raw = RawQ6K;
 
-    fn raw(w: &[BlockQ6K]) -> &[RawQ6K] {
-        raw_weights(w)
-    }
-
+    /// Unpacks one block as candle's kernel reads it: for half `j` and vector `c`, the low
+    /// nibble (`c < 2`) or high nibble of `ql[64j + 32(c mod 2) + i]`, bits `2c, 2c + 1` of
+    /// `qh[32j + i]` above it, and scale `8j + 2c` for the first sixteen values, `8j + 2c + 1`
+    /// for the rest.
     fn decode(x: &RawQ6K, out: &mut Decoded) {
-        decode(x, out);
+        for j in 0..2 {
+            let (ql, qh) = (&x.ql[64 * j..64 * j + 64], &x.qh[32 * j..32 * j + 32]);
+            for c in 0..4 {
+                let w = &mut out.w[4 * j + c];
+                for (i, v) in w.iter_mut().enumerate() {
+                    let l = ql[32 * (c % 2) + i];
+                    let low = if c < 2 { l & 0xf } else { l >> 4 };
+                    let q6 = low | (((qh[i] >> (2 * c)) & 3) << 4);
+                    let s = x.scales[8 * j + 2 * c + i / 16];
+                    *v = (i16::from(q6) - 32) * i16::from(s);
+                }
+            }
+        }
+        out.d = half::f16::from_bits(x.d).to_f32();
     }
 
     fn with_rows<T>(f: impl FnOnce(&mut Vec<Decoded>) -> T) -> T {
