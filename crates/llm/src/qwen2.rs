@@ -56,7 +56,7 @@ impl TiledMatMul {
         &self,
         (m, k, n): (usize, usize, usize),
         lhs: &[f32],
-        (quantize, kernel): (Quantizer<T>, RowKernel<T>),
+        (quantize, kernel): (Quantizer<T>, Kernel<T>),
     ) -> Result<Vec<f32>> {
         let blocks = k.div_ceil(T::BLCK_SIZE);
         let weights = typed_blocks::<T>(&self.weight, n * blocks)?;
@@ -67,21 +67,10 @@ impl TiledMatMul {
         // Column-major tiles (one weight row's outputs for every token together), so
         // that the parallel loop owns disjoint slices; transposed at the end.
         let mut by_col = vec![0f32; n * m];
-        by_col
-            .par_chunks_mut(TILE_ROWS * m)
-            .enumerate()
-            .for_each(|(tile, out)| {
-                let first = tile * TILE_ROWS;
-                let cols = out.len() / m;
-                for t0 in (0..m).step_by(TILE_TOKENS) {
-                    let t1 = (t0 + TILE_TOKENS).min(m);
-                    let xs: Vec<&[T::VecDotType]> = (t0..t1)
-                        .map(|t| &quant[t * blocks..(t + 1) * blocks])
-                        .collect();
-                    let w = &weights[first * blocks..(first + cols) * blocks];
-                    kernel(w, blocks, &xs, &mut out[t0..], m);
-                }
-            });
+        match kernel {
+            Kernel::Rows(rows) => by_rows(weights, blocks, &quant, &mut by_col, rows),
+            Kernel::Whole(product) => product(weights, blocks, &quant, &mut by_col),
+        }
         // Transposed a tile at a time, so that each token's outputs are written as
         // runs of TILE_ROWS.
         let mut dst = vec![0f32; m * n];
@@ -95,6 +84,41 @@ impl TiledMatMul {
         }
         Ok(dst)
     }
+}
+
+/// `by_col[r · m + t]`, row `r`'s product with token `t`, tile by tile: [`TILE_ROWS`]
+/// rows in parallel, [`TILE_TOKENS`] tokens at a time.
+fn by_rows<T: GgmlType>(
+    weights: &[T],
+    blocks: usize,
+    quant: &[T::VecDotType],
+    by_col: &mut [f32],
+    kernel: RowKernel<T>,
+) {
+    let m = quant.len() / blocks;
+    by_col
+        .par_chunks_mut(TILE_ROWS * m)
+        .enumerate()
+        .for_each(|(tile, out)| {
+            let first = tile * TILE_ROWS;
+            let cols = out.len() / m;
+            for t0 in (0..m).step_by(TILE_TOKENS) {
+                let t1 = (t0 + TILE_TOKENS).min(m);
+                let xs: Vec<&[T::VecDotType]> = (t0..t1)
+                    .map(|t| &quant[t * blocks..(t + 1) * blocks])
+                    .collect();
+                let w = &weights[first * blocks..(first + cols) * blocks];
+                kernel(w, blocks, &xs, &mut out[t0..], m);
+            }
+        });
+}
+
+/// How a product's dot products are computed: by a row kernel over tiles
+/// ([`by_rows`]), or by a kernel that takes the whole product (`by_col[r · m + t]`
+/// from the weights, their blocks per row and every token's quantized activations).
+enum Kernel<T: GgmlType> {
+    Rows(RowKernel<T>),
+    Whole(fn(&[T], usize, &[T::VecDotType], &mut [f32])),
 }
 
 /// Consecutive weight rows (of the given number of blocks each) times the quantized
@@ -129,19 +153,22 @@ type Quantizer<T> = fn(&[f32], &mut [<T as GgmlType>::VecDotType]);
 fn k_kernels<T: GgmlType<VecDotType = BlockQ8K>>(
     m: usize,
     rows: RowKernel<T>,
-) -> (Quantizer<T>, RowKernel<T>) {
+    whole: fn(&[T], usize, &[BlockQ8K], &mut [f32]),
+) -> (Quantizer<T>, Kernel<T>) {
     if !vnni::available() {
-        (BlockQ8K::from_float, candle_row::<T>)
+        (BlockQ8K::from_float, Kernel::Rows(candle_row::<T>))
     } else if m < VNNI_MIN_TOKENS {
-        (vnni::q8k::from_float, candle_row::<T>)
+        (vnni::q8k::from_float, Kernel::Rows(candle_row::<T>))
+    } else if vnni::amx::available() {
+        (vnni::q8k::from_float, Kernel::Whole(whole))
     } else {
-        (vnni::q8k::from_float, rows)
+        (vnni::q8k::from_float, Kernel::Rows(rows))
     }
 }
 
 /// candle's kernels for weight type `T`.
-fn candle_kernels<T: GgmlType>() -> (Quantizer<T>, RowKernel<T>) {
-    (T::VecDotType::from_float, candle_row::<T>)
+fn candle_kernels<T: GgmlType>() -> (Quantizer<T>, Kernel<T>) {
+    (T::VecDotType::from_float, Kernel::Rows(candle_row::<T>))
 }
 
 /// The weight's blocks as a typed slice.
@@ -192,9 +219,17 @@ impl candle_core::CustomOp1 for TiledMatMul {
             GgmlDType::Q8_0 => self.tiled::<BlockQ8_0>(mkn, lhs, candle_kernels()),
             GgmlDType::Q2K => self.tiled::<BlockQ2K>(mkn, lhs, candle_kernels()),
             GgmlDType::Q3K => self.tiled::<BlockQ3K>(mkn, lhs, candle_kernels()),
-            GgmlDType::Q4K => self.tiled::<BlockQ4K>(mkn, lhs, k_kernels(m, vnni::q4k_rows)),
+            GgmlDType::Q4K => self.tiled::<BlockQ4K>(
+                mkn,
+                lhs,
+                k_kernels(m, vnni::q4k_rows, vnni::amx::q4k_product),
+            ),
             GgmlDType::Q5K => self.tiled::<BlockQ5K>(mkn, lhs, candle_kernels()),
-            GgmlDType::Q6K => self.tiled::<BlockQ6K>(mkn, lhs, k_kernels(m, vnni::q6k_rows)),
+            GgmlDType::Q6K => self.tiled::<BlockQ6K>(
+                mkn,
+                lhs,
+                k_kernels(m, vnni::q6k_rows, vnni::amx::q6k_product),
+            ),
             GgmlDType::Q8K => self.tiled::<BlockQ8K>(mkn, lhs, candle_kernels()),
             other => candle_core::bail!("tiled matmul: {other:?} weights are not tiled"),
         }?;

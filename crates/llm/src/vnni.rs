@@ -16,6 +16,7 @@
 //! (`COCOTAMP_KERNELS=candle` runs candle's kernels, for comparisons: the bits are the
 //! same either way).
 
+pub(crate) mod amx;
 pub(crate) mod q4k;
 pub(crate) mod q6k;
 pub(crate) mod q8k;

@@ -15,10 +15,10 @@ use std::cell::RefCell;
 /// packed six-bit sub-block scales and minimums, 128 bytes of nibbles.
 #[repr(C)]
 pub(super) struct RawQ4K {
-    d: u16,
-    dmin: u16,
-    scales: [u8; 12],
-    qs: [u8; QK_K / 2],
+    pub(super) d: u16,
+    pub(super) dmin: u16,
+    pub(super) scales: [u8; 12],
+    pub(super) qs: [u8; QK_K / 2],
 }
 
 /// One weight block unpacked for [`dot`]: each nibble times its sub-block's six-bit
@@ -30,13 +30,13 @@ pub(super) struct RawQ4K {
 pub(super) struct Decoded {
     /// For each 64 values, nibble × (scale >> 3): the low nibbles of 32 bytes (with
     /// sub-block 2j's scale), then their high nibbles (sub-block 2j + 1's).
-    hi: [[u8; 64]; 4],
+    pub(super) hi: [[u8; 64]; 4],
     /// The same, nibble × (scale & 7).
-    lo: [[u8; 64]; 4],
+    pub(super) lo: [[u8; 64]; 4],
     /// The eight sub-block minimums.
-    mins: [i16; 8],
-    d: f32,
-    dmin: f32,
+    pub(super) mins: [i16; 8],
+    pub(super) d: f32,
+    pub(super) dmin: f32,
 }
 
 impl Default for Decoded {
@@ -66,20 +66,7 @@ unsafe impl Unpacked for Decoded {
     /// Unpacks one block: candle's scale shuffle (`utmp`), then nibbles and scales laid
     /// out per 64 values.
     fn decode(x: &RawQ4K, out: &mut Decoded) {
-        const KMASK1: u32 = 0x3f3f3f3f;
-        const KMASK2: u32 = 0x0f0f0f0f;
-        const KMASK3: u32 = 0x03030303;
-        let word = |i: usize| u32::from_le_bytes(x.scales[4 * i..4 * i + 4].try_into().unwrap());
-        let mut utmp = [word(0), word(1), word(2), 0];
-        utmp[3] = ((utmp[2] >> 4) & KMASK2) | (((utmp[1] >> 6) & KMASK3) << 4);
-        let uaux = utmp[1] & KMASK1;
-        utmp[1] = (utmp[2] & KMASK2) | (((utmp[0] >> 6) & KMASK3) << 4);
-        utmp[2] = uaux;
-        utmp[0] &= KMASK1;
-        let mut bytes = [0u8; 16];
-        for (chunk, u) in bytes.chunks_exact_mut(4).zip(utmp) {
-            chunk.copy_from_slice(&u.to_le_bytes());
-        }
+        let bytes = scales_and_mins(x);
         for j in 0..4 {
             let q = &x.qs[32 * j..32 * j + 32];
             let (s0, s1) = (bytes[2 * j], bytes[2 * j + 1]);
@@ -119,6 +106,26 @@ unsafe impl Unpacked for Decoded {
             )
         }
     }
+}
+
+/// A block's eight six-bit sub-block scales, then its eight minimums, unpacked as
+/// candle's kernel does (its `utmp` shuffle).
+pub(super) fn scales_and_mins(x: &RawQ4K) -> [u8; 16] {
+    const KMASK1: u32 = 0x3f3f3f3f;
+    const KMASK2: u32 = 0x0f0f0f0f;
+    const KMASK3: u32 = 0x03030303;
+    let word = |i: usize| u32::from_le_bytes(x.scales[4 * i..4 * i + 4].try_into().unwrap());
+    let mut utmp = [word(0), word(1), word(2), 0];
+    utmp[3] = ((utmp[2] >> 4) & KMASK2) | (((utmp[1] >> 6) & KMASK3) << 4);
+    let uaux = utmp[1] & KMASK1;
+    utmp[1] = (utmp[2] & KMASK2) | (((utmp[0] >> 6) & KMASK3) << 4);
+    utmp[2] = uaux;
+    utmp[0] &= KMASK1;
+    let mut bytes = [0u8; 16];
+    for (chunk, u) in bytes.chunks_exact_mut(4).zip(utmp) {
+        chunk.copy_from_slice(&u.to_le_bytes());
+    }
+    bytes
 }
 
 /// The dot products of `R` unpacked rows with one token's blocks, each in candle's

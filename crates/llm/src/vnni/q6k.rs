@@ -16,10 +16,10 @@ use std::cell::RefCell;
 /// pairs, sixteen signed sub-block scales, a half-float scale.
 #[repr(C)]
 pub(super) struct RawQ6K {
-    ql: [u8; QK_K / 2],
-    qh: [u8; QK_K / 4],
-    scales: [i8; QK_K / 16],
-    d: u16,
+    pub(super) ql: [u8; QK_K / 2],
+    pub(super) qh: [u8; QK_K / 4],
+    pub(super) scales: [i8; QK_K / 16],
+    pub(super) d: u16,
 }
 
 /// One weight block unpacked for [`dot`]: `(q6 − 32) · scale` for the 256 values,
@@ -27,8 +27,8 @@ pub(super) struct RawQ6K {
 #[repr(C, align(64))]
 #[derive(Clone, Copy)]
 pub(super) struct Decoded {
-    w: [[i16; 32]; 8],
-    d: f32,
+    pub(super) w: [[i16; 32]; 8],
+    pub(super) d: f32,
 }
 
 impl Default for Decoded {
