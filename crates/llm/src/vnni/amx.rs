@@ -223,6 +223,47 @@ fn unpack_rows<P: Planes>(rows: &[P::Block], blocks: usize, tile: &mut Vec<RowBl
     }
 }
 
+/// Row `r` of a plane from its eight chunks of 32 bytes: lane `k` takes bytes
+/// `4k .. 4k + 4` of every chunk (an 8 × 8 transpose of four-byte words).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(unsafe_code)]
+fn store_lanes(
+    chunks: [std::arch::x86_64::__m256i; 8],
+    r: usize,
+    plane: &mut [[[u8; LANE_BYTES]; ROWS]; LANES],
+) {
+    use std::arch::x86_64::*;
+    let c = chunks;
+    let t: [__m256i; 8] = std::array::from_fn(|i| {
+        let (a, b) = (c[2 * (i / 2)], c[2 * (i / 2) + 1]);
+        if i % 2 == 0 {
+            _mm256_unpacklo_epi32(a, b)
+        } else {
+            _mm256_unpackhi_epi32(a, b)
+        }
+    });
+    // u[4h + i]: words i and i + 4 of chunks 4h .. 4h + 4.
+    let u: [__m256i; 8] = std::array::from_fn(|i| {
+        let (h, i) = (i / 4, i % 4);
+        let (a, b) = (t[4 * h + i / 2], t[4 * h + i / 2 + 2]);
+        if i % 2 == 0 {
+            _mm256_unpacklo_epi64(a, b)
+        } else {
+            _mm256_unpackhi_epi64(a, b)
+        }
+    });
+    for k in 0..4 {
+        let lo = _mm256_permute2x128_si256::<0x20>(u[k], u[4 + k]);
+        let hi = _mm256_permute2x128_si256::<0x31>(u[k], u[4 + k]);
+        // SAFETY: 32-byte stores into rows of 32 bytes.
+        unsafe {
+            _mm256_storeu_si256(plane[k][r].as_mut_ptr().cast(), lo);
+            _mm256_storeu_si256(plane[k + 4][r].as_mut_ptr().cast(), hi);
+        }
+    }
+}
+
 /// The tokens' blocks in tiles of [`TOKENS`] (the last padded with zeros):
 /// `[group · blocks + b]`.
 fn pack_tokens(quant: &[RawQ8K], blocks: usize, m: usize) -> Vec<TokenBlock> {
