@@ -65,25 +65,46 @@ impl TiledMatMul {
             quantize(row, out);
         }
         // Column-major tiles (one weight row's outputs for every token together), so
-        // that the parallel loop owns disjoint slices; transposed at the end.
-        let mut by_col = vec![0f32; n * m];
+        // that the parallel loop owns disjoint slices; transposed at the end. The
+        // buffer is this thread's from the last product (every value is overwritten;
+        // zeroing megabytes per product cost 5 % of a prompt).
+        let mut by_col = BY_COL.take();
+        by_col.resize(n * m, 0.0);
         match kernel {
             Kernel::Rows(rows) => by_rows(weights, blocks, &quant, &mut by_col, rows),
             Kernel::Whole(product) => product(weights, blocks, &quant, &mut by_col),
         }
-        // Transposed a tile at a time, so that each token's outputs are written as
-        // runs of TILE_ROWS.
-        let mut dst = vec![0f32; m * n];
-        for (tile, cols) in by_col.chunks(TILE_ROWS * m).enumerate() {
-            let first = tile * TILE_ROWS;
-            for (t, run) in dst.chunks_exact_mut(n).enumerate() {
-                for (k, d) in run[first..first + cols.len() / m].iter_mut().enumerate() {
-                    *d = cols[k * m + t];
-                }
-            }
-        }
+        let dst = transposed(&by_col, m, n);
+        BY_COL.set(by_col);
         Ok(dst)
     }
+}
+
+thread_local! {
+    /// The column-major outputs of the last product on this thread, reused.
+    static BY_COL: std::cell::Cell<Vec<f32>> = const { std::cell::Cell::new(Vec::new()) };
+}
+
+/// The row-major `m × n` transpose of `by_col` (`n × m`), a tile of [`TILE_ROWS`]
+/// columns at a time, so that each token's outputs are written as runs.
+#[allow(unsafe_code)]
+fn transposed(by_col: &[f32], m: usize, n: usize) -> Vec<f32> {
+    assert_eq!(by_col.len(), m * n);
+    let mut dst: Vec<f32> = Vec::with_capacity(m * n);
+    let spare = &mut dst.spare_capacity_mut()[..m * n];
+    for (tile, cols) in by_col.chunks(TILE_ROWS * m).enumerate() {
+        let first = tile * TILE_ROWS;
+        for (t, run) in spare.chunks_exact_mut(n).enumerate() {
+            for (k, d) in run[first..first + cols.len() / m].iter_mut().enumerate() {
+                d.write(cols[k * m + t]);
+            }
+        }
+    }
+    // SAFETY: the tiles' columns `first .. first + cols.len() / m` cover `0 .. n` (the
+    // chunks of `by_col` are consecutive runs of whole columns), so every element of
+    // every row was written above.
+    unsafe { dst.set_len(m * n) };
+    dst
 }
 
 /// `by_col[r · m + t]`, row `r`'s product with token `t`, tile by tile: [`TILE_ROWS`]
@@ -118,8 +139,12 @@ fn by_rows<T: GgmlType>(
 /// from the weights, their blocks per row and every token's quantized activations).
 enum Kernel<T: GgmlType> {
     Rows(RowKernel<T>),
-    Whole(fn(&[T], usize, &[T::VecDotType], &mut [f32])),
+    Whole(WholeKernel<T>),
 }
+
+/// A kernel of a whole product: the weights, their blocks per row, every token's
+/// quantized activations, and `by_col[r · m + t]` to fill.
+type WholeKernel<T> = fn(&[T], usize, &[<T as GgmlType>::VecDotType], &mut [f32]);
 
 /// Consecutive weight rows (of the given number of blocks each) times the quantized
 /// activations of several tokens: row `r`'s products go to `out[r · stride ..]`.
@@ -153,7 +178,7 @@ type Quantizer<T> = fn(&[f32], &mut [<T as GgmlType>::VecDotType]);
 fn k_kernels<T: GgmlType<VecDotType = BlockQ8K>>(
     m: usize,
     rows: RowKernel<T>,
-    whole: fn(&[T], usize, &[BlockQ8K], &mut [f32]),
+    whole: WholeKernel<T>,
 ) -> (Quantizer<T>, Kernel<T>) {
     if !vnni::available() {
         (BlockQ8K::from_float, Kernel::Rows(candle_row::<T>))

@@ -35,13 +35,13 @@ impl Planes for Q4K {
     #[allow(unsafe_code)]
     fn unpack(x: &BlockQ4K, r: usize, out: &mut RowBlock) {
         let x = &super::super::q4k::Decoded::raw(std::slice::from_ref(x))[0];
+        let bytes = scales_and_mins(x);
         #[cfg(target_arch = "x86_64")]
         // SAFETY: only reached through `amx::product`, which checked AVX-512 (and so
         // AVX2) first.
         unsafe {
-            planes(x, r, out)
+            planes(x, &bytes, r, out)
         };
-        let bytes = scales_and_mins(x);
         for p in 0..4 {
             let (a, b) = (u16::from(bytes[8 + 2 * p]), u16::from(bytes[9 + 2 * p]));
             out.mins[p][r] = i32::from(a) | (i32::from(b) << 16);
@@ -51,15 +51,14 @@ impl Planes for Q4K {
     }
 }
 
-/// Row `r`'s two planes of block `x`: chunk `2j` is the low nibbles of bytes
+/// Row `r`'s two planes of block `x` (its `scales`, then minimums): chunk `2j` is the low nibbles of bytes
 /// `32j ..`, chunk `2j + 1` their high nibbles (candle's `q4l`, `q4h`), each times the
 /// two parts of its scale, then transposed into lanes.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 #[allow(unsafe_code)]
-fn planes(x: &RawQ4K, r: usize, out: &mut RowBlock) {
+fn planes(x: &RawQ4K, scales: &[u8; 16], r: usize, out: &mut RowBlock) {
     use std::arch::x86_64::*;
-    let scales = scales_and_mins(x);
     let m4 = _mm256_set1_epi8(0xf);
     let mut high = [_mm256_setzero_si256(); 8];
     let mut low = [_mm256_setzero_si256(); 8];
