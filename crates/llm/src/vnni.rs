@@ -14,7 +14,9 @@
 //!
 //! They are used where the CPU has AVX-512 VNNI and `COCOTAMP_KERNELS` is not `candle`
 //! (`COCOTAMP_KERNELS=candle` runs candle's kernels, for comparisons: the bits are the
-//! same either way).
+//! same either way). Where the CPU also has AMX-INT8, [`amx`] computes the same lane
+//! sums on tiles instead, 16 rows × 16 tokens at a time (`COCOTAMP_KERNELS=vnni` keeps
+//! to the kernels here).
 
 pub(crate) mod amx;
 pub(crate) mod q4k;

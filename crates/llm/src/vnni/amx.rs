@@ -48,10 +48,13 @@ pub(crate) fn available() -> bool {
 }
 
 /// Whether the CPU reports AMX-TILE and AMX-INT8 (CPUID leaf 7, EDX bits 24 and 25).
+#[allow(unsafe_code, unused_unsafe)]
 fn cpu_has() -> bool {
     #[cfg(target_arch = "x86_64")]
     {
-        let edx = std::arch::x86_64::__cpuid_count(7, 0).edx;
+        // SAFETY: CPUID leaf 7 exists on every CPU with AVX-512 (checked first); the
+        // block is for toolchains older than the one where `__cpuid_count` became safe.
+        let edx = unsafe { std::arch::x86_64::__cpuid_count(7, 0) }.edx;
         edx & (1 << 24) != 0 && edx & (1 << 25) != 0
     }
     #[cfg(not(target_arch = "x86_64"))]
