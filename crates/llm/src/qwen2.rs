@@ -68,12 +68,13 @@ impl TiledMatMul {
         // that the parallel loop owns disjoint slices; transposed at the end. The
         // buffer is this thread's from the last product (every value is overwritten;
         // zeroing megabytes per product cost 5 % of a prompt).
+        let rows = match kernel {
+            Kernel::Rows(rows) => rows,
+            Kernel::Whole(product) => return Ok(whole(weights, blocks, &quant, n, product)),
+        };
         let mut by_col = BY_COL.take();
         by_col.resize(n * m, 0.0);
-        match kernel {
-            Kernel::Rows(rows) => by_rows(weights, blocks, &quant, &mut by_col, rows),
-            Kernel::Whole(product) => product(weights, blocks, &quant, &mut by_col),
-        }
+        by_rows(weights, blocks, &quant, &mut by_col, rows);
         let dst = transposed(&by_col, m, n);
         BY_COL.set(by_col);
         Ok(dst)
@@ -83,6 +84,24 @@ impl TiledMatMul {
 thread_local! {
     /// The column-major outputs of the last product on this thread, reused.
     static BY_COL: std::cell::Cell<Vec<f32>> = const { std::cell::Cell::new(Vec::new()) };
+}
+
+/// The row-major product of `n` weight rows and the tokens by a whole-product kernel,
+/// which writes every element.
+#[allow(unsafe_code)]
+fn whole<T: GgmlType>(
+    weights: &[T],
+    blocks: usize,
+    quant: &[T::VecDotType],
+    n: usize,
+    product: WholeKernel<T>,
+) -> Vec<f32> {
+    let len = quant.len() / blocks * n;
+    let mut dst: Vec<f32> = Vec::with_capacity(len);
+    product(weights, blocks, quant, &mut dst.spare_capacity_mut()[..len]);
+    // SAFETY: a whole-product kernel writes every element of its output.
+    unsafe { dst.set_len(len) };
+    dst
 }
 
 /// The row-major `m × n` transpose of `by_col` (`n × m`), a tile of [`TILE_ROWS`]
@@ -135,16 +154,17 @@ fn by_rows<T: GgmlType>(
 }
 
 /// How a product's dot products are computed: by a row kernel over tiles
-/// ([`by_rows`]), or by a kernel that takes the whole product (`by_col[r · m + t]`
-/// from the weights, their blocks per row and every token's quantized activations).
+/// ([`by_rows`]), or by a kernel that takes the whole product ([`WholeKernel`]).
 enum Kernel<T: GgmlType> {
     Rows(RowKernel<T>),
     Whole(WholeKernel<T>),
 }
 
 /// A kernel of a whole product: the weights, their blocks per row, every token's
-/// quantized activations, and `by_col[r · m + t]` to fill.
-type WholeKernel<T> = fn(&[T], usize, &[<T as GgmlType>::VecDotType], &mut [f32]);
+/// quantized activations, and the row-major output (`[t · n + r]`), every element of
+/// which it writes.
+type WholeKernel<T> =
+    fn(&[T], usize, &[<T as GgmlType>::VecDotType], &mut [std::mem::MaybeUninit<f32>]);
 
 /// Consecutive weight rows (of the given number of blocks each) times the quantized
 /// activations of several tokens: row `r`'s products go to `out[r · stride ..]`.

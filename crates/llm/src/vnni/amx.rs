@@ -22,6 +22,7 @@ use super::{RawQ8K, QK_K};
 use candle_core::quantized::k_quants::{BlockQ4K, BlockQ6K, BlockQ8K};
 use rayon::prelude::*;
 use std::cell::RefCell;
+use std::mem::MaybeUninit;
 
 /// Weight rows per tile (the rows of an AMX tile).
 const ROWS: usize = 16;
@@ -172,44 +173,129 @@ thread_local! {
     static ROW_TILE: RefCell<Vec<RowBlock>> = const { RefCell::new(Vec::new()) };
 }
 
-/// `by_col[r · m + t] = vec_dot(row r of w, token t of quant)` for `n` weight rows of
-/// `blocks` blocks and `m` tokens, equal to candle's `vec_dot` to the bit. Only call
-/// where [`available`] is true.
-pub(crate) fn q4k_product(w: &[BlockQ4K], blocks: usize, quant: &[BlockQ8K], by_col: &mut [f32]) {
-    product::<q4k::Q4K>(w, blocks, quant, by_col);
+/// `dst[t · n + r] = vec_dot(row r of w, token t of quant)` for `n` weight rows of
+/// `blocks` blocks and `m` tokens (every element written), equal to candle's `vec_dot`
+/// to the bit. Only call where [`available`] is true.
+pub(crate) fn q4k_product(
+    w: &[BlockQ4K],
+    blocks: usize,
+    quant: &[BlockQ8K],
+    dst: &mut [MaybeUninit<f32>],
+) {
+    product::<q4k::Q4K>(w, blocks, quant, dst);
 }
 
 /// As [`q4k_product`], for Q6_K weights.
-pub(crate) fn q6k_product(w: &[BlockQ6K], blocks: usize, quant: &[BlockQ8K], by_col: &mut [f32]) {
-    product::<q6k::Q6K>(w, blocks, quant, by_col);
+pub(crate) fn q6k_product(
+    w: &[BlockQ6K],
+    blocks: usize,
+    quant: &[BlockQ8K],
+    dst: &mut [MaybeUninit<f32>],
+) {
+    product::<q6k::Q6K>(w, blocks, quant, dst);
+}
+
+/// Where a row tile writes its outputs: `ptr[t · n + first + r]` for its `rows` rows
+/// and the `m` tokens.
+#[derive(Clone, Copy)]
+struct Out {
+    ptr: *mut MaybeUninit<f32>,
+    m: usize,
+    n: usize,
+    first: usize,
+    rows: usize,
+}
+
+impl Out {
+    /// The same output, for rows `first .. first + rows`.
+    fn rows(self, first: usize, rows: usize) -> Out {
+        Out {
+            first,
+            rows,
+            ..self
+        }
+    }
+}
+
+// SAFETY: an `Out` is only a place to write; `product` gives each row tile its own
+// rows of one `&mut` slice, which outlives the parallel loop.
+#[allow(unsafe_code)]
+unsafe impl Send for Out {}
+#[allow(unsafe_code)]
+unsafe impl Sync for Out {}
+
+/// A row tile's working memory, kept per thread (zeroing it for every tile cost 5 %
+/// of a prompt): the accumulators of two token tiles, and one lane's tile sums.
+#[cfg(target_arch = "x86_64")]
+struct Scratch {
+    acc: [Acc; 2],
+    sums: Sums,
+}
+
+#[cfg(target_arch = "x86_64")]
+thread_local! {
+    static SCRATCH: RefCell<Option<Box<Scratch>>> = const { RefCell::new(None) };
 }
 
 /// The product of rows of `P` and tokens: tokens packed once, then tiles of
 /// [`ROWS`] rows in parallel, each unpacked once for every token.
-fn product<P: Planes>(w: &[P::Block], blocks: usize, quant: &[BlockQ8K], by_col: &mut [f32]) {
+fn product<P: Planes>(
+    w: &[P::Block],
+    blocks: usize,
+    quant: &[BlockQ8K],
+    dst: &mut [MaybeUninit<f32>],
+) {
     assert!(available(), "an AMX kernel without AMX");
     assert!(blocks > 0 && w.len().is_multiple_of(blocks) && quant.len().is_multiple_of(blocks));
-    let m = quant.len() / blocks;
-    assert_eq!(by_col.len(), w.len() / blocks * m, "output size");
+    let (m, n) = (quant.len() / blocks, w.len() / blocks);
+    assert_eq!(dst.len(), n * m, "output size");
     if m == 0 {
         return;
     }
     let tokens = pack_tokens(super::raw_tokens(quant), blocks, m);
-    by_col
-        .par_chunks_mut(ROWS * m)
-        .zip(w.par_chunks(ROWS * blocks))
-        .for_each(|(out, rows)| {
-            ROW_TILE.with_borrow_mut(|tile| {
-                unpack_rows::<P>(rows, blocks, tile);
+    let base = Out {
+        ptr: dst.as_mut_ptr(),
+        m,
+        n,
+        first: 0,
+        rows: 0,
+    };
+    w.par_chunks(ROWS * blocks)
+        .enumerate()
+        .for_each(|(tile, rows)| {
+            let out = base.rows(tile * ROWS, rows.len() / blocks);
+            ROW_TILE.with_borrow_mut(|unpacked| {
+                unpack_rows::<P>(rows, blocks, unpacked);
                 #[cfg(target_arch = "x86_64")]
-                // SAFETY: `available` checked every feature `row_tile` enables, and
-                // that this process may use the tiles.
-                #[allow(unsafe_code)]
-                unsafe {
-                    row_tile::<P>(tile, &tokens, blocks, m, out)
-                };
+                SCRATCH.with_borrow_mut(|scratch| {
+                    let scratch = scratch.get_or_insert_with(Box::default);
+                    // SAFETY: `available` checked every feature `row_tile` enables,
+                    // and that this process may use the tiles; `out` is `dst`'s rows
+                    // of this tile alone (tiles are consecutive runs of `ROWS` rows).
+                    #[allow(unsafe_code)]
+                    unsafe {
+                        row_tile::<P>(unpacked, &tokens, blocks, scratch, out)
+                    };
+                })
             })
         });
+}
+
+#[cfg(target_arch = "x86_64")]
+impl Default for Scratch {
+    fn default() -> Scratch {
+        // SAFETY: all-zero bits are a valid `__m512` (sixteen zero floats).
+        #[allow(unsafe_code)]
+        let zero: std::arch::x86_64::__m512 = unsafe { std::mem::zeroed() };
+        let acc = || Acc {
+            lanes: [[zero; LANES]; ROWS],
+            mins: [[zero; 4]; ROWS],
+        };
+        Scratch {
+            acc: [acc(), acc()],
+            sums: Sums([[[0; TOKENS]; ROWS]; 4]),
+        }
+    }
 }
 
 /// Unpacks up to [`ROWS`] rows (`blocks` each) into `tile`, zeroing missing rows.
@@ -338,11 +424,12 @@ struct Acc {
     mins: [[std::arch::x86_64::__m512; 4]; ROWS],
 }
 
-/// One row tile times every token, two token tiles at a time, into `out` (row `r`'s
-/// outputs at `r · m`).
+/// One row tile times every token, two token tiles at a time, into `out`.
 ///
 /// # Safety
-/// The CPU must have AMX-INT8 and this process the permission to use it.
+/// The CPU must have AMX-INT8 and this process the permission to use it; `out` must
+/// be as [`Out`] says, its rows `out.first .. out.first + out.rows` written by no one
+/// else meanwhile.
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 #[target_feature(enable = "avx512f,avx512bw,avx512vnni,avx2,fma")]
@@ -350,43 +437,32 @@ unsafe fn row_tile<P: Planes>(
     rows: &[RowBlock],
     tokens: &[TokenBlock],
     blocks: usize,
-    m: usize,
-    out: &mut [f32],
+    scratch: &mut Scratch,
+    out: Out,
 ) {
-    use std::arch::x86_64::*;
     // SAFETY: a valid palette-1 configuration (checked sizes: 16 rows of at most 64
     // bytes), loaded before any tile instruction of this thread.
     unsafe { std::arch::asm!("ldtilecfg [{0}]", in(reg) &CONFIG, options(nostack)) };
-    let groups = m.div_ceil(TOKENS);
-    let zero = _mm512_setzero_ps();
-    let mut acc = [(); 2].map(|_| Acc {
-        lanes: [[zero; LANES]; ROWS],
-        mins: [[zero; 4]; ROWS],
-    });
-    let mut sums = Sums([[[0; TOKENS]; ROWS]; 4]);
+    let groups = out.m.div_ceil(TOKENS);
+    let Scratch { acc, sums } = scratch;
     for g0 in (0..groups).step_by(2) {
         let pair = usize::from(g0 + 1 < groups) + 1;
-        for a in &mut acc[..pair] {
-            *a = Acc {
-                lanes: [[zero; LANES]; ROWS],
-                mins: [[zero; 4]; ROWS],
-            };
-        }
         for (b, w) in rows.iter().enumerate() {
             let ys: [&TokenBlock; 2] =
                 std::array::from_fn(|g| &tokens[(g0 + g.min(pair - 1)) * blocks + b]);
             for k in 0..LANES {
                 // SAFETY: the tiles read whole arrays of these structs (16 × 32 and
                 // 8 × 64 bytes) and write the four of `sums` (16 × 64 bytes each).
-                unsafe { lane_sums::<P>(w, ys, k, pair, &mut sums) };
-                fold_lane::<P>(&mut acc[..pair], w, ys, k, &sums);
+                unsafe { lane_sums::<P>(w, ys, k, pair, sums) };
+                fold_lane::<P>(&mut acc[..pair], w, ys, k, sums, b == 0);
             }
             if P::MINS {
-                fold_mins(&mut acc[..pair], w, ys);
+                fold_mins(&mut acc[..pair], w, ys, b == 0);
             }
         }
         for (g, a) in acc[..pair].iter().enumerate() {
-            store::<P>(a, (g0 + g) * TOKENS, m, out);
+            // SAFETY: the caller's promise on `out`.
+            unsafe { store::<P>(a, (g0 + g) * TOKENS, &out) };
         }
     }
     // SAFETY: releases this thread's tile state (no tile is used after it).
@@ -470,7 +546,8 @@ unsafe fn lane_sums<P: Planes>(
 }
 
 /// candle's `acc = fma(d, lane sum, acc)` for lane `k` of one block, per row and
-/// token tile: `d = y.d · x.d`, the sum `high << SHIFT + low`.
+/// token tile: `d = y.d · x.d`, the sum `high << SHIFT + low`; `acc` is candle's
+/// initial zero for the `first` block.
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 #[inline(always)]
@@ -480,6 +557,7 @@ fn fold_lane<P: Planes>(
     ys: [&TokenBlock; 2],
     k: usize,
     sums: &Sums,
+    first: bool,
 ) {
     use std::arch::x86_64::*;
     // SAFETY: aligned loads of whole 64-byte rows of `sums` and `d` (`repr(align(64))`
@@ -493,18 +571,23 @@ fn fold_lane<P: Planes>(
                 let low = _mm512_load_si512(sums.0[2 * g + 1][r].as_ptr().cast());
                 let s = _mm512_add_epi32(_mm512_sll_epi32(high, shift), low);
                 let d = _mm512_mul_ps(yd, _mm512_set1_ps(w.d[r]));
-                a.lanes[r][k] = _mm512_fmadd_ps(d, _mm512_cvtepi32_ps(s), a.lanes[r][k]);
+                let before = if first {
+                    _mm512_setzero_ps()
+                } else {
+                    a.lanes[r][k]
+                };
+                a.lanes[r][k] = _mm512_fmadd_ps(d, _mm512_cvtepi32_ps(s), before);
             }
         }
     }
 }
 
 /// candle's minimum term of one block: `acc_m = fma(-y.d · x.dmin, madd(mins, q8s),
-/// acc_m)`, per row and token tile.
+/// acc_m)`, per row and token tile (`acc_m` zero for the `first` block).
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
 #[inline(always)]
-fn fold_mins(acc: &mut [Acc], w: &RowBlock, ys: [&TokenBlock; 2]) {
+fn fold_mins(acc: &mut [Acc], w: &RowBlock, ys: [&TokenBlock; 2], first: bool) {
     use std::arch::x86_64::*;
     // SAFETY: aligned loads of whole 64-byte rows; the caller has AVX-512 VNNI.
     unsafe {
@@ -517,7 +600,12 @@ fn fold_mins(acc: &mut [Acc], w: &RowBlock, ys: [&TokenBlock; 2]) {
                 for (p, s) in sums.iter().enumerate() {
                     let mins = _mm512_set1_epi32(w.mins[p][r]);
                     let prod = _mm512_dpwssd_epi32(_mm512_setzero_si512(), *s, mins);
-                    a.mins[r][p] = _mm512_fmadd_ps(dmin, _mm512_cvtepi32_ps(prod), a.mins[r][p]);
+                    let before = if first {
+                        _mm512_setzero_ps()
+                    } else {
+                        a.mins[r][p]
+                    };
+                    a.mins[r][p] = _mm512_fmadd_ps(dmin, _mm512_cvtepi32_ps(prod), before);
                 }
             }
         }
@@ -525,33 +613,88 @@ fn fold_mins(acc: &mut [Acc], w: &RowBlock, ys: [&TokenBlock; 2]) {
 }
 
 /// candle's final sums (`hsum_float_8(acc)`, plus the minimum lanes' reduction for
-/// Q4_K) of a token tile starting at token `t0`, into `out[r · m + t]`.
+/// Q4_K) of the token tile starting at token `t0`, transposed in registers and
+/// written as each token's run of [`ROWS`] outputs.
+///
+/// # Safety
+/// As [`row_tile`].
 #[cfg(target_arch = "x86_64")]
 #[allow(unsafe_code)]
-#[inline(always)]
-fn store<P: Planes>(a: &Acc, t0: usize, m: usize, out: &mut [f32]) {
+#[inline]
+#[target_feature(enable = "avx512f")]
+unsafe fn store<P: Planes>(a: &Acc, t0: usize, out: &Out) {
     use std::arch::x86_64::*;
-    let valid = (m - t0).min(TOKENS);
-    let rows = out.len() / m;
-    for r in 0..rows {
+    let mut v = [_mm512_setzero_ps(); ROWS];
+    for (r, v) in v.iter_mut().enumerate() {
         let x = &a.lanes[r];
-        // SAFETY: register arithmetic; the caller has AVX-512.
-        let v = unsafe {
-            let s: [__m512; 4] = std::array::from_fn(|i| _mm512_add_ps(x[4 + i], x[i]));
-            let h = _mm512_add_ps(_mm512_add_ps(s[0], s[2]), _mm512_add_ps(s[1], s[3]));
-            if P::MINS {
-                let n = &a.mins[r];
-                let mm = _mm512_add_ps(_mm512_add_ps(n[0], n[2]), _mm512_add_ps(n[1], n[3]));
-                _mm512_add_ps(h, mm)
-            } else {
-                h
-            }
+        let s: [__m512; 4] = std::array::from_fn(|i| _mm512_add_ps(x[4 + i], x[i]));
+        let h = _mm512_add_ps(_mm512_add_ps(s[0], s[2]), _mm512_add_ps(s[1], s[3]));
+        *v = if P::MINS {
+            let n = &a.mins[r];
+            let mm = _mm512_add_ps(_mm512_add_ps(n[0], n[2]), _mm512_add_ps(n[1], n[3]));
+            _mm512_add_ps(h, mm)
+        } else {
+            h
         };
-        let mut lanes = [0f32; TOKENS];
-        // SAFETY: an unaligned store of 16 floats into an array of 16.
-        unsafe { _mm512_storeu_ps(lanes.as_mut_ptr(), v) };
-        out[r * m + t0..r * m + t0 + valid].copy_from_slice(&lanes[..valid]);
     }
+    let by_token = transpose_16(v);
+    let mask: __mmask16 = ((1u32 << out.rows) - 1) as u16;
+    for (n, t) in by_token.iter().enumerate().take((out.m - t0).min(TOKENS)) {
+        // SAFETY: `out.rows ≤ 16` floats of token `t0 + n < m`, in this tile's rows
+        // (the caller's promise); a masked store writes no others.
+        unsafe {
+            let at = out.ptr.add((t0 + n) * out.n + out.first);
+            _mm512_mask_storeu_ps(at.cast(), mask, *t);
+        }
+    }
+}
+
+/// The transpose of a 16 × 16 matrix of floats held as 16 row vectors.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx512f")]
+#[allow(unsafe_code)]
+fn transpose_16(x: [std::arch::x86_64::__m512; 16]) -> [std::arch::x86_64::__m512; 16] {
+    use std::arch::x86_64::*;
+    let x = x.map(|v| _mm512_castps_si512(v));
+    // Pairs of rows interleaved by 32, then by 64 bits; then 128-bit blocks.
+    let a: [__m512i; 16] = std::array::from_fn(|i| {
+        let (p, q) = (x[2 * (i / 2)], x[2 * (i / 2) + 1]);
+        if i % 2 == 0 {
+            _mm512_unpacklo_epi32(p, q)
+        } else {
+            _mm512_unpackhi_epi32(p, q)
+        }
+    });
+    let b: [__m512i; 16] = std::array::from_fn(|i| {
+        let (h, i) = (i / 4, i % 4);
+        let (p, q) = (a[4 * h + i / 2], a[4 * h + i / 2 + 2]);
+        if i % 2 == 0 {
+            _mm512_unpacklo_epi64(p, q)
+        } else {
+            _mm512_unpackhi_epi64(p, q)
+        }
+    });
+    // b[4h + i] holds, in 128-bit block L, column 4L + i of rows 4h .. 4h + 4.
+    let c: [__m512i; 16] = std::array::from_fn(|i| {
+        let (h, i) = (i / 8, i % 8);
+        let (p, q) = (b[8 * h + i % 4], b[8 * h + 4 + i % 4]);
+        if i < 4 {
+            _mm512_shuffle_i32x4::<0x88>(p, q)
+        } else {
+            _mm512_shuffle_i32x4::<0xdd>(p, q)
+        }
+    });
+    // c[8h + i] (i < 4): blocks 0, 2 of rows 4·2h.. then of rows 4(2h+1)..
+    std::array::from_fn(|j| {
+        let (l, i) = (j / 4, j % 4);
+        let (p, q) = (c[(l % 2) * 4 + i], c[8 + (l % 2) * 4 + i]);
+        _mm512_castsi512_ps(if l < 2 {
+            _mm512_shuffle_i32x4::<0x88>(p, q)
+        } else {
+            _mm512_shuffle_i32x4::<0xdd>(p, q)
+        })
+    })
 }
 
 #[cfg(test)]
@@ -563,20 +706,26 @@ mod tests {
     use candle_core::quantized::k_quants::GgmlType;
     use rand::{Rng, SeedableRng};
 
+    /// [`q4k_product`] or [`q6k_product`].
+    type Product<T> = fn(&[T], usize, &[BlockQ8K], &mut [MaybeUninit<f32>]);
+
     /// Checks every product of `w` (rows of `blocks`) and `xs` against candle's
     /// `vec_dot`, to the bit.
     fn check<T: GgmlType<VecDotType = BlockQ8K>>(
         w: &[T],
         blocks: usize,
         xs: &[BlockQ8K],
-        product: fn(&[T], usize, &[BlockQ8K], &mut [f32]),
+        product: Product<T>,
     ) {
-        let m = xs.len() / blocks;
-        let mut ours = vec![f32::NAN; w.len() / blocks * m];
+        let (m, n) = (xs.len() / blocks, w.len() / blocks);
+        let mut ours = vec![MaybeUninit::new(f32::NAN); n * m];
         product(w, blocks, xs, &mut ours);
         for (r, row) in w.chunks_exact(blocks).enumerate() {
             for (t, x) in xs.chunks_exact(blocks).enumerate() {
-                let (o, theirs) = (ours[r * m + t], T::vec_dot(blocks * QK_K, row, x));
+                // SAFETY: initialised above (and overwritten by the product).
+                #[allow(unsafe_code)]
+                let o = unsafe { ours[t * n + r].assume_init() };
+                let theirs = T::vec_dot(blocks * QK_K, row, x);
                 assert_eq!(
                     o.to_bits(),
                     theirs.to_bits(),
