@@ -345,25 +345,12 @@ fn store_lanes(
     plane: &mut [[[u8; LANE_BYTES]; ROWS]; LANES],
 ) {
     use std::arch::x86_64::*;
-    let c = chunks;
-    let t: [__m256i; 8] = std::array::from_fn(|i| {
-        let (a, b) = (c[2 * (i / 2)], c[2 * (i / 2) + 1]);
-        if i % 2 == 0 {
-            _mm256_unpacklo_epi32(a, b)
-        } else {
-            _mm256_unpackhi_epi32(a, b)
-        }
-    });
     // u[4h + i]: words i and i + 4 of chunks 4h .. 4h + 4.
-    let u: [__m256i; 8] = std::array::from_fn(|i| {
-        let (h, i) = (i / 4, i % 4);
-        let (a, b) = (t[4 * h + i / 2], t[4 * h + i / 2 + 2]);
-        if i % 2 == 0 {
-            _mm256_unpacklo_epi64(a, b)
-        } else {
-            _mm256_unpackhi_epi64(a, b)
-        }
-    });
+    let u = interleave(
+        chunks,
+        |a, b| (_mm256_unpacklo_epi32(a, b), _mm256_unpackhi_epi32(a, b)),
+        |a, b| (_mm256_unpacklo_epi64(a, b), _mm256_unpackhi_epi64(a, b)),
+    );
     for k in 0..4 {
         let lo = _mm256_permute2x128_si256::<0x20>(u[k], u[4 + k]);
         let hi = _mm256_permute2x128_si256::<0x31>(u[k], u[4 + k]);
@@ -671,6 +658,42 @@ unsafe fn store<P: Planes>(a: &Acc, t0: usize, out: &Out) {
     }
 }
 
+/// The first two steps of a transpose of rows of 32-bit words, within each 128-bit
+/// block: rows `2p, 2p + 1` interleaved word by word (`by32`: low halves, high halves),
+/// then rows `4h + i/2` and `4h + i/2 + 2` of that by pairs of words (`by64`), so that
+/// block `L` of result `4h + i` holds word `4L + i` of rows `4h .. 4h + 4`.
+#[inline(always)]
+fn interleave<V: Copy, const N: usize>(
+    x: [V; N],
+    by32: impl Fn(V, V) -> (V, V),
+    by64: impl Fn(V, V) -> (V, V),
+) -> [V; N] {
+    let t = step(x, |i| (2 * (i / 2), 2 * (i / 2) + 1), by32);
+    step(
+        t,
+        |i| (4 * (i / 4) + (i % 4) / 2, 4 * (i / 4) + (i % 4) / 2 + 2),
+        by64,
+    )
+}
+
+/// `[i]`: the low (even `i`) or high (odd) result of `f` on the rows `pick(i)`.
+#[inline(always)]
+fn step<V: Copy, const N: usize>(
+    x: [V; N],
+    pick: impl Fn(usize) -> (usize, usize),
+    f: impl Fn(V, V) -> (V, V),
+) -> [V; N] {
+    std::array::from_fn(|i| {
+        let (a, b) = pick(i);
+        let (lo, hi) = f(x[a], x[b]);
+        if i % 2 == 0 {
+            lo
+        } else {
+            hi
+        }
+    })
+}
+
 /// The transpose of a 16 × 16 matrix of floats held as 16 row vectors.
 #[cfg(target_arch = "x86_64")]
 #[inline]
@@ -680,23 +703,11 @@ fn transpose_16(x: [std::arch::x86_64::__m512; 16]) -> [std::arch::x86_64::__m51
     use std::arch::x86_64::*;
     let x = x.map(|v| _mm512_castps_si512(v));
     // Pairs of rows interleaved by 32, then by 64 bits; then 128-bit blocks.
-    let a: [__m512i; 16] = std::array::from_fn(|i| {
-        let (p, q) = (x[2 * (i / 2)], x[2 * (i / 2) + 1]);
-        if i % 2 == 0 {
-            _mm512_unpacklo_epi32(p, q)
-        } else {
-            _mm512_unpackhi_epi32(p, q)
-        }
-    });
-    let b: [__m512i; 16] = std::array::from_fn(|i| {
-        let (h, i) = (i / 4, i % 4);
-        let (p, q) = (a[4 * h + i / 2], a[4 * h + i / 2 + 2]);
-        if i % 2 == 0 {
-            _mm512_unpacklo_epi64(p, q)
-        } else {
-            _mm512_unpackhi_epi64(p, q)
-        }
-    });
+    let b = interleave(
+        x,
+        |p, q| (_mm512_unpacklo_epi32(p, q), _mm512_unpackhi_epi32(p, q)),
+        |p, q| (_mm512_unpacklo_epi64(p, q), _mm512_unpackhi_epi64(p, q)),
+    );
     // b[4h + i] holds, in 128-bit block L, column 4L + i of rows 4h .. 4h + 4.
     let c: [__m512i; 16] = std::array::from_fn(|i| {
         let (h, i) = (i / 8, i % 8);
