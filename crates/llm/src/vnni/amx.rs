@@ -580,14 +580,28 @@ fn fold_lane<P: Planes>(
                 let low = _mm512_load_si512(sums.0[2 * g + 1][r].as_ptr().cast());
                 let s = _mm512_add_epi32(_mm512_sll_epi32(high, shift), low);
                 let d = _mm512_mul_ps(yd, _mm512_set1_ps(w.d[r]));
-                let before = if first {
-                    _mm512_setzero_ps()
-                } else {
-                    a.lanes[r][k]
-                };
-                a.lanes[r][k] = _mm512_fmadd_ps(d, _mm512_cvtepi32_ps(s), before);
+                accumulate(&mut a.lanes[r][k], d, s, first);
             }
         }
+    }
+}
+
+/// candle's `acc = fma(d, float(sum), acc)`, from candle's initial zero for the
+/// `first` block.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+#[inline(always)]
+fn accumulate(
+    acc: &mut std::arch::x86_64::__m512,
+    d: std::arch::x86_64::__m512,
+    sum: std::arch::x86_64::__m512i,
+    first: bool,
+) {
+    use std::arch::x86_64::*;
+    // SAFETY: register arithmetic; the callers have AVX-512.
+    unsafe {
+        let before = if first { _mm512_setzero_ps() } else { *acc };
+        *acc = _mm512_fmadd_ps(d, _mm512_cvtepi32_ps(sum), before);
     }
 }
 
@@ -609,12 +623,7 @@ fn fold_mins(acc: &mut [Acc], w: &RowBlock, ys: [&TokenBlock; 2], first: bool) {
                 for (p, s) in sums.iter().enumerate() {
                     let mins = _mm512_set1_epi32(w.mins[p][r]);
                     let prod = _mm512_dpwssd_epi32(_mm512_setzero_si512(), *s, mins);
-                    let before = if first {
-                        _mm512_setzero_ps()
-                    } else {
-                        a.mins[r][p]
-                    };
-                    a.mins[r][p] = _mm512_fmadd_ps(dmin, _mm512_cvtepi32_ps(prod), before);
+                    accumulate(&mut a.mins[r][p], dmin, prod, first);
                 }
             }
         }
