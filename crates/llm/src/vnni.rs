@@ -36,12 +36,47 @@ struct RawQ8K {
     bsums: [i16; QK_K / 16],
 }
 
+/// The kernels `COCOTAMP_KERNELS` asks for.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub(crate) enum Kernels {
+    /// The fastest this CPU has (unset, `amx` or `auto`).
+    Fastest,
+    /// These, not AMX (`vnni`).
+    Vnni,
+    /// candle's own (`candle`).
+    Candle,
+}
+
+/// What `COCOTAMP_KERNELS` asks for, read once; any other value is reported on
+/// standard error and the fastest kernels are used (the bits are the same).
+pub(crate) fn wanted() -> Kernels {
+    static WANTED: std::sync::OnceLock<Kernels> = std::sync::OnceLock::new();
+    *WANTED.get_or_init(|| {
+        let value = std::env::var("COCOTAMP_KERNELS").unwrap_or_default();
+        parse_kernels(&value).unwrap_or_else(|| {
+            eprintln!(
+                "warning: COCOTAMP_KERNELS={value:?} is none of `amx`, `vnni`, `candle`; \
+                 using the fastest kernels this CPU has"
+            );
+            Kernels::Fastest
+        })
+    })
+}
+
+/// A `COCOTAMP_KERNELS` value, if it is one.
+fn parse_kernels(value: &str) -> Option<Kernels> {
+    match value {
+        "" | "amx" | "auto" => Some(Kernels::Fastest),
+        "vnni" => Some(Kernels::Vnni),
+        "candle" => Some(Kernels::Candle),
+        _ => None,
+    }
+}
+
 /// Whether this CPU has the instructions the kernels need, and `COCOTAMP_KERNELS` does
 /// not ask for candle's.
 pub(crate) fn available() -> bool {
-    static WANTED: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *WANTED.get_or_init(|| std::env::var("COCOTAMP_KERNELS").as_deref() != Ok("candle"))
-        && cpu_has()
+    wanted() != Kernels::Candle && cpu_has()
 }
 
 /// Whether this CPU has the instructions the kernels need.
@@ -199,6 +234,17 @@ fn hsum_float_8(x: std::arch::x86_64::__m256) -> f32 {
 
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn kernel_choices_are_read_and_others_refused() {
+        use super::{parse_kernels, Kernels};
+        assert_eq!(parse_kernels(""), Some(Kernels::Fastest));
+        assert_eq!(parse_kernels("amx"), Some(Kernels::Fastest));
+        assert_eq!(parse_kernels("vnni"), Some(Kernels::Vnni));
+        assert_eq!(parse_kernels("candle"), Some(Kernels::Candle));
+        assert_eq!(parse_kernels("Candle"), None);
+        assert_eq!(parse_kernels("avx2"), None);
+    }
+
     use candle_core::quantized::k_quants::GgmlType;
     use rand::{Rng, SeedableRng};
 

@@ -39,10 +39,8 @@ const LANE_BYTES: usize = QK_K / LANES;
 pub(crate) fn available() -> bool {
     static USABLE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *USABLE.get_or_init(|| {
-        !matches!(
-            std::env::var("COCOTAMP_KERNELS").as_deref(),
-            Ok("candle") | Ok("vnni")
-        ) && super::available()
+        super::wanted() == super::Kernels::Fastest
+            && super::available()
             && cpu_has()
             && tiles_permitted()
     })
