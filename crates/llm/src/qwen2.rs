@@ -64,26 +64,16 @@ impl TiledMatMul {
         for (row, out) in lhs.chunks_exact(k).zip(quant.chunks_exact_mut(blocks)) {
             quantize(row, out);
         }
-        // Column-major tiles (one weight row's outputs for every token together), so
-        // that the parallel loop owns disjoint slices; transposed at the end. The
-        // buffer is this thread's from the last product (every value is overwritten;
-        // zeroing megabytes per product cost 5 % of a prompt).
         let rows = match kernel {
             Kernel::Rows(rows) => rows,
             Kernel::Whole(product) => return Ok(whole(weights, blocks, &quant, n, product)),
         };
-        let mut by_col = BY_COL.take();
-        by_col.resize(n * m, 0.0);
+        // Column-major tiles (one weight row's outputs for every token together), so
+        // that the parallel loop owns disjoint slices; transposed at the end.
+        let mut by_col = vec![0f32; n * m];
         by_rows(weights, blocks, &quant, &mut by_col, rows);
-        let dst = transposed(&by_col, m, n);
-        BY_COL.set(by_col);
-        Ok(dst)
+        Ok(transposed(&by_col, m, n))
     }
-}
-
-thread_local! {
-    /// The column-major outputs of the last product on this thread, reused.
-    static BY_COL: std::cell::Cell<Vec<f32>> = const { std::cell::Cell::new(Vec::new()) };
 }
 
 /// The row-major product of `n` weight rows and the tokens by a whole-product kernel,
@@ -106,23 +96,16 @@ fn whole<T: GgmlType>(
 
 /// The row-major `m × n` transpose of `by_col` (`n × m`), a tile of [`TILE_ROWS`]
 /// columns at a time, so that each token's outputs are written as runs.
-#[allow(unsafe_code)]
 fn transposed(by_col: &[f32], m: usize, n: usize) -> Vec<f32> {
-    assert_eq!(by_col.len(), m * n);
-    let mut dst: Vec<f32> = Vec::with_capacity(m * n);
-    let spare = &mut dst.spare_capacity_mut()[..m * n];
+    let mut dst = vec![0f32; m * n];
     for (tile, cols) in by_col.chunks(TILE_ROWS * m).enumerate() {
         let first = tile * TILE_ROWS;
-        for (t, run) in spare.chunks_exact_mut(n).enumerate() {
+        for (t, run) in dst.chunks_exact_mut(n).enumerate() {
             for (k, d) in run[first..first + cols.len() / m].iter_mut().enumerate() {
-                d.write(cols[k * m + t]);
+                *d = cols[k * m + t];
             }
         }
     }
-    // SAFETY: the tiles' columns `first .. first + cols.len() / m` cover `0 .. n` (the
-    // chunks of `by_col` are consecutive runs of whole columns), so every element of
-    // every row was written above.
-    unsafe { dst.set_len(m * n) };
     dst
 }
 
