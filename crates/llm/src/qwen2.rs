@@ -169,24 +169,25 @@ fn candle_row<T: GgmlType>(
 }
 
 /// Tokens from which unpacking a weight row once for all of them ([`crate::vnni`])
-/// pays: a single token (generation) keeps candle's kernels.
+/// pays: fewer (generation's one) are dotted straight from the packed blocks.
 const VNNI_MIN_TOKENS: usize = 4;
 
 /// Quantizes one token's activations for a weight type's dot products.
 type Quantizer<T> = fn(&[f32], &mut [<T as GgmlType>::VecDotType]);
 
 /// The K-quant kernels (activations quantized to Q8_K) for `m` tokens: the AVX-512
-/// VNNI ones where the CPU has them (the same bits as candle's, tested; `rows` from
-/// [`VNNI_MIN_TOKENS`] tokens on), else candle's.
+/// VNNI ones where the CPU has them (the same bits as candle's, tested: `packed` below
+/// [`VNNI_MIN_TOKENS`] tokens, `rows` from there on, or `whole` where the CPU also
+/// has AMX), else candle's.
 fn k_kernels<T: GgmlType<VecDotType = BlockQ8K>>(
     m: usize,
-    rows: RowKernel<T>,
+    [packed, rows]: [RowKernel<T>; 2],
     whole: WholeKernel<T>,
 ) -> (Quantizer<T>, Kernel<T>) {
     if !vnni::available() {
         (BlockQ8K::from_float, Kernel::Rows(candle_row::<T>))
     } else if m < VNNI_MIN_TOKENS {
-        (vnni::q8k::from_float, Kernel::Rows(candle_row::<T>))
+        (vnni::q8k::from_float, Kernel::Rows(packed))
     } else if vnni::amx::available() {
         (vnni::q8k::from_float, Kernel::Whole(whole))
     } else {
@@ -250,13 +251,21 @@ impl candle_core::CustomOp1 for TiledMatMul {
             GgmlDType::Q4K => self.tiled::<BlockQ4K>(
                 mkn,
                 lhs,
-                k_kernels(m, vnni::q4k_rows, vnni::amx::q4k_product),
+                k_kernels(
+                    m,
+                    [vnni::q4k_packed, vnni::q4k_rows],
+                    vnni::amx::q4k_product,
+                ),
             ),
             GgmlDType::Q5K => self.tiled::<BlockQ5K>(mkn, lhs, candle_kernels()),
             GgmlDType::Q6K => self.tiled::<BlockQ6K>(
                 mkn,
                 lhs,
-                k_kernels(m, vnni::q6k_rows, vnni::amx::q6k_product),
+                k_kernels(
+                    m,
+                    [vnni::q6k_packed, vnni::q6k_rows],
+                    vnni::amx::q6k_product,
+                ),
             ),
             GgmlDType::Q8K => self.tiled::<BlockQ8K>(mkn, lhs, candle_kernels()),
             other => candle_core::bail!("tiled matmul: {other:?} weights are not tiled"),

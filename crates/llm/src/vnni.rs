@@ -155,6 +155,10 @@ unsafe trait Unpacked: Default + Clone {
     /// The dot products of `R` unpacked rows with one token's blocks; only called once
     /// [`cpu_has`] was checked.
     fn dot<const R: usize>(rows: [&[Self]; R], y: &[RawQ8K]) -> [f32; R];
+    /// One packed row's dot product with one token's blocks, without unpacking: `row`
+    /// starts with the row's blocks (as many as `y`'s), the rest is prefetched; only
+    /// called once [`cpu_has`] was checked.
+    fn packed_dot(row: &[Self::Raw], y: &[RawQ8K]) -> f32;
 }
 
 /// `out[r · stride + i] = vec_dot(row r, xs[i])` for the consecutive weight rows `w` of
@@ -196,6 +200,50 @@ fn dot_rows<D: Unpacked>(
     });
 }
 
+/// `out[r · stride + i] = vec_dot(row r, xs[i])` as [`dot_rows`], straight from the
+/// packed blocks: for the few tokens (generation's one) for which unpacking a row does
+/// not pay.
+fn packed_rows<D: Unpacked>(
+    w: &[D::Block],
+    blocks: usize,
+    xs: &[&[BlockQ8K]],
+    out: &mut [f32],
+    stride: usize,
+) {
+    assert!(cpu_has(), "a VNNI kernel without AVX-512 VNNI");
+    let ys = tokens(blocks, xs);
+    let raw = D::raw(w);
+    for r in 0..raw.len() / blocks {
+        for (i, y) in ys.iter().enumerate() {
+            out[r * stride + i] = D::packed_dot(&raw[r * blocks..], y);
+        }
+    }
+}
+
+/// Q4_K rows times a few tokens ([`q4k::packed_dot`]), as [`packed_rows`]. Only call
+/// where [`available`] is true.
+pub(crate) fn q4k_packed(
+    w: &[BlockQ4K],
+    blocks: usize,
+    xs: &[&[BlockQ8K]],
+    out: &mut [f32],
+    stride: usize,
+) {
+    packed_rows::<q4k::Decoded>(w, blocks, xs, out, stride);
+}
+
+/// Q6_K rows times a few tokens ([`q6k::packed_dot`]), as [`packed_rows`]. Only call
+/// where [`available`] is true.
+pub(crate) fn q6k_packed(
+    w: &[BlockQ6K],
+    blocks: usize,
+    xs: &[&[BlockQ8K]],
+    out: &mut [f32],
+    stride: usize,
+) {
+    packed_rows::<q6k::Decoded>(w, blocks, xs, out, stride);
+}
+
 /// Q4_K rows times tokens ([`q4k`]), as [`dot_rows`]. Only call where [`available`]
 /// is true.
 pub(crate) fn q4k_rows(
@@ -218,6 +266,28 @@ pub(crate) fn q6k_rows(
     stride: usize,
 ) {
     dot_rows::<q6k::Decoded>(w, blocks, xs, out, stride);
+}
+
+/// Blocks ahead of the one being read whose bytes are asked for early: the weights
+/// stream from memory once per product, and waiting for them was a fifth of the AMX
+/// kernels' unpacking and a third of a generated token's time.
+pub(super) const PREFETCH: usize = 8;
+
+/// Asks for block `i` of `blocks` (if there is one) to be brought into the cache.
+#[allow(unsafe_code)]
+pub(super) fn prefetch<T>(blocks: &[T], i: usize) {
+    #[cfg(target_arch = "x86_64")]
+    if let Some(x) = blocks.get(i) {
+        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+        let p: *const i8 = (x as *const T).cast();
+        // SAFETY: a prefetch only hints; it reads nothing and cannot fault. The lines
+        // of the block's first byte, the byte 64 on and its last byte are asked for.
+        unsafe {
+            _mm_prefetch::<_MM_HINT_T0>(p);
+            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(64));
+            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(std::mem::size_of::<T>() - 1));
+        }
+    }
 }
 
 /// candle's `hsum_float_8`.

@@ -305,29 +305,8 @@ fn unpack_rows<P: Planes>(rows: &[P::Block], blocks: usize, tile: &mut Vec<RowBl
     }
     for (r, row) in rows.chunks_exact(blocks).enumerate() {
         for (b, (x, out)) in row.iter().zip(tile.iter_mut()).enumerate() {
-            prefetch(rows, r * blocks + b + PREFETCH);
+            super::prefetch(rows, r * blocks + b + super::PREFETCH);
             P::unpack(x, r, out);
-        }
-    }
-}
-
-/// Blocks ahead of the one being unpacked whose bytes are asked for early: the
-/// weights stream from memory once per product, and waiting for them was a fifth
-/// of the unpacking.
-const PREFETCH: usize = 8;
-
-/// Asks for block `i` of `blocks` (if there is one) to be brought into the cache.
-#[allow(unsafe_code)]
-fn prefetch<T>(blocks: &[T], i: usize) {
-    #[cfg(target_arch = "x86_64")]
-    if let Some(x) = blocks.get(i) {
-        use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-        let p: *const i8 = (x as *const T).cast();
-        // SAFETY: a prefetch only hints; it reads nothing and cannot fault. Both cache
-        // lines a block (at most 210 bytes) can start in are asked for.
-        unsafe {
-            _mm_prefetch::<_MM_HINT_T0>(p);
-            _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(std::mem::size_of::<T>() - 1));
         }
     }
 }

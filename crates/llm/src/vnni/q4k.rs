@@ -90,6 +90,20 @@ unsafe impl Unpacked for Decoded {
     }
 
     #[allow(unsafe_code)]
+    fn packed_dot(row: &[RawQ4K], y: &[RawQ8K]) -> f32 {
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: `vnni::packed_rows`, the only caller, asserted that the CPU has
+            // every feature `packed_dot` enables.
+            unsafe { packed_dot(row, y) }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            unreachable!("vnni::q4k is x86-64 only ({}, {})", row.len(), y.len())
+        }
+    }
+
+    #[allow(unsafe_code)]
     fn dot<const R: usize>(rows: [&[Decoded]; R], y: &[RawQ8K]) -> [f32; R] {
         #[cfg(target_arch = "x86_64")]
         {
@@ -182,6 +196,70 @@ fn dot<const R: usize>(rows: [&[Decoded]; R], y: &[RawQ8K]) -> [f32; R] {
     })
 }
 
+/// One row's dot product with one token straight from the packed blocks (for the
+/// few tokens, generation's one, for which unpacking a row does not pay), in candle's
+/// order: `row` holds the row's blocks (as many as `y`'s) and may go on with the
+/// following rows', which are prefetched. Per 64 values, the 32 packed bytes are loaded into both halves of a vector,
+/// low nibbles kept in one half and high nibbles in the other, and `maddubs` pairs
+/// them with the token's 64 bytes as candle's two `maddubs` do; `vpdpwssd` multiplies
+/// each half by its sub-block's scale and sums the pairs into sixteen lanes, and the
+/// two halves added are candle's eight lanes. Nothing saturates (as candle's).
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+#[target_feature(enable = "avx512f,avx512bw,avx512vnni,avx2,fma")]
+pub(super) fn packed_dot(row: &[RawQ4K], y: &[RawQ8K]) -> f32 {
+    use std::arch::x86_64::*;
+    let m4 = _mm512_set1_epi8(0xf);
+    // Shift the upper 32 bytes' words right by 4: their high nibbles.
+    let nibbles = _mm512_inserti64x4::<1>(_mm512_setzero_si512(), _mm256_set1_epi16(4));
+    // Word `2j` of the scales in the lower half, `2j + 1` in the upper.
+    let pick = |j: i16| {
+        let (l, h) = (2 * j, 2 * j + 1);
+        _mm512_inserti64x4::<1>(
+            _mm512_castsi256_si512(_mm256_set1_epi16(l)),
+            _mm256_set1_epi16(h),
+        )
+    };
+    let picks = [pick(0), pick(1), pick(2), pick(3)];
+    let mut acc = _mm256_setzero_ps();
+    let mut acc_m = _mm_setzero_ps();
+    for (b, (x, y)) in row.iter().zip(y).enumerate() {
+        super::prefetch(row, b + super::PREFETCH);
+        let d = y.d * half::f16::from_bits(x.d).to_f32();
+        let dmin = -y.d * half::f16::from_bits(x.dmin).to_f32();
+        let bytes = scales_and_mins(x);
+        // SAFETY: every load reads inside block `x` or `y` (32 of the 128 `qs`, 64 of
+        // the 256 `qs`, the 16 `bsums`, the 16 unpacked scale bytes); unaligned loads.
+        unsafe {
+            let sm = _mm256_cvtepu8_epi16(_mm_loadu_si128(bytes.as_ptr().cast()));
+            let bsums = _mm256_loadu_si256(y.bsums.as_ptr().cast());
+            let q8s = _mm_hadd_epi16(
+                _mm256_extracti128_si256::<0>(bsums),
+                _mm256_extracti128_si256::<1>(bsums),
+            );
+            let prod = _mm_madd_epi16(_mm256_extracti128_si256::<1>(sm), q8s);
+            acc_m = _mm_fmadd_ps(_mm_set1_ps(dmin), _mm_cvtepi32_ps(prod), acc_m);
+            let scales = _mm512_castsi256_si512(sm);
+            let mut sumi = _mm512_setzero_si512();
+            for (j, pick) in picks.iter().enumerate() {
+                let q4 = _mm512_broadcast_i64x4(_mm256_loadu_si256(x.qs[32 * j..].as_ptr().cast()));
+                let q4 = _mm512_and_si512(_mm512_srlv_epi16(q4, nibbles), m4);
+                let q8 = _mm512_loadu_si512(y.qs[64 * j..].as_ptr().cast());
+                let p16 = _mm512_maddubs_epi16(q4, q8);
+                sumi = _mm512_dpwssd_epi32(sumi, _mm512_permutexvar_epi16(*pick, scales), p16);
+            }
+            let sumi = _mm256_add_epi32(
+                _mm512_castsi512_si256(sumi),
+                _mm512_extracti64x4_epi64::<1>(sumi),
+            );
+            acc = _mm256_fmadd_ps(_mm256_set1_ps(d), _mm256_cvtepi32_ps(sumi), acc);
+        }
+    }
+    let m = _mm_add_ps(acc_m, _mm_movehl_ps(acc_m, acc_m));
+    let m = _mm_add_ss(m, _mm_movehdup_ps(m));
+    hsum_float_8(acc) + _mm_cvtss_f32(m)
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::available;
@@ -198,19 +276,22 @@ mod tests {
         )
     }
 
-    /// Checks every row of `w` (rows of `blocks`) against candle's kernel.
+    /// Checks every row of `w` (rows of `blocks`) against candle's kernel, unpacked
+    /// and straight from the packed blocks.
     fn check(w: &[BlockQ4K], blocks: usize, xs: &[Vec<BlockQ8K>]) {
         let refs: Vec<&[BlockQ8K]> = xs.iter().map(|x| x.as_slice()).collect();
         let stride = xs.len() + 3;
-        let mut ours = vec![0f32; stride * w.len() / blocks];
-        super::super::q4k_rows(w, blocks, &refs, &mut ours, stride);
-        for (r, row) in w.chunks_exact(blocks).enumerate() {
-            for (i, x) in xs.iter().enumerate() {
-                let (o, theirs) = (
-                    ours[r * stride + i],
-                    BlockQ4K::vec_dot(blocks * QK_K, row, x),
-                );
-                assert_eq!(o.to_bits(), theirs.to_bits(), "{o} vs candle's {theirs}");
+        for kernel in [super::super::q4k_rows, super::super::q4k_packed] {
+            let mut ours = vec![0f32; stride * w.len() / blocks];
+            kernel(w, blocks, &refs, &mut ours, stride);
+            for (r, row) in w.chunks_exact(blocks).enumerate() {
+                for (i, x) in xs.iter().enumerate() {
+                    let (o, theirs) = (
+                        ours[r * stride + i],
+                        BlockQ4K::vec_dot(blocks * QK_K, row, x),
+                    );
+                    assert_eq!(o.to_bits(), theirs.to_bits(), "{o} vs candle's {theirs}");
+                }
             }
         }
     }

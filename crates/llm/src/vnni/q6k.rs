@@ -78,6 +78,20 @@ unsafe impl Unpacked for Decoded {
     }
 
     #[allow(unsafe_code)]
+    fn packed_dot(row: &[RawQ6K], y: &[RawQ8K]) -> f32 {
+        #[cfg(target_arch = "x86_64")]
+        {
+            // SAFETY: `vnni::packed_rows`, the only caller, asserted that the CPU has
+            // every feature `packed_dot` enables.
+            unsafe { packed_dot(row, y) }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        {
+            unreachable!("vnni::q6k is x86-64 only ({}, {})", row.len(), y.len())
+        }
+    }
+
+    #[allow(unsafe_code)]
     fn dot<const R: usize>(rows: [&[Decoded]; R], y: &[RawQ8K]) -> [f32; R] {
         #[cfg(target_arch = "x86_64")]
         {
@@ -130,6 +144,84 @@ fn dot<const R: usize>(rows: [&[Decoded]; R], y: &[RawQ8K]) -> [f32; R] {
     std::array::from_fn(|r| hsum_float_8(acc[r]))
 }
 
+/// One row's dot product with one token straight from the packed blocks (for the
+/// few tokens, generation's one, for which unpacking a row does not pay), in candle's
+/// order: `row` holds the row's blocks (as many as `y`'s) and may go on with the
+/// following rows', which are prefetched. Per 128 values, candle's four vectors of 32 six-bit values are built two to
+/// a register (the 64 bytes of low nibbles, the 32 of high bit pairs in both halves
+/// shifted by a different amount in each), with candle's `maddubs` products and
+/// subtraction of `32 · q8`; `vpdpwssd` multiplies by the sub-block scales and sums
+/// the pairs into sixteen lanes, and the two halves added are candle's eight lanes.
+#[cfg(target_arch = "x86_64")]
+#[allow(unsafe_code)]
+#[target_feature(enable = "avx512f,avx512bw,avx512vnni,avx2,fma")]
+pub(super) fn packed_dot(row: &[RawQ6K], y: &[RawQ8K]) -> f32 {
+    use std::arch::x86_64::*;
+    let (m4, m2, m32s) = (
+        _mm512_set1_epi8(0xf),
+        _mm512_set1_epi8(3),
+        _mm512_set1_epi8(32),
+    );
+    // Word shifts of the lower and upper half: the high bit pairs of vectors 0 and 1,
+    // then of vectors 2 and 3.
+    let halves = |l: i16, h: i16| {
+        _mm512_inserti64x4::<1>(
+            _mm512_castsi256_si512(_mm256_set1_epi16(l)),
+            _mm256_set1_epi16(h),
+        )
+    };
+    let (first, second) = (halves(0, 2), halves(4, 6));
+    // Scales 4i, 4i + 1, 4i + 2, 4i + 3, each for 16 values (eight words).
+    let quarter = |i: i16| {
+        let s: [i16; 32] = std::array::from_fn(|w| 4 * i + w as i16 / 8);
+        // SAFETY: 64 bytes of a 32-word array.
+        unsafe { _mm512_loadu_si512(s.as_ptr().cast()) }
+    };
+    let picks = [quarter(0), quarter(1), quarter(2), quarter(3)];
+    let mut acc = _mm256_setzero_ps();
+    for (b, (x, y)) in row.iter().zip(y).enumerate() {
+        super::prefetch(row, b + super::PREFETCH);
+        let d = y.d * half::f16::from_bits(x.d).to_f32();
+        // SAFETY: every load reads inside block `x` or `y` (64 of the 128 `ql`, 32 of
+        // the 64 `qh`, the 16 `scales`, 64 of the 256 `qs`); unaligned loads.
+        unsafe {
+            let scales = _mm512_castsi256_si512(_mm256_cvtepi8_epi16(_mm_loadu_si128(
+                x.scales.as_ptr().cast(),
+            )));
+            let mut sumi = _mm512_setzero_si512();
+            for j in 0..2 {
+                let ql = _mm512_loadu_si512(x.ql[64 * j..].as_ptr().cast());
+                let qh = _mm512_broadcast_i64x4(_mm256_loadu_si256(x.qh[32 * j..].as_ptr().cast()));
+                let high = |shift| {
+                    _mm512_slli_epi16::<4>(_mm512_and_si512(_mm512_srlv_epi16(qh, shift), m2))
+                };
+                let pair = [
+                    _mm512_or_si512(_mm512_and_si512(ql, m4), high(first)),
+                    _mm512_or_si512(
+                        _mm512_and_si512(_mm512_srli_epi16::<4>(ql), m4),
+                        high(second),
+                    ),
+                ];
+                for (c, q6) in pair.into_iter().enumerate() {
+                    let q8 = _mm512_loadu_si512(y.qs[128 * j + 64 * c..].as_ptr().cast());
+                    let p16 = _mm512_sub_epi16(
+                        _mm512_maddubs_epi16(q6, q8),
+                        _mm512_maddubs_epi16(m32s, q8),
+                    );
+                    let s = _mm512_permutexvar_epi16(picks[2 * j + c], scales);
+                    sumi = _mm512_dpwssd_epi32(sumi, s, p16);
+                }
+            }
+            let sumi = _mm256_add_epi32(
+                _mm512_castsi512_si256(sumi),
+                _mm512_extracti64x4_epi64::<1>(sumi),
+            );
+            acc = _mm256_fmadd_ps(_mm256_set1_ps(d), _mm256_cvtepi32_ps(sumi), acc);
+        }
+    }
+    hsum_float_8(acc)
+}
+
 #[cfg(test)]
 mod tests {
     use super::super::available;
@@ -138,19 +230,22 @@ mod tests {
     use candle_core::quantized::k_quants::{BlockQ8K, GgmlType};
     use rand::{Rng, SeedableRng};
 
-    /// Checks every row of `w` (rows of `blocks`) against candle's kernel.
+    /// Checks every row of `w` (rows of `blocks`) against candle's kernel, unpacked
+    /// and straight from the packed blocks.
     fn check(w: &[BlockQ6K], blocks: usize, xs: &[Vec<BlockQ8K>]) {
         let refs: Vec<&[BlockQ8K]> = xs.iter().map(|x| x.as_slice()).collect();
         let stride = xs.len() + 3;
-        let mut ours = vec![0f32; stride * w.len() / blocks];
-        super::super::q6k_rows(w, blocks, &refs, &mut ours, stride);
-        for (r, row) in w.chunks_exact(blocks).enumerate() {
-            for (i, x) in xs.iter().enumerate() {
-                let (o, theirs) = (
-                    ours[r * stride + i],
-                    BlockQ6K::vec_dot(blocks * QK_K, row, x),
-                );
-                assert_eq!(o.to_bits(), theirs.to_bits(), "{o} vs candle's {theirs}");
+        for kernel in [super::super::q6k_rows, super::super::q6k_packed] {
+            let mut ours = vec![0f32; stride * w.len() / blocks];
+            kernel(w, blocks, &refs, &mut ours, stride);
+            for (r, row) in w.chunks_exact(blocks).enumerate() {
+                for (i, x) in xs.iter().enumerate() {
+                    let (o, theirs) = (
+                        ours[r * stride + i],
+                        BlockQ6K::vec_dot(blocks * QK_K, row, x),
+                    );
+                    assert_eq!(o.to_bits(), theirs.to_bits(), "{o} vs candle's {theirs}");
+                }
             }
         }
     }
