@@ -158,8 +158,16 @@ fn load(dirs: &[PathBuf], mut truth: Option<Truth>) -> Result<(Table, bool), Err
         studies.iter().map(|(_, s, _)| model_name(&s.llm)).collect(),
         studies.iter().map(|(d, _, _)| folder_name(d)).collect(),
     );
+    // A method is tagged with its folder only where several folders ran it (the
+    // paper's study split by method over two folders keeps the plain names).
+    let folders_with = |method: &str| {
+        studies
+            .iter()
+            .filter(|(_, s, _)| s.methods.iter().any(|m| m == method))
+            .count()
+    };
     for ((dir, study, records), tag) in studies.iter().zip(&tags) {
-        let label = |method: &str| match dirs.len() > 1 {
+        let label = |method: &str| match folders_with(method) > 1 {
             false => method.to_string(),
             true => format!("{method} ({tag})"),
         };
@@ -415,6 +423,9 @@ fn markdown(t: &Table, layouts: &[String], paper: bool) -> String {
             .iter()
             .map(|l| {
                 let v = values(t, label, l, |e| f64::from(u8::from(e.success)));
+                if v.is_empty() {
+                    return "–".to_string();
+                }
                 format!("{}/{}", v.iter().sum::<f64>(), v.len())
             })
             .collect();
@@ -428,9 +439,12 @@ fn markdown(t: &Table, layouts: &[String], paper: bool) -> String {
         let cells: Vec<String> = layouts
             .iter()
             .map(|l| {
-                let p = mean(&values(t, label, l, |e| e.planning));
+                let p = values(t, label, l, |e| e.planning);
+                if p.is_empty() {
+                    return "–".to_string();
+                }
                 let x = mean(&values(t, label, l, |e| e.execution));
-                format!("{p:.1} / {x:.0}")
+                format!("{:.1} / {x:.0}", mean(&p))
             })
             .collect();
         let _ = writeln!(s, "| {label} | {} |", cells.join(" | "));
@@ -805,6 +819,48 @@ mod tests {
         let (md, _) = report(&dirs, &root.path().join("report"), None).unwrap();
         assert!(md.contains("| mcqa (ca-1) |"), "{md}");
         assert!(md.contains("| mcqa (ca-10) |"), "{md}");
+    }
+
+    #[test]
+    fn a_study_split_by_method_over_folders_keeps_the_plain_names() {
+        let root = tempfile::tempdir().unwrap();
+        let dirs: Vec<PathBuf> = [("bayes", "baseline", "6/12"), ("lgbu", "lgbu", "4/8")]
+            .iter()
+            .map(|&(name, method, layout)| {
+                let study = Study {
+                    layouts: vec!["4/8".into(), "6/12".into()],
+                    methods: vec![method.into()],
+                    problems: 1,
+                    ..Study::paper()
+                };
+                let dir = root.path().join(name);
+                let mut r = one_episode(method);
+                r["job"]["layout"] = json!(layout);
+                ResultsDir::open(&dir, &study, false)
+                    .unwrap()
+                    .append(r)
+                    .unwrap();
+                dir
+            })
+            .collect();
+        let (md, _) = report(&dirs, &root.path().join("report"), None).unwrap();
+        assert!(!md.contains(" (bayes)") && !md.contains(" (lgbu)"), "{md}");
+        let row = |title: &str, label: &str| {
+            md.lines()
+                .skip_while(|l| !l.starts_with(title))
+                .find(|l| l.starts_with(&format!("| {label} |")))
+                .map(str::to_string)
+        };
+        // Cells a method did not run are dashes in every table, never NaN or 0/0.
+        assert_eq!(
+            row("### Success rate", "lgbu").as_deref(),
+            Some("| lgbu | 1/1 | – |")
+        );
+        assert_eq!(
+            row("### Planning time", "baseline").as_deref(),
+            Some("| baseline | – | 1.0 / 9 |")
+        );
+        assert!(!md.contains("NaN") && !md.contains("0/0"), "{md}");
     }
 
     /// Baseline and co-model on three 4/8 households.
