@@ -253,7 +253,7 @@ impl candle_core::CustomOp1 for TiledMatMul {
                 lhs,
                 k_kernels(
                     m,
-                    [vnni::q4k_packed, vnni::q4k_rows],
+                    [vnni::packed_rows::<vnni::Q4K>, vnni::dot_rows::<vnni::Q4K>],
                     vnni::amx::q4k_product,
                 ),
             ),
@@ -263,7 +263,7 @@ impl candle_core::CustomOp1 for TiledMatMul {
                 lhs,
                 k_kernels(
                     m,
-                    [vnni::q6k_packed, vnni::q6k_rows],
+                    [vnni::packed_rows::<vnni::Q6K>, vnni::dot_rows::<vnni::Q6K>],
                     vnni::amx::q6k_product,
                 ),
             ),

@@ -23,14 +23,14 @@ pub(crate) mod q4k;
 pub(crate) mod q6k;
 pub(crate) mod q8k;
 
-use candle_core::quantized::k_quants::{BlockQ4K, BlockQ6K, BlockQ8K};
+use candle_core::quantized::k_quants::BlockQ8K;
 
 /// Values per block.
 const QK_K: usize = 256;
 
 /// candle's `BlockQ8K` (`#[repr(C)]`): scale, 256 signed bytes, sums of 16.
 #[repr(C)]
-struct RawQ8K {
+pub(crate) struct RawQ8K {
     d: f32,
     qs: [i8; QK_K],
     bsums: [i16; QK_K / 16],
@@ -138,7 +138,7 @@ const ROW_GROUP: usize = 4;
 /// # Safety
 /// `Raw` must be the layout of `Block`, as [`as_layout`] requires.
 #[allow(unsafe_code)]
-unsafe trait Unpacked: Default + Clone {
+pub(crate) unsafe trait Unpacked: Default + Clone {
     /// candle's block.
     type Block;
     /// Its layout.
@@ -164,8 +164,9 @@ unsafe trait Unpacked: Default + Clone {
 /// `out[r · stride + i] = vec_dot(row r, xs[i])` for the consecutive weight rows `w` of
 /// `blocks` blocks each and the quantized activations of several tokens, equal to
 /// candle's `vec_dot` to the bit: rows unpacked [`ROW_GROUP`] at a time and dotted
-/// together with each token, the last few one by one.
-fn dot_rows<D: Unpacked>(
+/// together with each token, the last few one by one. Only call where [`available`]
+/// is true.
+pub(crate) fn dot_rows<D: Unpacked>(
     w: &[D::Block],
     blocks: usize,
     xs: &[&[BlockQ8K]],
@@ -202,8 +203,8 @@ fn dot_rows<D: Unpacked>(
 
 /// `out[r · stride + i] = vec_dot(row r, xs[i])` as [`dot_rows`], straight from the
 /// packed blocks: for the few tokens (generation's one) for which unpacking a row does
-/// not pay.
-fn packed_rows<D: Unpacked>(
+/// not pay. Only call where [`available`] is true.
+pub(crate) fn packed_rows<D: Unpacked>(
     w: &[D::Block],
     blocks: usize,
     xs: &[&[BlockQ8K]],
@@ -220,53 +221,12 @@ fn packed_rows<D: Unpacked>(
     }
 }
 
-/// Q4_K rows times a few tokens ([`q4k::packed_dot`]), as [`packed_rows`]. Only call
-/// where [`available`] is true.
-pub(crate) fn q4k_packed(
-    w: &[BlockQ4K],
-    blocks: usize,
-    xs: &[&[BlockQ8K]],
-    out: &mut [f32],
-    stride: usize,
-) {
-    packed_rows::<q4k::Decoded>(w, blocks, xs, out, stride);
-}
+/// Q4_K blocks unpacked for the kernels ([`q4k`]): `dot_rows::<Q4K>` and
+/// `packed_rows::<Q4K>` are its row kernels.
+pub(crate) type Q4K = q4k::Decoded;
 
-/// Q6_K rows times a few tokens ([`q6k::packed_dot`]), as [`packed_rows`]. Only call
-/// where [`available`] is true.
-pub(crate) fn q6k_packed(
-    w: &[BlockQ6K],
-    blocks: usize,
-    xs: &[&[BlockQ8K]],
-    out: &mut [f32],
-    stride: usize,
-) {
-    packed_rows::<q6k::Decoded>(w, blocks, xs, out, stride);
-}
-
-/// Q4_K rows times tokens ([`q4k`]), as [`dot_rows`]. Only call where [`available`]
-/// is true.
-pub(crate) fn q4k_rows(
-    w: &[BlockQ4K],
-    blocks: usize,
-    xs: &[&[BlockQ8K]],
-    out: &mut [f32],
-    stride: usize,
-) {
-    dot_rows::<q4k::Decoded>(w, blocks, xs, out, stride);
-}
-
-/// Q6_K rows times tokens ([`q6k`]), as [`dot_rows`]. Only call where [`available`]
-/// is true.
-pub(crate) fn q6k_rows(
-    w: &[BlockQ6K],
-    blocks: usize,
-    xs: &[&[BlockQ8K]],
-    out: &mut [f32],
-    stride: usize,
-) {
-    dot_rows::<q6k::Decoded>(w, blocks, xs, out, stride);
-}
+/// Q6_K blocks unpacked for the kernels ([`q6k`]), likewise.
+pub(crate) type Q6K = q6k::Decoded;
 
 /// Blocks ahead of the one being read whose bytes are asked for early: the weights
 /// stream from memory once per product, and waiting for them was a fifth of the AMX
@@ -331,6 +291,33 @@ mod tests {
         (0..n * super::QK_K)
             .map(|_| rng.random_range(-1.0..1.0f32) * scale)
             .collect()
+    }
+
+    /// Checks every row of `w` (rows of `blocks`) against candle's kernel, unpacked
+    /// ([`super::dot_rows`]) and straight from the packed blocks
+    /// ([`super::packed_rows`]).
+    pub(super) fn check<D: super::Unpacked>(
+        w: &[D::Block],
+        blocks: usize,
+        xs: &[Vec<super::BlockQ8K>],
+    ) where
+        D::Block: GgmlType<VecDotType = super::BlockQ8K>,
+    {
+        let refs: Vec<&[super::BlockQ8K]> = xs.iter().map(|x| x.as_slice()).collect();
+        let stride = xs.len() + 3;
+        for kernel in [super::dot_rows::<D>, super::packed_rows::<D>] {
+            let mut ours = vec![0f32; stride * w.len() / blocks];
+            kernel(w, blocks, &refs, &mut ours, stride);
+            for (r, row) in w.chunks_exact(blocks).enumerate() {
+                for (i, x) in xs.iter().enumerate() {
+                    let (o, theirs) = (
+                        ours[r * stride + i],
+                        D::Block::vec_dot(blocks * super::QK_K, row, x),
+                    );
+                    assert_eq!(o.to_bits(), theirs.to_bits(), "{o} vs candle's {theirs}");
+                }
+            }
+        }
     }
 
     /// Reinterprets candle blocks as their raw layout, to set fields directly.

@@ -14,7 +14,7 @@ use std::cell::RefCell;
 /// candle's `BlockQ4K` (`#[repr(C)]`): half-float scale and minimum, twelve bytes of
 /// packed six-bit sub-block scales and minimums, 128 bytes of nibbles.
 #[repr(C)]
-pub(super) struct RawQ4K {
+pub(crate) struct RawQ4K {
     pub(super) d: u16,
     pub(super) dmin: u16,
     pub(super) scales: [u8; 12],
@@ -27,7 +27,7 @@ pub(super) struct RawQ4K {
 /// the same two accumulators.
 #[repr(C, align(64))]
 #[derive(Clone, Copy)]
-pub(super) struct Decoded {
+pub(crate) struct Decoded {
     /// For each 64 values, nibble × (scale >> 3): the low nibbles of 32 bytes (with
     /// sub-block 2j's scale), then their high nibbles (sub-block 2j + 1's).
     pub(super) hi: [[u8; 64]; 4],
@@ -265,7 +265,7 @@ mod tests {
     use super::super::available;
     use super::super::tests::{as_raw_mut, blocks, uniform};
     use super::*;
-    use candle_core::quantized::k_quants::{BlockQ8K, GgmlType};
+    use candle_core::quantized::k_quants::BlockQ8K;
     use rand::{Rng, SeedableRng};
 
     /// Random weights and activations of `n` blocks, quantized by candle.
@@ -276,24 +276,9 @@ mod tests {
         )
     }
 
-    /// Checks every row of `w` (rows of `blocks`) against candle's kernel, unpacked
-    /// and straight from the packed blocks.
+    /// Checks every row of `w` (rows of `blocks`) against candle's kernel.
     fn check(w: &[BlockQ4K], blocks: usize, xs: &[Vec<BlockQ8K>]) {
-        let refs: Vec<&[BlockQ8K]> = xs.iter().map(|x| x.as_slice()).collect();
-        let stride = xs.len() + 3;
-        for kernel in [super::super::q4k_rows, super::super::q4k_packed] {
-            let mut ours = vec![0f32; stride * w.len() / blocks];
-            kernel(w, blocks, &refs, &mut ours, stride);
-            for (r, row) in w.chunks_exact(blocks).enumerate() {
-                for (i, x) in xs.iter().enumerate() {
-                    let (o, theirs) = (
-                        ours[r * stride + i],
-                        BlockQ4K::vec_dot(blocks * QK_K, row, x),
-                    );
-                    assert_eq!(o.to_bits(), theirs.to_bits(), "{o} vs candle's {theirs}");
-                }
-            }
-        }
+        super::super::tests::check::<Decoded>(w, blocks, xs);
     }
 
     #[test]

@@ -15,7 +15,7 @@ use std::cell::RefCell;
 /// candle's `BlockQ6K` (`#[repr(C)]`): 128 bytes of low nibbles, 64 of high bit
 /// pairs, sixteen signed sub-block scales, a half-float scale.
 #[repr(C)]
-pub(super) struct RawQ6K {
+pub(crate) struct RawQ6K {
     pub(super) ql: [u8; QK_K / 2],
     pub(super) qh: [u8; QK_K / 4],
     pub(super) scales: [i8; QK_K / 16],
@@ -26,7 +26,7 @@ pub(super) struct RawQ6K {
 /// in candle's eight vectors of 32 (vector `4j + c` holds values `128j + 32c ..`).
 #[repr(C, align(64))]
 #[derive(Clone, Copy)]
-pub(super) struct Decoded {
+pub(crate) struct Decoded {
     pub(super) w: [[i16; 32]; 8],
     pub(super) d: f32,
 }
@@ -227,27 +227,12 @@ mod tests {
     use super::super::available;
     use super::super::tests::{as_raw_mut, blocks, uniform};
     use super::*;
-    use candle_core::quantized::k_quants::{BlockQ8K, GgmlType};
+    use candle_core::quantized::k_quants::BlockQ8K;
     use rand::{Rng, SeedableRng};
 
-    /// Checks every row of `w` (rows of `blocks`) against candle's kernel, unpacked
-    /// and straight from the packed blocks.
+    /// Checks every row of `w` (rows of `blocks`) against candle's kernel.
     fn check(w: &[BlockQ6K], blocks: usize, xs: &[Vec<BlockQ8K>]) {
-        let refs: Vec<&[BlockQ8K]> = xs.iter().map(|x| x.as_slice()).collect();
-        let stride = xs.len() + 3;
-        for kernel in [super::super::q6k_rows, super::super::q6k_packed] {
-            let mut ours = vec![0f32; stride * w.len() / blocks];
-            kernel(w, blocks, &refs, &mut ours, stride);
-            for (r, row) in w.chunks_exact(blocks).enumerate() {
-                for (i, x) in xs.iter().enumerate() {
-                    let (o, theirs) = (
-                        ours[r * stride + i],
-                        BlockQ6K::vec_dot(blocks * QK_K, row, x),
-                    );
-                    assert_eq!(o.to_bits(), theirs.to_bits(), "{o} vs candle's {theirs}");
-                }
-            }
-        }
+        super::super::tests::check::<Decoded>(w, blocks, xs);
     }
 
     #[test]
