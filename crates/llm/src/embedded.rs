@@ -1,80 +1,27 @@
-//! The embedded backend: a GGUF model run in-process on the CPU with candle's
-//! quantized Qwen2 and Llama implementations, the tokenizer built from the file's own
+//! The embedded backend: a GGUF model (Qwen2 or Llama) run in-process on the CPU by
+//! [`crate::decoder`], candle's operations with our quantized products, the tokenizer built from the file's own
 //! metadata (or a `tokenizer.json` beside it) and the file's own chat template.
 //!
 //! candle was chosen over llama.cpp bindings because it is pure Rust (no C++ build,
 //! no AMX crash) and its Q4_K kernels are fast; BENCHMARKS.md compares it with
 //! llama.cpp on the same file.
 
+use crate::decoder::{Arch, Decoder, KvCache};
 use crate::reuse::PromptCache;
 use crate::template::ChatTemplate;
 use crate::tokenizer::{self, meta_str, meta_u32};
 use crate::{Chat, Generation, LanguageModel, LlmError};
 use candle_core::quantized::gguf_file;
 use candle_core::{Device, Tensor};
-use candle_transformers::models::quantized_llama;
 use rand::{Rng, SeedableRng};
 use sha2::{Digest, Sha256};
 use std::io::Read;
 use std::path::{Path, PathBuf};
 use tokenizers::Tokenizer;
 
-enum Weights {
-    Qwen2(crate::qwen2::Qwen2),
-    Llama(quantized_llama::ModelWeights),
-}
-
-impl Weights {
-    /// Whether the model can be copied (candle's quantized Llama is `Clone`, its
-    /// Qwen2 is not).
-    fn copyable(&self) -> bool {
-        matches!(self, Weights::Llama(_))
-    }
-
-    /// A copy sharing the weights with its own key/value cache, or `None` where
-    /// [`Weights::copyable`] is false.
-    fn snapshot(&self) -> Option<Weights> {
-        match self {
-            Weights::Qwen2(_) => None,
-            Weights::Llama(m) => Some(Weights::Llama(m.clone())),
-        }
-    }
-
-    /// The key/value cache, where the model can be given one back (Qwen2).
-    fn kv_cache(&self) -> Option<crate::qwen2::KvCache> {
-        match self {
-            Weights::Qwen2(m) => Some(m.kv_cache()),
-            Weights::Llama(_) => None,
-        }
-    }
-
-    /// Gives back a key/value cache from [`Weights::kv_cache`].
-    fn set_kv_cache(&mut self, kv: crate::qwen2::KvCache) {
-        if let Weights::Qwen2(m) = self {
-            m.set_kv_cache(kv);
-        }
-    }
-
-    /// Keeps the cache of the first `len` positions and drops the rest; `false` where
-    /// the model cannot (candle's Llama), which then starts again at position 0.
-    fn truncate(&mut self, len: usize) -> candle_core::Result<bool> {
-        match self {
-            Weights::Qwen2(m) => m.truncate_cache(len).map(|()| true),
-            Weights::Llama(_) => Ok(false),
-        }
-    }
-
-    fn forward(&mut self, x: &Tensor, pos: usize) -> candle_core::Result<Tensor> {
-        match self {
-            Weights::Qwen2(m) => m.forward(x, pos),
-            Weights::Llama(m) => m.forward(x, pos),
-        }
-    }
-}
-
 /// A GGUF model on the CPU.
 pub struct EmbeddedModel {
-    weights: Weights,
+    weights: Decoder,
     tokenizer: Tokenizer,
     template: ChatTemplate,
     stop: Vec<u32>,
@@ -85,7 +32,7 @@ pub struct EmbeddedModel {
     /// The tokens whose keys and values the model holds.
     cache: PromptCache,
     /// Earlier prompts' keys and values, most recent first (see [`PARKED`]).
-    parked: Vec<(PromptCache, crate::qwen2::KvCache)>,
+    parked: Vec<(PromptCache, KvCache)>,
 }
 
 /// Earlier prompts whose keys and values are kept besides the model's own, so that a
@@ -150,21 +97,13 @@ impl EmbeddedModel {
         stop.dedup();
         let name = meta_str(&ct, "general.name").unwrap_or_else(|| arch.clone());
         let device = Device::Cpu;
-        let weights = match arch.as_str() {
-            "qwen2" => Weights::Qwen2(
-                crate::qwen2::Qwen2::from_gguf(ct, &mut file, &device)
-                    .map_err(|e| err(e.to_string()))?,
-            ),
-            "llama" => Weights::Llama(
-                quantized_llama::ModelWeights::from_gguf(ct, &mut file, &device)
-                    .map_err(|e| err(e.to_string()))?,
-            ),
-            other => {
-                return Err(err(format!(
-                    "architecture `{other}` is not supported (qwen2 and llama are)"
-                )))
-            }
+        let Some(kind) = Arch::from_name(&arch) else {
+            return Err(err(format!(
+                "architecture `{arch}` is not supported (qwen2 and llama are)"
+            )));
         };
+        let weights =
+            Decoder::from_gguf(kind, ct, &mut file, &device).map_err(|e| err(e.to_string()))?;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(options.threads.max(1))
             .build()
@@ -224,11 +163,12 @@ impl EmbeddedModel {
     fn run_prompt(&mut self, prompt: &[u32]) -> Result<Vec<f32>, LlmError> {
         self.choose_cache(prompt);
         let shared = self.cache.reusable_prefix(prompt);
-        let reuse = shared > 0
-            && self
-                .weights
-                .truncate(shared)
+        let reuse = shared > 0;
+        if reuse {
+            self.weights
+                .truncate_cache(shared)
                 .map_err(|e| self.err(format!("key/value cache: {e}")))?;
+        }
         self.cache.clear();
         let out = if reuse {
             self.forward(&prompt[shared..], shared)?
@@ -268,9 +208,7 @@ impl EmbeddedModel {
     /// model's own or a parked one) the model's own, and parks the one it held, which
     /// `prompt` is about to overwrite past that prefix.
     fn choose_cache(&mut self, prompt: &[u32]) {
-        let Some(own) = self.weights.kv_cache() else {
-            return;
-        };
+        let own = self.weights.kv_cache();
         let here = self.cache.reusable_prefix(prompt);
         let best = (0..self.parked.len())
             .map(|i| (self.parked[i].0.reusable_prefix(prompt), i))
@@ -351,9 +289,8 @@ impl LanguageModel for EmbeddedModel {
         let prompt = self.encode(&prompt_text)?;
         // Tokenize prompt and continuation together so that merges across the
         // boundary match what the model saw in training, and score the tokens past
-        // the part shared with the bare prompt. Where the model can be copied, the
-        // part every continuation shares is run once and each continuation goes on
-        // from a copy of that state (weights shared, key/value cache copied).
+        // the part shared with the bare prompt. Each continuation's prompt part starts
+        // from the keys and values of the one before where that gives the same bits.
         let mut all = Vec::with_capacity(continuations.len());
         for c in continuations {
             let ids = self.encode(&(prompt_text.clone() + c))?;
@@ -363,26 +300,9 @@ impl LanguageModel for EmbeddedModel {
             }
             all.push((ids, shared));
         }
-        let common = all.iter().map(|(_, s)| *s).min().unwrap_or(0);
-        let first = if self.weights.copyable() {
-            self.run_prompt(&prompt[..common])?
-        } else {
-            Vec::new()
-        };
-        let snapshot = self.weights.snapshot();
         let mut out = Vec::with_capacity(all.len());
         for (ids, shared) in &all {
-            let (mut lp, start) = match &snapshot {
-                Some(w) => {
-                    self.weights = w.snapshot().expect("snapshots copy");
-                    self.cache.clear();
-                    (first.clone(), common)
-                }
-                None => (self.run_prompt(&ids[..*shared])?, *shared),
-            };
-            for (k, &tok) in ids[start..*shared].iter().enumerate() {
-                lp = self.feed(tok, start + k)?;
-            }
+            let mut lp = self.run_prompt(&ids[..*shared])?;
             let mut total = 0.0;
             for (k, &tok) in ids[*shared..].iter().enumerate() {
                 total += lp[tok as usize] as f64;

@@ -12,13 +12,13 @@
 //! holds every prompt.
 
 pub mod cache;
+pub mod decoder;
 pub mod embedded;
 pub mod eval;
 pub mod http;
 pub mod minilm;
 pub mod prior;
 pub mod prompts;
-pub mod qwen2;
 pub mod reuse;
 pub mod server;
 mod template;

@@ -103,29 +103,28 @@ fn minilm_embeddings_are_unit_length_and_meaningful() {
     assert!(llm::cosine(&single[0], &e[2]) > 0.9999);
 }
 
-/// The tiled Qwen2 forward pass (`llm::qwen2`) gives candle's `quantized_qwen2`
-/// logits bit for bit, on a whole prompt and token by token after it, so answers
-/// cached by either are the same answers.
-#[test]
-fn tiled_qwen2_matches_candle_bit_for_bit() {
-    use candle_core::{quantized::gguf_file, Device, Tensor};
-    use candle_transformers::models::quantized_qwen2;
-    let path = llm::models_dir().join(QWEN);
+/// A GGUF file's content and the file, or `None` (with a note) where it is absent.
+fn gguf(file: &str) -> Option<(candle_core::quantized::gguf_file::Content, std::fs::File)> {
+    let path = llm::models_dir().join(file);
     if !path.exists() {
         eprintln!("skipping: {} absent (scripts/fetch-models)", path.display());
-        return;
+        return None;
     }
-    let load = || {
-        let mut f = std::fs::File::open(&path).unwrap();
-        let ct = gguf_file::Content::read(&mut f).unwrap();
-        (ct, f)
-    };
+    let mut f = std::fs::File::open(&path).unwrap();
+    let ct = candle_core::quantized::gguf_file::Content::read(&mut f).unwrap();
+    Some((ct, f))
+}
+
+type Forward<'a> = Box<dyn FnMut(&candle_core::Tensor, usize) -> candle_core::Tensor + 'a>;
+
+/// Whether our decoder on `file` gives `theirs`'s logits bit for bit, on a whole
+/// prompt and token by token after it.
+fn matches_candle(file: &str, arch: llm::decoder::Arch, mut theirs: Forward) {
+    use candle_core::{Device, Tensor};
     let dev = Device::Cpu;
-    let (ct, mut f) = load();
-    let mut ours = llm::qwen2::Qwen2::from_gguf(ct, &mut f, &dev).unwrap();
-    let (ct, mut f) = load();
-    let mut candle = quantized_qwen2::ModelWeights::from_gguf(ct, &mut f, &dev).unwrap();
-    let m = model(QWEN).unwrap();
+    let (ct, mut f) = gguf(file).unwrap();
+    let mut ours = llm::decoder::Decoder::from_gguf(arch, ct, &mut f, &dev).unwrap();
+    let m = model(file).unwrap();
     let surfaces: Vec<String> = ["counter", "sink", "bottom cabinet", "table", "shelf"]
         .map(String::from)
         .to_vec();
@@ -134,26 +133,49 @@ fn tiled_qwen2_matches_candle_bit_for_bit() {
             "toaster", "kitchen", &surfaces,
         ))
         .unwrap();
-    let logits = |x: candle_core::Result<Tensor>| -> Vec<f32> {
-        x.unwrap().squeeze(0).unwrap().to_vec1().unwrap()
-    };
+    let logits = |x: Tensor| -> Vec<f32> { x.squeeze(0).unwrap().to_vec1().unwrap() };
     let x = Tensor::new(ids.as_slice(), &dev)
         .unwrap()
         .unsqueeze(0)
         .unwrap();
-    let a = logits(ours.forward(&x, 0));
-    let b = logits(candle.forward(&x, 0));
-    assert_eq!(a.len(), 151936);
+    let a = logits(ours.forward(&x, 0).unwrap());
+    let b = logits(theirs(&x, 0));
+    assert!(a.len() > 1000 && a.len() == b.len());
     assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
     for (k, &tok) in [16u32, 17, 18].iter().enumerate() {
         let x = Tensor::new(&[tok], &dev).unwrap().unsqueeze(0).unwrap();
-        let a = logits(ours.forward(&x, ids.len() + k));
-        let b = logits(candle.forward(&x, ids.len() + k));
+        let a = logits(ours.forward(&x, ids.len() + k).unwrap());
+        let b = logits(theirs(&x, ids.len() + k));
         assert!(
             a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()),
             "step {k}"
         );
     }
+}
+
+/// The tiled forward pass (`llm::decoder`) on Qwen2 gives candle's `quantized_qwen2`
+/// logits bit for bit, so answers cached by either are the same answers.
+#[test]
+fn tiled_qwen2_matches_candle_bit_for_bit() {
+    use candle_transformers::models::quantized_qwen2::ModelWeights;
+    let Some((ct, mut f)) = gguf(QWEN) else {
+        return;
+    };
+    let mut candle = ModelWeights::from_gguf(ct, &mut f, &candle_core::Device::Cpu).unwrap();
+    let forward: Forward = Box::new(move |x, pos| candle.forward(x, pos).unwrap());
+    matches_candle(QWEN, llm::decoder::Arch::Qwen2, forward);
+}
+
+/// The same on a Llama file (SmolLM2) against candle's `quantized_llama`.
+#[test]
+fn llama_decoder_matches_candle_bit_for_bit() {
+    use candle_transformers::models::quantized_llama::ModelWeights;
+    let Some((ct, mut f)) = gguf(SMOLLM) else {
+        return;
+    };
+    let mut candle = ModelWeights::from_gguf(ct, &mut f, &candle_core::Device::Cpu).unwrap();
+    let forward: Forward = Box::new(move |x, pos| candle.forward(x, pos).unwrap());
+    matches_candle(SMOLLM, llm::decoder::Arch::Llama, forward);
 }
 
 /// Whether `reused` (with whatever it has cached) gives the same next-token
@@ -225,10 +247,21 @@ fn alternating_questions_start_from_the_parked_prompt_of_their_kind() {
 /// and a prompt that extends the one before.
 #[test]
 fn prefix_reuse_gives_the_same_distribution_bit_for_bit() {
-    let Some(mut reused) = model(QWEN) else {
+    prefix_reuse_is_exact(QWEN);
+}
+
+#[test]
+fn prefix_reuse_on_a_llama_file_gives_the_same_distribution_bit_for_bit() {
+    prefix_reuse_is_exact(SMOLLM);
+}
+
+/// Prompts that share stems, run on one model after the other, give the bits of a
+/// fresh run each, and the stems were reused.
+fn prefix_reuse_is_exact(file: &str) {
+    let Some(mut reused) = model(file) else {
         return;
     };
-    let mut fresh = model(QWEN).unwrap();
+    let mut fresh = model(file).unwrap();
     let opts = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
     let a = opts(&["counter", "sink", "bottom cabinet", "table"]);
     let b = opts(&["sink", "bottom cabinet", "table", "counter"]);

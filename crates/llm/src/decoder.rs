@@ -1,8 +1,13 @@
-//! A quantized Qwen2 forward pass whose key/value cache can be cut back to a prefix
-//! (so that a prompt can start from the prefix it shares with the prompt before, see
-//! [`crate::reuse`]; candle's `quantized_qwen2` can only start again at position 0),
-//! and whose matrix products read each weight row once per prompt rather than once per
+//! A quantized decoder-only transformer (the GGUF `qwen2` and `llama` architectures)
+//! whose key/value cache can be cut back to a prefix (so that a prompt can start from
+//! the prefix it shares with the prompt before, see [`crate::reuse`]; candle's
+//! `quantized_qwen2` and `quantized_llama` can only start again at position 0), and
+//! whose matrix products read each weight row once per prompt rather than once per
 //! prompt token.
+//!
+//! The two architectures differ only in Qwen2's query, key and value biases and in the
+//! rotary embedding: Qwen2 rotates the two halves of a head (candle's `rope`), Llama's
+//! GGUF files pairs of neighbours (`rope_i`).
 //!
 //! candle's `quantized_qwen2` multiplies a prompt of `m` tokens by a quantized weight
 //! matrix one token at a time, reading the whole matrix (about 1 GB for the 1.5B model)
@@ -12,8 +17,9 @@
 //! from memory once and reused from cache for every token (about 11 % less time per
 //! prompt here: the dot products themselves are the bigger cost). The rest of the model (norms,
 //! rotary embeddings, grouped-query attention, SiLU MLP, tied output embedding) uses
-//! the same candle operations in the same order as `quantized_qwen2`; the test
-//! `tiled_qwen2_matches_candle_bit_for_bit` checks the log-probabilities against it.
+//! the same candle operations in the same order as `quantized_qwen2` and
+//! `quantized_llama`; the tests `tiled_qwen2_matches_candle_bit_for_bit` and
+//! `llama_decoder_matches_candle_bit_for_bit` check the log-probabilities against them.
 
 use crate::vnni;
 use candle_core::quantized::k_quants::{
@@ -305,9 +311,7 @@ struct Layer {
     wk: Linear,
     wv: Linear,
     wo: Linear,
-    bq: Tensor,
-    bk: Tensor,
-    bv: Tensor,
+    biases: Option<[Tensor; 3]>,
     attn_norm: RmsNorm,
     ffn_norm: RmsNorm,
     gate: Linear,
@@ -323,12 +327,41 @@ struct Dims {
     head_dim: usize,
 }
 
+/// A supported `general.architecture`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Arch {
+    /// Qwen2: biased query, key and value projections; halves rotated.
+    Qwen2,
+    /// Llama (and SmolLM2, Mistral without sliding windows…): no biases; neighbours
+    /// rotated.
+    Llama,
+}
+
+impl Arch {
+    /// The architecture of a GGUF `general.architecture` value.
+    pub fn from_name(name: &str) -> Option<Arch> {
+        match name {
+            "qwen2" => Some(Arch::Qwen2),
+            "llama" => Some(Arch::Llama),
+            _ => None,
+        }
+    }
+
+    /// Its name, the prefix of its metadata keys.
+    pub fn name(self) -> &'static str {
+        match self {
+            Arch::Qwen2 => "qwen2",
+            Arch::Llama => "llama",
+        }
+    }
+}
+
 /// The keys and values of every layer, as a model held them.
 #[derive(Clone)]
 pub struct KvCache(Vec<Option<(Tensor, Tensor)>>);
 
-/// A quantized Qwen2 model with its key/value cache.
-pub struct Qwen2 {
+/// A quantized model with its key/value cache.
+pub struct Decoder {
     embed: Embedding,
     layers: Vec<Layer>,
     norm: RmsNorm,
@@ -336,31 +369,40 @@ pub struct Qwen2 {
     dims: Dims,
     cos: Tensor,
     sin: Tensor,
+    interleaved: bool,
     neg_inf: Tensor,
     masks: HashMap<(usize, usize), Tensor>,
 }
 
-impl Qwen2 {
-    /// Reads the model from a GGUF file's content.
+impl Decoder {
+    /// Reads a model of architecture `arch` from a GGUF file's content.
     pub fn from_gguf<R: std::io::Seek + std::io::Read>(
+        arch: Arch,
         ct: gguf_file::Content,
         reader: &mut R,
         device: &Device,
-    ) -> Result<Qwen2> {
-        let md = |key: &str| match ct.metadata.get(key) {
-            Some(v) => Ok(v),
-            None => candle_core::bail!("cannot find {key} in metadata"),
+    ) -> Result<Decoder> {
+        let md = |key: &str| {
+            let key = format!("{}.{key}", arch.name());
+            match ct.metadata.get(&key) {
+                Some(v) => Ok(v),
+                None => candle_core::bail!("cannot find {key} in metadata"),
+            }
         };
-        let heads = md("qwen2.attention.head_count")?.to_u32()? as usize;
-        let kv_heads = md("qwen2.attention.head_count_kv")?.to_u32()? as usize;
-        let hidden = md("qwen2.embedding_length")?.to_u32()? as usize;
-        let context = md("qwen2.context_length")?.to_u32()? as usize;
-        let blocks = md("qwen2.block_count")?.to_u32()? as usize;
-        let eps = md("qwen2.attention.layer_norm_rms_epsilon")?.to_f32()? as f64;
-        let base = md("qwen2.rope.freq_base")
+        let heads = md("attention.head_count")?.to_u32()? as usize;
+        let kv_heads = md("attention.head_count_kv")?.to_u32()? as usize;
+        let hidden = md("embedding_length")?.to_u32()? as usize;
+        let context = md("context_length")?.to_u32()? as usize;
+        let blocks = md("block_count")?.to_u32()? as usize;
+        let eps = md("attention.layer_norm_rms_epsilon")?.to_f32()? as f64;
+        let base = md("rope.freq_base")
             .and_then(|m| m.to_f32())
             .unwrap_or(10000.0);
         let head_dim = hidden / heads;
+        let rope_dim = match arch {
+            Arch::Qwen2 => head_dim,
+            Arch::Llama => md("rope.dimension_count")?.to_u32()? as usize,
+        };
         let mut tensor = |name: &str| ct.tensor(reader, name, device);
         let embed = Embedding::new(tensor("token_embd.weight")?.dequantize(device)?, hidden);
         let norm = RmsNorm::from_qtensor(tensor("output_norm.weight")?, eps)?;
@@ -371,14 +413,20 @@ impl Qwen2 {
         let mut layers = Vec::with_capacity(blocks);
         for i in 0..blocks {
             let mut t = |part: &str| tensor(&format!("blk.{i}.{part}"));
+            let biases = match arch {
+                Arch::Qwen2 => Some([
+                    t("attn_q.bias")?.dequantize(device)?,
+                    t("attn_k.bias")?.dequantize(device)?,
+                    t("attn_v.bias")?.dequantize(device)?,
+                ]),
+                Arch::Llama => None,
+            };
             layers.push(Layer {
                 wq: Linear::new(t("attn_q.weight")?)?,
                 wk: Linear::new(t("attn_k.weight")?)?,
                 wv: Linear::new(t("attn_v.weight")?)?,
                 wo: Linear::new(t("attn_output.weight")?)?,
-                bq: t("attn_q.bias")?.dequantize(device)?,
-                bk: t("attn_k.bias")?.dequantize(device)?,
-                bv: t("attn_v.bias")?.dequantize(device)?,
+                biases,
                 attn_norm: RmsNorm::from_qtensor(t("attn_norm.weight")?, eps)?,
                 ffn_norm: RmsNorm::from_qtensor(t("ffn_norm.weight")?, eps)?,
                 gate: Linear::new(t("ffn_gate.weight")?)?,
@@ -387,8 +435,8 @@ impl Qwen2 {
                 kv: None,
             });
         }
-        let (cos, sin) = rotary_tables(head_dim, base, context, device)?;
-        Ok(Qwen2 {
+        let (cos, sin) = rotary_tables(rope_dim, base, context, device)?;
+        Ok(Decoder {
             embed,
             layers,
             norm,
@@ -400,6 +448,7 @@ impl Qwen2 {
             },
             cos,
             sin,
+            interleaved: arch == Arch::Llama,
             neg_inf: Tensor::new(f32::NEG_INFINITY, device)?,
             masks: HashMap::new(),
         })
@@ -425,7 +474,7 @@ impl Qwen2 {
         KvCache(self.layers.iter().map(|l| l.kv.clone()).collect())
     }
 
-    /// Makes `kv` (from [`Qwen2::kv_cache`]) the cached keys and values.
+    /// Makes `kv` (from [`Decoder::kv_cache`]) the cached keys and values.
     pub fn set_kv_cache(&mut self, kv: KvCache) {
         for (layer, kv) in self.layers.iter_mut().zip(kv.0) {
             layer.kv = kv;
@@ -433,7 +482,7 @@ impl Qwen2 {
     }
 
     /// Forgets the cached keys and values past the first `len` positions, so that
-    /// the next [`Qwen2::forward`] at position `len` continues that prefix.
+    /// the next [`Decoder::forward`] at position `len` continues that prefix.
     pub fn truncate_cache(&mut self, len: usize) -> Result<()> {
         for layer in &mut self.layers {
             if let Some((k, v)) = &layer.kv {
@@ -457,6 +506,7 @@ impl Qwen2 {
         let rope = Rope {
             cos: self.cos.narrow(0, pos, seq)?,
             sin: self.sin.narrow(0, pos, seq)?,
+            interleaved: self.interleaved,
         };
         for layer in &mut self.layers {
             let residual = &h;
@@ -472,15 +522,21 @@ impl Qwen2 {
     }
 }
 
-/// The rotary tables of the positions being run.
+/// The rotary tables of the positions being run, and which pairs they rotate.
 struct Rope {
     cos: Tensor,
     sin: Tensor,
+    interleaved: bool,
 }
 
 impl Rope {
     fn apply(&self, x: &Tensor) -> Result<Tensor> {
-        candle_nn::rotary_emb::rope(&x.contiguous()?, &self.cos, &self.sin)
+        let x = x.contiguous()?;
+        if self.interleaved {
+            candle_nn::rotary_emb::rope_i(&x, &self.cos, &self.sin)
+        } else {
+            candle_nn::rotary_emb::rope(&x, &self.cos, &self.sin)
+        }
     }
 }
 
@@ -507,9 +563,18 @@ impl Layer {
         neg_inf: &Tensor,
     ) -> Result<Tensor> {
         let (b, seq, hidden) = x.dims3()?;
-        let q = self.wq.forward(x)?.broadcast_add(&self.bq)?;
-        let k = self.wk.forward(x)?.broadcast_add(&self.bk)?;
-        let v = self.wv.forward(x)?.broadcast_add(&self.bv)?;
+        let (mut q, mut k, mut v) = (
+            self.wq.forward(x)?,
+            self.wk.forward(x)?,
+            self.wv.forward(x)?,
+        );
+        if let Some([bq, bk, bv]) = &self.biases {
+            (q, k, v) = (
+                q.broadcast_add(bq)?,
+                k.broadcast_add(bk)?,
+                v.broadcast_add(bv)?,
+            );
+        }
         let q = rope.apply(&Self::heads(q, b, seq, d.heads, d.head_dim)?)?;
         let k = rope.apply(&Self::heads(k, b, seq, d.kv_heads, d.head_dim)?)?;
         let v = Self::heads(v, b, seq, d.kv_heads, d.head_dim)?;
