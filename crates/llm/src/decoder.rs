@@ -201,6 +201,16 @@ fn k_kernels<T: GgmlType<VecDotType = BlockQ8K>>(
     }
 }
 
+/// The Q4_1 kernels: [`vnni::q4_1`] where the CPU has AVX-512 VNNI (the same bits as
+/// candle's scalar kernel, tested), else candle's.
+fn q4_1_kernels() -> (Quantizer<BlockQ4_1>, Kernel<BlockQ4_1>) {
+    if vnni::available() {
+        (vnni::q4_1::quantize, Kernel::Whole(vnni::q4_1::product))
+    } else {
+        candle_kernels()
+    }
+}
+
 /// candle's kernels for weight type `T`.
 fn candle_kernels<T: GgmlType>() -> (Quantizer<T>, Kernel<T>) {
     (T::VecDotType::from_float, Kernel::Rows(candle_row::<T>))
@@ -248,7 +258,7 @@ impl candle_core::CustomOp1 for TiledMatMul {
         let mkn = (m, k, n);
         let dst = match self.weight.dtype() {
             GgmlDType::Q4_0 => self.tiled::<BlockQ4_0>(mkn, lhs, candle_kernels()),
-            GgmlDType::Q4_1 => self.tiled::<BlockQ4_1>(mkn, lhs, candle_kernels()),
+            GgmlDType::Q4_1 => self.tiled::<BlockQ4_1>(mkn, lhs, q4_1_kernels()),
             GgmlDType::Q5_0 => self.tiled::<BlockQ5_0>(mkn, lhs, candle_kernels()),
             GgmlDType::Q5_1 => self.tiled::<BlockQ5_1>(mkn, lhs, candle_kernels()),
             GgmlDType::Q8_0 => self.tiled::<BlockQ8_0>(mkn, lhs, candle_kernels()),

@@ -19,6 +19,7 @@
 //! to the kernels here).
 
 pub(crate) mod amx;
+pub(crate) mod q4_1;
 pub(crate) mod q4k;
 pub(crate) mod q6k;
 pub(crate) mod q8k;
