@@ -321,6 +321,36 @@ mod tests {
         }
     }
 
+    /// A whole-product kernel: `T` rows of some blocks times tokens, row-major out.
+    pub(super) type Product<T> =
+        fn(&[T], usize, &[<T as GgmlType>::VecDotType], &mut [std::mem::MaybeUninit<f32>]);
+
+    /// Checks every product of `w` (rows of `blocks`) and `xs` by `product` against
+    /// candle's `vec_dot`, to the bit.
+    pub(super) fn check_product<T: GgmlType>(
+        w: &[T],
+        blocks: usize,
+        xs: &[T::VecDotType],
+        product: Product<T>,
+    ) {
+        let (m, n) = (xs.len() / blocks, w.len() / blocks);
+        let mut ours = vec![std::mem::MaybeUninit::new(f32::NAN); n * m];
+        product(w, blocks, xs, &mut ours);
+        for (r, row) in w.chunks_exact(blocks).enumerate() {
+            for (t, x) in xs.chunks_exact(blocks).enumerate() {
+                // SAFETY: initialised above (and overwritten by the product).
+                #[allow(unsafe_code)]
+                let o = unsafe { ours[t * n + r].assume_init() };
+                let theirs = T::vec_dot(blocks * T::BLCK_SIZE, row, x);
+                assert_eq!(
+                    o.to_bits(),
+                    theirs.to_bits(),
+                    "row {r} token {t}: {o} vs {theirs}"
+                );
+            }
+        }
+    }
+
     /// Reinterprets candle blocks as their raw layout, to set fields directly.
     #[allow(unsafe_code)]
     pub(super) fn as_raw_mut<T, R>(b: &mut [T]) -> &mut [R] {

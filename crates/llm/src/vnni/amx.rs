@@ -720,45 +720,15 @@ fn transpose_16(x: [std::arch::x86_64::__m512; 16]) -> [std::arch::x86_64::__m51
 mod tests {
     use super::super::q4k::RawQ4K;
     use super::super::q6k::RawQ6K;
-    use super::super::tests::{as_raw_mut, blocks, uniform};
+    use super::super::tests::{as_raw_mut, blocks, check_product, uniform};
     use super::*;
-    use candle_core::quantized::k_quants::GgmlType;
     use rand::{Rng, SeedableRng};
-
-    /// [`q4k_product`] or [`q6k_product`].
-    type Product<T> = fn(&[T], usize, &[BlockQ8K], &mut [MaybeUninit<f32>]);
-
-    /// Checks every product of `w` (rows of `blocks`) and `xs` against candle's
-    /// `vec_dot`, to the bit.
-    fn check<T: GgmlType<VecDotType = BlockQ8K>>(
-        w: &[T],
-        blocks: usize,
-        xs: &[BlockQ8K],
-        product: Product<T>,
-    ) {
-        let (m, n) = (xs.len() / blocks, w.len() / blocks);
-        let mut ours = vec![MaybeUninit::new(f32::NAN); n * m];
-        product(w, blocks, xs, &mut ours);
-        for (r, row) in w.chunks_exact(blocks).enumerate() {
-            for (t, x) in xs.chunks_exact(blocks).enumerate() {
-                // SAFETY: initialised above (and overwritten by the product).
-                #[allow(unsafe_code)]
-                let o = unsafe { ours[t * n + r].assume_init() };
-                let theirs = T::vec_dot(blocks * QK_K, row, x);
-                assert_eq!(
-                    o.to_bits(),
-                    theirs.to_bits(),
-                    "row {r} token {t}: {o} vs {theirs}"
-                );
-            }
-        }
-    }
 
     /// `rows` × `m` random products of `blocks` blocks of both types.
     fn random(rows: usize, m: usize, n: usize, seed: u64) {
         let x: Vec<BlockQ8K> = blocks(&uniform(m * n, 3.0, seed + 1000));
-        check::<BlockQ4K>(&blocks(&uniform(rows * n, 0.05, seed)), n, &x, q4k_product);
-        check::<BlockQ6K>(&blocks(&uniform(rows * n, 0.05, seed)), n, &x, q6k_product);
+        check_product::<BlockQ4K>(&blocks(&uniform(rows * n, 0.05, seed)), n, &x, q4k_product);
+        check_product::<BlockQ6K>(&blocks(&uniform(rows * n, 0.05, seed)), n, &x, q6k_product);
     }
 
     #[test]
@@ -810,9 +780,9 @@ mod tests {
             b.d = half::f16::from_f32(rng.random_range(-2.0..2.0)).to_bits();
         }
         // 32 rows of one block × 18 tokens, and 16 rows of two blocks × 9 tokens.
-        check::<BlockQ4K>(&w4, 1, &x, q4k_product);
-        check::<BlockQ4K>(&w4, 2, &x, q4k_product);
-        check::<BlockQ6K>(&w6, 1, &x, q6k_product);
-        check::<BlockQ6K>(&w6, 2, &x, q6k_product);
+        check_product::<BlockQ4K>(&w4, 1, &x, q4k_product);
+        check_product::<BlockQ4K>(&w4, 2, &x, q4k_product);
+        check_product::<BlockQ6K>(&w6, 1, &x, q6k_product);
+        check_product::<BlockQ6K>(&w6, 2, &x, q6k_product);
     }
 }

@@ -334,7 +334,7 @@ fn quantized(_: &[f32; QK], _: &mut RawQ8_1) -> bool {
 
 #[cfg(test)]
 mod tests {
-    use super::super::tests::as_raw_mut;
+    use super::super::tests::{as_raw_mut, check_product};
     use super::*;
     use candle_core::quantized::k_quants::GgmlType;
     use rand::{Rng, SeedableRng};
@@ -348,27 +348,6 @@ mod tests {
         let mut b = vec![T::zeros(); n];
         T::from_float(&v, &mut b);
         b
-    }
-
-    /// Checks every product of `w` (rows of `blocks`) and `xs` against candle's
-    /// `vec_dot`, to the bit.
-    fn check(w: &[BlockQ4_1], blocks: usize, xs: &[BlockQ8_1]) {
-        let (m, n) = (xs.len() / blocks, w.len() / blocks);
-        let mut ours = vec![MaybeUninit::new(f32::NAN); n * m];
-        product(w, blocks, xs, &mut ours);
-        for (r, row) in w.chunks_exact(blocks).enumerate() {
-            for (t, x) in xs.chunks_exact(blocks).enumerate() {
-                // SAFETY: initialised above (and overwritten by the product).
-                #[allow(unsafe_code)]
-                let o = unsafe { ours[t * n + r].assume_init() };
-                let theirs = BlockQ4_1::vec_dot(blocks * QK, row, x);
-                assert_eq!(
-                    o.to_bits(),
-                    theirs.to_bits(),
-                    "row {r} token {t}: {o} vs {theirs}"
-                );
-            }
-        }
     }
 
     /// Checks [`quantize`] against candle's quantization, byte for byte.
@@ -442,7 +421,7 @@ mod tests {
         ] {
             let w = blocks::<BlockQ4_1>(rows * n, 0.05, seed);
             let x = blocks::<BlockQ8_1>(m * n, 3.0, seed + 100);
-            check(&w, n, &x);
+            check_product(&w, n, &x, product);
         }
     }
 
@@ -466,7 +445,7 @@ mod tests {
             b.s = half::f16::from_f32(rng.random_range(-100.0..100.0)).to_bits();
         }
         // 12 rows of two blocks × 9 tokens, and 24 rows of one block × 18 tokens.
-        check(&w, 2, &x);
-        check(&w, 1, &x);
+        check_product(&w, 2, &x, product);
+        check_product(&w, 1, &x, product);
     }
 }
