@@ -1,10 +1,10 @@
 //! The embedded backend: a GGUF model (Qwen2 or Llama) run in-process on the CPU by
-//! [`crate::decoder`], candle's operations with our quantized products, the tokenizer built from the file's own
-//! metadata (or a `tokenizer.json` beside it) and the file's own chat template.
+//! [`crate::decoder`] (candle's operations, our quantized products), with the
+//! tokenizer built from the file's own metadata (or a `tokenizer.json` beside it) and
+//! the file's own chat template.
 //!
 //! candle was chosen over llama.cpp bindings because it is pure Rust (no C++ build,
-//! no AMX crash) and its Q4_K kernels are fast; BENCHMARKS.md compares it with
-//! llama.cpp on the same file.
+//! no AMX crash); BENCHMARKS.md compares the two on the same file.
 
 use crate::decoder::{Arch, Decoder, KvCache};
 use crate::reuse::PromptCache;

@@ -268,7 +268,7 @@ pub(crate) fn quantize(xs: &[f32], ys: &mut [BlockQ8_1]) {
     );
     for (x, y) in xs.chunks_exact(QK).zip(ys.chunks_exact_mut(1)) {
         // SAFETY: `RawQ8_1` is the layout of candle's `#[repr(C)]` block (its size and
-        // alignment asserted below), plain integers; `cpu_has` was checked.
+        // alignment asserted at the top of this module), plain integers; `cpu_has` was checked.
         let done = unsafe {
             let raw: &mut RawQ8_1 = &mut *std::ptr::from_mut(&mut y[0]).cast::<RawQ8_1>();
             quantized(x.try_into().expect("a block"), raw)
