@@ -16,6 +16,9 @@ fn quantile(v: &mut [f64], q: f64) -> f64 {
 }
 
 fn main() {
+    // As the `cocotamp` binary does (its main.rs says why).
+    #[cfg(target_os = "linux")]
+    nix::sys::prctl::set_thp_disable(true).expect("prctl(PR_SET_THP_DISABLE)");
     let args: Vec<String> = std::env::args()
         .skip(1)
         .filter(|a| a != "--bench")

@@ -27,6 +27,17 @@ use std::process::ExitCode;
 #[global_allocator]
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
+/// Turns transparent huge pages off for this process. mimalloc asks for them on its
+/// arenas, and the planner frees and touches memory at such a rate that the kernel
+/// spends its time zeroing fresh 2 MiB pages: with them an 8/32 episode spends about
+/// a sixth of its CPU time in the kernel, without them 2 % (BENCHMARKS.md, session 13).
+fn no_transparent_huge_pages() {
+    #[cfg(target_os = "linux")]
+    if let Err(e) = nix::sys::prctl::set_thp_disable(true) {
+        eprintln!("note: could not turn transparent huge pages off ({e}); planning is slower");
+    }
+}
+
 /// Process exit codes.
 pub mod exit {
     /// Success.
@@ -106,6 +117,7 @@ fn exit_quietly_on_broken_pipe() {
 }
 
 fn main() -> ExitCode {
+    no_transparent_huge_pages();
     exit_quietly_on_broken_pipe();
     let cli = Cli::parse();
     let result = match cli.command {
