@@ -64,13 +64,13 @@ pub struct ExperimentArgs {
     #[arg(long)]
     jobs: Option<usize>,
     /// Copies of the language model for the LGBU episodes, which ask as they go
-    /// (default: one per job; loaded as they are needed, about 2 GB each for the
+    /// (default: one per job; loaded as they are needed, about 1.2 GB each for the
     /// embedded Qwen, on --threads threads). Fewer copies save memory; the episodes
     /// then wait for a free one. Answers do not depend on it.
     #[arg(long)]
     lgbu_copies: Option<usize>,
     /// Copies of the language model asking ahead for the households to come, each on
-    /// --threads threads (the embedded Qwen takes about 2 GB per copy). Answers do
+    /// --threads threads (the embedded Qwen takes about 1.2 GB per copy). Answers do
     /// not depend on it. On a 2-core machine two copies of one thread were 8 %
     /// faster than one copy of two (BENCHMARKS.md).
     #[arg(long, default_value_t = 1)]

@@ -26,12 +26,12 @@ use candle_core::quantized::k_quants::{
     BlockQ2K, BlockQ3K, BlockQ4K, BlockQ4_0, BlockQ4_1, BlockQ5K, BlockQ5_0, BlockQ5_1, BlockQ6K,
     BlockQ8K, BlockQ8_0, GgmlType,
 };
-use candle_core::quantized::{gguf_file, GgmlDType, QMatMul, QTensor};
+use candle_core::quantized::{gguf_file, GgmlDType, QMatMul, QStorage, QTensor};
 use candle_core::{CpuStorage, DType, Device, IndexOp, Layout, Module, Result, Shape, Tensor};
-use candle_nn::Embedding;
 use candle_transformers::quantized_nn::RmsNorm;
 use candle_transformers::utils::repeat_kv;
 use rayon::prelude::*;
+use std::borrow::Cow;
 use std::collections::HashMap;
 use std::sync::Arc;
 
@@ -53,9 +53,12 @@ pub struct TiledMatMul {
 impl TiledMatMul {
     /// Wraps a quantized weight of shape (out, in).
     pub fn new(weight: QTensor) -> TiledMatMul {
-        TiledMatMul {
-            weight: Arc::new(weight),
-        }
+        TiledMatMul::shared(Arc::new(weight))
+    }
+
+    /// Wraps a quantized weight of shape (out, in) that something else also holds.
+    pub fn shared(weight: Arc<QTensor>) -> TiledMatMul {
+        TiledMatMul { weight }
     }
 
     fn tiled<T: GgmlType>(
@@ -300,11 +303,15 @@ enum Linear {
 
 impl Linear {
     fn new(weight: QTensor) -> Result<Linear> {
+        Linear::shared(Arc::new(weight))
+    }
+
+    fn shared(weight: Arc<QTensor>) -> Result<Linear> {
         Ok(match weight.dtype() {
             GgmlDType::F32 | GgmlDType::F16 | GgmlDType::BF16 => {
-                Linear::Dense(QMatMul::from_qtensor(weight)?)
+                Linear::Dense(QMatMul::from_arc(weight)?)
             }
-            _ => Linear::Tiled(TiledMatMul::new(weight)),
+            _ => Linear::Tiled(TiledMatMul::shared(weight)),
         })
     }
 
@@ -313,6 +320,52 @@ impl Linear {
             Linear::Tiled(t) => x.apply_op1_no_bwd(t),
             Linear::Dense(d) => d.forward(x),
         }
+    }
+}
+
+/// The token embedding, kept quantized: a lookup dequantizes the rows of its tokens
+/// only (the same bits as dequantizing the whole table, which for Qwen2.5-1.5B would
+/// hold 0.9 GB of floats), and a tied output layer shares the weight.
+struct TokenEmbedding {
+    weight: Arc<QTensor>,
+    hidden: usize,
+}
+
+impl TokenEmbedding {
+    fn new(weight: QTensor) -> Result<TokenEmbedding> {
+        let (_, hidden) = weight.shape().dims2()?;
+        if !hidden.is_multiple_of(weight.dtype().block_size()) {
+            candle_core::bail!("token embedding rows of {hidden} do not fill whole blocks");
+        }
+        Ok(TokenEmbedding {
+            weight: Arc::new(weight),
+            hidden,
+        })
+    }
+
+    /// The embeddings of `ids`, shape `ids.dims()` then the hidden size.
+    fn forward(&self, ids: &Tensor) -> Result<Tensor> {
+        let mut dims = ids.dims().to_vec();
+        dims.push(self.hidden);
+        let ids = ids.flatten_all()?.to_vec1::<u32>()?;
+        let data = self.weight.data()?;
+        let rows = self.weight.shape().dims2()?.0;
+        let row = data.len() / rows;
+        let mut bytes = Vec::with_capacity(ids.len() * row);
+        for &id in &ids {
+            let at = id as usize * row;
+            match data.get(at..at + row) {
+                Some(r) => bytes.extend_from_slice(r),
+                None => candle_core::bail!("token {id} is outside the embedding's {rows} rows"),
+            }
+        }
+        let device = self.weight.device();
+        // Borrowed: candle 0.9.2's `from_data` copies the blocks out of a borrowed
+        // buffer, but reads an owned one after dropping it (candle PR #3493).
+        let storage = QStorage::from_data(Cow::Borrowed(&bytes), &device, self.weight.dtype())?;
+        QTensor::new(storage, (ids.len(), self.hidden))?
+            .dequantize(&device)?
+            .reshape(dims)
     }
 }
 
@@ -372,7 +425,7 @@ pub struct KvCache(Vec<Option<(Tensor, Tensor)>>);
 
 /// A quantized model with its key/value cache.
 pub struct Decoder {
-    embed: Embedding,
+    embed: TokenEmbedding,
     layers: Vec<Layer>,
     norm: RmsNorm,
     output: Linear,
@@ -414,11 +467,17 @@ impl Decoder {
             Arch::Llama => md("rope.dimension_count")?.to_u32()? as usize,
         };
         let mut tensor = |name: &str| ct.tensor(reader, name, device);
-        let embed = Embedding::new(tensor("token_embd.weight")?.dequantize(device)?, hidden);
+        let embed = TokenEmbedding::new(tensor("token_embd.weight")?)?;
+        if embed.hidden != hidden {
+            candle_core::bail!(
+                "token embedding rows of {} for a model of {hidden}",
+                embed.hidden
+            );
+        }
         let norm = RmsNorm::from_qtensor(tensor("output_norm.weight")?, eps)?;
         let output = match tensor("output.weight") {
             Ok(w) => Linear::new(w)?,
-            Err(_) => Linear::new(tensor("token_embd.weight")?)?,
+            Err(_) => Linear::shared(embed.weight.clone())?,
         };
         let mut layers = Vec::with_capacity(blocks);
         for i in 0..blocks {
@@ -628,4 +687,39 @@ fn rotary_tables(
         .reshape((context, 1))?
         .matmul(&theta.reshape((1, theta.elem_count()))?)?;
     Ok((angles.cos()?, angles.sin()?))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn token_embedding_rows_are_the_dequantized_table_rows_bit_for_bit() {
+        let dev = Device::Cpu;
+        let table = (Tensor::arange(0f32, 7.0 * 512.0, &dev).unwrap() * 0.37)
+            .and_then(|t| t.sin()?.reshape((7, 512)))
+            .unwrap();
+        for dtype in [
+            GgmlDType::Q4K,
+            GgmlDType::Q6K,
+            GgmlDType::Q8_0,
+            GgmlDType::F32,
+        ] {
+            let q = QTensor::quantize(&table, dtype).unwrap();
+            let full = q.dequantize(&dev).unwrap();
+            let embed = TokenEmbedding::new(q).unwrap();
+            let ids = Tensor::new(&[[3u32, 0, 6, 3]], &dev).unwrap();
+            let got = embed.forward(&ids).unwrap();
+            assert_eq!(got.dims(), [1, 4, 512]);
+            let want = full.index_select(&ids.flatten_all().unwrap(), 0).unwrap();
+            let bits = |t: &Tensor| -> Vec<u32> {
+                let v: Vec<f32> = t.flatten_all().unwrap().to_vec1().unwrap();
+                v.into_iter().map(f32::to_bits).collect()
+            };
+            assert_eq!(bits(&got), bits(&want), "{dtype:?}");
+            let outside = Tensor::new(&[[7u32]], &dev).unwrap();
+            let e = embed.forward(&outside).unwrap_err().to_string();
+            assert!(e.contains("token 7 is outside"), "{e}");
+        }
+    }
 }
