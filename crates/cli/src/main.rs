@@ -28,9 +28,9 @@ use std::process::ExitCode;
 static GLOBAL: mimalloc::MiMalloc = mimalloc::MiMalloc;
 
 /// Turns transparent huge pages off for this process. mimalloc asks for them on its
-/// arenas, and the planner frees and touches memory at such a rate that the kernel
-/// spends its time zeroing fresh 2 MiB pages: with them an 8/32 episode spends about
-/// a sixth of its CPU time in the kernel, without them 2 % (BENCHMARKS.md, session 13).
+/// arenas, and every fresh 2 MiB page touched is zeroed by the kernel: with them,
+/// loading the embedded Qwen took 20 s of kernel time and an 8/32 episode spent an
+/// eighth of its CPU there; without them 1 s and 2 % (BENCHMARKS.md, session 13).
 fn no_transparent_huge_pages() {
     #[cfg(target_os = "linux")]
     if let Err(e) = nix::sys::prctl::set_thp_disable(true) {
