@@ -17,7 +17,7 @@ use crate::incremental::Options;
 use crate::preimage::{Need, Preimage};
 use crate::problem::{Fact, StreamProblem};
 use crate::report::{Outcome, Report};
-use crate::session::{Extra, RawPlan, Session};
+use crate::session::{ByArgs, Extra, RawPlan, Session};
 use crate::store::{ground, FactStore};
 use crate::value::ObjectId;
 use crate::SolveError;
@@ -252,7 +252,7 @@ impl<'p> Focused<'p> {
             achievers: Vec::new(),
             limited: false,
         };
-        let mut seen: FxHashSet<(usize, Vec<ObjectId>)> = FxHashSet::default();
+        let mut seen: ByArgs<()> = ByArgs::default();
         loop {
             let mut changed = false;
             for si in 0..self.s.problem.streams.streams.len() {
@@ -263,7 +263,7 @@ impl<'p> Focused<'p> {
                 {
                     let mut cx = cx;
                     if inputs.iter().all(|&x| x < OPT) {
-                        if let Some(&ri) = self.s.known.get(&(si, inputs.clone())) {
+                        if let Some(&ri) = self.s.known.get(si, &inputs) {
                             let inst = &self.s.instances[ri];
                             if self.disabled.contains(&ri) || inst.exhausted {
                                 continue;
@@ -276,9 +276,10 @@ impl<'p> Focused<'p> {
                         o.limited = true;
                         continue;
                     }
-                    if !seen.insert((si, inputs.clone())) {
+                    if seen.get(si, &inputs).is_some() {
                         continue;
                     }
+                    seen.insert(si, inputs.clone(), ());
                     let n_out = decl.outputs.len();
                     let names = &mut self.names;
                     let key = if self.s.map.shared.contains(&decl.name) {
@@ -375,7 +376,7 @@ impl<'p> Focused<'p> {
                 .store
                 .bindings(&f.params, &f.domain, &self.s.problem.objects)
             {
-                if !self.s.values.contains_key(&(f.name.clone(), args.clone())) {
+                if self.s.values.get(&f.name, &args).is_none() {
                     extra.values.push((
                         f.name.clone(),
                         args.clone(),

@@ -27,6 +27,62 @@ pub(crate) struct Extra {
     pub values: Vec<(String, Vec<ObjectId>, f64)>,
 }
 
+/// A map keyed by a stream's (or rule's) index and arguments, looked up with borrowed
+/// arguments: the focused algorithm checks tens of thousands of bindings per search.
+#[derive(Clone, Debug)]
+pub struct ByArgs<V>(Vec<FxHashMap<Vec<ObjectId>, V>>);
+
+impl<V> Default for ByArgs<V> {
+    fn default() -> Self {
+        ByArgs(Vec::new())
+    }
+}
+
+impl<V> ByArgs<V> {
+    /// The value at (`index`, `args`).
+    pub fn get(&self, index: usize, args: &[ObjectId]) -> Option<&V> {
+        self.0.get(index)?.get(args)
+    }
+
+    /// Sets the value at (`index`, `args`), returning the previous one.
+    pub fn insert(&mut self, index: usize, args: Vec<ObjectId>, v: V) -> Option<V> {
+        if self.0.len() <= index {
+            self.0.resize_with(index + 1, FxHashMap::default);
+        }
+        self.0[index].insert(args, v)
+    }
+}
+
+/// Evaluated cost functions: function name → arguments → value.
+#[derive(Clone, Debug, Default)]
+pub struct CostValues(FxHashMap<String, FxHashMap<Vec<ObjectId>, f64>>);
+
+impl CostValues {
+    /// The value of `function` at `args`, if evaluated.
+    pub fn get(&self, function: &str, args: &[ObjectId]) -> Option<f64> {
+        self.0.get(function)?.get(args).copied()
+    }
+
+    /// Records a value.
+    pub fn insert(&mut self, function: &str, args: Vec<ObjectId>, v: f64) {
+        if let Some(m) = self.0.get_mut(function) {
+            m.insert(args, v);
+        } else {
+            self.0
+                .entry(function.to_string())
+                .or_default()
+                .insert(args, v);
+        }
+    }
+
+    /// Every value: function name, arguments, value.
+    pub fn iter(&self) -> impl Iterator<Item = (&str, &[ObjectId], f64)> {
+        self.0
+            .iter()
+            .flat_map(|(f, m)| m.iter().map(move |(args, &v)| (f.as_str(), &args[..], v)))
+    }
+}
+
 /// A classical plan in object names.
 pub(crate) struct RawPlan {
     pub steps: Vec<planner::PlanStep>,
@@ -71,10 +127,10 @@ pub(crate) struct Session<'p> {
     pub options: &'p Options,
     pub facts: FactStore,
     pub instances: Vec<Instance>,
-    pub known: FxHashMap<(usize, Vec<ObjectId>), usize>,
+    pub known: ByArgs<usize>,
     /// Instances of streams with `:fluents`, also keyed by their fluent facts.
     pub fluent_known: FxHashMap<(usize, Vec<ObjectId>, Vec<Fact>), usize>,
-    pub values: FxHashMap<(String, Vec<ObjectId>), f64>,
+    pub values: CostValues,
     /// Evaluated external predicates: (predicate index, arguments) → value.
     pub predicate_values: FxHashMap<(usize, Vec<ObjectId>), bool>,
     pub stats: Stats,
@@ -93,18 +149,17 @@ impl<'p> Session<'p> {
         for f in problem.init.clone() {
             facts.add(f, 0);
         }
-        let values = problem
-            .values
-            .iter()
-            .map(|(f, args, v)| ((f.clone(), args.clone()), *v))
-            .collect();
+        let mut values = CostValues::default();
+        for (f, args, v) in &problem.values {
+            values.insert(f, args.clone(), *v);
+        }
         Ok(Session {
             problem,
             map,
             options,
             facts,
             instances: Vec::new(),
-            known: FxHashMap::default(),
+            known: ByArgs::default(),
             fluent_known: FxHashMap::default(),
             values,
             predicate_values: FxHashMap::default(),
@@ -144,11 +199,10 @@ impl<'p> Session<'p> {
                 .facts
                 .bindings(&s.inputs, &s.domain, &self.problem.objects)
             {
-                if self.known.contains_key(&(si, inputs.clone())) {
+                if self.known.get(si, &inputs).is_some() {
                     continue;
                 }
-                self.known
-                    .insert((si, inputs.clone()), self.instances.len());
+                self.known.insert(si, inputs.clone(), self.instances.len());
                 self.instances
                     .push(Instance::new(si, inputs, cx, Vec::new()));
             }
@@ -289,11 +343,11 @@ impl<'p> Session<'p> {
 
     /// The instance of stream `stream` on `inputs`, created if new.
     pub fn instance(&mut self, stream: usize, inputs: Vec<ObjectId>, complexity: u32) -> usize {
-        if let Some(&i) = self.known.get(&(stream, inputs.clone())) {
+        if let Some(&i) = self.known.get(stream, &inputs) {
             return i;
         }
         self.known
-            .insert((stream, inputs.clone()), self.instances.len());
+            .insert(stream, inputs.clone(), self.instances.len());
         self.instances
             .push(Instance::new(stream, inputs, complexity, Vec::new()));
         self.instances.len() - 1
@@ -345,15 +399,11 @@ impl<'p> Session<'p> {
         let objects = &self.problem.objects;
         for f in &self.problem.streams.functions {
             for (args, _) in self.facts.bindings(&f.params, &f.domain, objects) {
-                let key = (f.name.clone(), args);
-                if self.values.contains_key(&key) {
+                if self.values.get(&f.name, &args).is_some() {
                     continue;
                 }
-                let vals: Vec<crate::Value> = key
-                    .1
-                    .iter()
-                    .map(|&o| objects.get(o).value.clone())
-                    .collect();
+                let vals: Vec<crate::Value> =
+                    args.iter().map(|&o| objects.get(o).value.clone()).collect();
                 let v = catch_unwind(AssertUnwindSafe(|| (self.map.functions[&f.name])(&vals)))
                     .unwrap_or(f64::NAN);
                 if !(v.is_finite() && v >= 0.0) {
@@ -363,7 +413,7 @@ impl<'p> Session<'p> {
                     ));
                     continue;
                 }
-                self.values.insert(key, v);
+                self.values.insert(&f.name, args, v);
             }
         }
         let mut pending: Vec<(usize, Vec<ObjectId>)> = Vec::new();
@@ -440,7 +490,7 @@ impl<'p> Session<'p> {
         init.extend(
             self.values
                 .iter()
-                .map(|((f, args), &v)| value(f, args.iter().map(|&o| name(o)).collect(), v)),
+                .map(|(f, args, v)| value(f, args.iter().map(|&o| name(o)).collect(), v)),
         );
         let names: Vec<String> = (0..objects.len() as ObjectId)
             .map(name)
@@ -483,7 +533,7 @@ impl<'p> Session<'p> {
             values: self
                 .values
                 .iter()
-                .map(|((name, args), &v)| (name.as_str(), args.clone(), v))
+                .map(|(name, args, v)| (name, args.to_vec(), v))
                 .collect(),
         };
         if let Some(x) = extra {
