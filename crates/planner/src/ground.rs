@@ -75,6 +75,8 @@ impl Relation {
 
 struct Grounder<'a> {
     task: &'a NormTask,
+    /// Function values the task does not list, on demand.
+    more: &'a MoreValues<'a>,
     rels: Vec<Relation>,
     type_bits: Vec<Vec<bool>>,
     static_preds: Vec<bool>,
@@ -83,15 +85,26 @@ struct Grounder<'a> {
     firings: Vec<(u32, Box<[ObjId]>)>,
 }
 
+/// Answers the value of a function (index into [`NormTask::functions`]) at objects
+/// that [`NormTask::function_values`] does not list, or `None`.
+pub type MoreValues<'a> = dyn Fn(u32, &[ObjId]) -> Option<f64> + 'a;
+
 /// Grounds a normalised task.
 pub fn ground(task: &NormTask) -> Result<Task, PlanError> {
-    let mut g = Grounder::new(task);
+    ground_with(task, &|_, _| None)
+}
+
+/// [`ground`] with `more` answering the function values that the task does not list:
+/// only the costs of grounded actions are asked for, so a caller with many values
+/// (the stream planner) need not list them all.
+pub fn ground_with<'a>(task: &'a NormTask, more: &'a MoreValues<'a>) -> Result<Task, PlanError> {
+    let mut g = Grounder::new(task, more);
     g.fixpoint();
     g.build()
 }
 
 impl<'a> Grounder<'a> {
-    fn new(task: &'a NormTask) -> Self {
+    fn new(task: &'a NormTask, more: &'a MoreValues<'a>) -> Self {
         let n_obj = task.objects.len();
         let type_bits = task
             .types
@@ -122,6 +135,7 @@ impl<'a> Grounder<'a> {
             .collect();
         let mut g = Grounder {
             task,
+            more,
             rels,
             type_bits,
             static_preds: fluent.iter().map(|f| !f).collect(),
@@ -675,11 +689,17 @@ impl Builder<'_, '_> {
         let v = match c {
             CostExpr::Num(v) => *v,
             CostExpr::Func(f, args) => {
-                let args: Vec<ObjId> = args.iter().map(|a| resolve(*a, binding)).collect();
-                match t.function_values.get(&(*f, args.clone())) {
-                    Some(v) => *v,
+                let key = (
+                    *f,
+                    args.iter()
+                        .map(|a| resolve(*a, binding))
+                        .collect::<Vec<_>>(),
+                );
+                let v = t.function_values.get(&key).copied();
+                match v.or_else(|| (self.g.more)(*f, &key.1)) {
+                    Some(v) => v,
                     None => {
-                        let names = args.iter().map(|&o| t.objects[o as usize].as_str());
+                        let names = key.1.iter().map(|&o| t.objects[o as usize].as_str());
                         return Err(PlanError::MissingFunctionValue(fact_name(
                             &t.functions[*f as usize],
                             names,

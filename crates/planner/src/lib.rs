@@ -107,7 +107,25 @@ pub fn solve_facts(
     budget: &Budget,
 ) -> Result<PlanResult, PlanError> {
     let t0 = Instant::now();
-    let task = ground::ground(&normalize::normalize_facts(domain, facts, goal)?)?;
+    let (norm, ids) = normalize::normalize_facts_indexed(domain, facts, goal)?;
+    let task = match facts.lookup {
+        None => ground::ground(&norm)?,
+        Some(lookup) => {
+            // Object id → index into the facts' objects, to ask the caller.
+            let mut index = vec![u32::MAX; norm.objects.len()];
+            for (k, &id) in ids.iter().enumerate() {
+                index[id as usize] = k as u32;
+            }
+            let more = |f: u32, args: &[normalize::ObjId]| {
+                let args: Vec<u32> = args
+                    .iter()
+                    .map(|&o| Some(index[o as usize]).filter(|&k| k != u32::MAX))
+                    .collect::<Option<_>>()?;
+                (lookup.0)(&norm.functions[f as usize], &args)
+            };
+            ground::ground_with(&norm, &more)?
+        }
+    };
     solve_task(task, t0, config, budget)
 }
 

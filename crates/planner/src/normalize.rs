@@ -345,6 +345,19 @@ pub struct Facts<'a> {
     pub atoms: Vec<(&'a str, Vec<u32>)>,
     /// Function values: function name, argument indices and value.
     pub values: Vec<(&'a str, Vec<u32>, f64)>,
+    /// The values not in `values`, asked for when a grounded action needs them.
+    pub lookup: Option<ValueLookup<'a>>,
+}
+
+/// Answers a function value of a [`Facts`] problem on demand: the function's name and
+/// its arguments (indices into [`Facts::objects`]) to the value, or `None`.
+#[derive(Clone, Copy)]
+pub struct ValueLookup<'a>(pub &'a dyn Fn(&str, &[u32]) -> Option<f64>);
+
+impl std::fmt::Debug for ValueLookup<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("ValueLookup(..)")
+    }
 }
 
 /// Normalises a domain with a problem given as [`Facts`] and `goal`.
@@ -353,6 +366,15 @@ pub fn normalize_facts(
     facts: &Facts,
     goal: &Formula,
 ) -> Result<NormTask, PlanError> {
+    Ok(normalize_facts_indexed(domain, facts, goal)?.0)
+}
+
+/// [`normalize_facts`], and the object id of each of [`Facts::objects`].
+pub fn normalize_facts_indexed(
+    domain: &ast::Domain,
+    facts: &Facts,
+    goal: &Formula,
+) -> Result<(NormTask, Vec<ObjId>), PlanError> {
     let untyped = ["object".to_string()];
     let objects: Vec<(&str, &[String])> = facts
         .objects
@@ -392,7 +414,7 @@ pub fn normalize_facts(
             Ok(((fid, remap(args)?), *v))
         })
         .collect::<Result<_, PlanError>>()?;
-    Ok(n.finish(domain, actions, goal, init, function_values))
+    Ok((n.finish(domain, actions, goal, init, function_values), ids))
 }
 
 impl Normalizer {

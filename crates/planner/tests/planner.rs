@@ -331,3 +331,60 @@ fn interned_facts_give_the_same_task_and_plan_as_the_parsed_problem() {
     );
     assert!(e.unwrap_err().to_string().contains("names no object"));
 }
+
+const ROADS: &str = "(define (domain roads) (:requirements :action-costs)
+  (:predicates (at ?x) (road ?x ?y))
+  (:functions (total-cost) (dist ?x ?y))
+  (:action go :parameters (?x ?y)
+    :precondition (and (at ?x) (road ?x ?y))
+    :effect (and (not (at ?x)) (at ?y) (increase (total-cost) (dist ?x ?y)))))";
+
+const ROADS_P: &str = "(define (problem r) (:domain roads) (:objects a b c d)
+  (:init (at a) (road a b) (road b c) (road a c)
+         (= (dist a b) 1) (= (dist b c) 1) (= (dist a c) 5) (= (dist c d) 7))
+  (:goal (at c)) (:metric minimize (total-cost)))";
+
+#[test]
+fn cost_values_asked_on_demand_give_the_listed_values_plan() {
+    let (d, p) = parse(ROADS, ROADS_P);
+    let config = SearchConfig::preset("astar-hmax").unwrap();
+    let listed = as_facts(&d, &p);
+    let want = planner::solve_facts(&d, &listed, &p.goal, &config, &Budget::default()).unwrap();
+    assert!(matches!(want.outcome, Outcome::Solved { cost, .. } if cost == 2.0));
+    // The same values, none listed: the grounder asks for the costs of the three
+    // `go` actions it grounds, not for (dist c d).
+    let values: Vec<(String, Vec<u32>, f64)> = listed
+        .values
+        .iter()
+        .map(|(f, args, v)| (f.to_string(), args.clone(), *v))
+        .collect();
+    let asked = std::cell::RefCell::new(Vec::new());
+    let lookup = |f: &str, args: &[u32]| {
+        asked.borrow_mut().push(args.to_vec());
+        let v = values.iter().find(|(g, a, _)| g == f && a[..] == *args);
+        v.map(|(_, _, v)| *v)
+    };
+    let lazy = planner::normalize::Facts {
+        values: Vec::new(),
+        lookup: Some(planner::normalize::ValueLookup(&lookup)),
+        ..as_facts(&d, &p)
+    };
+    let got = planner::solve_facts(&d, &lazy, &p.goal, &config, &Budget::default()).unwrap();
+    assert_eq!(got.outcome, want.outcome);
+    assert_eq!(got.task_size, want.task_size);
+    let mut asked = asked.take();
+    asked.sort();
+    assert_eq!(asked, [[0, 1], [0, 2], [1, 2]]);
+    // A value the lookup does not know is the same error as a missing listed one.
+    let none = |_: &str, _: &[u32]| None;
+    let missing = planner::normalize::Facts {
+        values: Vec::new(),
+        lookup: Some(planner::normalize::ValueLookup(&none)),
+        ..as_facts(&d, &p)
+    };
+    let e = planner::solve_facts(&d, &missing, &p.goal, &config, &Budget::default());
+    assert!(
+        matches!(e, Err(planner::PlanError::MissingFunctionValue(_))),
+        "{e:?}"
+    );
+}

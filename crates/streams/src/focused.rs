@@ -362,35 +362,15 @@ impl<'p> Focused<'p> {
         changed
     }
 
-    /// The optimistic facts, objects and (zero) costs to add to the classical problem.
-    pub fn extra(&self, o: &Optimistic) -> Extra {
-        let mut extra = Extra {
+    /// The optimistic objects and facts to add to the classical problem; a cost not
+    /// evaluated yet takes its optimistic value where its domain holds among them
+    /// (`Session::search_raw` asks).
+    pub fn extra<'o>(&self, o: &'o Optimistic) -> Extra<'o> {
+        Extra {
             objects: self.names.clone(),
-            ..Extra::default()
-        };
-        for (p, args) in &o.facts {
-            extra.facts.push((p.clone(), args.clone()));
+            facts: o.facts.clone(),
+            store: &o.store,
         }
-        for f in &self.s.problem.streams.functions {
-            for (args, _) in o
-                .store
-                .bindings(&f.params, &f.domain, &self.s.problem.objects)
-            {
-                if self.s.values.get(&f.name, &args).is_none() {
-                    extra.values.push((
-                        f.name.clone(),
-                        args.clone(),
-                        self.s
-                            .map
-                            .optimistic_costs
-                            .get(&f.name)
-                            .copied()
-                            .unwrap_or(0.0),
-                    ));
-                }
-            }
-        }
-        extra
     }
 
     /// The achievers of the optimistic facts the plan and the goal need, in order.

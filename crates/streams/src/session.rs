@@ -11,20 +11,21 @@ use crate::store::{ground, FactStore};
 use crate::value::ObjectId;
 use crate::SolveError;
 use pddl::ast::{InitFact, Metric, Problem, Term, Typed};
+use planner::normalize::ValueLookup;
 use planner::Budget;
 use rustc_hash::FxHashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::time::Instant;
 
 /// Optimistic additions to the classical problem.
-#[derive(Clone, Debug, Default)]
-pub(crate) struct Extra {
+pub(crate) struct Extra<'o> {
     /// Names of the optimistic objects: object `OPT + k` is `objects[k]`.
     pub objects: Vec<String>,
     /// Facts over real and optimistic objects.
     pub facts: Vec<(String, Vec<ObjectId>)>,
-    /// Cost values over real and optimistic objects.
-    pub values: Vec<(String, Vec<ObjectId>, f64)>,
+    /// Every fact, real and optimistic: a cost function without a real value costs
+    /// its optimistic value where its domain holds here.
+    pub store: &'o FactStore,
 }
 
 /// A map keyed by a stream's (or rule's) index and arguments, looked up with borrowed
@@ -517,10 +518,16 @@ impl<'p> Session<'p> {
         }
     }
 
-    /// The classical problem over every real fact, plus `extra` (optimistic) objects,
-    /// facts and cost values, as interned facts for the planner: object `k` is the
-    /// table's object `k`, optimistic object `OPT + k` comes after them.
-    fn facts<'a>(&'a self, extra: Option<&'a Extra>) -> planner::normalize::Facts<'a> {
+    /// The classical problem over every real fact, plus `extra` (optimistic) objects
+    /// and facts, as interned facts for the planner: object `k` is the table's object
+    /// `k`, optimistic object `OPT + k` comes after them. No cost value is listed:
+    /// `lookup` answers those the grounder asks for (a few thousand of the tens of
+    /// thousands a household task defines).
+    fn facts<'a>(
+        &'a self,
+        extra: Option<&'a Extra>,
+        lookup: &'a dyn Fn(&str, &[u32]) -> Option<f64>,
+    ) -> planner::normalize::Facts<'a> {
         let objects = &self.problem.objects;
         let real = objects.len() as ObjectId;
         let mut f = planner::normalize::Facts {
@@ -530,11 +537,8 @@ impl<'p> Session<'p> {
                 .iter()
                 .map(|((p, args), _)| (p, args.to_vec()))
                 .collect(),
-            values: self
-                .values
-                .iter()
-                .map(|(name, args, v)| (name, args.to_vec(), v))
-                .collect(),
+            values: Vec::new(),
+            lookup: Some(ValueLookup(lookup)),
         };
         if let Some(x) = extra {
             let id = |args: &[ObjectId]| -> Vec<u32> {
@@ -545,13 +549,29 @@ impl<'p> Session<'p> {
             f.objects.extend(x.objects.iter().map(String::as_str));
             f.atoms
                 .extend(x.facts.iter().map(|(p, args)| (p.as_str(), id(args))));
-            f.values.extend(
-                x.values
-                    .iter()
-                    .map(|(n, args, v)| (n.as_str(), id(args), *v)),
-            );
         }
         f
+    }
+
+    /// The value of cost `function` at `args` (real or optimistic objects) in a search
+    /// with `extra`: its real value, else its optimistic cost where its domain holds
+    /// among the optimistic facts.
+    fn cost_value(&self, extra: Option<&Extra>, function: &str, args: &[ObjectId]) -> Option<f64> {
+        if let Some(v) = self.values.get(function, args) {
+            return Some(v);
+        }
+        let store = extra?.store;
+        let streams = &self.problem.streams;
+        let decl = streams.functions.iter().find(|d| d.name == function)?;
+        let objects = &self.problem.objects;
+        let holds = decl
+            .domain
+            .iter()
+            .all(|a| store.contains(&ground(a, &decl.params, args, objects)));
+        holds.then(|| {
+            let costs = &self.map.optimistic_costs;
+            costs.get(function).copied().unwrap_or(0.0)
+        })
     }
 
     /// Searches the classical problem (with `extra` facts); the plan in object names.
@@ -565,9 +585,17 @@ impl<'p> Session<'p> {
             time: Some(self.options.time_limit.saturating_sub(start.elapsed())),
             ..Budget::default()
         };
+        let real = self.problem.objects.len() as ObjectId;
+        let lookup = |f: &str, args: &[u32]| {
+            let ids: Vec<ObjectId> = args
+                .iter()
+                .map(|&k| if k < real { k } else { OPT + (k - real) })
+                .collect();
+            self.cost_value(extra, f, &ids)
+        };
         let result = planner::solve_facts(
             &self.problem.domain,
-            &self.facts(extra),
+            &self.facts(extra, &lookup),
             &self.problem.goal,
             &self.options.search,
             &budget,
