@@ -368,7 +368,7 @@ impl<'p> Focused<'p> {
     pub fn extra<'o>(&self, o: &'o Optimistic) -> Extra<'o> {
         Extra {
             objects: self.names.clone(),
-            facts: o.facts.clone(),
+            facts: &o.facts,
             store: &o.store,
         }
     }

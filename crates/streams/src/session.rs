@@ -22,7 +22,7 @@ pub(crate) struct Extra<'o> {
     /// Names of the optimistic objects: object `OPT + k` is `objects[k]`.
     pub objects: Vec<String>,
     /// Facts over real and optimistic objects.
-    pub facts: Vec<(String, Vec<ObjectId>)>,
+    pub facts: &'o [Fact],
     /// Every fact, real and optimistic: a cost function without a real value costs
     /// its optimistic value where its domain holds here.
     pub store: &'o FactStore,
