@@ -701,3 +701,39 @@ impl<'p> Session<'p> {
         Report { outcome, stats }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tables_by_arguments_look_up_borrowed_keys_of_any_index() {
+        let mut known: ByArgs<usize> = ByArgs::default();
+        assert_eq!(known.get(3, &[1, 2]), None);
+        assert_eq!(known.insert(3, vec![1, 2], 7), None);
+        assert_eq!(known.insert(3, vec![1, 2], 8), Some(7));
+        assert_eq!(known.get(3, &[1, 2]), Some(&8));
+        assert_eq!(known.get(3, &[2, 1]), None);
+        assert_eq!(known.get(0, &[1, 2]), None);
+
+        let mut costs = CostValues::default();
+        costs.insert("MoveCost", vec![0, 1], 2.5);
+        costs.insert("MoveCost", vec![1, 0], 3.0);
+        costs.insert("DetectCost", vec![4], 1.0);
+        assert_eq!(costs.get("MoveCost", &[1, 0]), Some(3.0));
+        assert_eq!(costs.get("DetectCost", &[0, 1]), None);
+        let mut all: Vec<(String, Vec<ObjectId>, f64)> = costs
+            .iter()
+            .map(|(f, a, v)| (f.to_string(), a.to_vec(), v))
+            .collect();
+        all.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        assert_eq!(
+            all,
+            [
+                ("DetectCost".to_string(), vec![4], 1.0),
+                ("MoveCost".to_string(), vec![0, 1], 2.5),
+                ("MoveCost".to_string(), vec![1, 0], 3.0),
+            ]
+        );
+    }
+}
