@@ -214,3 +214,76 @@ impl AxiomEvaluator {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{id_in, state, TaskBuilder};
+
+    /// Reachability along edges as recursive axioms, and a negated derived fact above.
+    fn chain() -> Task {
+        TaskBuilder::new(
+            &["(start)", "(e a b)", "(e b c)", "(e c d)"],
+            &["(r a)", "(r b)", "(r c)", "(r d)", "(cut)"],
+        )
+        .axiom("(cut)", &[], &["(r d)"])
+        .axiom("(r d)", &["(r c)", "(e c d)"], &[])
+        .axiom("(r c)", &["(r b)", "(e b c)"], &[])
+        .axiom("(r b)", &["(r a)", "(e a b)"], &[])
+        .axiom("(r a)", &["(start)"], &[])
+        .build()
+    }
+
+    fn derived_true(task: &Task, s: &[u64]) -> Vec<String> {
+        (0..task.num_facts())
+            .filter(|&f| task.derived[f] && s.bit(f as FactId))
+            .map(|f| task.facts[f].clone())
+            .collect()
+    }
+
+    #[test]
+    fn a_negated_derived_fact_lies_in_a_higher_stratum() {
+        let t = chain();
+        assert_eq!(t.axiom_layers.len(), 3, "two strata");
+        let first = &t.axioms[t.axiom_layers[1]..];
+        assert_eq!(first.len(), 1);
+        assert_eq!(first[0].head, id_in(&t, "(cut)"));
+    }
+
+    #[test]
+    fn evaluation_follows_recursion_and_negation_and_clears_stale_facts() {
+        let t = chain();
+        let ev = AxiomEvaluator::new(&t);
+        let mut s = state(&t, &["(start)", "(e a b)", "(e b c)", "(r d)"]);
+        ev.evaluate(&mut s, &mut Vec::new());
+        assert_eq!(derived_true(&t, &s), ["(r a)", "(r b)", "(r c)", "(cut)"]);
+        let mut s = state(&t, &["(start)", "(e a b)", "(e b c)", "(e c d)", "(cut)"]);
+        ev.evaluate(&mut s, &mut Vec::new());
+        assert_eq!(derived_true(&t, &s), ["(r a)", "(r b)", "(r c)", "(r d)"]);
+        let mut s = state(&t, &["(e a b)", "(e b c)", "(e c d)"]);
+        ev.evaluate(&mut s, &mut Vec::new());
+        assert_eq!(derived_true(&t, &s), ["(cut)"]);
+    }
+
+    #[test]
+    fn negation_through_a_cycle_is_refused_with_the_fact() {
+        let facts: Vec<String> = ["(b)", "(p)", "(q)"].map(String::from).to_vec();
+        let axioms = vec![
+            Axiom {
+                head: 1,
+                body: vec![0],
+                body_neg: vec![2],
+            },
+            Axiom {
+                head: 2,
+                body: vec![1],
+                body_neg: vec![],
+            },
+        ];
+        let err = stratify(axioms, &facts, &[false, true, true]).unwrap_err();
+        assert!(
+            matches!(&err, PlanError::Unstratifiable(f) if f == "(p)" || f == "(q)"),
+            "{err}"
+        );
+    }
+}

@@ -146,3 +146,97 @@ fn make(kind: HeuristicKind, task: &Arc<Task>, cost_type: CostType) -> Box<dyn H
         HeuristicKind::LmcountPref => Box::new(LandmarkCount::new(t, cost_type, true)),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::search::{run, Budget, Exhausted, Status};
+    use crate::testing::{names, TaskBuilder};
+
+    /// A dear direct step (cost 10) or two cheap ones through `m` (cost 1 each).
+    fn shortcut() -> Arc<Task> {
+        let t = TaskBuilder::new(&["(a)", "(m)", "(g)"], &[])
+            .op("(direct)", 10, &["(a)"], &["(g)"], &[])
+            .op("(to-m)", 1, &["(a)"], &["(m)"], &[])
+            .op("(m-g)", 1, &["(m)"], &["(g)"], &[])
+            .init(&["(a)"])
+            .goal(&["(g)"], &[])
+            .build();
+        Arc::new(t)
+    }
+
+    fn plan(preset: &str, task: &Arc<Task>, budget: &Budget) -> Result<Vec<String>, Status> {
+        let mut engine = SearchConfig::preset(preset).unwrap().build(task.clone());
+        match run(engine.as_mut(), budget) {
+            Status::Solved(ops) => Ok(names(task, &ops)),
+            other => Err(other),
+        }
+    }
+
+    #[test]
+    fn optimal_presets_find_the_cheap_plan_and_greedy_ones_the_short_one() {
+        let t = shortcut();
+        let cheap = ["(to-m)", "(m-g)"];
+        for preset in [
+            "astar-hmax",
+            "astar-blind",
+            "astar-ff",
+            "lazy-ff",
+            "wastar-ff",
+        ] {
+            assert_eq!(
+                plan(preset, &t, &Budget::default()).unwrap(),
+                cheap,
+                "{preset}"
+            );
+        }
+        // Goal count and LAMA's unit-cost heuristics see one step against two.
+        for preset in ["gbfs-goal-count", "default", "ff"] {
+            assert_eq!(
+                plan(preset, &t, &Budget::default()).unwrap(),
+                ["(direct)"],
+                "{preset}"
+            );
+        }
+    }
+
+    #[test]
+    fn an_expansion_budget_stops_the_search_and_an_exhausted_space_is_unsolvable() {
+        let t = shortcut();
+        let one = Budget {
+            expansions: Some(1),
+            ..Budget::default()
+        };
+        assert_eq!(
+            plan("astar-blind", &t, &one),
+            Err(Status::BudgetExhausted(Exhausted::Expansions))
+        );
+        let t = TaskBuilder::new(&["(a)", "(m)", "(g)"], &[])
+            .op("(to-m)", 1, &["(a)"], &["(m)"], &["(a)"])
+            .op("(back)", 1, &["(m)"], &["(a)"], &["(m)"])
+            .init(&["(a)"])
+            .goal(&["(g)"], &[])
+            .build();
+        let t = Arc::new(t);
+        for preset in PRESETS.iter().map(|p| p.0) {
+            assert_eq!(
+                plan(preset, &t, &Budget::default()),
+                Err(Status::Unsolvable),
+                "{preset}"
+            );
+        }
+    }
+
+    #[test]
+    fn every_preset_name_builds_and_unknown_names_do_not() {
+        for (name, description) in PRESETS {
+            assert!(SearchConfig::preset(name).is_some(), "{name}");
+            assert!(!description.is_empty());
+        }
+        assert_eq!(
+            SearchConfig::preset("lama-first"),
+            SearchConfig::preset("default")
+        );
+        assert!(SearchConfig::preset("lama").is_none());
+    }
+}

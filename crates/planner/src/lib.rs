@@ -33,6 +33,8 @@ pub mod search;
 pub mod state;
 pub mod successor;
 pub mod task;
+#[cfg(test)]
+mod testing;
 pub mod validate;
 
 pub use config::{HeuristicKind, SearchConfig, PRESETS};

@@ -230,3 +230,80 @@ fn derived_layers(task: &Task) -> Vec<u32> {
     }
     layer
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{id_in, state, TaskBuilder};
+
+    /// The rules of each fact or complement, by name, as `pre -> eff`.
+    fn rules(task: &Task, r: &Relaxation) -> Vec<String> {
+        let mut out: Vec<String> = r
+            .unary
+            .iter()
+            .map(|u| {
+                let pre: Vec<_> = u.pre.iter().map(|&f| r.fact_name(task, f)).collect();
+                format!("{} -> {}", pre.join(" "), r.fact_name(task, u.eff))
+            })
+            .collect();
+        out.sort();
+        out
+    }
+
+    #[test]
+    fn a_basic_complement_is_added_by_the_operators_that_delete_the_fact() {
+        let t = TaskBuilder::new(&["(x)", "(y)", "(g)"], &[])
+            .op("(drop)", 1, &["(y)"], &[], &["(x)"])
+            .op("(go)", 1, &[], &["(g)"], &[])
+            .not_pre(&["(x)"])
+            .goal(&["(g)"], &["(y)"])
+            .build();
+        let r = Relaxation::new(&t);
+        assert_eq!(r.num_facts(), 5, "complements of x and y");
+        assert_eq!(rules(&t, &r), ["(not (x)) -> (g)", "(y) -> (not (x))"]);
+        let s = state(&t, &["(x)"]);
+        let holds: Vec<_> = (0..5)
+            .filter(|&f| r.holds(f, &s))
+            .map(|f| r.fact_name(&t, f))
+            .collect();
+        assert_eq!(holds, ["(x)", "(not (y))"]);
+        let mut visited = Vec::new();
+        r.for_each_true(&s, |f| visited.push(f));
+        assert_eq!(visited, [id_in(&t, "(x)"), 4]);
+        assert_eq!(r.goal, [id_in(&t, "(g)"), 4]);
+    }
+
+    #[test]
+    fn a_derived_complement_needs_one_false_body_literal_per_rule() {
+        let t = TaskBuilder::new(&["(a)", "(b)", "(c)", "(g)"], &["(d)"])
+            .axiom("(d)", &["(a)", "(b)"], &[])
+            .axiom("(d)", &[], &["(c)"])
+            .op("(go)", 1, &[], &["(g)"], &[])
+            .not_pre(&["(d)"])
+            .build();
+        let r = Relaxation::new(&t);
+        assert_eq!(r.num_facts(), 9);
+        assert_eq!(
+            rules(&t, &r),
+            [
+                "(a) (b) -> (d)",
+                "(c) (not (a)) -> (not (d))",
+                "(c) (not (b)) -> (not (d))",
+                "(not (c)) -> (d)",
+                "(not (d)) -> (g)",
+            ]
+        );
+    }
+
+    #[test]
+    fn a_recursive_derived_complement_is_free() {
+        let t = TaskBuilder::new(&["(e)", "(g)"], &["(p)"])
+            .axiom("(p)", &["(e)"], &[])
+            .axiom("(p)", &["(p)"], &[])
+            .op("(go)", 1, &[], &["(g)"], &[])
+            .not_pre(&["(p)"])
+            .build();
+        let r = Relaxation::new(&t);
+        assert!(rules(&t, &r).contains(&" -> (not (p))".to_string()));
+    }
+}

@@ -104,3 +104,39 @@ impl StateRegistry {
         self.arena.capacity() * 8 + self.table.capacity() * 12
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bits_are_set_and_cleared_across_word_boundaries() {
+        let mut s = vec![0u64; words_for(130)];
+        assert_eq!(s.len(), 3);
+        for f in [0, 63, 64, 129] {
+            s.set_bit(f);
+        }
+        let set: Vec<FactId> = (0..130).filter(|&f| s.bit(f)).collect();
+        assert_eq!(set, [0, 63, 64, 129]);
+        s.clear_bit(63);
+        assert!(!s.bit(63) && s.bit(64));
+        assert_eq!(words_for(0), 1);
+        assert_eq!(words_for(64), 1);
+    }
+
+    #[test]
+    fn the_registry_stores_each_distinct_state_once_with_dense_ids() {
+        let mut reg = StateRegistry::new(2);
+        assert!(reg.is_empty());
+        assert_eq!(reg.insert(&[1, 0]), (0, true));
+        assert_eq!(reg.insert(&[0, 1]), (1, true));
+        assert_eq!(reg.insert(&[1, 0]), (0, false));
+        for i in 2..500u64 {
+            assert_eq!(reg.insert(&[i, i]), (i as StateId, true));
+        }
+        assert_eq!(reg.insert(&[0, 1]), (1, false));
+        assert_eq!(reg.len(), 500);
+        assert_eq!(reg.get(1), [0, 1]);
+        assert_eq!(reg.get(499), [499, 499]);
+    }
+}

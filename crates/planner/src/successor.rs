@@ -110,3 +110,74 @@ impl SuccessorGenerator {
 pub fn is_goal(task: &Task, state: &[u64]) -> bool {
     task.goal.iter().all(|&f| state.bit(f)) && !task.goal_neg.iter().any(|&f| state.bit(f))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{names, state, TaskBuilder};
+
+    fn task() -> Task {
+        TaskBuilder::new(&["(p)", "(q)", "(r)", "(s)"], &["(d)"])
+            .op("(need-p)", 1, &["(p)"], &["(r)"], &["(p)"])
+            .op("(need-q-not-r)", 1, &["(q)"], &["(s)"], &[])
+            .not_pre(&["(r)"])
+            .op("(always)", 1, &[], &[], &[])
+            .when(&["(p)"], "(q)", false)
+            .when(&["(q)"], "(p)", true)
+            .op("(keep-p)", 1, &["(p)", "(q)"], &["(p)"], &["(p)"])
+            .axiom("(d)", &["(s)"], &[])
+            .build()
+    }
+
+    fn applicable_names(t: &Task, facts: &[&str]) -> Vec<String> {
+        let mut out = Vec::new();
+        SuccessorGenerator::new(t).applicable_ops(t, &state(t, facts), &mut out);
+        names(t, &out)
+    }
+
+    fn after(t: &Task, op: usize, facts: &[&str]) -> Vec<String> {
+        let succ = SuccessorGenerator::new(t);
+        let mut next = Vec::new();
+        succ.apply(
+            &t.operators[op],
+            &state(t, facts),
+            &mut next,
+            &mut Vec::new(),
+        );
+        (0..t.num_facts())
+            .filter(|&f| next.bit(f as FactId))
+            .map(|f| t.facts[f].clone())
+            .collect()
+    }
+
+    #[test]
+    fn applicable_operators_come_in_id_order_and_respect_negative_preconditions() {
+        let t = task();
+        assert_eq!(
+            applicable_names(&t, &["(p)", "(q)"]),
+            ["(need-p)", "(need-q-not-r)", "(always)", "(keep-p)"]
+        );
+        assert_eq!(applicable_names(&t, &["(q)", "(r)"]), ["(always)"]);
+        assert_eq!(applicable_names(&t, &[]), ["(always)"]);
+    }
+
+    #[test]
+    fn effect_conditions_are_read_in_the_state_before_the_operator() {
+        let t = task();
+        // p deletes q and q adds p, both judged before either applies.
+        assert_eq!(after(&t, 2, &["(p)", "(q)"]), ["(p)"]);
+        assert_eq!(after(&t, 2, &["(q)"]), ["(p)", "(q)"]);
+    }
+
+    #[test]
+    fn an_add_wins_over_a_delete_and_derived_facts_follow() {
+        let t = task();
+        assert_eq!(after(&t, 3, &["(p)", "(q)"]), ["(p)", "(q)"]);
+        assert_eq!(after(&t, 0, &["(p)"]), ["(r)"]);
+        assert_eq!(after(&t, 1, &["(q)"]), ["(q)", "(s)", "(d)"]);
+        assert!(is_goal(
+            &TaskBuilder::new(&["(p)"], &[]).goal(&[], &["(p)"]).build(),
+            &[0]
+        ));
+    }
+}

@@ -30,3 +30,22 @@ impl Heuristic for GoalCount {
         Some(missing as Cost)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{state, TaskBuilder};
+
+    #[test]
+    fn counts_missing_positive_and_present_negative_goals() {
+        let t = TaskBuilder::new(&["(a)", "(b)", "(c)"], &[])
+            .goal(&["(a)", "(b)"], &["(c)"])
+            .build();
+        let t = Arc::new(t);
+        let mut h = GoalCount::new(t.clone());
+        let mut at = |facts: &[&str]| h.evaluate(&state(&t, facts), 0, None);
+        assert_eq!(at(&["(c)"]), Some(3));
+        assert_eq!(at(&["(a)"]), Some(1));
+        assert_eq!(at(&["(a)", "(b)"]), Some(0));
+    }
+}

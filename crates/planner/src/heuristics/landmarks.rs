@@ -431,3 +431,136 @@ fn predicate_of(name: &str) -> &str {
         .next()
         .unwrap_or("")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{names, state, TaskBuilder};
+
+    /// a → b → c → g, each step deleting where it came from.
+    fn chain() -> Arc<Task> {
+        let t = TaskBuilder::new(&["(at a)", "(at b)", "(at c)", "(g)"], &[])
+            .op("(ab)", 1, &["(at a)"], &["(at b)"], &["(at a)"])
+            .op("(bc)", 1, &["(at b)"], &["(at c)"], &["(at b)"])
+            .op("(cg)", 1, &["(at c)"], &["(g)"], &[])
+            .init(&["(at a)"])
+            .goal(&["(g)"], &[])
+            .build();
+        Arc::new(t)
+    }
+
+    /// Each landmark as its facts' names, with its parents' first facts.
+    fn described(task: &Task, graph: &LandmarkGraph) -> Vec<String> {
+        let name = |l: &Landmark| {
+            let facts: Vec<_> = l
+                .facts
+                .iter()
+                .map(|&f| task.facts[f as usize].as_str())
+                .collect();
+            facts.join("|")
+        };
+        graph
+            .landmarks
+            .iter()
+            .map(|l| {
+                let parents: Vec<_> = l
+                    .parents
+                    .iter()
+                    .map(|&p| name(&graph.landmarks[p as usize]))
+                    .collect();
+                format!(
+                    "{}{} after [{}]",
+                    name(l),
+                    if l.goal { " (goal)" } else { "" },
+                    parents.join(", ")
+                )
+            })
+            .collect()
+    }
+
+    #[test]
+    fn backchaining_finds_the_shared_preconditions_in_order() {
+        let t = chain();
+        let g = LandmarkGraph::generate(&t);
+        assert_eq!(
+            described(&t, &g),
+            [
+                "(g) (goal) after [(at c)]",
+                "(at c) after [(at b)]",
+                "(at b) after [(at a)]",
+                "(at a) after []",
+            ]
+        );
+    }
+
+    #[test]
+    fn achievers_of_one_predicate_give_a_disjunctive_landmark() {
+        let t = TaskBuilder::new(&["(at a)", "(at b)", "(at c)", "(at d)", "(g)"], &[])
+            .op("(ab)", 1, &["(at a)"], &["(at b)"], &[])
+            .op("(bc)", 1, &["(at b)"], &["(at c)"], &[])
+            .op("(bd)", 1, &["(at b)"], &["(at d)"], &[])
+            .op("(cg)", 1, &["(at c)"], &["(g)"], &[])
+            .op("(dg)", 1, &["(at d)"], &["(g)"], &[])
+            .init(&["(at a)"])
+            .goal(&["(g)"], &[])
+            .build();
+        let g = LandmarkGraph::generate(&t);
+        assert_eq!(
+            described(&t, &g),
+            [
+                "(g) (goal) after [(at c)|(at d)]",
+                "(at c)|(at d) after [(at b)]",
+                "(at b) after [(at a)]",
+                "(at a) after []",
+            ]
+        );
+        assert_eq!(names(&t, &g.landmarks[1].achievers), ["(bc)", "(bd)"]);
+    }
+
+    #[test]
+    fn the_count_falls_along_a_path_and_prefers_the_next_achievers() {
+        let t = chain();
+        let mut h = LandmarkCount::new(t.clone(), CostType::One, true);
+        let mut preferred = Vec::new();
+        assert_eq!(
+            h.evaluate(&state(&t, &["(at a)"]), 0, Some(&mut preferred)),
+            Some(3)
+        );
+        assert_eq!(names(&t, &preferred), ["(ab)"]);
+        // Reached landmarks are inherited along the path; (at a) and (at b), false
+        // again, are not needed again.
+        let path = [
+            (0, 1, &["(at b)"][..], 2),
+            (1, 2, &["(at c)"], 1),
+            (2, 3, &["(at c)", "(g)"], 0),
+        ];
+        for (parent, child, facts, expected) in path {
+            h.notify_transition(parent, 0, child);
+            assert_eq!(h.evaluate(&state(&t, facts), child, None), Some(expected));
+        }
+        // Reached without its path, (at c) alone has nothing reached before it.
+        assert_eq!(h.evaluate(&state(&t, &["(at c)"]), 9, None), Some(3));
+    }
+
+    #[test]
+    fn a_goal_landmark_reached_and_lost_is_counted_again() {
+        let t = TaskBuilder::new(&["(p)", "(q)"], &[])
+            .op("(get-p)", 1, &[], &["(p)"], &["(q)"])
+            .op("(get-q)", 1, &["(p)"], &["(q)"], &[])
+            .goal(&["(p)", "(q)"], &[])
+            .build();
+        let t = Arc::new(t);
+        let mut h = LandmarkCount::new(t.clone(), CostType::One, false);
+        assert_eq!(h.evaluate(&state(&t, &[]), 0, None), Some(2));
+        h.notify_transition(0, 0, 1);
+        assert_eq!(h.evaluate(&state(&t, &["(p)"]), 1, None), Some(1));
+        h.notify_transition(1, 1, 2);
+        assert_eq!(h.evaluate(&state(&t, &["(p)", "(q)"]), 2, None), Some(0));
+        h.notify_transition(2, 0, 3);
+        assert_eq!(
+            h.evaluate(&state(&t, &["(p)"]), 3, None),
+            Some(1),
+            "q lost again"
+        );
+    }
+}

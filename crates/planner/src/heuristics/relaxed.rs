@@ -363,3 +363,127 @@ impl Heuristic for Relaxed {
         self.kind == RelaxedKind::Ff
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::testing::{names, state, TaskBuilder};
+
+    /// `b` serves both goals: h_max 4, h_add 7 (it counts `b` twice), h_FF 6.
+    fn two_goals(scale: Cost) -> Arc<Task> {
+        let t = TaskBuilder::new(&["(a)", "(b)", "(g1)", "(g2)"], &[])
+            .op("(to-b)", scale, &["(a)"], &["(b)"], &[])
+            .op("(b-g1)", 2 * scale, &["(b)"], &["(g1)"], &[])
+            .op("(b-g2)", 3 * scale, &["(b)"], &["(g2)"], &[])
+            .op("(a-g2)", 10 * scale, &["(a)"], &["(g2)"], &[])
+            .init(&["(a)"])
+            .goal(&["(g1)", "(g2)"], &[])
+            .build();
+        Arc::new(t)
+    }
+
+    fn value(task: &Arc<Task>, kind: RelaxedKind, cost: CostType, facts: &[&str]) -> Option<Cost> {
+        let mut h = Relaxed::new(task.clone(), kind, cost);
+        h.evaluate(&state(task, facts), 0, None)
+    }
+
+    fn all_three(task: &Arc<Task>, cost: CostType, facts: &[&str]) -> [Option<Cost>; 3] {
+        [RelaxedKind::Max, RelaxedKind::Add, RelaxedKind::Ff].map(|k| value(task, k, cost, facts))
+    }
+
+    #[test]
+    fn hmax_hadd_and_hff_take_the_worked_out_values() {
+        let t = two_goals(1);
+        assert_eq!(
+            all_three(&t, CostType::Normal, &["(a)"]),
+            [Some(4), Some(7), Some(6)]
+        );
+        assert_eq!(
+            all_three(&t, CostType::Normal, &["(b)"]),
+            [Some(3), Some(5), Some(5)]
+        );
+        assert_eq!(
+            all_three(&t, CostType::Normal, &["(g1)", "(g2)"]),
+            [Some(0); 3]
+        );
+    }
+
+    #[test]
+    fn cost_types_change_which_supporters_are_cheapest() {
+        let t = two_goals(1);
+        // Unit costs: (a-g2) reaches g2 in one step.
+        assert_eq!(
+            all_three(&t, CostType::One, &["(a)"]),
+            [Some(2), Some(3), Some(3)]
+        );
+        // Costs 2, 3, 4, 11.
+        assert_eq!(
+            all_three(&t, CostType::PlusOne, &["(a)"]),
+            [Some(6), Some(11), Some(9)]
+        );
+    }
+
+    #[test]
+    fn large_costs_use_the_heap_and_give_the_same_values_scaled() {
+        let t = two_goals(1000);
+        assert_eq!(
+            all_three(&t, CostType::Normal, &["(a)"]),
+            [Some(4000), Some(7000), Some(6000)]
+        );
+    }
+
+    #[test]
+    fn an_unreachable_goal_is_a_dead_end() {
+        let t = two_goals(1);
+        assert_eq!(all_three(&t, CostType::Normal, &[]), [None; 3]);
+        assert_eq!(all_three(&t, CostType::Normal, &["(g1)"]), [None; 3]);
+    }
+
+    #[test]
+    fn preferred_operators_are_the_applicable_ones_of_the_relaxed_plan() {
+        let t = two_goals(1);
+        let mut h = Relaxed::new(t.clone(), RelaxedKind::Ff, CostType::Normal);
+        let mut preferred = Vec::new();
+        h.evaluate(&state(&t, &["(a)"]), 0, Some(&mut preferred));
+        assert_eq!(names(&t, &preferred), ["(to-b)"]);
+        preferred.clear();
+        h.evaluate(&state(&t, &["(b)"]), 1, Some(&mut preferred));
+        preferred.sort_unstable();
+        assert_eq!(names(&t, &preferred), ["(b-g1)", "(b-g2)"]);
+    }
+
+    #[test]
+    fn a_negative_precondition_costs_the_delete_that_makes_it_true() {
+        let t = TaskBuilder::new(&["(x)", "(g)"], &[])
+            .op("(clear)", 5, &[], &[], &["(x)"])
+            .op("(finish)", 1, &[], &["(g)"], &[])
+            .not_pre(&["(x)"])
+            .init(&["(x)"])
+            .goal(&["(g)"], &[])
+            .build();
+        let t = Arc::new(t);
+        assert_eq!(all_three(&t, CostType::Normal, &["(x)"]), [Some(6); 3]);
+        assert_eq!(all_three(&t, CostType::Normal, &[]), [Some(1); 3]);
+        let mut h = Relaxed::new(t.clone(), RelaxedKind::Ff, CostType::Normal);
+        let mut preferred = Vec::new();
+        h.evaluate(&state(&t, &["(x)"]), 0, Some(&mut preferred));
+        assert_eq!(names(&t, &preferred), ["(clear)"]);
+    }
+
+    #[test]
+    fn a_negative_goal_and_a_conditional_effect_are_relaxed_as_conditions() {
+        let t = TaskBuilder::new(&["(s)", "(k)", "(g)"], &[])
+            .op("(use)", 1, &["(s)"], &[], &[])
+            .when(&["(k)"], "(g)", true)
+            .op("(key)", 4, &["(s)"], &["(k)"], &["(s)"])
+            .init(&["(s)"])
+            .goal(&["(g)"], &["(s)"])
+            .build();
+        let t = Arc::new(t);
+        // g needs k (4) then use (1); not-s comes with the key (4).
+        assert_eq!(
+            all_three(&t, CostType::Normal, &["(s)"]),
+            [Some(5), Some(9), Some(5)]
+        );
+    }
+}
