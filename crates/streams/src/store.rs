@@ -171,3 +171,120 @@ pub fn ground(atom: &Atom, vars: &[String], values: &[ObjectId], objects: &Objec
         .collect();
     (atom.predicate.clone(), args)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::value::Value;
+
+    fn objects(names: &[&str]) -> ObjectTable {
+        let mut t = ObjectTable::default();
+        for n in names {
+            t.named(n, Value::new(n.to_string()));
+        }
+        t
+    }
+
+    /// `(p ?x c)` with `?`-terms as variables and the rest as constants.
+    fn atom(text: &str) -> Atom {
+        let mut words = text.split(' ');
+        let predicate = words.next().unwrap().to_string();
+        let args = words
+            .map(|w| match w.starts_with('?') {
+                true => Term::Var(w.to_string()),
+                false => Term::Const(w.to_string()),
+            })
+            .collect();
+        Atom {
+            predicate,
+            args,
+            span: Default::default(),
+        }
+    }
+
+    fn vars(names: &[&str]) -> Vec<String> {
+        names.iter().map(|s| s.to_string()).collect()
+    }
+
+    fn edges(t: &ObjectTable) -> FactStore {
+        let mut s = FactStore::default();
+        let id = |n| t.by_name(n).unwrap();
+        for (a, b, c) in [("a", "b", 0), ("b", "c", 2), ("b", "d", 1), ("c", "d", 5)] {
+            s.add(("e".into(), vec![id(a), id(b)]), c);
+        }
+        s
+    }
+
+    fn named(t: &ObjectTable, found: Vec<(Vec<ObjectId>, u32)>) -> Vec<(String, u32)> {
+        let mut out: Vec<(String, u32)> = found
+            .into_iter()
+            .map(|(b, c)| {
+                let names: Vec<_> = b.iter().map(|&o| t.get(o).name.as_str()).collect();
+                (names.join(" "), c)
+            })
+            .collect();
+        out.sort();
+        out
+    }
+
+    #[test]
+    fn a_known_fact_keeps_its_lowest_complexity() {
+        let t = objects(&["a", "b"]);
+        let mut s = FactStore::default();
+        assert!(s.add(("p".into(), vec![0]), 3));
+        assert!(!s.add(("p".into(), vec![0]), 1));
+        assert!(!s.add(("p".into(), vec![0]), 2));
+        assert!(s.add(("p".into(), vec![1]), 0));
+        assert_eq!(s.of("p"), [(vec![0], 1), (vec![1], 0)]);
+        assert_eq!(s.len(), 2);
+        assert!(s.contains(&("p".into(), vec![1])) && !s.contains(&("q".into(), vec![1])));
+        assert!(s.of("q").is_empty());
+        assert_eq!(t.len(), 2);
+    }
+
+    #[test]
+    fn a_join_binds_shared_variables_and_takes_the_largest_complexity() {
+        let t = objects(&["a", "b", "c", "d"]);
+        let s = edges(&t);
+        let paths = s.bindings(
+            &vars(&["?x", "?y", "?z"]),
+            &[atom("e ?x ?y"), atom("e ?y ?z")],
+            &t,
+        );
+        assert_eq!(
+            named(&t, paths),
+            [
+                ("a b c".into(), 2),
+                ("a b d".into(), 1),
+                ("b c d".into(), 5)
+            ]
+        );
+        let from_b = s.bindings(&vars(&["?y"]), &[atom("e b ?y")], &t);
+        assert_eq!(named(&t, from_b), [("c".into(), 2), ("d".into(), 1)]);
+        let loops = s.bindings(&vars(&["?x"]), &[atom("e ?x ?x")], &t);
+        assert!(loops.is_empty());
+    }
+
+    #[test]
+    fn unmentioned_variables_range_over_all_objects_and_unknown_names_match_nothing() {
+        let t = objects(&["a", "b", "c", "d"]);
+        let s = edges(&t);
+        let with_free = s.bindings(&vars(&["?x", "?w"]), &[atom("e c ?x")], &t);
+        assert_eq!(
+            named(&t, with_free),
+            ["d a", "d b", "d c", "d d"].map(|b| (b.to_string(), 5))
+        );
+        assert!(s
+            .bindings(&vars(&["?x"]), &[atom("e nowhere ?x")], &t)
+            .is_empty());
+        assert!(s.bindings(&vars(&["?x"]), &[atom("f ?x")], &t).is_empty());
+        assert_eq!(s.bindings(&[], &[], &t), [(vec![], 0)]);
+    }
+
+    #[test]
+    fn grounding_substitutes_variables_and_constants() {
+        let t = objects(&["a", "b"]);
+        let fact = ground(&atom("e ?x a"), &vars(&["?y", "?x"]), &[0, 1], &t);
+        assert_eq!(fact, ("e".to_string(), vec![1, 0]));
+    }
+}
