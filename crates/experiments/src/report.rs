@@ -312,10 +312,21 @@ fn values(t: &Table, label: &str, layout: &str, f: fn(&Episode) -> f64) -> Vec<f
         .unwrap_or_default()
 }
 
-/// The row label with the lowest mean of `f` on `layout`.
+/// The most households any row ran on `layout`.
+fn fullest(t: &Table, layout: &str) -> usize {
+    t.values()
+        .filter_map(|m| m.get(layout).map(BTreeMap::len))
+        .max()
+        .unwrap_or(0)
+}
+
+/// The row label with the lowest mean of `f` on `layout`, among the rows that ran the
+/// most households there (so that a method half-way through a study, whose mean is over
+/// other households, is never the one the others are measured against).
 fn best(t: &Table, layout: &str, f: fn(&Episode) -> f64) -> Option<String> {
+    let full = fullest(t, layout);
     t.keys()
-        .filter(|l| !values(t, l, layout, f).is_empty())
+        .filter(|l| full > 0 && values(t, l, layout, f).len() == full)
         .min_by(|a, b| mean(&values(t, a, layout, f)).total_cmp(&mean(&values(t, b, layout, f))))
         .cloned()
 }
@@ -355,6 +366,16 @@ fn markdown(t: &Table, layouts: &[String], paper: bool) -> String {
             " Objects placed at random: the paper's tables (commonsense placements) do not apply."
         }
     );
+    let partial = layouts.iter().any(|l| {
+        t.values()
+            .any(|m| m.get(l).is_some_and(|e| e.len() < fullest(t, l)))
+    });
+    if partial {
+        let _ = writeln!(
+            s,
+            "Some methods ran fewer households of a layout than others: their cells say how many (n). The best method is chosen among those that ran the most, and each difference is paired over the households both ran."
+        );
+    }
     let head = |s: &mut String, title: &str| {
         let _ = writeln!(s, "\n### {title}\n\n| method | {} |", layouts.join(" | "));
         let _ = writeln!(s, "|---|{}", "---|".repeat(layouts.len()));
@@ -380,10 +401,12 @@ fn markdown(t: &Table, layouts: &[String], paper: bool) -> String {
                 .iter()
                 .map(|l| {
                     let v = values(t, label, l, f);
-                    let ours = if v.is_empty() {
-                        "–".to_string()
-                    } else {
-                        format!("{:.*} ± {:.*}", digits, mean(&v), digits, std(&v))
+                    let ours = match v.len() {
+                        0 => "–".to_string(),
+                        n if n < fullest(t, l) => {
+                            format!("{:.*} ± {:.*} (n = {n})", digits, mean(&v), digits, std(&v))
+                        }
+                        _ => format!("{:.*} ± {:.*}", digits, mean(&v), digits, std(&v)),
                     };
                     match theirs(method(label), l) {
                         Some((m, sd)) => format!("{ours} [{m} ± {sd}]"),
@@ -963,5 +986,42 @@ mod tests {
             .plots
             .iter()
             .all(|p| std::fs::metadata(p).unwrap().len() > 100));
+    }
+
+    #[test]
+    fn a_method_half_way_through_is_marked_and_never_the_best() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut r = ResultsDir::open(dir.path(), &baseline_and_co_model(), false).unwrap();
+        let mut add = |k: u64, m: &str, t: f64| {
+            r.append(json!({"job": {"layout": "4/8", "problem": k, "method": m},
+                "result": {"success": true, "replans": t / 10.0,
+                           "planning_time": 0.0, "execution_time": t}}))
+                .unwrap();
+        };
+        for (k, t) in [(0, 100.0), (1, 200.0), (2, 330.0)] {
+            add(k, "baseline", t);
+        }
+        // co-model has run two of the three households, on which it is 90 and 180 s
+        // faster: its mean (15) is far below baseline's (210), over other households.
+        add(0, "co-model", 10.0);
+        add(1, "co-model", 20.0);
+        let (md, _) = report(
+            &[dir.path().to_path_buf()],
+            &dir.path().join("report"),
+            None,
+        )
+        .unwrap();
+        assert!(md.contains("their cells say how many (n)"), "{md}");
+        assert!(
+            md.contains("| co-model | 15 ± 7 (n = 2) [488.8 ± 201] |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| baseline | 210 ± 115 [1021.5 ± 377.7] |"),
+            "{md}"
+        );
+        assert!(md.contains("| baseline | **0** (best) |"), "{md}");
+        assert!(md.contains("| co-model | -135 ± 572 |"), "{md}");
+        assert!(md.contains("| co-model | 2/2 |"), "{md}");
     }
 }
