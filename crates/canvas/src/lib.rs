@@ -342,4 +342,35 @@ mod tests {
         assert_eq!(first.len(), 12);
         assert_eq!(rgb(12), rgb(0));
     }
+
+    #[test]
+    fn svg_has_one_element_per_shape_and_escapes_text() {
+        let mut c = Canvas::new(40, 30, Color::WHITE);
+        c.rect(
+            1.0,
+            2.0,
+            3.0,
+            4.0,
+            Some(Color::BLACK.alpha(51)),
+            Some((Color::GREY, 2.0)),
+        );
+        c.line(0.0, 0.0, 40.0, 30.0, Color::BLACK, 1.5);
+        c.circle(5.0, 5.0, 2.0, Color::palette(1));
+        c.text_anchored(20.0, 10.0, 12.0, Color::BLACK, "a < b & c > d", Anchor::End);
+        let svg = c.to_svg();
+        assert!(
+            svg.starts_with("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"40\" height=\"30\"")
+        );
+        assert!(svg.trim_end().ends_with("</svg>"));
+        for element in ["<rect", "<line", "<circle", "<text"] {
+            assert!(svg.contains(element), "{element}: {svg}");
+        }
+        assert_eq!(
+            svg.matches("<rect").count(),
+            2,
+            "background and the rectangle"
+        );
+        assert!(svg.contains("a &lt; b &amp; c &gt; d"), "{svg}");
+        assert!(!svg.contains("a < b"));
+    }
 }

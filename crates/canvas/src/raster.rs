@@ -195,3 +195,93 @@ pub fn render(canvas: &Canvas) -> Vec<u8> {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn white(w: usize, h: usize) -> Pixels {
+        Pixels {
+            w,
+            h,
+            data: vec![255; w * h * 3],
+        }
+    }
+
+    fn painted(px: &Pixels) -> Vec<(usize, usize)> {
+        (0..px.h)
+            .flat_map(|y| (0..px.w).map(move |x| (x, y)))
+            .filter(|&(x, y)| px.data[(y * px.w + x) * 3..][..3] != [255, 255, 255])
+            .collect()
+    }
+
+    #[test]
+    fn a_rectangle_covers_its_pixels_and_is_clipped_at_the_edges() {
+        let mut px = white(6, 4);
+        px.fill_rect(4.0, 2.0, 1.0, 3.0, Color::BLACK);
+        assert_eq!(painted(&px), [(1, 2), (2, 2), (3, 2)]);
+        let mut px = white(6, 4);
+        px.fill_rect(-5.0, -5.0, 100.0, 1.0, Color::BLACK);
+        assert_eq!(painted(&px).len(), 6);
+    }
+
+    #[test]
+    fn translucent_colours_blend_with_what_is_below() {
+        let mut px = white(1, 1);
+        px.blend(0, 0, Color::rgb(0, 0, 255).alpha(128));
+        assert_eq!(px.data, [127, 127, 255]);
+        px.blend(5, 0, Color::BLACK);
+        px.blend(0, -1, Color::BLACK);
+        assert_eq!(px.data, [127, 127, 255], "outside the image: nothing");
+    }
+
+    #[test]
+    fn a_triangle_fills_about_its_area_on_its_side_of_the_diagonal() {
+        let mut px = white(12, 12);
+        px.polygon(&[(0.0, 0.0), (10.0, 0.0), (0.0, 10.0)], Color::BLACK);
+        let p = painted(&px);
+        assert!((45..=60).contains(&p.len()), "{}", p.len());
+        assert!(p.contains(&(1, 1)) && p.contains(&(0, 9)) && p.contains(&(9, 0)));
+        assert!(p.iter().all(|&(x, y)| x + y <= 10), "{p:?}");
+        let mut px = white(4, 4);
+        px.polygon(&[(0.0, 0.0), (3.0, 3.0)], Color::BLACK);
+        assert!(painted(&px).is_empty(), "two points are no polygon");
+    }
+
+    #[test]
+    fn text_is_drawn_in_eight_pixel_cells_placed_by_its_anchor() {
+        for (anchor, x, cells) in [
+            (Anchor::Start, 2.0, 2..18),
+            (Anchor::End, 18.0, 2..18),
+            (Anchor::Middle, 10.0, 2..18),
+        ] {
+            let mut px = white(20, 10);
+            px.text(x, 8.0, 8.0, Color::BLACK, "HI", anchor);
+            let p = painted(&px);
+            assert!(!p.is_empty());
+            assert!(
+                p.iter()
+                    .all(|&(x, y)| cells.contains(&x) && (1..9).contains(&y)),
+                "{anchor:?}: {p:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn the_png_decodes_to_the_canvas_size_and_pixels() {
+        let mut c = Canvas::new(5, 3, Color::WHITE);
+        c.rect(0.0, 0.0, 2.0, 3.0, Some(Color::rgb(10, 20, 30)), None);
+        let bytes = render(&c);
+        let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
+            .read_info()
+            .unwrap();
+        let mut buf = vec![0; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut buf).unwrap();
+        assert_eq!(
+            (info.width, info.height, info.color_type),
+            (5, 3, png::ColorType::Rgb)
+        );
+        assert_eq!(buf[..3], [10, 20, 30]);
+        assert_eq!(buf[6..9], [255, 255, 255]);
+    }
+}
