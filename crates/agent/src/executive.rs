@@ -766,3 +766,75 @@ enum Next {
     Replan,
     Done,
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use world::Layout;
+
+    fn house() -> Household {
+        Household::sample(Layout::parse("4/8").unwrap(), 3).unwrap()
+    }
+
+    #[test]
+    fn the_robot_knows_every_object_but_the_target() {
+        let h = house();
+        let names = |h: &Household| -> Vec<String> {
+            let all = h
+                .rooms
+                .iter()
+                .flat_map(|r| &r.surfaces)
+                .flat_map(|s| &s.objects);
+            all.map(|o| o.name.clone()).collect()
+        };
+        let (all, kept) = (names(&h), names(&known(&h)));
+        assert!(all.contains(&h.target));
+        assert!(!kept.contains(&h.target));
+        let others: Vec<String> = all.into_iter().filter(|n| *n != h.target).collect();
+        assert_eq!(kept, others);
+        assert!(!kept.is_empty());
+    }
+
+    #[test]
+    fn particles_live_on_each_surface_top_inside_its_footprint() {
+        let h = house();
+        let rooms = layout(&h);
+        assert_eq!(rooms.len(), h.rooms.len());
+        for (room, r) in h.rooms.iter().zip(&rooms) {
+            assert_eq!(r.surfaces.len(), room.surfaces.len());
+            for (s, (name, region)) in room.surfaces.iter().zip(&r.surfaces) {
+                let (c, z) = (s.body.center, s.body.size);
+                assert_eq!(name, &s.name);
+                assert!((region.z - (c[2] + z[2] / 2.0 + OBJECT_SIZE / 2.0)).abs() < 1e-12);
+                for k in 0..2 {
+                    assert!(
+                        region.min[k] >= c[k] - z[k] / 2.0 && region.max[k] <= c[k] + z[k] / 2.0
+                    );
+                    assert!(region.min[k] <= region.max[k]);
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn snapshots_keep_the_levels_and_evenly_spaced_particles() {
+        let h = house();
+        let mut rng = ChaCha8Rng::seed_from_u64(1);
+        let params = BeliefParams::default();
+        let b = TargetBelief::uniform(&h.target, &layout(&h), &params, &mut rng).unwrap();
+        let none = snapshot(&b, 0);
+        assert_eq!(none.rooms, b.rooms().probs());
+        assert_eq!(none.surfaces.len(), h.rooms.len());
+        assert!(none.particles.is_empty());
+        let some = snapshot(&b, 5);
+        let p = b.particles(0, 0);
+        let first = &some.particles[0][0];
+        assert_eq!(first.len(), 5);
+        for (k, q) in first.iter().enumerate() {
+            let (x, y, _, _) = p.get(k * p.len() / 5);
+            assert_eq!([q[0], q[1]], [x as f32, y as f32]);
+            assert!((q[2] - 1.0).abs() < 1e-6, "uniform weights are the mean");
+        }
+        assert_eq!(sample(p, p.len() + 10).len(), p.len());
+    }
+}
