@@ -118,13 +118,7 @@ impl Reader<'_> {
         loop {
             self.skip_trivia();
             match self.bytes.get(self.pos) {
-                None => {
-                    return Err(ParseError::new(
-                        self.source,
-                        Span::new(start, start + 1),
-                        "unclosed `(`: expected `)` before the end of the file",
-                    ))
-                }
+                None => return Err(unclosed(self.source, start)),
                 Some(b')') => {
                     self.pos += 1;
                     return Ok(SExpr::List(items, Span::new(start, self.pos)));
@@ -144,6 +138,105 @@ impl Reader<'_> {
         let text = self.source.text()[start..self.pos].to_lowercase();
         SExpr::Atom(text, Span::new(start, self.pos))
     }
+}
+
+/// The error for a file that ends with the `(` at `outer` open. Counting parentheses
+/// only finds the outermost `(` left open; where the indentation shows which `(` lost
+/// its `)`, the error points there instead (as rustc's unclosed-delimiter hints do).
+fn unclosed(source: &Source, outer: usize) -> ParseError {
+    let at = source.locate(Span::new(outer, outer + 1));
+    match likely_unclosed(source.text()) {
+        Some((paren, line)) if paren != outer => ParseError::new(
+            source,
+            Span::new(paren, paren + 1),
+            format!(
+                "unclosed `(`: the file ends with the `(` at {}:{} open, and most likely this is the `(` that lacks its `)`: it is still open where line {} begins no deeper",
+                at.line,
+                at.column,
+                line + 1
+            ),
+        ),
+        _ => ParseError::new(
+            source,
+            Span::new(outer, outer + 1),
+            "unclosed `(`: expected `)` before the end of the file",
+        ),
+    }
+}
+
+/// The innermost `(` still open where a later line begins at its own line's
+/// indentation or less (lines that begin with `)` aside), with that line's index. Only
+/// a `(` on a line indented deeper than its enclosing `(`'s line counts, since many
+/// files (the IPC's among them) do not indent every level; tabs count to the next
+/// multiple of eight columns. In a well-formed file no `(` is such; the answer is a
+/// hint, as good as the file's indentation.
+fn likely_unclosed(text: &str) -> Option<(usize, usize)> {
+    let bytes = text.as_bytes();
+    let mut open: Vec<Open> = Vec::new();
+    let (mut i, mut line, mut indent) = (0, 0, 0);
+    let mut line_start = true;
+    while i < bytes.len() {
+        if line_start {
+            line_start = false;
+            (i, indent) = indentation(bytes, i);
+            if !matches!(bytes.get(i), None | Some(b'\n' | b'\r' | b';' | b')')) {
+                if let Some(paren) = ended_by(&open, line, indent) {
+                    return Some((paren, line));
+                }
+            }
+            continue;
+        }
+        match bytes[i] {
+            b';' => i += bytes[i..].iter().take_while(|&&b| b != b'\n').count() - 1,
+            b'\n' => {
+                line += 1;
+                line_start = true;
+            }
+            b'(' => open.push(Open {
+                at: i,
+                indent,
+                line,
+            }),
+            b')' => {
+                open.pop();
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    None
+}
+
+/// An open `(` of [`likely_unclosed`]'s scan.
+struct Open {
+    at: usize,
+    /// The indentation of its line.
+    indent: usize,
+    line: usize,
+}
+
+/// Where line `i` begins past its indentation, and its indentation in columns.
+fn indentation(bytes: &[u8], mut i: usize) -> (usize, usize) {
+    let mut indent = 0;
+    while let Some(&b) = bytes.get(i).filter(|&&b| b == b' ' || b == b'\t') {
+        indent = if b == b'\t' {
+            indent / 8 * 8 + 8
+        } else {
+            indent + 1
+        };
+        i += 1;
+    }
+    (i, indent)
+}
+
+/// The innermost `(` of `open` that a line `line` beginning at `indent` shows should
+/// have been closed before it (see [`likely_unclosed`]).
+fn ended_by(open: &[Open], line: usize, indent: usize) -> Option<usize> {
+    // Only where the file indents a form deeper than the one it is in.
+    open.windows(2)
+        .rev()
+        .find(|w| w[1].line < line && w[1].indent > w[0].indent && indent <= w[1].indent)
+        .map(|w| w[1].at)
 }
 
 #[cfg(test)]
@@ -169,6 +262,40 @@ mod tests {
         let err = read("(a\n  (b c)").unwrap_err();
         assert_eq!((err.location.line, err.location.column), (1, 1));
         assert!(err.message.contains("unclosed"));
+    }
+
+    #[test]
+    fn an_unclosed_paren_is_found_by_the_indentation_that_follows_it() {
+        let text =
+            "(define (domain d)\n  (:action a\n     :precondition (and (p)\n     :effect (q)))\n";
+        let err = read(text).unwrap_err();
+        assert_eq!((err.location.line, err.location.column), (3, 20), "{err}");
+        assert!(
+            err.message.contains("ends with the `(` at 1:1 open"),
+            "{err}"
+        );
+        assert!(err.message.contains("where line 4 begins"), "{err}");
+        // Comments, blank lines and lines that begin with `)` say nothing.
+        let text = "(define (domain d)\n  (:action a ; (\n\n     :effect (and (q)\n  )\n  (:action b\n     :effect (r)))\n";
+        let err = read(text).unwrap_err();
+        assert_eq!((err.location.line, err.location.column), (2, 3), "{err}");
+        assert!(err.message.contains("where line 6 begins"), "{err}");
+    }
+
+    #[test]
+    fn a_missing_last_paren_of_a_well_indented_file_is_the_outer_one() {
+        let text =
+            "(define (domain d)\n  (:action a\n     :precondition (and (p))\n     :effect (q))\n";
+        let err = read(text).unwrap_err();
+        assert_eq!((err.location.line, err.location.column), (1, 1), "{err}");
+        assert_eq!(
+            err.message,
+            "unclosed `(`: expected `)` before the end of the file"
+        );
+        // Nor do files that do not indent the forms of a `(define`, as many IPC files.
+        let text = "(define (domain d)\n(:action a\n:effect (p)\n(:action b\n:effect (q)))\n";
+        let err = read(text).unwrap_err();
+        assert_eq!((err.location.line, err.location.column), (1, 1), "{err}");
     }
 
     #[test]
