@@ -376,10 +376,6 @@ fn markdown(t: &Table, layouts: &[String], paper: bool) -> String {
             "Some methods ran fewer households of a layout than others: their cells say how many (n). The best method is chosen among those that ran the most, and each difference is paired over the households both ran."
         );
     }
-    let head = |s: &mut String, title: &str| {
-        let _ = writeln!(s, "\n### {title}\n\n| method | {} |", layouts.join(" | "));
-        let _ = writeln!(s, "|---|{}", "---|".repeat(layouts.len()));
-    };
     let kinds: [(&str, Metric, Paper, usize); 2] = [
         (
             "Cumulative planning + execution time (s)",
@@ -395,84 +391,85 @@ fn markdown(t: &Table, layouts: &[String], paper: bool) -> String {
         ),
     ];
     for (title, f, theirs, digits) in kinds {
-        head(&mut s, &format!("{title}: mean ± std"));
-        for label in t.keys() {
-            let cells: Vec<String> = layouts
-                .iter()
-                .map(|l| {
-                    let v = values(t, label, l, f);
-                    let ours = match v.len() {
-                        0 => "–".to_string(),
-                        n if n < fullest(t, l) => {
-                            format!("{:.*} ± {:.*} (n = {n})", digits, mean(&v), digits, std(&v))
-                        }
-                        _ => format!("{:.*} ± {:.*}", digits, mean(&v), digits, std(&v)),
-                    };
-                    match theirs(method(label), l) {
-                        Some((m, sd)) => format!("{ours} [{m} ± {sd}]"),
-                        None => ours,
-                    }
-                })
-                .collect();
-            let _ = writeln!(s, "| {label} | {} |", cells.join(" | "));
-        }
-        head(
-            &mut s,
-            &format!("{title}: difference to the best method, mean ± 95 % CI (paired over the same households, t-based)"),
-        );
-        for label in t.keys() {
-            let cells: Vec<String> = layouts
-                .iter()
-                .map(|l| match best(t, l, f) {
-                    Some(b) if b == *label => "**0** (best)".to_string(),
-                    Some(b) => {
-                        let (m, h) = paired(t, label, &b, l, f);
-                        if m.is_nan() {
-                            "–".into()
-                        } else {
-                            format!("{:.*} ± {:.*}", digits, m, digits, h)
-                        }
-                    }
-                    None => "–".into(),
-                })
-                .collect();
-            let _ = writeln!(s, "| {label} | {} |", cells.join(" | "));
-        }
+        let title_ms = format!("{title}: mean ± std");
+        table(&mut s, t, layouts, &title_ms, |label, l| {
+            mean_std_cell(t, label, l, f, digits, theirs)
+        });
+        let title_diff = format!("{title}: difference to the best method, mean ± 95 % CI (paired over the same households, t-based)");
+        table(&mut s, t, layouts, &title_diff, |label, l| {
+            difference_cell(t, label, l, f, digits)
+        });
     }
     prior_table(&mut s, t, layouts);
-    head(&mut s, "Success rate");
-    for label in t.keys() {
-        let cells: Vec<String> = layouts
-            .iter()
-            .map(|l| {
-                let v = values(t, label, l, |e| f64::from(u8::from(e.success)));
-                if v.is_empty() {
-                    return "–".to_string();
-                }
-                format!("{}/{}", v.iter().sum::<f64>(), v.len())
-            })
-            .collect();
-        let _ = writeln!(s, "| {label} | {} |", cells.join(" | "));
-    }
-    head(
-        &mut s,
-        "Planning time / simulated execution time (s), means",
-    );
-    for label in t.keys() {
-        let cells: Vec<String> = layouts
-            .iter()
-            .map(|l| {
-                let p = values(t, label, l, |e| e.planning);
-                if p.is_empty() {
-                    return "–".to_string();
-                }
-                let x = mean(&values(t, label, l, |e| e.execution));
-                format!("{:.1} / {x:.0}", mean(&p))
-            })
-            .collect();
-        let _ = writeln!(s, "| {label} | {} |", cells.join(" | "));
-    }
+    table(&mut s, t, layouts, "Success rate", |label, l| {
+        let v = values(t, label, l, |e| f64::from(u8::from(e.success)));
+        match v.len() {
+            0 => "–".to_string(),
+            n => format!("{}/{n}", v.iter().sum::<f64>()),
+        }
+    });
+    let title = "Planning time / simulated execution time (s), means";
+    table(&mut s, t, layouts, title, |label, l| {
+        let p = values(t, label, l, |e| e.planning);
+        if p.is_empty() {
+            return "–".to_string();
+        }
+        let x = mean(&values(t, label, l, |e| e.execution));
+        format!("{:.1} / {x:.0}", mean(&p))
+    });
     s
+}
+
+/// Writes a table titled `title`: one row per method, one column per layout.
+fn table(
+    s: &mut String,
+    t: &Table,
+    layouts: &[String],
+    title: &str,
+    cell: impl Fn(&str, &str) -> String,
+) {
+    let _ = writeln!(s, "\n### {title}\n\n| method | {} |", layouts.join(" | "));
+    let _ = writeln!(s, "|---|{}", "---|".repeat(layouts.len()));
+    for label in t.keys() {
+        let cells: Vec<String> = layouts.iter().map(|l| cell(label, l)).collect();
+        let _ = writeln!(s, "| {label} | {} |", cells.join(" | "));
+    }
+}
+
+/// `mean ± std` of `f`, with how many households when fewer than the layout's
+/// fullest row, and the paper's numbers in brackets.
+fn mean_std_cell(
+    t: &Table,
+    label: &str,
+    l: &str,
+    f: Metric,
+    digits: usize,
+    theirs: Paper,
+) -> String {
+    let v = values(t, label, l, f);
+    let ours = match v.len() {
+        0 => "–".to_string(),
+        n if n < fullest(t, l) => {
+            format!("{:.*} ± {:.*} (n = {n})", digits, mean(&v), digits, std(&v))
+        }
+        _ => format!("{:.*} ± {:.*}", digits, mean(&v), digits, std(&v)),
+    };
+    match theirs(method(label), l) {
+        Some((m, sd)) => format!("{ours} [{m} ± {sd}]"),
+        None => ours,
+    }
+}
+
+/// The paired difference of `f` to the best method with its 95 % half-width.
+fn difference_cell(t: &Table, label: &str, l: &str, f: Metric, digits: usize) -> String {
+    match best(t, l, f) {
+        Some(b) if b == label => "**0** (best)".to_string(),
+        Some(b) => match paired(t, label, &b, l, f) {
+            (m, _) if m.is_nan() => "–".into(),
+            (m, h) => format!("{:.*} ± {:.*}", digits, m, digits, h),
+        },
+        None => "–".into(),
+    }
 }
 
 /// The initial beliefs' scores at the targets' true places, where any is known.
@@ -489,32 +486,21 @@ fn prior_table(s: &mut String, t: &Table, layouts: &[String]) {
     {
         return;
     }
-    let _ = writeln!(
-        s,
-        "\n### Initial belief at the target's true place: bel(room) · bel(surface | room) · rank of its surface (ties share their mean rank; uniform: (N + 1) / 2 of N), means\n\n| method | {} |",
-        layouts.join(" | ")
-    );
-    let _ = writeln!(s, "|---|{}", "---|".repeat(layouts.len()));
-    for label in t.keys() {
-        let cells: Vec<String> = layouts
-            .iter()
-            .map(|l| {
-                let v = scores(label, l);
-                if v.is_empty() {
-                    return "–".into();
-                }
-                let m = |f: fn(&PriorScore) -> f64| mean(&v.iter().map(f).collect::<Vec<_>>());
-                format!(
-                    "{:.2} · {:.2} · {:.1} of {}",
-                    m(|p| p.room),
-                    m(|p| p.surface),
-                    m(|p| p.rank),
-                    v[0].surfaces
-                )
-            })
-            .collect();
-        let _ = writeln!(s, "| {label} | {} |", cells.join(" | "));
-    }
+    let title = "Initial belief at the target's true place: bel(room) · bel(surface | room) · rank of its surface (ties share their mean rank; uniform: (N + 1) / 2 of N), means";
+    table(s, t, layouts, title, |label, l| {
+        let v = scores(label, l);
+        if v.is_empty() {
+            return "–".into();
+        }
+        let m = |f: fn(&PriorScore) -> f64| mean(&v.iter().map(f).collect::<Vec<_>>());
+        format!(
+            "{:.2} · {:.2} · {:.1} of {}",
+            m(|p| p.room),
+            m(|p| p.surface),
+            m(|p| p.rank),
+            v[0].surfaces
+        )
+    });
 }
 
 fn episodes_csv(t: &Table) -> String {
