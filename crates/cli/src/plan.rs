@@ -93,38 +93,7 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
     );
     let code = match &r.outcome {
         Outcome::Solved { plan, cost } => {
-            if args.validate {
-                let vcost = planner::validate(&domain, &problem, plan)
-                    .context("the planner produced an invalid plan")?;
-                if (vcost - cost).abs() > 1e-6 * cost.abs().max(1.0) {
-                    bail!("validator cost {vcost} differs from planner cost {cost}");
-                }
-            }
-            let mut text = String::new();
-            for (step, c) in plan.iter().zip(&r.step_costs) {
-                text.push_str(&format!("{step}\n"));
-                let _ = c;
-            }
-            text.push_str(&format!(
-                "; cost = {} ({})\n",
-                fmt_num(*cost),
-                if domain.has_action_costs() {
-                    "general cost"
-                } else {
-                    "unit cost"
-                }
-            ));
-            match &args.output {
-                Some(p) => std::fs::write(p, &text)
-                    .with_context(|| format!("cannot write {}", p.display()))?,
-                None => print!("{text}"),
-            }
-            eprintln!(
-                "solution found: {} steps, cost {}{}",
-                plan.len(),
-                fmt_num(*cost),
-                if args.validate { ", validated" } else { "" }
-            );
+            report_plan(&args, &domain, &problem, plan, *cost)?;
             exit::OK
         }
         Outcome::Unsolvable => {
@@ -153,6 +122,43 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
         eprintln!("{v}");
     }
     Ok(code)
+}
+
+/// Validates a plan found (unless asked not to), writes it in IPC format and says so.
+fn report_plan(
+    args: &PlanArgs,
+    domain: &pddl::Domain,
+    problem: &pddl::Problem,
+    plan: &[planner::PlanStep],
+    cost: f64,
+) -> Result<()> {
+    if args.validate {
+        let vcost = planner::validate(domain, problem, plan)
+            .context("the planner produced an invalid plan")?;
+        if (vcost - cost).abs() > 1e-6 * cost.abs().max(1.0) {
+            bail!("validator cost {vcost} differs from planner cost {cost}");
+        }
+    }
+    let mut text: String = plan.iter().map(|step| format!("{step}\n")).collect();
+    let kind = if domain.has_action_costs() {
+        "general cost"
+    } else {
+        "unit cost"
+    };
+    text.push_str(&format!("; cost = {} ({kind})\n", fmt_num(cost)));
+    match &args.output {
+        Some(p) => {
+            std::fs::write(p, &text).with_context(|| format!("cannot write {}", p.display()))?
+        }
+        None => print!("{text}"),
+    }
+    eprintln!(
+        "solution found: {} steps, cost {}{}",
+        plan.len(),
+        fmt_num(cost),
+        if args.validate { ", validated" } else { "" }
+    );
+    Ok(())
 }
 
 fn fmt_num(x: f64) -> String {
