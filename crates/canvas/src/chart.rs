@@ -7,9 +7,12 @@ use crate::{Anchor, Canvas, Color};
 pub struct Series {
     /// Legend label.
     pub label: String,
-    /// One value per category (bars) or per x (lines).
+    /// One value per category (bars) or per x (lines). A value that is not finite
+    /// (NaN) is missing: a bar chart marks its place with a grey `-`, a line chart
+    /// leaves a gap.
     pub values: Vec<f64>,
-    /// Optional symmetric error (e.g. a 95 % confidence half-width) per value.
+    /// Optional symmetric error (e.g. a 95 % confidence half-width) per value; one
+    /// that is not finite draws no whisker.
     pub errors: Option<Vec<f64>>,
 }
 
@@ -170,8 +173,9 @@ fn range(series: &[Series]) -> (f64, f64) {
     let mut lo: f64 = 0.0;
     let mut hi: f64 = 0.0;
     for s in series {
-        for (i, v) in s.values.iter().enumerate() {
+        for (i, v) in s.values.iter().enumerate().filter(|(_, v)| v.is_finite()) {
             let e = s.errors.as_ref().map_or(0.0, |e| e[i]);
+            let e = if e.is_finite() { e } else { 0.0 };
             lo = lo.min(v - e);
             hi = hi.max(v + e);
         }
@@ -199,7 +203,13 @@ impl BarChart {
             for (i, s) in self.series.iter().enumerate() {
                 let Some(&v) = s.values.get(k) else { continue };
                 let x = gx + bar * i as f64;
-                let (ya, yb) = (f.y(0.0f64.clamp(lo, hi)), f.y(v));
+                let base = f.y(0.0f64.clamp(lo, hi));
+                if !v.is_finite() {
+                    let (cx, grey) = (x + bar * 0.45, Color::GREY);
+                    c.text_anchored(cx, base - 4.0, 8.0, grey, "-", Anchor::Middle);
+                    continue;
+                }
+                let (ya, yb) = (base, f.y(v));
                 c.rect(
                     x,
                     ya.min(yb),
@@ -208,7 +218,7 @@ impl BarChart {
                     Some(Color::palette(i)),
                     None,
                 );
-                if let Some(e) = s.errors.as_ref().map(|e| e[k]) {
+                if let Some(e) = s.errors.as_ref().map(|e| e[k]).filter(|e| e.is_finite()) {
                     let cx = x + bar * 0.45;
                     c.line(cx, f.y(v - e), cx, f.y(v + e), Color::BLACK, 1.5);
                     c.line(
@@ -278,16 +288,19 @@ impl LineChart {
             );
         }
         for (i, s) in self.series.iter().enumerate() {
-            let pts: Vec<(f64, f64)> = self
+            // Missing values leave gaps: lines join neighbours that are both there.
+            let pts: Vec<Option<(f64, f64)>> = self
                 .x
                 .iter()
                 .zip(&s.values)
-                .map(|(&x, &v)| (sx(x), f.y(v)))
+                .map(|(&x, &v)| v.is_finite().then(|| (sx(x), f.y(v))))
                 .collect();
             for p in pts.windows(2) {
-                c.line(p[0].0, p[0].1, p[1].0, p[1].1, Color::palette(i), 2.0);
+                if let [Some(a), Some(b)] = p {
+                    c.line(a.0, a.1, b.0, b.1, Color::palette(i), 2.0);
+                }
             }
-            for &(x, y) in &pts {
+            for &(x, y) in pts.iter().flatten() {
                 c.circle(x, y, 3.0, Color::palette(i));
             }
         }
@@ -384,6 +397,44 @@ mod tests {
         let t = ticks(0.0, 4783.0);
         assert_eq!(t.first(), Some(&0.0));
         assert!(*t.last().unwrap() <= 4783.0 && t.len() <= 7);
+    }
+
+    #[test]
+    fn missing_values_are_marked_or_left_out_never_drawn_as_numbers() {
+        let s = Series {
+            label: "a".into(),
+            values: vec![1.0, f64::NAN, 3.0],
+            errors: Some(vec![0.5, f64::NAN, f64::NAN]),
+        };
+        let bars = BarChart {
+            title: "t".into(),
+            categories: vec!["x".into(), "y".into(), "z".into()],
+            series: vec![s.clone()],
+            y_label: "v".into(),
+        };
+        let svg = bars.render(300, 200).to_svg();
+        assert!(!svg.contains("NaN") && !svg.contains("inf"), "{svg}");
+        assert_eq!(
+            svg.matches(">-</text>").count(),
+            1,
+            "one missing bar marked"
+        );
+        let lines = LineChart {
+            title: "t".into(),
+            x: vec![0.0, 1.0, 2.0],
+            x_names: Vec::new(),
+            series: vec![s],
+            x_label: "x".into(),
+            y_label: "y".into(),
+        };
+        let svg = lines.render(300, 200).to_svg();
+        assert!(!svg.contains("NaN"), "{svg}");
+        assert_eq!(
+            svg.matches("<circle").count(),
+            2,
+            "no point for the missing value"
+        );
+        assert_eq!(range(&lines.series), (0.0, 3.0 + 0.05 * 3.0));
     }
 
     #[test]

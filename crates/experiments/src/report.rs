@@ -640,12 +640,13 @@ fn bars(
     }
 }
 
+/// A series of (value, half-width) cells; a cell without data stays NaN, which the
+/// charts show as missing.
 fn series(label: &str, cells: &[(f64, f64)]) -> Series {
-    let finite = |x: f64| if x.is_finite() { x } else { 0.0 };
     Series {
         label: label.to_string(),
-        values: cells.iter().map(|c| finite(c.0)).collect(),
-        errors: Some(cells.iter().map(|c| finite(c.1)).collect()),
+        values: cells.iter().map(|c| c.0).collect(),
+        errors: Some(cells.iter().map(|c| c.1).collect()),
     }
 }
 
