@@ -290,3 +290,34 @@ fn prefix_reuse_is_exact(file: &str) {
     assert_eq!(f.reused_tokens, 0);
     assert_eq!(r.prompt_tokens, f.prompt_tokens);
 }
+
+/// The model's CPU threads split the weight rows among them, never a sum, so every
+/// number of threads gives the same bits (and a study's records do not depend on
+/// `--threads`): an LGBU prompt long enough for several row tiles per thread, on both
+/// architectures.
+#[test]
+fn any_number_of_threads_gives_the_same_distribution_bit_for_bit() {
+    for file in [QWEN, SMOLLM] {
+        let Some(mut one) = model(file) else { return };
+        let path = llm::models_dir().join(file);
+        let mut three = EmbeddedModel::load(&path, &LoadOptions { threads: 3 }).unwrap();
+        let chat = llm::prompts::lgbu(&llm::prompts::LgbuObservation {
+            object: "toaster".into(),
+            belief: vec![("kitchen".into(), 0.6), ("garage".into(), 0.4)],
+            location: "counter in the kitchen".into(),
+            visibility: 0.7,
+            found: false,
+            co_detected: vec!["kettle".into(), "mug".into()],
+            options: vec!["kitchen".into(), "garage".into()],
+        });
+        let (x, y) = (
+            one.next_token_distribution(&chat).unwrap(),
+            three.next_token_distribution(&chat).unwrap(),
+        );
+        assert_eq!(x.len(), y.len());
+        assert!(
+            x.iter().zip(&y).all(|(p, q)| p.to_bits() == q.to_bits()),
+            "{file}: threads change the distribution"
+        );
+    }
+}
