@@ -305,6 +305,73 @@ impl Advisor {
     }
 }
 
+/// The study's first line: what it runs and where.
+fn announce(study: &Study, out: &std::path::Path, shard: Shard) {
+    let part = if shard.count > 1 {
+        format!(" (shard {}/{})", shard.index, shard.count)
+    } else {
+        String::new()
+    };
+    eprintln!(
+        "study `{}`: {} layout(s) × {} method(s) × {} problem(s) → {}{part}",
+        study.name,
+        study.layouts.len(),
+        study.methods.len(),
+        study.problems,
+        out.display(),
+    );
+}
+
+/// LGBU asks the model during its episodes: up to one copy per episode worker, loaded
+/// as they are needed (the first now, so that a missing model fails here). `None`
+/// when no job to run is an LGBU method's.
+fn lgbu_pool(
+    args: &ExperimentArgs,
+    methods: &[Method],
+    todo: &[Job],
+    jobs: usize,
+) -> Result<Option<ModelPool>> {
+    let lgbu = todo
+        .iter()
+        .any(|j| methods.iter().any(|m| m.name == j.method && m.lgbu));
+    if !lgbu {
+        return Ok(None);
+    }
+    let backend = args.backend.clone();
+    let load: Loader = Box::new(move || backend.language_model());
+    let copies = args.lgbu_copies.unwrap_or(jobs);
+    Ok(Some(ModelPool::new(
+        args.backend.language_model()?,
+        copies,
+        load,
+    )))
+}
+
+/// Starts up to `wanted` workers asking ahead for the households to come, the first
+/// with the model already loaded (none when there is nothing to ask). Detached: once
+/// the episodes are over (or interrupted) nothing waits for a worker's current
+/// household; its answers so far are in the cache, each stored whole.
+fn start_advisors(
+    advisor: &Arc<Advisor>,
+    mut first: Option<Box<dyn LanguageModel + Send>>,
+    wanted: usize,
+    stop: &Arc<AtomicBool>,
+) {
+    let workers = if first.is_some() {
+        wanted.clamp(1, advisor.queue.len())
+    } else {
+        0
+    };
+    advisor.expect_workers(workers);
+    for _ in 0..workers {
+        let (advisor, stop, model) = (advisor.clone(), stop.clone(), first.take());
+        std::thread::spawn(move || {
+            let m = model.map_or_else(|| advisor.backend.language_model(), Ok);
+            advisor.work(m, &stop);
+        });
+    }
+}
+
 /// Runs `cocotamp experiment`.
 pub fn run(args: ExperimentArgs) -> Result<u8> {
     let study = study(&args)?;
@@ -322,36 +389,12 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         .into_iter()
         .filter(|j| !done.contains(j))
         .collect();
-    eprintln!(
-        "study `{}`: {} layout(s) × {} method(s) × {} problem(s) → {}{}",
-        study.name,
-        study.layouts.len(),
-        study.methods.len(),
-        study.problems,
-        out.display(),
-        if shard.count > 1 {
-            format!(" (shard {}/{})", shard.index, shard.count)
-        } else {
-            String::new()
-        }
-    );
+    announce(&study, &out, shard);
     let methods = built(&study.methods)?;
     let jobs = args.jobs.unwrap_or_else(|| {
         std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
     });
-    // LGBU asks the model during its episodes: up to one copy per episode worker,
-    // loaded as they are needed (the first now, so that a missing model fails here).
-    let lgbu = todo
-        .iter()
-        .any(|j| methods.iter().any(|m| m.name == j.method && m.lgbu));
-    let model: Option<ModelPool> = if lgbu {
-        let backend = args.backend.clone();
-        let load: Loader = Box::new(move || backend.language_model());
-        let copies = args.lgbu_copies.unwrap_or(jobs);
-        Some(ModelPool::new(args.backend.language_model()?, copies, load))
-    } else {
-        None
-    };
+    let model = lgbu_pool(&args, &methods, &todo, jobs)?;
     let advisor = Arc::new(Advisor::new(&study, &methods, &args.backend, &todo));
     // The first advice worker's model is loaded here, so that a missing model or an
     // unreachable server fails the command before any episode starts.
@@ -398,23 +441,7 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         let line = Line::new(&h, None, method, a, &played);
         Ok(serde_json::to_value(&line).expect("records serialise"))
     };
-    let workers = if first.is_some() {
-        args.llm_workers.clamp(1, advisor.queue.len())
-    } else {
-        0
-    };
-    advisor.expect_workers(workers);
-    // Detached: once the episodes are over (or interrupted) nothing waits for a
-    // worker's current household; its answers so far are in the cache, each stored
-    // whole.
-    let mut first = first;
-    for _ in 0..workers {
-        let (advisor, stop, model) = (advisor.clone(), stop.clone(), first.take());
-        std::thread::spawn(move || {
-            let m = model.map_or_else(|| advisor.backend.language_model(), Ok);
-            advisor.work(m, &stop);
-        });
-    }
+    start_advisors(&advisor, first, args.llm_workers, &stop);
     let ran = experiments::run(
         &mut results,
         shard,
