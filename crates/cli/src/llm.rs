@@ -189,6 +189,19 @@ enum LlmCommand {
     /// Precompute priors, descriptions, similarities and toggler answers for a
     /// vocabulary into a JSON table (resumable: answers go through the cache).
     Precompute(PrecomputeArgs),
+    /// Add the answers of other caches (a cluster's per-task copies) to the answer cache.
+    MergeCaches(MergeCachesArgs),
+}
+
+/// Arguments of `cocotamp llm merge-caches`.
+#[derive(Args)]
+struct MergeCachesArgs {
+    /// The caches to take answers from.
+    #[arg(required = true)]
+    from: Vec<PathBuf>,
+    /// The cache they go into (default: models/answers.sqlite; env COCOTAMP_CACHE).
+    #[arg(long, env = "COCOTAMP_CACHE")]
+    cache: Option<PathBuf>,
 }
 
 /// Arguments of `cocotamp llm precompute`.
@@ -324,7 +337,33 @@ pub fn run(args: LlmArgs) -> Result<u8> {
         LlmCommand::Similarity(a) => similarity(a),
         LlmCommand::Serve(a) => serve(a),
         LlmCommand::Precompute(a) => precompute(a),
+        LlmCommand::MergeCaches(a) => merge_caches(a),
     }
+}
+
+fn merge_caches(a: MergeCachesArgs) -> Result<u8> {
+    let path = a
+        .cache
+        .unwrap_or_else(|| llm::models_dir().join("answers.sqlite"));
+    let cache = AnswerCache::open(&path)?;
+    for from in &a.from {
+        let seen = cache.absorb(from)?;
+        eprintln!(
+            "{}: {} answer(s) added, {} known already",
+            from.display(),
+            seen.added,
+            seen.known
+        );
+        if seen.differing > 0 {
+            eprintln!(
+                "warning: {} of them answered differently there (kept as in {}): the two caches' models or versions differ",
+                seen.differing,
+                path.display()
+            );
+        }
+    }
+    eprintln!("{}: {} answer(s)", path.display(), cache.len()?);
+    Ok(exit::OK)
 }
 
 /// The description of a class (greedy, 96 tokens).

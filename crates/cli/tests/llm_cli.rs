@@ -124,3 +124,52 @@ fn mcqa_prints_a_distribution_from_the_embedded_model() {
         .unwrap();
     assert_eq!(String::from_utf8_lossy(&again.stdout), text);
 }
+
+#[test]
+fn merging_caches_adds_their_answers_and_warns_of_differences() {
+    use llm::cache::AnswerCache;
+    let dir = tempfile::tempdir().unwrap();
+    let path = |name: &str| dir.path().join(name);
+    let task = |name: &str, answers: &[(&str, f64)]| {
+        let c = AnswerCache::open(&path(name)).unwrap();
+        for (key, p) in answers {
+            c.put(key, "m", "mcqa", key, &vec![*p]).unwrap();
+        }
+    };
+    task("0.sqlite", &[("a", 0.5), ("b", 0.25)]);
+    task("1.sqlite", &[("b", 0.75), ("c", 1.0)]);
+    let out = cocotamp()
+        .args(["llm", "merge-caches"])
+        .args([path("0.sqlite"), path("1.sqlite")])
+        .arg("--cache")
+        .arg(path("all.sqlite"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("0.sqlite: 2 answer(s) added, 0 known"),
+        "{err}"
+    );
+    assert!(
+        err.contains("1.sqlite: 1 answer(s) added, 1 known"),
+        "{err}"
+    );
+    assert!(
+        err.contains("warning: 1 of them answered differently"),
+        "{err}"
+    );
+    let all = AnswerCache::open(&path("all.sqlite")).unwrap();
+    assert_eq!(all.len().unwrap(), 3);
+    assert_eq!(all.get::<Vec<f64>>("b").unwrap(), Some(vec![0.25]));
+    let out = cocotamp()
+        .args(["llm", "merge-caches"])
+        .arg(path("absent.sqlite"))
+        .arg("--cache")
+        .arg(path("all.sqlite"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("absent.sqlite: no such cache file"), "{err}");
+}

@@ -117,12 +117,76 @@ impl AnswerCache {
         Ok(self.len()? == 0)
     }
 
+    /// Adds the answers of the cache at `other` that this one lacks (a cluster task's
+    /// own copy, say). An answer both have stays as it is here; the count of those
+    /// whose responses differ is returned too, and is 0 when both caches come from
+    /// the same models, since their answers are deterministic.
+    pub fn absorb(&self, other: &Path) -> Result<Absorbed, LlmError> {
+        let theirs = |message: String| LlmError::Cache {
+            path: other.display().to_string(),
+            message,
+        };
+        if !other.is_file() {
+            return Err(theirs("no such cache file".into()));
+        }
+        let err = |e: rusqlite::Error| theirs(e.to_string());
+        let src = Connection::open_with_flags(other, rusqlite::OpenFlags::SQLITE_OPEN_READ_ONLY)
+            .map_err(err)?;
+        src.busy_timeout(Duration::from_secs(30)).map_err(err)?;
+        let mut rows = src
+            .prepare("SELECT key, model, kind, request, response FROM answers")
+            .map_err(err)?;
+        let mut seen = Absorbed::default();
+        let tx = self.conn.unchecked_transaction().map_err(|e| self.err(e))?;
+        let answers = rows
+            .query_map([], |r| {
+                Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?, r.get(4)?))
+            })
+            .map_err(err)?;
+        for row in answers {
+            let (key, model, kind, request, response): (String, String, String, String, String) =
+                row.map_err(err)?;
+            let added = tx
+                .execute(
+                    "INSERT OR IGNORE INTO answers (key, model, kind, request, response) VALUES (?1, ?2, ?3, ?4, ?5)",
+                    params![key, model, kind, request, response],
+                )
+                .map_err(|e| self.err(e))?;
+            if added == 1 {
+                seen.added += 1;
+                continue;
+            }
+            seen.known += 1;
+            let ours: String = tx
+                .query_row(
+                    "SELECT response FROM answers WHERE key = ?1",
+                    params![key],
+                    |r| r.get(0),
+                )
+                .map_err(|e| self.err(e))?;
+            seen.differing += usize::from(ours != response);
+        }
+        tx.commit().map_err(|e| self.err(e))?;
+        Ok(seen)
+    }
+
     /// SQLite's integrity check ("ok" when sound).
     pub fn integrity(&self) -> Result<String, LlmError> {
         self.conn
             .query_row("PRAGMA integrity_check", [], |r| r.get(0))
             .map_err(|e| self.err(e))
     }
+}
+
+/// What [`AnswerCache::absorb`] found in the other cache.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Absorbed {
+    /// Answers this cache lacked, now added.
+    pub added: usize,
+    /// Answers it had already.
+    pub known: usize,
+    /// Of those, how many had another response (kept as they were here).
+    pub differing: usize,
 }
 
 /// A model whose answers go through an [`AnswerCache`]. With `offline`, answers not
@@ -306,5 +370,43 @@ mod tests {
             .unwrap_err();
         assert!(miss.to_string().contains("not in the cache"), "{miss}");
         assert_eq!(off.cache().len().unwrap(), 3);
+    }
+
+    #[test]
+    fn absorbing_another_cache_adds_what_is_missing_and_counts_differences() {
+        let dir = tempfile::tempdir().unwrap();
+        let (main, task) = (
+            dir.path().join("main.sqlite"),
+            dir.path().join("task.sqlite"),
+        );
+        let ours = AnswerCache::open(&main).unwrap();
+        ours.put("k1", "m", "mcqa", "q1", &vec![0.5]).unwrap();
+        ours.put("k2", "m", "mcqa", "q2", &vec![0.25]).unwrap();
+        let theirs = AnswerCache::open(&task).unwrap();
+        theirs.put("k1", "m", "mcqa", "q1", &vec![0.5]).unwrap();
+        theirs.put("k2", "m", "mcqa", "q2", &vec![0.75]).unwrap();
+        theirs.put("k3", "m", "lgbu", "q3", &vec![1.0]).unwrap();
+        let seen = ours.absorb(&task).unwrap();
+        assert_eq!(
+            seen,
+            Absorbed {
+                added: 1,
+                known: 2,
+                differing: 1
+            }
+        );
+        assert_eq!(ours.len().unwrap(), 3);
+        assert_eq!(ours.get::<Vec<f64>>("k3").unwrap(), Some(vec![1.0]));
+        assert_eq!(
+            ours.get::<Vec<f64>>("k2").unwrap(),
+            Some(vec![0.25]),
+            "ours kept"
+        );
+        assert_eq!(ours.absorb(&task).unwrap().added, 0, "nothing twice");
+        let missing = ours.absorb(&dir.path().join("none.sqlite")).unwrap_err();
+        assert!(
+            missing.to_string().contains("no such cache file"),
+            "{missing}"
+        );
     }
 }
