@@ -54,18 +54,7 @@ pub fn run(
                 let Some(job) = todo.get(next.fetch_add(1, Ordering::SeqCst)) else {
                     return;
                 };
-                let result =
-                    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| episode(job)))
-                        .map_err(|p| {
-                            let msg = p
-                                .downcast_ref::<String>()
-                                .cloned()
-                                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
-                                .unwrap_or_default();
-                            (true, format!("panicked: {msg}"))
-                        })
-                        .and_then(|r| r.map_err(|e| (false, e)));
-                if tx.send((job.clone(), result)).is_err() {
+                if tx.send((job.clone(), attempt(episode, job))).is_err() {
                     return;
                 }
             });
@@ -122,6 +111,24 @@ pub fn run(
         )));
     }
     Ok(written)
+}
+
+/// Runs one episode: its record, or `(true, why)` if it panicked and `(false, why)` if
+/// it could not run.
+fn attempt(
+    episode: &(dyn Fn(&Job) -> Result<Value, String> + Sync),
+    job: &Job,
+) -> Result<Value, (bool, String)> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| episode(job)))
+        .map_err(|p| {
+            let msg = p
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| p.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_default();
+            (true, format!("panicked: {msg}"))
+        })
+        .and_then(|r| r.map_err(|e| (false, e)))
 }
 
 #[cfg(test)]
