@@ -449,10 +449,14 @@ fn mean_std_cell(
     let v = values(t, label, l, f);
     let ours = match v.len() {
         0 => "–".to_string(),
-        n if n < fullest(t, l) => {
-            format!("{:.*} ± {:.*} (n = {n})", digits, mean(&v), digits, std(&v))
+        n => {
+            let cell = format!("{:.*} ± {:.*}", digits, mean(&v), digits, std(&v));
+            if n < fullest(t, l) {
+                format!("{cell} (n = {n})")
+            } else {
+                cell
+            }
         }
-        _ => format!("{:.*} ± {:.*}", digits, mean(&v), digits, std(&v)),
     };
     match theirs(method(label), l) {
         Some((m, sd)) => format!("{ours} [{m} ± {sd}]"),

@@ -12,6 +12,13 @@ use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 
+/// Stores an answer unless its key has one (the first one stored wins).
+const INSERT: &str =
+    "INSERT OR IGNORE INTO answers (key, model, kind, request, response) VALUES (?1, ?2, ?3, ?4, ?5)";
+
+/// The answer stored for a key.
+const ANSWER: &str = "SELECT response FROM answers WHERE key = ?1";
+
 /// The answer cache.
 pub struct AnswerCache {
     conn: Connection,
@@ -74,11 +81,7 @@ impl AnswerCache {
     pub fn get<T: DeserializeOwned>(&self, key: &str) -> Result<Option<T>, LlmError> {
         let text: Option<String> = self
             .conn
-            .query_row(
-                "SELECT response FROM answers WHERE key = ?1",
-                params![key],
-                |r| r.get(0),
-            )
+            .query_row(ANSWER, params![key], |r| r.get(0))
             .optional()
             .map_err(|e| self.err(e))?;
         text.map(|t| serde_json::from_str(&t).map_err(|e| self.err(format!("entry {key}: {e}"))))
@@ -96,10 +99,7 @@ impl AnswerCache {
     ) -> Result<(), LlmError> {
         let response = serde_json::to_string(answer).map_err(|e| self.err(e))?;
         self.conn
-            .execute(
-                "INSERT OR IGNORE INTO answers (key, model, kind, request, response) VALUES (?1, ?2, ?3, ?4, ?5)",
-                params![key, model, kind, request, response],
-            )
+            .execute(INSERT, params![key, model, kind, request, response])
             .map_err(|e| self.err(e))?;
         Ok(())
     }
@@ -138,6 +138,8 @@ impl AnswerCache {
             .map_err(err)?;
         let mut seen = Absorbed::default();
         let tx = self.conn.unchecked_transaction().map_err(|e| self.err(e))?;
+        let mut insert = tx.prepare(INSERT).map_err(|e| self.err(e))?;
+        let mut ours = tx.prepare(ANSWER).map_err(|e| self.err(e))?;
         let answers = rows
             .query_map([], |r| {
                 Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?, r.get(4)?))
@@ -146,26 +148,20 @@ impl AnswerCache {
         for row in answers {
             let (key, model, kind, request, response): (String, String, String, String, String) =
                 row.map_err(err)?;
-            let added = tx
-                .execute(
-                    "INSERT OR IGNORE INTO answers (key, model, kind, request, response) VALUES (?1, ?2, ?3, ?4, ?5)",
-                    params![key, model, kind, request, response],
-                )
+            let added = insert
+                .execute(params![key, model, kind, request, response])
                 .map_err(|e| self.err(e))?;
             if added == 1 {
                 seen.added += 1;
                 continue;
             }
             seen.known += 1;
-            let ours: String = tx
-                .query_row(
-                    "SELECT response FROM answers WHERE key = ?1",
-                    params![key],
-                    |r| r.get(0),
-                )
+            let here: String = ours
+                .query_row(params![key], |r| r.get(0))
                 .map_err(|e| self.err(e))?;
-            seen.differing += usize::from(ours != response);
+            seen.differing += usize::from(here != response);
         }
+        drop((insert, ours));
         tx.commit().map_err(|e| self.err(e))?;
         Ok(seen)
     }
