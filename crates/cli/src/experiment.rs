@@ -383,12 +383,7 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         .unwrap_or_else(|| PathBuf::from("results").join(&study.name));
     let mut results = ResultsDir::open(&out, &study, args.resume)?;
     let shard = args.shard.unwrap_or(Shard::ALL);
-    let done = results.done();
-    let todo: Vec<Job> = shard
-        .select(study.jobs())
-        .into_iter()
-        .filter(|j| !done.contains(j))
-        .collect();
+    let todo = results.pending(shard);
     announce(&study, &out, shard);
     let methods = built(&study.methods)?;
     let jobs = args.jobs.unwrap_or_else(|| {
@@ -409,44 +404,20 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         eprintln!("\ninterrupted: finishing the episodes in flight (run again with --resume)");
         flag.store(true, Ordering::SeqCst);
     });
-    let run_one = |job: &Job| -> Result<serde_json::Value, String> {
-        let method = methods
-            .iter()
-            .find(|m| m.name == job.method)
-            .expect("checked");
-        let h = match household(&study, &job.layout, job.problem) {
-            Ok(h) => h,
-            Err(e) => {
-                return Ok(
-                    serde_json::json!({"result": {"success": false, "failure": e.to_string()}}),
-                )
-            }
-        };
-        let a = match advisor.get(job, &stop) {
-            Ok(a) => a,
-            Err(e) => {
-                // Not an episode result: stop; the advice worker reports its error.
-                stop.store(true, Ordering::SeqCst);
-                return Err(e);
-            }
-        };
-        let a = a.as_ref();
-        let settings = Settings {
-            seed: job.problem,
-            max_replans: study.max_replans,
-            snapshot_particles: 0,
-            base: base.clone(),
-        };
-        let played = episode(&h, method, &settings, a, model.as_ref());
-        let line = Line::new(&h, None, method, a, &played);
-        Ok(serde_json::to_value(&line).expect("records serialise"))
+    let player = Player {
+        study: &study,
+        methods: &methods,
+        base,
+        advisor: &advisor,
+        model: model.as_ref(),
+        stop: &stop,
     };
     start_advisors(&advisor, first, args.llm_workers, &stop);
     let ran = experiments::run(
         &mut results,
         shard,
         jobs,
-        &run_one,
+        &|job| player.play(job),
         &stop,
         &mut Progress::stderr(),
     );
@@ -454,19 +425,73 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
     if let Some(e) = advisor.failure.lock().expect("not poisoned").take() {
         return Err(e);
     }
-    let n = ran?;
+    conclude(&args, &results, ran?, stop.load(Ordering::SeqCst))
+}
+
+/// What plays a study's episodes.
+struct Player<'a> {
+    study: &'a Study,
+    methods: &'a [Method],
+    /// The episode parameters every job starts from.
+    base: agent::executive::EpisodeParams,
+    advisor: &'a Advisor,
+    model: Option<&'a ModelPool>,
+    stop: &'a AtomicBool,
+}
+
+impl Player<'_> {
+    /// Plays `job`: its record, or why it could not run (its advice failed).
+    fn play(&self, job: &Job) -> Result<serde_json::Value, String> {
+        let method = self
+            .methods
+            .iter()
+            .find(|m| m.name == job.method)
+            .expect("checked");
+        let h = match household(self.study, &job.layout, job.problem) {
+            Ok(h) => h,
+            Err(e) => {
+                return Ok(
+                    serde_json::json!({"result": {"success": false, "failure": e.to_string()}}),
+                )
+            }
+        };
+        let a = match self.advisor.get(job, self.stop) {
+            Ok(a) => a,
+            Err(e) => {
+                // Not an episode result: stop; the advice worker reports its error.
+                self.stop.store(true, Ordering::SeqCst);
+                return Err(e);
+            }
+        };
+        let a = a.as_ref();
+        let settings = Settings {
+            seed: job.problem,
+            max_replans: self.study.max_replans,
+            snapshot_particles: 0,
+            base: self.base.clone(),
+        };
+        let played = episode(&h, method, &settings, a, self.model);
+        let line = Line::new(&h, None, method, a, &played);
+        Ok(serde_json::to_value(&line).expect("records serialise"))
+    }
+}
+
+/// Says how many episodes ran, and reports a complete study if asked to; the exit
+/// code.
+fn conclude(args: &ExperimentArgs, results: &ResultsDir, ran: usize, stopped: bool) -> Result<u8> {
     let total = results.done().len();
+    let out = results.dir();
     eprintln!(
-        "{n} episode(s) run; {total} of {} recorded in {}",
-        study.jobs().len(),
+        "{ran} episode(s) run; {total} of {} recorded in {}",
+        results.study().jobs().len(),
         out.display()
     );
-    if stop.load(Ordering::SeqCst) {
+    if stopped {
         return Ok(crate::exit::INTERRUPTED);
     }
-    if args.report && total == study.jobs().len() {
+    if args.report && total == results.study().jobs().len() {
         let (md, files) = experiments::report(
-            std::slice::from_ref(&out),
+            &[out.to_path_buf()],
             &out.join("report"),
             Some(&mut truth()),
         )?;

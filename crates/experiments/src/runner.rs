@@ -23,26 +23,18 @@ pub fn run(
     stop: &AtomicBool,
     progress: &mut Progress,
 ) -> Result<usize, Error> {
-    let done = results.done();
-    let todo: Vec<Job> = shard
-        .select(results.study().jobs())
-        .into_iter()
-        .filter(|j| !done.contains(j))
-        .collect();
-    progress.start(todo.len(), done.len());
-    let mut per_layout: std::collections::BTreeMap<&str, usize> = Default::default();
-    for j in &todo {
-        *per_layout.entry(&j.layout).or_default() += 1;
-    }
-    for (layout, n) in per_layout {
-        progress.expect(layout, n);
-    }
+    let todo = results.pending(shard);
+    announce(progress, &todo, results.done().len());
     let next = AtomicUsize::new(0);
-    // Err(true, …): panicked; Err(false, …): could not run.
-    let (tx, rx) = mpsc::channel::<(Job, Result<Value, (bool, String)>)>();
-    let mut written = 0;
-    let mut failure = None;
-    let mut panicked: Vec<String> = Vec::new();
+    let (tx, rx) = mpsc::channel::<(Job, Outcome)>();
+    let mut sink = Sink {
+        results,
+        progress,
+        stop,
+        written: 0,
+        failure: None,
+        not_run: Vec::new(),
+    };
     std::thread::scope(|scope| {
         for _ in 0..jobs.max(1) {
             let tx = tx.clone();
@@ -60,65 +52,100 @@ pub fn run(
             });
         }
         drop(tx);
-        for (job, result) in rx {
-            if failure.is_some() {
-                continue;
-            }
-            let mut record = match result {
-                Ok(r) => r,
-                // An episode the study's stop kept from starting (Ctrl-C while it
-                // waited for its advice) is just not run yet: --resume runs it.
-                Err((false, _)) if stop.load(Ordering::SeqCst) => continue,
-                Err((_, msg)) => {
-                    panicked.push(format!(
-                        "{} {} {}: {msg}",
-                        job.layout, job.problem, job.method
-                    ));
-                    continue;
-                }
-            };
-            if let Value::Object(m) = &mut record {
-                m.insert(
-                    "job".into(),
-                    serde_json::to_value(&job).expect("serialises"),
-                );
-            }
-            let success = record
-                .pointer("/result/success")
-                .and_then(Value::as_bool)
-                .unwrap_or(false);
-            match results.append(record) {
-                Ok(()) => {
-                    written += 1;
-                    progress.finished(&job, success);
-                }
-                Err(e) => {
-                    failure = Some(e);
-                    stop.store(true, Ordering::SeqCst);
-                }
-            }
+        for (job, outcome) in rx {
+            sink.take(job, outcome);
         }
     });
-    progress.end();
-    if let Some(e) = failure {
-        return Err(e);
-    }
-    if !panicked.is_empty() {
-        return Err(Error::Results(format!(
-            "{} episode(s) panicked or could not run and were not recorded (run again with --resume to retry them):\n  {}",
-            panicked.len(),
-            panicked.join("\n  ")
-        )));
-    }
-    Ok(written)
+    sink.finish()
 }
 
-/// Runs one episode: its record, or `(true, why)` if it panicked and `(false, why)` if
-/// it could not run.
-fn attempt(
-    episode: &(dyn Fn(&Job) -> Result<Value, String> + Sync),
-    job: &Job,
-) -> Result<Value, (bool, String)> {
+/// An episode's record, or `Err((true, why))` if it panicked and `Err((false, why))`
+/// if it could not run.
+type Outcome = Result<Value, (bool, String)>;
+
+/// Tells `progress` how many episodes there are to run, in all and per layout.
+fn announce(progress: &mut Progress, todo: &[Job], done: usize) {
+    progress.start(todo.len(), done);
+    let mut per_layout: std::collections::BTreeMap<&str, usize> = Default::default();
+    for j in todo {
+        *per_layout.entry(&j.layout).or_default() += 1;
+    }
+    for (layout, n) in per_layout {
+        progress.expect(layout, n);
+    }
+}
+
+/// Where finished episodes go: records to the results folder, failures to a list.
+struct Sink<'a> {
+    results: &'a mut ResultsDir,
+    progress: &'a mut Progress,
+    stop: &'a AtomicBool,
+    written: usize,
+    /// The results folder's first write error; after it nothing more is written.
+    failure: Option<Error>,
+    /// Episodes that panicked or could not run, with why.
+    not_run: Vec<String>,
+}
+
+impl Sink<'_> {
+    /// Records `job`'s record, or notes why it has none.
+    fn take(&mut self, job: Job, outcome: Outcome) {
+        if self.failure.is_some() {
+            return;
+        }
+        let mut record = match outcome {
+            Ok(r) => r,
+            // An episode the study's stop kept from starting (Ctrl-C while it waited
+            // for its advice) is just not run yet: --resume runs it.
+            Err((false, _)) if self.stop.load(Ordering::SeqCst) => return,
+            Err((_, msg)) => {
+                let why = format!("{} {} {}: {msg}", job.layout, job.problem, job.method);
+                self.not_run.push(why);
+                return;
+            }
+        };
+        if let Value::Object(m) = &mut record {
+            m.insert(
+                "job".into(),
+                serde_json::to_value(&job).expect("serialises"),
+            );
+        }
+        let success = record
+            .pointer("/result/success")
+            .and_then(Value::as_bool)
+            .unwrap_or(false);
+        match self.results.append(record) {
+            Ok(()) => {
+                self.written += 1;
+                self.progress.finished(&job, success);
+            }
+            Err(e) => {
+                self.failure = Some(e);
+                self.stop.store(true, Ordering::SeqCst);
+            }
+        }
+    }
+
+    /// The number of episodes recorded, or the first write error, or the list of
+    /// episodes without a record.
+    fn finish(self) -> Result<usize, Error> {
+        self.progress.end();
+        if let Some(e) = self.failure {
+            return Err(e);
+        }
+        if !self.not_run.is_empty() {
+            return Err(Error::Results(format!(
+                "{} episode(s) panicked or could not run and were not recorded (run again with --resume to retry them):\n  {}",
+                self.not_run.len(),
+                self.not_run.join("\n  ")
+            )));
+        }
+        Ok(self.written)
+    }
+}
+
+/// Runs one episode.
+fn attempt(episode: &(dyn Fn(&Job) -> Result<Value, String> + Sync), job: &Job) -> Outcome {
     std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| episode(job)))
         .map_err(|p| {
             let msg = p

@@ -74,6 +74,11 @@ impl ResultsDir {
         &self.dir
     }
 
+    /// The folder.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
     /// The study.
     pub fn study(&self) -> &Study {
         &self.study
@@ -87,6 +92,16 @@ impl ResultsDir {
     /// The jobs already recorded.
     pub fn done(&self) -> std::collections::BTreeSet<Job> {
         self.records.iter().filter_map(job_of).collect()
+    }
+
+    /// The jobs of `shard` not yet recorded, in the study's order.
+    pub fn pending(&self, shard: crate::Shard) -> Vec<Job> {
+        let done = self.done();
+        shard
+            .select(self.study.jobs())
+            .into_iter()
+            .filter(|j| !done.contains(j))
+            .collect()
     }
 
     /// Appends a record (it must carry its `job`) and syncs it to disk.
