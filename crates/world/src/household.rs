@@ -242,71 +242,34 @@ impl Household {
             reason,
         };
         let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
-        let all_objects = data.objects();
-        let candidates: Vec<&str> = data
-            .rooms()
-            .filter(|r| {
-                data.receptacles(r)
-                    .filter(|rec| !data.object_distribution(r, rec).is_empty())
-                    .count()
-                    >= params.layout.surfaces_per_room
-            })
-            .collect();
-        if candidates.len() < params.layout.rooms {
-            return Err(err(format!(
-                "only {} room types have {} receptacles with objects",
-                candidates.len(),
-                params.layout.surfaces_per_room
-            )));
-        }
-        let room_types: Vec<&str> = candidates
-            .choose_multiple(&mut rng, params.layout.rooms)
-            .copied()
-            .collect();
+        let room_types = choose_room_types(data, params, &mut rng).map_err(err)?;
         let mut used: Vec<String> = Vec::new();
         let mut rooms = Vec::new();
         for (ri, &room) in room_types.iter().enumerate() {
-            let recs: Vec<&str> = data
-                .receptacles(room)
-                .filter(|rec| !data.object_distribution(room, rec).is_empty())
-                .collect();
+            let recs: Vec<&str> = stocked(data, room).collect();
             let chosen: Vec<&str> = recs
                 .choose_multiple(&mut rng, params.layout.surfaces_per_room)
                 .copied()
                 .collect();
             let center = GRID[ri];
-            let mut surfaces = Vec::new();
-            for (si, &rec) in chosen.iter().enumerate() {
-                let body = Aabb {
-                    center: [center.0, center.1 + OFFSETS[si], SURFACE_SIZE.2 / 2.0],
-                    size: [SURFACE_SIZE.0, SURFACE_SIZE.1, SURFACE_SIZE.2],
-                };
-                let mut names = Vec::new();
-                for _ in 0..params.objects_per_surface.min(SLOTS) {
-                    let pick = match params.placement {
-                        Placement::Commonsense => {
-                            sample_weighted(&data.object_distribution(room, rec), &used, &mut rng)
-                        }
-                        Placement::Randomized => all_objects
-                            .iter()
-                            .filter(|o| !used.iter().any(|u| u == *o))
-                            .copied()
-                            .collect::<Vec<_>>()
-                            .choose(&mut rng)
-                            .map(|s| s.to_string()),
+            let surfaces = chosen
+                .iter()
+                .enumerate()
+                .map(|(si, &rec)| {
+                    let body = Aabb {
+                        center: [center.0, center.1 + OFFSETS[si], SURFACE_SIZE.2 / 2.0],
+                        size: [SURFACE_SIZE.0, SURFACE_SIZE.1, SURFACE_SIZE.2],
                     };
-                    let Some(name) = pick else { break };
-                    used.push(name.clone());
-                    names.push(name);
-                }
-                surfaces.push(Surface {
-                    name: format!("{room}/{rec}"),
-                    kind: rec.to_string(),
-                    occluders: occluders(&body),
-                    objects: place(&body, names, &mut rng),
-                    body,
-                });
-            }
+                    let names = fill(data, params, room, rec, &mut used, &mut rng);
+                    Surface {
+                        name: format!("{room}/{rec}"),
+                        kind: rec.to_string(),
+                        occluders: occluders(&body),
+                        objects: place(&body, names, &mut rng),
+                        body,
+                    }
+                })
+                .collect();
             rooms.push(Room {
                 name: room.to_string(),
                 center: [center.0, center.1],
@@ -314,32 +277,12 @@ impl Household {
                 surfaces,
             });
         }
-        let placed: Vec<(&str, &str)> = rooms
-            .iter()
-            .flat_map(|r| {
-                r.surfaces.iter().flat_map(|s| {
-                    s.objects
-                        .iter()
-                        .map(move |o| (o.name.as_str(), s.name.as_str()))
-                })
-            })
-            .collect();
-        let &(target, home) = placed
-            .choose(&mut rng)
-            .ok_or_else(|| err("no object could be placed".into()))?;
-        let others: Vec<&str> = rooms
-            .iter()
-            .flat_map(|r| r.surfaces.iter().map(|s| s.name.as_str()))
-            .filter(|s| *s != home)
-            .collect();
-        let goal = others
-            .choose(&mut rng)
-            .ok_or_else(|| err("a goal surface other than the target's is needed".into()))?;
+        let (target, goal) = choose_target_and_goal(&rooms, &mut rng).map_err(err)?;
         Ok(Household {
             schema: 1,
             params: params.clone(),
-            target: target.to_string(),
-            goal_surface: goal.to_string(),
+            target,
+            goal_surface: goal,
             rooms,
         })
     }
@@ -387,6 +330,102 @@ impl Household {
                 .map(|j| (i, j))
         })
     }
+}
+
+/// The receptacles of `room` that Housekeep puts objects on.
+fn stocked<'a>(data: &'a Housekeep, room: &'a str) -> impl Iterator<Item = &'a str> + 'a {
+    data.receptacles(room)
+        .filter(move |rec| !data.object_distribution(room, rec).is_empty())
+}
+
+/// The household's room types: a random choice among those with enough stocked
+/// receptacles.
+fn choose_room_types<'a>(
+    data: &'a Housekeep,
+    params: &GenerationParams,
+    rng: &mut ChaCha8Rng,
+) -> Result<Vec<&'a str>, String> {
+    let wanted = params.layout.surfaces_per_room;
+    let candidates: Vec<&str> = data
+        .rooms()
+        .filter(|r| stocked(data, r).count() >= wanted)
+        .collect();
+    if candidates.len() < params.layout.rooms {
+        return Err(format!(
+            "only {} room types have {wanted} receptacles with objects",
+            candidates.len()
+        ));
+    }
+    Ok(candidates
+        .choose_multiple(rng, params.layout.rooms)
+        .copied()
+        .collect())
+}
+
+/// The objects put on receptacle `rec` of `room`, none of them `used` before (they
+/// are added to it): up to the surface's slots, by Housekeep's distribution there or
+/// uniformly over all objects.
+fn fill(
+    data: &Housekeep,
+    params: &GenerationParams,
+    room: &str,
+    rec: &str,
+    used: &mut Vec<String>,
+    rng: &mut ChaCha8Rng,
+) -> Vec<String> {
+    let all = match params.placement {
+        Placement::Commonsense => Vec::new(),
+        Placement::Randomized => data.objects(),
+    };
+    let mut names = Vec::new();
+    for _ in 0..params.objects_per_surface.min(SLOTS) {
+        let pick = match params.placement {
+            Placement::Commonsense => {
+                sample_weighted(&data.object_distribution(room, rec), used, rng)
+            }
+            Placement::Randomized => all
+                .iter()
+                .filter(|o| !used.iter().any(|u| u == *o))
+                .copied()
+                .collect::<Vec<_>>()
+                .choose(rng)
+                .map(|s| s.to_string()),
+        };
+        let Some(name) = pick else { break };
+        used.push(name.clone());
+        names.push(name);
+    }
+    names
+}
+
+/// The target, a random placed object, and the goal, a random surface other than
+/// the target's.
+fn choose_target_and_goal(
+    rooms: &[Room],
+    rng: &mut ChaCha8Rng,
+) -> Result<(String, String), String> {
+    let placed: Vec<(&str, &str)> = rooms
+        .iter()
+        .flat_map(|r| {
+            r.surfaces.iter().flat_map(|s| {
+                s.objects
+                    .iter()
+                    .map(move |o| (o.name.as_str(), s.name.as_str()))
+            })
+        })
+        .collect();
+    let &(target, home) = placed
+        .choose(rng)
+        .ok_or_else(|| "no object could be placed".to_string())?;
+    let others: Vec<&str> = rooms
+        .iter()
+        .flat_map(|r| r.surfaces.iter().map(|s| s.name.as_str()))
+        .filter(|s| *s != home)
+        .collect();
+    let goal = others
+        .choose(rng)
+        .ok_or_else(|| "a goal surface other than the target's is needed".to_string())?;
+    Ok((target.to_string(), goal.to_string()))
 }
 
 /// Draws one object from a distribution, skipping those already used.
