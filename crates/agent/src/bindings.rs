@@ -150,17 +150,11 @@ const HELD: Option<[f64; 3]> = Some([OBJECT_SIZE; 3]);
 
 /// The streams of `stream.pddl` over `k`.
 pub fn stream_map(k: Arc<Knowledge>) -> StreamMap {
-    let held = HELD;
     let (k1, k2, k3, k4, k5, k6) = (k.clone(), k.clone(), k.clone(), k.clone(), k.clone(), k);
     let map = EAGER.iter().fold(StreamMap::new(), |m, s| m.eager(s));
     map.stream(
         "sample-pose",
-        from_sampler::<2, 1>(10, move |[_, s], attempt| {
-            let name = v(s)?.as_name()?;
-            let xs: Vec<f64> = name.bytes().map(f64::from).collect();
-            let p = samplers::placement(&k1.scene, name, &mut rng(&k1, 1, &xs, attempt))?;
-            Some([Value::new(Val::pose(p))])
-        }),
+        from_sampler::<2, 1>(10, move |[_, s], attempt| sample_pose(&k1, s, attempt)),
     )
     .stream(
         "sample-grasp",
@@ -169,81 +163,28 @@ pub fn stream_map(k: Arc<Knowledge>) -> StreamMap {
     .stream(
         "inverse-kinematics",
         from_sampler::<3, 1>(10, move |[_, p, _], attempt| {
-            let pose = v(p)?.as_pose()?;
-            if injected_failure(&k2, 2, &pose, attempt) {
-                return None;
-            }
-            let q = samplers::reach_config(
-                &k2.scene,
-                &k2.model,
-                pose,
-                held,
-                &mut rng(&k2, 2, &pose, attempt),
-            )?;
-            Some([Value::new(Val::conf(&q))])
+            inverse_kinematics(&k2, p, attempt)
         }),
     )
     .stream(
         "plan-base-motion",
-        from_fn::<2, 1>(move |[a, b]| {
-            let (a, b) = (v(a)?.as_conf()?, v(b)?.as_conf()?);
-            if injected_failure(&k3, 4, &[a.x, a.y, a.theta, b.x, b.y, b.theta], 0) {
-                return None;
-            }
-            let key = (bits_of_conf(&a), bits_of_conf(&b));
-            let known = k3.motions.lock().expect("not poisoned").get(&key).cloned();
-            let path = match known {
-                Some(path) => path,
-                None => {
-                    let seed = mix(k3.seed, &[a.x, a.y, a.theta, b.x, b.y, b.theta]);
-                    let path =
-                        samplers::base_motion(&k3.scene, &k3.model, &k3.motion, held, a, b, seed);
-                    let mut memo = k3.motions.lock().expect("not poisoned");
-                    memo.insert(key, path.clone());
-                    path
-                }
-            }?;
-            let bits = path.configs.iter().map(bits_of_conf).collect();
-            Some([Value::new(Val::Traj(bits))])
-        }),
+        from_fn::<2, 1>(move |[a, b]| base_motion(&k3, a, b)),
     )
     .stream(
         "sample-bpose",
         from_gen_fn::<2, 1, _>(move |[_, s]| {
-            let poses = v(s)
-                .and_then(Val::as_name)
-                .and_then(|n| k4.candidates.get(n))
-                .cloned()
-                .unwrap_or_default();
-            poses.into_iter().map(|p| vec![[Value::new(Val::pose(p))]])
+            body_poses(&k4, s)
+                .into_iter()
+                .map(|p| vec![[Value::new(Val::pose(p))]])
         }),
     )
     .stream(
         "inverse-visibility",
         from_sampler::<3, 3>(VIS_ATTEMPTS, move |[_, pb, s], attempt| {
-            let (target, support) = (v(pb)?.as_pose()?, v(s)?.as_name()?);
-            if injected_failure(&k5, 5, &target, attempt) {
-                return None;
-            }
-            let (q, Head { pan, tilt }) = view(&k5, target, support, attempt)?;
-            let head = [pan, tilt].map(f64::to_bits);
-            Some([
-                Value::new(Val::conf(&q)),
-                Value::new(Val::Head(head)),
-                Value::new(Val::HeadTraj(head)),
-            ])
+            inverse_visibility(&k5, pb, s, attempt)
         }),
     )
-    .function("movecost", move |args| {
-        let (a, b) = (
-            args[0].get::<Val>().and_then(Val::as_conf),
-            args[1].get::<Val>().and_then(Val::as_conf),
-        );
-        match (a, b) {
-            (Some(a), Some(b)) => 1.0 + (a.x - b.x).hypot(a.y - b.y),
-            _ => f64::INFINITY,
-        }
-    })
+    .function("movecost", move_cost)
     .function("detectcost", move |args| {
         args[1]
             .get::<Val>()
@@ -251,6 +192,85 @@ pub fn stream_map(k: Arc<Knowledge>) -> StreamMap {
             .and_then(|s| k6.detect_cost.get(s).copied())
             .unwrap_or(MAX_DETECT_COST)
     })
+}
+
+/// `sample-pose`: draw `attempt` of a placement on surface `s`.
+fn sample_pose(k: &Knowledge, s: &Value, attempt: u64) -> Option<[Value; 1]> {
+    let name = v(s)?.as_name()?;
+    let xs: Vec<f64> = name.bytes().map(f64::from).collect();
+    let p = samplers::placement(&k.scene, name, &mut rng(k, 1, &xs, attempt))?;
+    Some([Value::new(Val::pose(p))])
+}
+
+/// `inverse-kinematics`: draw `attempt` of a base configuration reaching pose `p`.
+fn inverse_kinematics(k: &Knowledge, p: &Value, attempt: u64) -> Option<[Value; 1]> {
+    let pose = v(p)?.as_pose()?;
+    if injected_failure(k, 2, &pose, attempt) {
+        return None;
+    }
+    let mut rng = rng(k, 2, &pose, attempt);
+    let q = samplers::reach_config(&k.scene, &k.model, pose, HELD, &mut rng)?;
+    Some([Value::new(Val::conf(&q))])
+}
+
+/// `plan-base-motion`: a collision-free base path from `a` to `b`, planned once per
+/// pair of configurations and remembered.
+fn base_motion(k: &Knowledge, a: &Value, b: &Value) -> Option<[Value; 1]> {
+    let (a, b) = (v(a)?.as_conf()?, v(b)?.as_conf()?);
+    let xs = [a.x, a.y, a.theta, b.x, b.y, b.theta];
+    if injected_failure(k, 4, &xs, 0) {
+        return None;
+    }
+    let key = (bits_of_conf(&a), bits_of_conf(&b));
+    let known = k.motions.lock().expect("not poisoned").get(&key).cloned();
+    let path = match known {
+        Some(path) => path,
+        None => {
+            let seed = mix(k.seed, &xs);
+            let path = samplers::base_motion(&k.scene, &k.model, &k.motion, HELD, a, b, seed);
+            let mut memo = k.motions.lock().expect("not poisoned");
+            memo.insert(key, path.clone());
+            path
+        }
+    }?;
+    let bits = path.configs.iter().map(bits_of_conf).collect();
+    Some([Value::new(Val::Traj(bits))])
+}
+
+/// `sample-bpose`: the belief's candidate poses on surface `s`.
+fn body_poses(k: &Knowledge, s: &Value) -> Vec<[f64; 3]> {
+    v(s).and_then(Val::as_name)
+        .and_then(|n| k.candidates.get(n))
+        .cloned()
+        .unwrap_or_default()
+}
+
+/// `inverse-visibility`: draw `attempt` of a base configuration and head angles from
+/// which the camera sees pose `pb` on surface `s`.
+fn inverse_visibility(k: &Knowledge, pb: &Value, s: &Value, attempt: u64) -> Option<[Value; 3]> {
+    let (target, support) = (v(pb)?.as_pose()?, v(s)?.as_name()?);
+    if injected_failure(k, 5, &target, attempt) {
+        return None;
+    }
+    let (q, Head { pan, tilt }) = view(k, target, support, attempt)?;
+    let head = [pan, tilt].map(f64::to_bits);
+    Some([
+        Value::new(Val::conf(&q)),
+        Value::new(Val::Head(head)),
+        Value::new(Val::HeadTraj(head)),
+    ])
+}
+
+/// `movecost`: 1 plus the straight-line distance between two configurations.
+fn move_cost(args: &[Value]) -> f64 {
+    let (a, b) = (
+        args[0].get::<Val>().and_then(Val::as_conf),
+        args[1].get::<Val>().and_then(Val::as_conf),
+    );
+    match (a, b) {
+        (Some(a), Some(b)) => 1.0 + (a.x - b.x).hypot(a.y - b.y),
+        _ => f64::INFINITY,
+    }
 }
 
 /// Whether fault injection fails draw `attempt` of `stream` on `xs`.
