@@ -619,24 +619,12 @@ impl Run<'_> {
             .iter()
             .find(|(n, _)| *n == self.h.target)
             .map(|(_, p)| *p);
-        let co_detected: Vec<CoDetection> = match self.strength {
-            Some(f) => det
-                .objects
-                .iter()
-                .filter(|(n, _)| *n != self.h.target)
-                .map(|(n, _)| CoDetection {
-                    class: n.clone(),
-                    strength: f(n),
-                })
-                .collect(),
-            None => Vec::new(),
-        };
         let seen: Vec<&str> = det.objects.iter().map(|(n, _)| n.as_str()).collect();
         let obs = Observation {
             room: r,
             surface: s,
             detected: found,
-            co_detected,
+            co_detected: self.co_detections(&seen),
         };
         let cam = self.sim.camera();
         let support = self
@@ -658,14 +646,8 @@ impl Run<'_> {
             .map_err(|e| e.to_string())?;
         if let Some(p) = found {
             self.state = TargetState::Located(p, surface.clone());
-        } else if let Some(advisor) = self.advisor.as_mut() {
-            let mut c = before;
-            c.visibility = self.belief.surface_visibility(r, s);
-            let advice = advisor(&c)?;
-            self.belief
-                .set_rooms(&advice.rooms, ADVICE_FLOOR)
-                .and_then(|_| self.belief.set_surfaces(r, &advice.surfaces, ADVICE_FLOOR))
-                .map_err(|e| format!("the belief advisor's answer: {e}"))?;
+        } else {
+            self.advise(before)?;
         }
         let detail = format!(
             "{surface}: {} (saw {}); p(surface) now {:.3}",
@@ -737,6 +719,39 @@ fn sample(p: &belief::Particles, n: usize) -> Vec<[f32; 3]> {
 const ADVICE_FLOOR: f64 = 0.01;
 
 impl Run<'_> {
+    /// The co-location strengths of the objects `seen` other than the target (none
+    /// without co-location).
+    fn co_detections(&self, seen: &[&str]) -> Vec<CoDetection> {
+        let Some(f) = self.strength else {
+            return Vec::new();
+        };
+        seen.iter()
+            .filter(|n| **n != self.h.target)
+            .map(|n| CoDetection {
+                class: n.to_string(),
+                strength: f(n),
+            })
+            .collect()
+    }
+
+    /// With an advisor (LGBU), replaces the room and surface levels by its answer to
+    /// `c`, the consultation on the surface just looked at (its visibility taken
+    /// after the look's update).
+    fn advise(&mut self, mut c: Consultation) -> Result<(), String> {
+        let Some(advisor) = self.advisor.as_mut() else {
+            return Ok(());
+        };
+        c.visibility = self.belief.surface_visibility(c.room, c.surface);
+        let advice = advisor(&c)?;
+        self.belief
+            .set_rooms(&advice.rooms, ADVICE_FLOOR)
+            .and_then(|_| {
+                self.belief
+                    .set_surfaces(c.room, &advice.surfaces, ADVICE_FLOOR)
+            })
+            .map_err(|e| format!("the belief advisor's answer: {e}"))
+    }
+
     /// The belief about room `r` and its surface `s`, for the advisor.
     fn consultation(&self, r: usize, s: usize, seen: &[&str]) -> Consultation {
         let rooms = self.h.rooms.iter().map(|x| x.name.clone());
