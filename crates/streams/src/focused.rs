@@ -261,17 +261,9 @@ impl<'p> Focused<'p> {
                     o.store
                         .bindings(&decl.inputs, &decl.domain, &self.s.problem.objects)
                 {
-                    let mut cx = cx;
-                    if inputs.iter().all(|&x| x < OPT) {
-                        if let Some(&ri) = self.s.known.get(si, &inputs) {
-                            let inst = &self.s.instances[ri];
-                            if self.disabled.contains(&ri) || inst.exhausted {
-                                continue;
-                            }
-                            // A further result of an instance costs its calls so far.
-                            cx += inst.calls;
-                        }
-                    }
+                    let Some(cx) = self.further_complexity(si, &inputs, cx) else {
+                        continue;
+                    };
                     if cx + 1 > level {
                         o.limited = true;
                         continue;
@@ -280,45 +272,8 @@ impl<'p> Focused<'p> {
                         continue;
                     }
                     seen.insert(si, inputs.clone(), ());
-                    let n_out = decl.outputs.len();
-                    let names = &mut self.names;
-                    let key = if self.s.map.shared.contains(&decl.name) {
-                        Vec::new()
-                    } else {
-                        inputs.clone()
-                    };
-                    let outputs = self
-                        .outputs
-                        .entry((si, key))
-                        .or_insert_with(|| {
-                            (0..n_out)
-                                .map(|_| {
-                                    names.push(format!("#o{}", names.len()));
-                                    OPT + names.len() as ObjectId - 1
-                                })
-                                .collect()
-                        })
-                        .clone();
-                    let vars: Vec<String> =
-                        decl.inputs.iter().chain(&decl.outputs).cloned().collect();
-                    let binding: Vec<ObjectId> = inputs.iter().chain(&outputs).copied().collect();
-                    let idx = o.achievers.len();
-                    for atom in &decl.certified {
-                        let fact = ground(atom, &vars, &binding, &self.s.problem.objects);
-                        if o.store.add(fact.clone(), cx + 1) {
-                            o.facts.push(fact.clone());
-                            o.achiever.insert(fact, idx);
-                            changed = true;
-                        }
-                    }
-                    o.achievers.push(Achiever {
-                        stream: si,
-                        kind: Kind::Stream,
-                        inputs,
-                        outputs,
-                        complexity: cx,
-                        fluents: Vec::new(),
-                    });
+                    let outputs = self.optimistic_outputs(si, &inputs);
+                    changed |= self.certify(&mut o, si, inputs, outputs, cx);
                 }
             }
             changed |= self.apply_rules_optimistically(&mut o);
@@ -326,6 +281,81 @@ impl<'p> Focused<'p> {
                 return o;
             }
         }
+    }
+
+    /// The complexity of stream `si`'s next result on `inputs`, whose facts have
+    /// complexity `cx`: a further result of a known instance costs its calls so far;
+    /// `None` for an instance disabled or exhausted.
+    fn further_complexity(&self, si: usize, inputs: &[ObjectId], cx: u32) -> Option<u32> {
+        if !inputs.iter().all(|&x| x < OPT) {
+            return Some(cx);
+        }
+        let Some(&ri) = self.s.known.get(si, inputs) else {
+            return Some(cx);
+        };
+        let inst = &self.s.instances[ri];
+        if self.disabled.contains(&ri) || inst.exhausted {
+            return None;
+        }
+        Some(cx + inst.calls)
+    }
+
+    /// The optimistic objects standing for stream `si`'s outputs on `inputs`, named
+    /// once per instance (once per stream for a shared-output stream).
+    fn optimistic_outputs(&mut self, si: usize, inputs: &[ObjectId]) -> Vec<ObjectId> {
+        let decl = &self.s.problem.streams.streams[si];
+        let n_out = decl.outputs.len();
+        let names = &mut self.names;
+        let key = if self.s.map.shared.contains(&decl.name) {
+            Vec::new()
+        } else {
+            inputs.to_vec()
+        };
+        self.outputs
+            .entry((si, key))
+            .or_insert_with(|| {
+                (0..n_out)
+                    .map(|_| {
+                        names.push(format!("#o{}", names.len()));
+                        OPT + names.len() as ObjectId - 1
+                    })
+                    .collect()
+            })
+            .clone()
+    }
+
+    /// Adds the facts stream `si` certifies on `inputs` and `outputs` to `o`, at
+    /// complexity `cx + 1`, with the stream as their achiever; whether any was new.
+    fn certify(
+        &self,
+        o: &mut Optimistic,
+        si: usize,
+        inputs: Vec<ObjectId>,
+        outputs: Vec<ObjectId>,
+        cx: u32,
+    ) -> bool {
+        let decl = &self.s.problem.streams.streams[si];
+        let vars: Vec<String> = decl.inputs.iter().chain(&decl.outputs).cloned().collect();
+        let binding: Vec<ObjectId> = inputs.iter().chain(&outputs).copied().collect();
+        let idx = o.achievers.len();
+        let mut changed = false;
+        for atom in &decl.certified {
+            let fact = ground(atom, &vars, &binding, &self.s.problem.objects);
+            if o.store.add(fact.clone(), cx + 1) {
+                o.facts.push(fact.clone());
+                o.achiever.insert(fact, idx);
+                changed = true;
+            }
+        }
+        o.achievers.push(Achiever {
+            stream: si,
+            kind: Kind::Stream,
+            inputs,
+            outputs,
+            complexity: cx,
+            fluents: Vec::new(),
+        });
+        changed
     }
 
     /// Applies the rules to the optimistic facts, recording each application.
