@@ -263,55 +263,18 @@ impl<'p> Session<'p> {
 
     /// Calls instance `i` once; returns the output tuples it produced (as objects).
     pub fn call(&mut self, i: usize) -> Vec<Vec<ObjectId>> {
-        let decl = &self.problem.streams.streams[self.instances[i].stream];
-        let imp = &self.map.streams[&decl.name];
-        let inst = &mut self.instances[i];
-        let objects = &self.problem.objects;
-        let values: Vec<crate::Value> = inst
-            .inputs
-            .iter()
-            .map(|&o| objects.get(o).value.clone())
-            .collect();
-        let fluents: Vec<(String, Vec<crate::Value>)> = inst
-            .fluents
-            .iter()
-            .map(|(p, args)| {
-                (
-                    p.clone(),
-                    args.iter().map(|&o| objects.get(o).value.clone()).collect(),
-                )
-            })
-            .collect();
-        let generator = &mut inst.generator;
-        let result = catch_unwind(AssertUnwindSafe(|| {
-            generator
-                .get_or_insert_with(|| imp.start(&values, &fluents))
-                .next()
-        }));
-        inst.calls += 1;
-        inst.exhausted = inst.generator.as_ref().is_none_or(|g| g.exhausted());
-        let entry = self.stats.calls.entry(decl.name.clone()).or_default();
-        entry.0 += 1;
-        let outputs = match result {
-            Ok(Ok(o)) => o,
-            Ok(Err(msg)) => {
-                self.failure(i, format!("failed: {msg}"));
-                return Vec::new();
-            }
-            Err(panic) => {
-                let msg = panic
-                    .downcast_ref::<&str>()
-                    .map(|s| s.to_string())
-                    .or_else(|| panic.downcast_ref::<String>().cloned())
-                    .unwrap_or_default();
-                inst.exhausted = true;
-                self.failure(i, format!("panicked: {msg}"));
+        let outputs = match self.draw(i) {
+            Ok(o) => o,
+            Err(why) => {
+                self.failure(i, why);
                 return Vec::new();
             }
         };
+        let decl = &self.problem.streams.streams[self.instances[i].stream];
         if outputs.is_empty() {
             self.stats.calls.get_mut(&decl.name).expect("entry").1 += 1;
         }
+        let inst = &self.instances[i];
         let complexity = inst.complexity + inst.calls;
         let inputs = inst.inputs.clone();
         let mut produced = Vec::new();
@@ -340,6 +303,45 @@ impl<'p> Session<'p> {
         }
         self.instances[i].results.extend(produced.iter().cloned());
         produced
+    }
+
+    /// Draws the next output tuples of instance `i` from its generator (started on
+    /// the first call), counting the call; why, if the stream failed or panicked (a
+    /// panicking instance is exhausted).
+    fn draw(&mut self, i: usize) -> Result<Vec<Vec<crate::Value>>, String> {
+        let decl = &self.problem.streams.streams[self.instances[i].stream];
+        let imp = &self.map.streams[&decl.name];
+        let inst = &mut self.instances[i];
+        let objects = &self.problem.objects;
+        let value = |o: &ObjectId| objects.get(*o).value.clone();
+        let values: Vec<crate::Value> = inst.inputs.iter().map(value).collect();
+        let fluents: Vec<(String, Vec<crate::Value>)> = inst
+            .fluents
+            .iter()
+            .map(|(p, args)| (p.clone(), args.iter().map(value).collect()))
+            .collect();
+        let generator = &mut inst.generator;
+        let result = catch_unwind(AssertUnwindSafe(|| {
+            generator
+                .get_or_insert_with(|| imp.start(&values, &fluents))
+                .next()
+        }));
+        inst.calls += 1;
+        inst.exhausted = inst.generator.as_ref().is_none_or(|g| g.exhausted());
+        self.stats.calls.entry(decl.name.clone()).or_default().0 += 1;
+        match result {
+            Ok(Ok(o)) => Ok(o),
+            Ok(Err(msg)) => Err(format!("failed: {msg}")),
+            Err(panic) => {
+                let msg = panic
+                    .downcast_ref::<&str>()
+                    .map(|s| s.to_string())
+                    .or_else(|| panic.downcast_ref::<String>().cloned())
+                    .unwrap_or_default();
+                inst.exhausted = true;
+                Err(format!("panicked: {msg}"))
+            }
+        }
     }
 
     /// The instance of stream `stream` on `inputs`, created if new.
