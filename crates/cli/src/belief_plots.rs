@@ -53,6 +53,36 @@ fn occluded(q: [f64; 3]) -> bool {
 pub fn run(args: PlotArgs) -> Result<u8> {
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create {}", args.out.display()))?;
+    for (name, strengths, which) in [
+        (
+            "fig6_colocation_positive",
+            [0.0, 0.3, 0.6, 0.9],
+            "similarity s >= 0 (fig. 6)",
+        ),
+        (
+            "fig7_colocation_negative",
+            [0.0, -0.3, -0.6, -0.9],
+            "similarity s <= 0 (fig. 7)",
+        ),
+    ] {
+        save(
+            &colocation_chart(&strengths, which).render(640, 400),
+            &args.out,
+            name,
+        )?;
+    }
+    save(
+        &particle_map(args.seed).render(360, 900),
+        &args.out,
+        "fig8_particles",
+    )?;
+    println!("wrote fig6_colocation_positive, fig7_colocation_negative, fig8_particles (.png, .svg) to {}", args.out.display());
+    Ok(crate::exit::OK)
+}
+
+/// The co-location model's distribution over five locations, the co-detected object
+/// at the middle one (`loc_j`), one series per similarity in `strengths`.
+fn colocation_chart(strengths: &[f64], which: &str) -> BarChart {
     let n = 5;
     let locations: Vec<String> = (0..n)
         .map(|l| {
@@ -63,53 +93,44 @@ pub fn run(args: PlotArgs) -> Result<u8> {
             }
         })
         .collect();
-    for (name, strengths) in [
-        ("fig6_colocation_positive", [0.0, 0.3, 0.6, 0.9]),
-        ("fig7_colocation_negative", [0.0, -0.3, -0.6, -0.9]),
-    ] {
-        let series = strengths
-            .iter()
-            .map(|&s| {
-                let f: Vec<f64> = (0..n).map(|l| colocation_factor(s, n, l, 2)).collect();
-                let total: f64 = f.iter().sum();
-                Series {
-                    label: format!("s = {s}"),
-                    values: f.iter().map(|v| v / total).collect(),
-                    errors: None,
-                }
-            })
-            .collect();
-        let chart = BarChart {
-            title: format!(
-                "P(x_i = loc | x_j = loc_j) over {n} locations, {}",
-                if name.contains("positive") {
-                    "similarity s >= 0 (fig. 6)"
-                } else {
-                    "similarity s <= 0 (fig. 7)"
-                }
-            ),
-            categories: locations.clone(),
-            series,
-            y_label: "probability".into(),
-        };
-        save(&chart.render(640, 400), &args.out, name)?;
+    let series = strengths
+        .iter()
+        .map(|&s| {
+            let f: Vec<f64> = (0..n).map(|l| colocation_factor(s, n, l, 2)).collect();
+            let total: f64 = f.iter().sum();
+            Series {
+                label: format!("s = {s}"),
+                values: f.iter().map(|v| v / total).collect(),
+                errors: None,
+            }
+        })
+        .collect();
+    BarChart {
+        title: format!("P(x_i = loc | x_j = loc_j) over {n} locations, {which}"),
+        categories: locations,
+        series,
+        y_label: "probability".into(),
     }
+}
+
+/// The weights of 9000 particles on the surface top after a look that did not find
+/// the target, summed over a 14 × 56 grid, with the occluders drawn.
+fn particle_map(seed: u64) -> Heatmap {
     let (min, max, z) = SURFACE;
     let region = Region::inset(min, max, z + 0.035, 0.035);
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(args.seed);
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let mut p = Particles::uniform(region, 9000, &mut rng);
     let visible = |q: [f64; 3]| !occluded(q);
     p.record_view(visible);
     p.failed_detection(&ParticleParams::default(), &mut rng, visible);
     let (cols, rows) = (14, 56);
+    let cell = |v: f64, lo: f64, hi: f64, n: usize| {
+        ((v - lo) / (hi - lo) * n as f64).clamp(0.0, n as f64 - 1.0) as usize
+    };
     let mut cells = vec![vec![0.0; cols]; rows];
     for i in 0..p.len() {
         let (x, y, _, w) = p.get(i);
-        let c =
-            ((x - min[0]) / (max[0] - min[0]) * cols as f64).clamp(0.0, cols as f64 - 1.0) as usize;
-        let r =
-            ((y - min[1]) / (max[1] - min[1]) * rows as f64).clamp(0.0, rows as f64 - 1.0) as usize;
-        cells[r][c] += w;
+        cells[cell(y, min[1], max[1], rows)][cell(x, min[0], max[0], cols)] += w;
     }
     let boxes = OCCLUDERS
         .iter()
@@ -123,17 +144,14 @@ pub fn run(args: PlotArgs) -> Result<u8> {
             )
         })
         .collect();
-    let map = Heatmap {
+    Heatmap {
         title: format!(
             "particles after a failed detect\n9000 particles, v_s = {:.2} (fig. 8)",
             p.visibility()
         ),
         cells,
         boxes,
-    };
-    save(&map.render(360, 900), &args.out, "fig8_particles")?;
-    println!("wrote fig6_colocation_positive, fig7_colocation_negative, fig8_particles (.png, .svg) to {}", args.out.display());
-    Ok(crate::exit::OK)
+    }
 }
 
 fn save(c: &canvas::Canvas, dir: &std::path::Path, name: &str) -> Result<()> {
