@@ -377,20 +377,7 @@ pub fn run(args: RunArgs) -> Result<u8> {
         h.goal_surface,
         args.method.name
     );
-    let (advice, model) = if args.method.needs_llm() {
-        let mut model = args.backend.language_model()?;
-        let mut embedder = args.backend.embedder()?;
-        let advice = advise(
-            &h,
-            &[&args.method],
-            &args.backend,
-            model.as_mut(),
-            embedder.as_mut(),
-        )?;
-        (advice, Some(ModelPool::one(model)))
-    } else {
-        (Advice::default(), None)
-    };
+    let (advice, model) = advice_for(&args, &h)?;
     let settings = Settings {
         seed: args.episode_seed,
         max_replans: args.max_replans,
@@ -399,6 +386,41 @@ pub fn run(args: RunArgs) -> Result<u8> {
     };
     let played = episode(&h, &args.method, &settings, &advice, model.as_ref());
     let (r, end) = (&played.record, &played.end);
+    print_trace(r);
+    if let Some(path) = &args.record {
+        let line = Line::new(&h, args.scenario.as_deref(), &args.method, &advice, &played);
+        append_line(path, &line)?;
+    }
+    if let Some(path) = &args.render {
+        draw(end, r, path)?;
+    }
+    Ok(if r.success {
+        exit::OK
+    } else {
+        exit::UNSOLVABLE
+    })
+}
+
+/// The method's advice on `h` and the model its LGBU consults (none for a method
+/// without a language model).
+fn advice_for(args: &RunArgs, h: &Household) -> Result<(Advice, Option<ModelPool>)> {
+    if !args.method.needs_llm() {
+        return Ok((Advice::default(), None));
+    }
+    let mut model = args.backend.language_model()?;
+    let mut embedder = args.backend.embedder()?;
+    let advice = advise(
+        h,
+        &[&args.method],
+        &args.backend,
+        model.as_mut(),
+        embedder.as_mut(),
+    )?;
+    Ok((advice, Some(ModelPool::one(model))))
+}
+
+/// Prints the episode's steps and a summary line.
+fn print_trace(r: &EpisodeRecord) {
     for (i, s) in r.steps.iter().enumerate() {
         println!(
             "{:3}. {:9} {}  [{:.1} s]",
@@ -418,23 +440,17 @@ pub fn run(args: RunArgs) -> Result<u8> {
         r.base_distance,
         r.failure.as_deref().map(|f| format!(" — {f}")).unwrap_or_default()
     );
-    if let Some(path) = &args.record {
-        let line = Line::new(&h, args.scenario.as_deref(), &args.method, &advice, &played);
-        let mut f = std::fs::OpenOptions::new()
-            .create(true)
-            .append(true)
-            .open(path)
-            .with_context(|| format!("cannot open {}", path.display()))?;
-        writeln!(f, "{}", serde_json::to_string(&line)?)?;
-    }
-    if let Some(path) = &args.render {
-        draw(end, r, path)?;
-    }
-    Ok(if r.success {
-        exit::OK
-    } else {
-        exit::UNSOLVABLE
-    })
+}
+
+/// Appends `line` as one JSON line to the file at `path`.
+fn append_line(path: &std::path::Path, line: &Line<'_>) -> Result<()> {
+    let mut f = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(path)
+        .with_context(|| format!("cannot open {}", path.display()))?;
+    writeln!(f, "{}", serde_json::to_string(line)?)?;
+    Ok(())
 }
 
 /// The target's priors over the household's rooms and each room's surfaces, read by
