@@ -439,37 +439,7 @@ fn installed_ggufs() -> Vec<PathBuf> {
 fn eval(a: EvalArgs) -> Result<u8> {
     let h = Housekeep::embedded();
     let (surfaces, rooms) = crate::questions::build(&h, a.questions, a.seed);
-    let backends: Vec<(String, BackendArgs)> = if a.backend.is_http() {
-        vec![(a.backend.server_model.clone(), a.backend.clone())]
-    } else {
-        let files = if a.ggufs.is_empty() {
-            installed_ggufs()
-        } else {
-            a.ggufs.clone()
-        };
-        if files.is_empty() {
-            bail!(
-                "no GGUF model is installed in {}; run scripts/fetch-models",
-                llm::models_dir().display()
-            );
-        }
-        files
-            .into_iter()
-            .map(|f| {
-                let name = f
-                    .file_name()
-                    .map(|n| n.to_string_lossy().into_owned())
-                    .unwrap_or_default();
-                (
-                    name,
-                    BackendArgs {
-                        model: Some(f),
-                        ..a.backend.clone()
-                    },
-                )
-            })
-            .collect()
-    };
+    let backends = eval_backends(&a)?;
     println!(
         "{} surface and {} room questions (seed {}), 4 options each; chance 25 %",
         surfaces.len(),
@@ -486,29 +456,67 @@ fn eval(a: EvalArgs) -> Result<u8> {
             };
             let r = llm::eval::evaluate(m.as_mut(), qs, a.rotations, cloze, &mut progress)?;
             eprintln!();
-            let pct = |k: usize| 100.0 * k as f64 / r.questions.max(1) as f64;
-            let letters: Vec<String> = r
-                .raw_letters
-                .iter()
-                .enumerate()
-                .map(|(i, n)| format!("{}:{n}", llm::prompts::letter(i)))
-                .collect();
-            println!(
-                "{name:40} {kind:8}  raw {}/{} ({:.0} %)  debiased {}/{} ({:.0} %)  cloze {}  raw letters {}  mean p(right): debiased {:.2}, cloze {}",
-                r.raw_correct,
-                r.questions,
-                pct(r.raw_correct),
-                r.debiased_correct,
-                r.questions,
-                pct(r.debiased_correct),
-                r.cloze_correct.map_or("-".into(), |c| format!("{c}/{} ({:.0} %)", r.questions, pct(c))),
-                letters.join(" "),
-                r.debiased_mass,
-                r.cloze_mass.map_or("-".into(), |m| format!("{m:.2}"))
-            );
+            println!("{name:40} {kind:8}  {}", eval_line(&r));
         }
     }
     Ok(exit::OK)
+}
+
+/// The models `llm eval` asks, each with its name: the server's, the GGUF files
+/// given, or the installed ones.
+fn eval_backends(a: &EvalArgs) -> Result<Vec<(String, BackendArgs)>> {
+    if a.backend.is_http() {
+        return Ok(vec![(a.backend.server_model.clone(), a.backend.clone())]);
+    }
+    let files = if a.ggufs.is_empty() {
+        installed_ggufs()
+    } else {
+        a.ggufs.clone()
+    };
+    if files.is_empty() {
+        bail!(
+            "no GGUF model is installed in {}; run scripts/fetch-models",
+            llm::models_dir().display()
+        );
+    }
+    Ok(files
+        .into_iter()
+        .map(|f| {
+            let name = f
+                .file_name()
+                .map(|n| n.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let backend = BackendArgs {
+                model: Some(f),
+                ..a.backend.clone()
+            };
+            (name, backend)
+        })
+        .collect())
+}
+
+/// One model's scores on one kind of question.
+fn eval_line(r: &llm::eval::EvalReport) -> String {
+    let pct = |k: usize| 100.0 * k as f64 / r.questions.max(1) as f64;
+    let letters: Vec<String> = r
+        .raw_letters
+        .iter()
+        .enumerate()
+        .map(|(i, n)| format!("{}:{n}", llm::prompts::letter(i)))
+        .collect();
+    format!(
+        "raw {}/{} ({:.0} %)  debiased {}/{} ({:.0} %)  cloze {}  raw letters {}  mean p(right): debiased {:.2}, cloze {}",
+        r.raw_correct,
+        r.questions,
+        pct(r.raw_correct),
+        r.debiased_correct,
+        r.questions,
+        pct(r.debiased_correct),
+        r.cloze_correct.map_or("-".into(), |c| format!("{c}/{} ({:.0} %)", r.questions, pct(c))),
+        letters.join(" "),
+        r.debiased_mass,
+        r.cloze_mass.map_or("-".into(), |m| format!("{m:.2}"))
+    )
 }
 
 fn similarity(a: PairArgs) -> Result<u8> {
@@ -587,28 +595,8 @@ fn precompute(a: PrecomputeArgs) -> Result<u8> {
         "objects": objects,
         "rooms": rooms,
     });
-    let mut room_priors = serde_json::Map::new();
-    for (i, o) in objects.iter().enumerate() {
-        let p = llm::prior::room_prior(m.as_mut(), o, &rooms, &params)?;
-        room_priors.insert(o.clone(), serde_json::json!(p.probs));
-        progress("room priors", i + 1, objects.len());
-    }
-    table["room_priors"] = room_priors.into();
-    let mut surface_priors = serde_json::Map::new();
-    let pairs: Vec<(&String, &String)> = rooms
-        .iter()
-        .flat_map(|r| objects.iter().map(move |o| (r, o)))
-        .collect();
-    for (i, (r, o)) in pairs.iter().enumerate() {
-        let recs: Vec<String> = h.receptacles(r).map(String::from).collect();
-        let p = llm::prior::surface_prior(m.as_mut(), o, r, &recs, &params)?;
-        let entry = surface_priors
-            .entry(r.to_string())
-            .or_insert_with(|| serde_json::json!({"receptacles": recs, "objects": {}}));
-        entry["objects"][o.as_str()] = serde_json::json!(p.probs);
-        progress("surface priors", i + 1, pairs.len());
-    }
-    table["surface_priors"] = surface_priors.into();
+    table["room_priors"] = room_priors(m.as_mut(), &objects, &rooms, &params)?;
+    table["surface_priors"] = surface_priors(m.as_mut(), &h, &objects, &rooms, &params)?;
     let mut descriptions = Vec::new();
     let mut toggler = serde_json::Map::new();
     for (i, o) in objects.iter().enumerate() {
@@ -629,6 +617,7 @@ fn precompute(a: PrecomputeArgs) -> Result<u8> {
     table["descriptions"] = serde_json::json!(descriptions);
     table["toggler"] = toggler.into();
     table["similarity"] = serde_json::json!(similarity);
+    // Written whole or not at all: a partial file, renamed when complete.
     let tmp = a.output.with_extension("json.partial");
     std::fs::write(&tmp, serde_json::to_string_pretty(&table)?)
         .with_context(|| format!("cannot write {}", tmp.display()))?;
@@ -641,4 +630,45 @@ fn precompute(a: PrecomputeArgs) -> Result<u8> {
         rooms.len()
     );
     Ok(exit::OK)
+}
+
+/// Each object's prior over `rooms`.
+fn room_priors(
+    m: &mut dyn LanguageModel,
+    objects: &[String],
+    rooms: &[String],
+    params: &PriorParams,
+) -> Result<serde_json::Value> {
+    let mut table = serde_json::Map::new();
+    for (i, o) in objects.iter().enumerate() {
+        let p = llm::prior::room_prior(m, o, rooms, params)?;
+        table.insert(o.clone(), serde_json::json!(p.probs));
+        progress("room priors", i + 1, objects.len());
+    }
+    Ok(table.into())
+}
+
+/// Per room, its receptacles and each object's prior over them.
+fn surface_priors(
+    m: &mut dyn LanguageModel,
+    h: &Housekeep,
+    objects: &[String],
+    rooms: &[String],
+    params: &PriorParams,
+) -> Result<serde_json::Value> {
+    let mut table = serde_json::Map::new();
+    let pairs: Vec<(&String, &String)> = rooms
+        .iter()
+        .flat_map(|r| objects.iter().map(move |o| (r, o)))
+        .collect();
+    for (i, (r, o)) in pairs.iter().enumerate() {
+        let recs: Vec<String> = h.receptacles(r).map(String::from).collect();
+        let p = llm::prior::surface_prior(m, o, r, &recs, params)?;
+        let entry = table
+            .entry(r.to_string())
+            .or_insert_with(|| serde_json::json!({"receptacles": recs, "objects": {}}));
+        entry["objects"][o.as_str()] = serde_json::json!(p.probs);
+        progress("surface priors", i + 1, pairs.len());
+    }
+    Ok(table.into())
 }
