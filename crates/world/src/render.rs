@@ -4,7 +4,7 @@
 //! the robot with its camera's field of view and a base path.
 
 use crate::architecture::Architecture;
-use crate::household::{Aabb, Household};
+use crate::household::{Aabb, Household, Room};
 use crate::motion::Path;
 use crate::robot::{Config, RobotModel};
 use canvas::{Anchor, Canvas, Color};
@@ -63,47 +63,7 @@ pub fn render_with(h: &Household, overlay: &Overlay) -> Canvas {
     let mut c = Canvas::new(w, ht, Color::WHITE);
     let v = View { min_x, max_y };
     for room in &h.rooms {
-        let floor = Aabb {
-            center: [room.center[0], room.center[1], 0.0],
-            size: [room.size[0], room.size[1], 0.0],
-        };
-        v.rect(&mut c, &floor, Some(Color::rgb(245, 240, 230)), None);
-        let (lx, ly) = v.px(room.center[0], room.center[1] + room.size[1] / 2.0 - 0.4);
-        c.text_anchored(lx, ly, 8.0, Color::BLACK, &room.name, Anchor::Middle);
-        for s in &room.surfaces {
-            let goal = s.name == h.goal_surface;
-            let stroke = if goal {
-                Some((Color::rgb(0, 170, 60), 4.0))
-            } else {
-                None
-            };
-            v.rect(&mut c, &s.body, Some(Color::rgb(90, 140, 220)), stroke);
-            for o in &s.occluders {
-                v.rect(&mut c, o, Some(Color::rgb(240, 200, 40)), None);
-            }
-            for o in &s.objects {
-                let color = if o.name == h.target {
-                    Color::rgb(220, 30, 30)
-                } else {
-                    Color::rgb(110, 110, 110)
-                };
-                let big = Aabb {
-                    center: o.pose.center,
-                    size: [0.18, 0.18, 0.0],
-                };
-                v.rect(&mut c, &big, Some(color), None);
-            }
-            let (sx, sy) = v.px(
-                s.body.center[0],
-                s.body.center[1] - s.body.size[1] / 2.0 - 0.35,
-            );
-            let label = if goal {
-                format!("{} (goal)", s.kind)
-            } else {
-                s.kind.clone()
-            };
-            c.text_anchored(sx, sy, 8.0, Color::rgb(30, 60, 140), &label, Anchor::Middle);
-        }
+        draw_room(&mut c, &v, h, room);
     }
     for w in &Architecture::of(h).walls {
         v.rect(&mut c, w, Some(Color::rgb(60, 60, 60)), None);
@@ -125,6 +85,48 @@ pub fn render_with(h: &Household, overlay: &Overlay) -> Canvas {
         ),
     );
     c
+}
+
+/// Draws a room's floor and name, and its surfaces with their occluders, objects
+/// (the target in red) and labels (the goal outlined in green).
+fn draw_room(c: &mut Canvas, v: &View, h: &Household, room: &Room) {
+    let floor = Aabb {
+        center: [room.center[0], room.center[1], 0.0],
+        size: [room.size[0], room.size[1], 0.0],
+    };
+    v.rect(c, &floor, Some(Color::rgb(245, 240, 230)), None);
+    let (lx, ly) = v.px(room.center[0], room.center[1] + room.size[1] / 2.0 - 0.4);
+    c.text_anchored(lx, ly, 8.0, Color::BLACK, &room.name, Anchor::Middle);
+    for s in &room.surfaces {
+        let goal = s.name == h.goal_surface;
+        let stroke = goal.then_some((Color::rgb(0, 170, 60), 4.0));
+        v.rect(c, &s.body, Some(Color::rgb(90, 140, 220)), stroke);
+        for o in &s.occluders {
+            v.rect(c, o, Some(Color::rgb(240, 200, 40)), None);
+        }
+        for o in &s.objects {
+            let color = if o.name == h.target {
+                Color::rgb(220, 30, 30)
+            } else {
+                Color::rgb(110, 110, 110)
+            };
+            let big = Aabb {
+                center: o.pose.center,
+                size: [0.18, 0.18, 0.0],
+            };
+            v.rect(c, &big, Some(color), None);
+        }
+        let (sx, sy) = v.px(
+            s.body.center[0],
+            s.body.center[1] - s.body.size[1] / 2.0 - 0.35,
+        );
+        let label = if goal {
+            format!("{} (goal)", s.kind)
+        } else {
+            s.kind.clone()
+        };
+        c.text_anchored(sx, sy, 8.0, Color::rgb(30, 60, 140), &label, Anchor::Middle);
+    }
 }
 
 fn draw_path(c: &mut Canvas, v: &View, path: &Path) {
