@@ -210,23 +210,32 @@ fn keyed<'e>(ctx: &Ctx, list: &'e [SExpr]) -> Result<Vec<(&'e str, Span, &'e SEx
     Ok(out)
 }
 
-fn stream(ctx: &Ctx, whole: &SExpr, list: &[SExpr], rule: bool) -> Result<StreamDecl> {
-    let (name, name_span, rest) = if rule {
-        (
+/// A stream's name, where it is, and its keyed fields; a rule is named by its place.
+fn stream_head<'a>(
+    ctx: &Ctx,
+    whole: &SExpr,
+    list: &'a [SExpr],
+    rule: bool,
+) -> Result<(String, Span, &'a [SExpr])> {
+    if rule {
+        return Ok((
             format!("rule@{}", whole.span().start),
             whole.span(),
             &list[1..],
-        )
-    } else {
-        let Some(n) = list.get(1) else {
-            return ctx.err(whole.span(), "expected a stream name after `:stream`");
-        };
-        (
-            ctx.symbol(n, "a stream name")?.to_string(),
-            n.span(),
-            &list[2..],
-        )
+        ));
+    }
+    let Some(n) = list.get(1) else {
+        return ctx.err(whole.span(), "expected a stream name after `:stream`");
     };
+    Ok((
+        ctx.symbol(n, "a stream name")?.to_string(),
+        n.span(),
+        &list[2..],
+    ))
+}
+
+fn stream(ctx: &Ctx, whole: &SExpr, list: &[SExpr], rule: bool) -> Result<StreamDecl> {
+    let (name, name_span, rest) = stream_head(ctx, whole, list, rule)?;
     let fields = keyed(ctx, rest)?;
     let get = |k: &str| {
         fields
@@ -260,20 +269,7 @@ fn stream(ctx: &Ctx, whole: &SExpr, list: &[SExpr], rule: bool) -> Result<Stream
         None => Vec::new(),
     };
     let fluents = match get(":fluents") {
-        Some((_, v)) => ctx
-            .list(v, "a list of predicate names")?
-            .iter()
-            .map(|p| {
-                let name = ctx.symbol(p, "a predicate name")?;
-                if !ctx.vocab.predicates.contains_key(name) {
-                    return ctx.err(
-                        p.span(),
-                        format!("unknown predicate `{name}` in `:fluents`"),
-                    );
-                }
-                Ok(name.to_string())
-            })
-            .collect::<Result<_>>()?,
+        Some((_, v)) => fluent_names(ctx, v)?,
         None => Vec::new(),
     };
     if !rule && certified.is_empty() && outputs.is_empty() && domain.is_empty() {
@@ -288,6 +284,23 @@ fn stream(ctx: &Ctx, whole: &SExpr, list: &[SExpr], rule: bool) -> Result<Stream
         certified,
         span: name_span,
     })
+}
+
+/// The predicate names of a stream's `:fluents`, each declared in the domain.
+fn fluent_names(ctx: &Ctx, v: &SExpr) -> Result<Vec<String>> {
+    ctx.list(v, "a list of predicate names")?
+        .iter()
+        .map(|p| {
+            let name = ctx.symbol(p, "a predicate name")?;
+            if !ctx.vocab.predicates.contains_key(name) {
+                return ctx.err(
+                    p.span(),
+                    format!("unknown predicate `{name}` in `:fluents`"),
+                );
+            }
+            Ok(name.to_string())
+        })
+        .collect()
 }
 
 /// An output used in the domain: say so, rather than "not bound".

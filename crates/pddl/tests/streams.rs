@@ -112,3 +112,35 @@ fn arities_predicates_and_constants_are_checked() {
     let e = err(" (:stream s :inputs (?a) :domainx (BConf ?a))");
     assert!(e.message.contains("found `:domainx`"), "{}", e.message);
 }
+
+#[test]
+fn names_fluents_and_rules_are_checked_where_they_are() {
+    let e = err(" (:stream)");
+    assert_eq!((e.location.line, e.location.column), (2, 2));
+    assert!(
+        e.message.contains("expected a stream name"),
+        "{}",
+        e.message
+    );
+    let e = err(" (:stream s :inputs (?q) :domain (BConf ?q) :fluents (AtBConf Holding) :outputs (?t) :certified (BTraj ?t))");
+    assert_eq!((e.location.line, e.location.column), (2, 63));
+    assert!(
+        e.message
+            .contains("unknown predicate `holding` in `:fluents`"),
+        "{}",
+        e.message
+    );
+    let e = err(" (:stream lazy :inputs (?q))");
+    assert_eq!((e.location.line, e.location.column), (2, 11));
+    assert!(
+        e.message.contains("stream `lazy` certifies nothing"),
+        "{}",
+        e.message
+    );
+    let e = err(" (:rule :inputs (?q) :domain (AtBConf ?q) :outputs (?t) :certified (BConf ?q))");
+    assert!(
+        e.message.contains("a `:rule` has no outputs, found"),
+        "{}",
+        e.message
+    );
+}
