@@ -437,6 +437,38 @@ pub struct Decoder {
     masks: HashMap<(usize, usize), Tensor>,
 }
 
+impl Layer {
+    /// Reads a block's weights (`t` gives its tensors by the name after `blk.N.`).
+    fn read(
+        arch: Arch,
+        eps: f64,
+        device: &Device,
+        t: &mut dyn FnMut(&str) -> Result<QTensor>,
+    ) -> Result<Layer> {
+        let biases = match arch {
+            Arch::Qwen2 => Some([
+                t("attn_q.bias")?.dequantize(device)?,
+                t("attn_k.bias")?.dequantize(device)?,
+                t("attn_v.bias")?.dequantize(device)?,
+            ]),
+            Arch::Llama => None,
+        };
+        Ok(Layer {
+            wq: Linear::new(t("attn_q.weight")?)?,
+            wk: Linear::new(t("attn_k.weight")?)?,
+            wv: Linear::new(t("attn_v.weight")?)?,
+            wo: Linear::new(t("attn_output.weight")?)?,
+            biases,
+            attn_norm: RmsNorm::from_qtensor(t("attn_norm.weight")?, eps)?,
+            ffn_norm: RmsNorm::from_qtensor(t("ffn_norm.weight")?, eps)?,
+            gate: Linear::new(t("ffn_gate.weight")?)?,
+            down: Linear::new(t("ffn_down.weight")?)?,
+            up: Linear::new(t("ffn_up.weight")?)?,
+            kv: None,
+        })
+    }
+}
+
 impl Decoder {
     /// Reads a model of architecture `arch` from a GGUF file's content.
     pub fn from_gguf<R: std::io::Seek + std::io::Read>(
@@ -479,31 +511,13 @@ impl Decoder {
             Ok(w) => Linear::new(w)?,
             Err(_) => Linear::shared(embed.weight.clone())?,
         };
-        let mut layers = Vec::with_capacity(blocks);
-        for i in 0..blocks {
-            let mut t = |part: &str| tensor(&format!("blk.{i}.{part}"));
-            let biases = match arch {
-                Arch::Qwen2 => Some([
-                    t("attn_q.bias")?.dequantize(device)?,
-                    t("attn_k.bias")?.dequantize(device)?,
-                    t("attn_v.bias")?.dequantize(device)?,
-                ]),
-                Arch::Llama => None,
-            };
-            layers.push(Layer {
-                wq: Linear::new(t("attn_q.weight")?)?,
-                wk: Linear::new(t("attn_k.weight")?)?,
-                wv: Linear::new(t("attn_v.weight")?)?,
-                wo: Linear::new(t("attn_output.weight")?)?,
-                biases,
-                attn_norm: RmsNorm::from_qtensor(t("attn_norm.weight")?, eps)?,
-                ffn_norm: RmsNorm::from_qtensor(t("ffn_norm.weight")?, eps)?,
-                gate: Linear::new(t("ffn_gate.weight")?)?,
-                down: Linear::new(t("ffn_down.weight")?)?,
-                up: Linear::new(t("ffn_up.weight")?)?,
-                kv: None,
-            });
-        }
+        let layers = (0..blocks)
+            .map(|i| {
+                Layer::read(arch, eps, device, &mut |part| {
+                    tensor(&format!("blk.{i}.{part}"))
+                })
+            })
+            .collect::<Result<Vec<_>>>()?;
         let (cos, sin) = rotary_tables(rope_dim, base, context, device)?;
         Ok(Decoder {
             embed,
