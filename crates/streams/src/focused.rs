@@ -244,6 +244,9 @@ impl<'p> Focused<'p> {
         true
     }
 
+    /// The optimistic facts reachable at complexity `level`: every stream instance
+    /// whose domain holds (and the rules) applied with optimistic outputs until
+    /// nothing new is reached, each fact with the instance that achieves it.
     pub fn explore(&mut self, level: u32) -> Optimistic {
         let mut o = Optimistic {
             store: self.s.facts.clone(),

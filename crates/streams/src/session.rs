@@ -376,6 +376,9 @@ impl<'p> Session<'p> {
         self.instances.len() - 1
     }
 
+    /// Reports that instance `i` `what` (failed, panicked, returned the wrong
+    /// number of outputs): counted as a call without results, and listed with the
+    /// instance's inputs among the report's errors.
     pub fn failure(&mut self, i: usize, what: String) {
         let inst = &self.instances[i];
         let decl = &self.problem.streams.streams[inst.stream];
