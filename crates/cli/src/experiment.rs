@@ -480,7 +480,7 @@ impl Player<'_> {
 /// code.
 fn conclude(args: &ExperimentArgs, results: &ResultsDir, ran: usize, stopped: bool) -> Result<u8> {
     let total = results.done().len();
-    let out = results.dir();
+    let out = results.path();
     eprintln!(
         "{ran} episode(s) run; {total} of {} recorded in {}",
         results.study().jobs().len(),

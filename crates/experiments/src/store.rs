@@ -74,11 +74,6 @@ impl ResultsDir {
         &self.dir
     }
 
-    /// The folder.
-    pub fn dir(&self) -> &Path {
-        &self.dir
-    }
-
     /// The study.
     pub fn study(&self) -> &Study {
         &self.study

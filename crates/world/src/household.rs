@@ -243,6 +243,10 @@ impl Household {
         };
         let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
         let room_types = choose_room_types(data, params, &mut rng).map_err(err)?;
+        let all = match params.placement {
+            Placement::Commonsense => Vec::new(),
+            Placement::Randomized => data.objects(),
+        };
         let mut used: Vec<String> = Vec::new();
         let mut rooms = Vec::new();
         for (ri, &room) in room_types.iter().enumerate() {
@@ -260,7 +264,7 @@ impl Household {
                         center: [center.0, center.1 + OFFSETS[si], SURFACE_SIZE.2 / 2.0],
                         size: [SURFACE_SIZE.0, SURFACE_SIZE.1, SURFACE_SIZE.2],
                     };
-                    let names = fill(data, params, room, rec, &mut used, &mut rng);
+                    let names = fill(data, params, &all, room, rec, &mut used, &mut rng);
                     Surface {
                         name: format!("{room}/{rec}"),
                         kind: rec.to_string(),
@@ -364,19 +368,16 @@ fn choose_room_types<'a>(
 
 /// The objects put on receptacle `rec` of `room`, none of them `used` before (they
 /// are added to it): up to the surface's slots, by Housekeep's distribution there or
-/// uniformly over all objects.
+/// uniformly over `all` objects.
 fn fill(
     data: &Housekeep,
     params: &GenerationParams,
+    all: &[&str],
     room: &str,
     rec: &str,
     used: &mut Vec<String>,
     rng: &mut ChaCha8Rng,
 ) -> Vec<String> {
-    let all = match params.placement {
-        Placement::Commonsense => Vec::new(),
-        Placement::Randomized => data.objects(),
-    };
     let mut names = Vec::new();
     for _ in 0..params.objects_per_surface.min(SLOTS) {
         let pick = match params.placement {
