@@ -69,6 +69,26 @@ pub struct EpisodeParams {
     /// `inverse-visibility` or `plan-base-motion` fails anyway (0 in studies).
     #[serde(default)]
     pub stream_failure: f64,
+    /// Abstraction levels of each plan's searches (the authors drop `AtBConf` at
+    /// the first level: detects are chosen by their cost alone, then refined with
+    /// the moves; see [`planner::hierarchy`]). Empty: one level.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub hierarchy: Vec<planner::Layer>,
+    /// Co-location as the authors apply it: each object's factor once, the first
+    /// time it is seen, and only for objects that rays from the camera toward the
+    /// inspected surface's particles in view meet first. Otherwise every object
+    /// seen anywhere counts at every look.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub colocation_once: bool,
+    /// Added to each surface's detect cost per metre between the robot and the
+    /// surface, so that among equally likely surfaces the nearest is looked at
+    /// first (0: none).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub detect_tie_break: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 impl Default for EpisodeParams {
@@ -90,6 +110,9 @@ impl Default for EpisodeParams {
             search: "astar-ff".into(),
             stream_failure: 0.0,
             snapshot_particles: 0,
+            hierarchy: Vec::new(),
+            colocation_once: false,
+            detect_tie_break: 0.0,
         }
     }
 }
@@ -178,7 +201,7 @@ pub type Strength<'a> = Option<&'a dyn Fn(&str) -> f64>;
 /// What a belief advisor (LGBU) is told after a look that did not find the target.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Consultation {
-    /// The target.
+    /// The target's object type.
     pub target: String,
     /// Rooms with their belief before the look.
     pub rooms: Vec<(String, f64)>,
@@ -190,7 +213,7 @@ pub struct Consultation {
     pub surface: usize,
     /// The fraction of the surface's candidate region that was in view.
     pub visibility: f64,
-    /// Other objects seen there.
+    /// The types of the other objects seen there.
     pub co_detected: Vec<String>,
 }
 
@@ -295,6 +318,8 @@ struct Run<'a> {
     /// The samplers' seed, changed after every failed command so that the next plan
     /// draws new values.
     stream_seed: u64,
+    /// Objects whose co-location factor was applied ([`EpisodeParams::colocation_once`]).
+    known_objects: std::collections::BTreeSet<String>,
 }
 
 /// Runs one episode in household `h` from `priors`.
@@ -378,6 +403,7 @@ pub fn run_episode_with<'a>(
         candidates: BTreeMap::new(),
         motions: bindings::MotionMemo::default(),
         stream_seed: params.seed.wrapping_add(2),
+        known_objects: Default::default(),
     };
     run.record.initial_belief = snapshot(&run.belief, params.snapshot_particles);
     run.go();
@@ -424,13 +450,23 @@ impl Run<'_> {
                 let c = viewable_candidates(&k, name, &ranked, self.params.candidates);
                 self.candidates.insert(name.clone(), c);
             }
-            k.detect_cost.insert(
-                name.clone(),
-                self.belief.detect_cost(r, s, &self.params.belief),
-            );
+            let cost = self.belief.detect_cost(r, s, &self.params.belief);
+            k.detect_cost
+                .insert(name.clone(), cost + self.tie_break(r, s));
         }
         k.candidates = self.candidates.clone();
         k
+    }
+
+    /// [`EpisodeParams::detect_tie_break`] times the distance from the robot to
+    /// surface `s` of room `r`.
+    fn tie_break(&self, r: usize, s: usize) -> f64 {
+        if self.params.detect_tie_break == 0.0 {
+            return 0.0;
+        }
+        let c = self.h.rooms[r].surfaces[s].body.center;
+        let q = self.sim.config();
+        self.params.detect_tie_break * (c[0] - q.x).hypot(c[1] - q.y)
     }
 
     /// One plan and its execution; true on success.
@@ -444,6 +480,7 @@ impl Run<'_> {
             search: planner::SearchConfig::preset(&self.params.search)
                 .ok_or_else(|| format!("unknown search preset `{}`", self.params.search))?,
             initial_level: bindings::STREAM_DEPTH,
+            hierarchy: self.params.hierarchy.clone(),
             ..Options::default()
         };
         let t = cpu_time::ThreadTime::now();
@@ -620,18 +657,23 @@ impl Run<'_> {
             .find(|(n, _)| *n == self.h.target)
             .map(|(_, p)| *p);
         let seen: Vec<&str> = det.objects.iter().map(|(n, _)| n.as_str()).collect();
-        let obs = Observation {
-            room: r,
-            surface: s,
-            detected: found,
-            co_detected: self.co_detections(&seen),
-        };
         let cam = self.sim.camera();
         let support = self
             .knowledge_scene
             .surface(&surface)
             .into_iter()
             .collect::<Vec<_>>();
+        let co_seen = self.co_located(r, s, &seen, &cam, &support);
+        let obs = Observation {
+            room: r,
+            surface: s,
+            detected: found,
+            co_detected: self.co_detections(&co_seen),
+        };
+        if self.params.colocation_once {
+            self.known_objects
+                .extend(co_seen.iter().map(|n| n.to_string()));
+        }
         let scene = &self.knowledge_scene.scene;
         if found.is_some() {
             self.before_found = Some(self.belief.clone());
@@ -719,6 +761,41 @@ fn sample(p: &belief::Particles, n: usize) -> Vec<[f32; 3]> {
 const ADVICE_FLOOR: f64 = 0.01;
 
 impl Run<'_> {
+    /// The objects of `seen` whose co-location counts for a look at surface `s` of
+    /// room `r`: all of them, or with [`EpisodeParams::colocation_once`] those not
+    /// counted before that a ray from the camera toward one of the surface's
+    /// particles in view meets first.
+    fn co_located<'s>(
+        &self,
+        r: usize,
+        s: usize,
+        seen: &[&'s str],
+        cam: &geom::Camera,
+        support: &[geom::BodyId],
+    ) -> Vec<&'s str> {
+        if !self.params.colocation_once || self.strength.is_none() {
+            return seen.to_vec();
+        }
+        let p = self.belief.particles(r, s);
+        let mut hit = std::collections::BTreeSet::new();
+        for i in 0..p.len() {
+            let (x, y, z, _) = p.get(i);
+            if !cam.in_view([x, y, z]) {
+                continue;
+            }
+            let first = self.knowledge_scene.scene.first_hit(cam.position, [x, y, z], support);
+            if let Some((id, _)) = first {
+                if let world::scene::Body::Object(name) = self.knowledge_scene.body(id) {
+                    hit.insert(name.as_str());
+                }
+            }
+        }
+        seen.iter()
+            .filter(|n| hit.contains(**n) && !self.known_objects.contains(**n))
+            .copied()
+            .collect()
+    }
+
     /// The co-location strengths of the objects `seen` other than the target (none
     /// without co-location).
     fn co_detections(&self, seen: &[&str]) -> Vec<CoDetection> {
@@ -757,7 +834,7 @@ impl Run<'_> {
         let rooms = self.h.rooms.iter().map(|x| x.name.clone());
         let surfaces = self.h.rooms[r].surfaces.iter().map(|x| x.kind.clone());
         Consultation {
-            target: self.h.target.clone(),
+            target: self.h.target_class().to_string(),
             rooms: rooms
                 .zip(self.belief.rooms().probs().iter().copied())
                 .collect(),
@@ -770,7 +847,7 @@ impl Run<'_> {
             co_detected: seen
                 .iter()
                 .filter(|n| **n != self.h.target)
-                .map(|n| n.to_string())
+                .map(|n| world::class_of(n).to_string())
                 .collect(),
         }
     }

@@ -7,6 +7,9 @@
 pub mod bindings;
 pub mod executive;
 pub mod samplers;
+pub mod setup;
+
+pub use setup::Setup;
 
 /// The household domain (`pddl/domain.pddl`).
 pub const DOMAIN: &str = include_str!("../pddl/domain.pddl");

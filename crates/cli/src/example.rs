@@ -36,9 +36,25 @@ pub struct ExampleArgs {
     /// nothing cheaper (default: the first).
     #[arg(long)]
     success_cost: Option<f64>,
+    /// Plan by abstraction levels (PDDLStream's ABSTRIPS layers): one layer per
+    /// flag, naming the predicates whose preconditions it and the levels above
+    /// ignore, comma-separated, e.g. `--abstract at` plans `search`'s detect by its
+    /// cost alone, then refines it with the moves.
+    #[arg(long = "abstract", value_name = "PREDICATES")]
+    layers: Vec<String>,
     /// Show the search / sampling interleaving.
     #[arg(long)]
     verbose: bool,
+}
+
+/// The layers of `--abstract`.
+fn layers(args: &[String]) -> Vec<planner::Layer> {
+    args.iter()
+        .map(|a| {
+            let names: Vec<&str> = a.split(',').map(str::trim).filter(|n| !n.is_empty()).collect();
+            planner::Layer::positive(&names)
+        })
+        .collect()
 }
 
 /// Runs `cocotamp example`.
@@ -63,6 +79,7 @@ pub fn run(args: ExampleArgs) -> Result<u8> {
         time_limit: Duration::from_secs_f64(args.time_limit),
         verbose: args.verbose,
         success_cost: args.success_cost.unwrap_or(f64::INFINITY),
+        hierarchy: layers(&args.layers),
         ..Options::default()
     };
     let t = Instant::now();

@@ -48,6 +48,10 @@ pub struct ExperimentArgs {
     /// Replan cap per episode.
     #[arg(long)]
     max_replans: Option<usize>,
+    /// The setup, instead of the study file's (`setup`; the paper preset: paper):
+    /// realistic or paper (README, "Two setups").
+    #[arg(long, value_parser = agent::Setup::parse)]
+    setup: Option<agent::Setup>,
     /// Change an episode parameter for every episode, by its name in the records
     /// (repeatable; the study file's `[episode]` table), e.g.
     /// `--set belief.detect_cost_base=10`.
@@ -111,6 +115,7 @@ fn study(args: &ExperimentArgs) -> Result<Study> {
         || args.problems.is_some()
         || args.seed.is_some()
         || args.randomized
+        || args.setup.is_some()
         || !args.set.is_empty();
     if args.study.is_none() && args.preset.is_none() && flags {
         s.name = "custom".into();
@@ -137,6 +142,10 @@ fn study(args: &ExperimentArgs) -> Result<Study> {
     if let Some(r) = args.max_replans {
         s.max_replans = r;
     }
+    if let Some(setup) = args.setup {
+        s.setup = setup.name().into();
+    }
+    setup_of(&s)?;
     s.llm = args.backend.describe();
     for l in &s.layouts {
         Layout::parse(l).map_err(anyhow::Error::msg)?;
@@ -145,15 +154,19 @@ fn study(args: &ExperimentArgs) -> Result<Study> {
     Ok(s)
 }
 
+/// The study's setup.
+fn setup_of(study: &Study) -> Result<agent::Setup> {
+    agent::Setup::parse(&study.setup).map_err(anyhow::Error::msg)
+}
+
 fn household(study: &Study, layout: &str, problem: u64) -> Result<Household> {
-    let params = GenerationParams {
-        placement: if study.randomized {
-            Placement::Randomized
-        } else {
-            Placement::Commonsense
-        },
-        ..GenerationParams::new(Layout::parse(layout).map_err(anyhow::Error::msg)?, problem)
+    let placement = if study.randomized {
+        Placement::Randomized
+    } else {
+        Placement::Commonsense
     };
+    let layout = Layout::parse(layout).map_err(anyhow::Error::msg)?;
+    let params = setup_of(study)?.generation(layout, problem, placement);
     Ok(Household::generate(&Housekeep::embedded(), &params)?)
 }
 
@@ -245,7 +258,8 @@ impl Advisor {
                 break;
             };
             let asked = household(&self.study, layout, *problem).and_then(|h| {
-                advise(&h, &needy, &self.backend, model.as_mut(), embedder.as_mut())
+                let c = self.study.colocation.as_ref();
+                advise(&h, &needy, &self.backend, model.as_mut(), embedder.as_mut(), c)
                     .with_context(|| format!("asking about {layout} seed {problem}"))
             });
             // A failure is recorded before the episodes waiting for it hear of it,
@@ -374,9 +388,10 @@ fn start_advisors(
 
 /// Runs `cocotamp experiment`.
 pub fn run(args: ExperimentArgs) -> Result<u8> {
-    let study = study(&args)?;
+    let mut study = study(&args)?;
+    calibrated(&mut study, &args.backend)?;
     // Overrides are checked before anything is written.
-    let base = base_params(&study.episode)?;
+    let base = base_params(setup_of(&study)?, &study.episode)?;
     let out = args
         .out
         .clone()
@@ -428,6 +443,19 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
     conclude(&args, &results, ran?, stop.load(Ordering::SeqCst))
 }
 
+/// Fills in the study's co-location calibration for the embedder when a method
+/// needs it and the study file gives none (descriptions are cached: quick again).
+fn calibrated(study: &mut Study, backend: &BackendArgs) -> Result<()> {
+    if study.colocation.is_some() || !built(&study.methods)?.iter().any(|m| m.colocation) {
+        return Ok(());
+    }
+    eprintln!("calibrating the co-location model for the embedder (30 descriptions, cached)");
+    let mut model = backend.language_model()?;
+    let mut embedder = backend.embedder()?;
+    study.colocation = Some(crate::run::calibrate(model.as_mut(), embedder.as_mut())?);
+    Ok(())
+}
+
 /// What plays a study's episodes.
 struct Player<'a> {
     study: &'a Study,
@@ -471,7 +499,7 @@ impl Player<'_> {
             base: self.base.clone(),
         };
         let played = episode(&h, method, &settings, a, self.model);
-        let line = Line::new(&h, None, method, a, &played);
+        let line = Line::new(&h, setup_of(&self.study).map_err(|e| e.to_string())?, None, method, a, &played);
         Ok(serde_json::to_value(&line).expect("records serialise"))
     }
 }

@@ -21,20 +21,30 @@ pub struct GenerateArgs {
     /// Objects per surface.
     #[arg(long, default_value_t = 2)]
     objects_per_surface: usize,
+    /// The setup: realistic (walls, doorways, RRT paths, a noisy detector) or paper
+    /// (the authors' simulation: no walls, straight-line motion, an exact detector,
+    /// positively scored placements with duplicate types; README, "Two setups").
+    #[arg(long, default_value = "realistic", value_parser = agent::Setup::parse)]
+    pub setup: agent::Setup,
+    /// How annotator scores become placement values, instead of the setup's:
+    /// min-max, positive, top-K or power-E.
+    #[arg(long, value_parser = world::PlacementValues::parse)]
+    values: Option<world::PlacementValues>,
 }
 
 impl GenerateArgs {
     /// The generation parameters.
     pub fn params(&self) -> GenerationParams {
+        let placement = if self.randomized {
+            Placement::Randomized
+        } else {
+            Placement::Commonsense
+        };
+        let base = self.setup.generation(self.layout, self.seed, placement);
         GenerationParams {
-            layout: self.layout,
             objects_per_surface: self.objects_per_surface,
-            placement: if self.randomized {
-                Placement::Randomized
-            } else {
-                Placement::Commonsense
-            },
-            seed: self.seed,
+            values: self.values.unwrap_or(base.values),
+            ..base
         }
     }
 

@@ -120,9 +120,9 @@ pub struct RunArgs {
     /// Draw the final state and the robot's path (PNG or SVG).
     #[arg(long)]
     render: Option<PathBuf>,
-    /// Replan cap.
-    #[arg(long, default_value_t = 100)]
-    max_replans: usize,
+    /// Replan cap (default: the setup's, 100 realistic, 300 paper).
+    #[arg(long)]
+    max_replans: Option<usize>,
     /// Pose particles per surface kept in each step's belief (for `cocotamp view`).
     #[arg(long, default_value_t = 40)]
     snapshot_particles: usize,
@@ -142,6 +142,9 @@ pub struct Line<'a> {
     /// The scripted household played, if not a generated one.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub scenario: Option<&'a str>,
+    /// The setup (absent: realistic, as in records before session 18).
+    #[serde(skip_serializing_if = "agent::Setup::is_realistic")]
+    pub setup: agent::Setup,
     /// How the household was generated.
     pub household: &'a world::GenerationParams,
     /// The object to fetch.
@@ -162,6 +165,10 @@ pub struct Line<'a> {
     /// The language model's id, when one was asked (before session 9, LGBU episodes
     /// without an LLM prior left it empty; the study's `llm` names the model).
     pub llm_model: Option<String>,
+    /// The co-location model's embedder and offset (co-model methods, since
+    /// session 18).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub colocation: Option<experiments::Colocation>,
     /// The outcome.
     pub result: &'a EpisodeRecord,
 }
@@ -170,6 +177,7 @@ impl<'a> Line<'a> {
     /// The record of episode `played` of `method` in `h`.
     pub fn new(
         h: &'a Household,
+        setup: agent::Setup,
         scenario: Option<&'a str>,
         method: &'a Method,
         advice: &Advice,
@@ -179,6 +187,7 @@ impl<'a> Line<'a> {
         Line {
             version: concat!(env!("CARGO_PKG_VERSION"), " ", env!("COCOTAMP_COMMIT")),
             scenario,
+            setup,
             household: &h.params,
             target: &h.target,
             goal_surface: &h.goal_surface,
@@ -189,6 +198,7 @@ impl<'a> Line<'a> {
             llm_model: lgbu
                 .map(|(id, _)| id.clone())
                 .or_else(|| advice.model.clone()),
+            colocation: advice.colocation.clone(),
             result: &played.record,
         }
     }
@@ -201,8 +211,10 @@ pub struct Advice {
     pub priors: Option<Priors>,
     /// Cloze priors (for methods with an LLM prior read by cloze).
     pub cloze_priors: Option<Priors>,
-    /// Co-location strength per class (for methods with the co-model).
+    /// Co-location strength per object (for methods with the co-model).
     pub strength: BTreeMap<String, f64>,
+    /// The co-location calibration used (for methods with the co-model).
+    pub colocation: Option<experiments::Colocation>,
     /// Seconds it took.
     pub llm_time: f64,
     /// The model's id.
@@ -232,9 +244,12 @@ pub const RESERVED: [&str; 5] = [
     "sim.seed",
 ];
 
-/// The default episode parameters with `overrides`.
-pub fn base_params(overrides: &experiments::Overrides) -> Result<EpisodeParams> {
-    Ok(overrides.apply(&EpisodeParams::default(), &RESERVED)?)
+/// The episode parameters of `setup` with `overrides`.
+pub fn base_params(
+    setup: agent::Setup,
+    overrides: &experiments::Overrides,
+) -> Result<EpisodeParams> {
+    Ok(overrides.apply(&setup.episode(), &RESERVED)?)
 }
 
 /// One episode played.
@@ -329,13 +344,15 @@ fn lgbu(m: &mut dyn LanguageModel, c: &Consultation) -> Result<BeliefAdvice, llm
     })
 }
 
-/// Asks the language model what `methods` need about `h`.
+/// Asks the language model what `methods` need about `h`, with the co-location
+/// calibration `colocation` (computed for the embedder if none).
 pub fn advise(
     h: &Household,
     methods: &[&Method],
     backend: &BackendArgs,
     model: &mut dyn LanguageModel,
     embedder: &mut dyn llm::Embedder,
+    colocation: Option<&experiments::Colocation>,
 ) -> Result<Advice> {
     let t = Instant::now();
     let mut advice = Advice::default();
@@ -347,7 +364,12 @@ pub fn advise(
         advice.cloze_priors = Some(llm_priors(h, model, llm::prior::PriorMethod::Cloze)?);
     }
     if methods.iter().any(|m| m.colocation) {
-        advice.strength = similarities(h, model, embedder)?;
+        let c = match colocation {
+            Some(c) => c.clone(),
+            None => calibrate(model, embedder)?,
+        };
+        advice.strength = similarities(h, model, embedder, c.offset)?;
+        advice.colocation = Some(c);
     }
     if methods.iter().any(|m| m.needs_llm()) {
         advice.model = Some(model.model_id());
@@ -362,7 +384,8 @@ pub fn run(args: RunArgs) -> Result<u8> {
     for a in &args.set {
         overrides.set(a)?;
     }
-    let base = base_params(&overrides)?;
+    let setup = args.generate.setup;
+    let base = base_params(setup, &overrides)?;
     let h = match &args.scenario {
         Some(name) => world::scenario::by_name(name).expect("checked by clap"),
         None => args.generate.generate()?,
@@ -380,7 +403,7 @@ pub fn run(args: RunArgs) -> Result<u8> {
     let (advice, model) = advice_for(&args, &h)?;
     let settings = Settings {
         seed: args.episode_seed,
-        max_replans: args.max_replans,
+        max_replans: args.max_replans.unwrap_or(setup.max_replans()),
         snapshot_particles: args.snapshot_particles,
         base,
     };
@@ -388,7 +411,8 @@ pub fn run(args: RunArgs) -> Result<u8> {
     let (r, end) = (&played.record, &played.end);
     print_trace(r);
     if let Some(path) = &args.record {
-        let line = Line::new(&h, args.scenario.as_deref(), &args.method, &advice, &played);
+        let scenario = args.scenario.as_deref();
+        let line = Line::new(&h, setup, scenario, &args.method, &advice, &played);
         append_line(path, &line)?;
     }
     if let Some(path) = &args.render {
@@ -415,6 +439,7 @@ fn advice_for(args: &RunArgs, h: &Household) -> Result<(Advice, Option<ModelPool
         &args.backend,
         model.as_mut(),
         embedder.as_mut(),
+        None,
     )?;
     Ok((advice, Some(ModelPool::one(model))))
 }
@@ -465,11 +490,12 @@ fn llm_priors(
         ..PriorParams::default()
     };
     let rooms: Vec<String> = h.rooms.iter().map(|r| r.name.clone()).collect();
-    let room = llm::prior::room_prior(m, &h.target, &rooms, &params)?;
+    let target = h.target_class();
+    let room = llm::prior::room_prior(m, target, &rooms, &params)?;
     let mut surfaces = Vec::new();
     for r in &h.rooms {
         let kinds: Vec<String> = r.surfaces.iter().map(|s| s.kind.clone()).collect();
-        surfaces.push(llm::prior::surface_prior(m, &h.target, &r.name, &kinds, &params)?.probs);
+        surfaces.push(llm::prior::surface_prior(m, target, &r.name, &kinds, &params)?.probs);
     }
     Ok(Priors {
         rooms: room.probs,
@@ -492,11 +518,11 @@ fn posterior(h: &Household) -> Priors {
     if h.params.placement == world::Placement::Randomized {
         return Priors::uniform(h);
     }
-    let data = Housekeep::embedded();
+    let data = Housekeep::embedded_with(h.params.values);
     let draw = per_surface(h, |room, kind| {
         data.object_distribution(room, kind)
             .iter()
-            .find(|(o, _)| *o == h.target)
+            .find(|(o, _)| *o == h.target_class())
             .map_or(0.0, |(_, p)| *p)
     });
     let best = draw.iter().flatten().copied().fold(0.0, f64::max);
@@ -511,9 +537,9 @@ fn posterior(h: &Household) -> Priors {
 /// Housekeep's placement values of the target: per surface v(room, receptacle,
 /// target) (0 where dropped), floored at 0.01; per room their maximum.
 fn oracle(h: &Household) -> Priors {
-    let data = Housekeep::embedded();
+    let data = Housekeep::embedded_with(h.params.values);
     let surfaces = per_surface(h, |room, kind| {
-        data.entry(room, kind, &h.target)
+        data.entry(room, kind, h.target_class())
             .map_or(0.0, |e| e.value)
             .max(0.01)
     });
@@ -524,38 +550,88 @@ fn oracle(h: &Household) -> Priors {
     Priors { rooms, surfaces }
 }
 
-/// Co-location strengths of the household's other classes with the target: cosine of
-/// the description embeddings, mapped by the belief's similarity map.
+/// Co-location strengths of the household's other objects with the target, by
+/// object name: cosine of their types' description embeddings, mapped by the
+/// belief's similarity map (its same-class value for another instance of the
+/// target's type).
 fn similarities(
     h: &Household,
     m: &mut dyn LanguageModel,
     embedder: &mut dyn llm::Embedder,
+    offset: f64,
 ) -> Result<BTreeMap<String, f64>> {
-    let classes: Vec<String> = h
+    let names: Vec<&str> = h
         .rooms
         .iter()
-        .flat_map(|r| {
-            r.surfaces
-                .iter()
-                .flat_map(|s| s.objects.iter().map(|o| o.name.clone()))
-        })
+        .flat_map(|r| r.surfaces.iter().flat_map(|s| &s.objects))
+        .map(|o| o.name.as_str())
         .collect();
-    let mut texts = vec![crate::llm::describe(m, &h.target)?];
+    let mut classes: Vec<&str> = names.iter().map(|n| world::class_of(n)).collect();
+    classes.sort_unstable();
+    classes.dedup();
+    let target = h.target_class();
+    let mut texts = vec![crate::llm::describe(m, target)?];
     for c in &classes {
         texts.push(crate::llm::describe(m, c)?);
     }
     let v = embedder.embed(&texts)?;
-    let map = belief::SimilarityMap::default();
-    Ok(classes
+    let map = belief::SimilarityMap {
+        offset,
+        ..belief::SimilarityMap::default()
+    };
+    let strength: BTreeMap<&str, f64> = classes
         .iter()
         .enumerate()
-        .map(|(i, c)| {
-            (
-                c.clone(),
-                map.strength(llm::cosine(&v[0], &v[i + 1]), *c == h.target),
-            )
-        })
+        .map(|(i, c)| (*c, map.strength(llm::cosine(&v[0], &v[i + 1]), *c == target)))
+        .collect();
+    Ok(names
+        .iter()
+        .map(|n| (n.to_string(), strength[world::class_of(n)]))
         .collect())
+}
+
+/// Housekeep object types whose descriptions calibrate an embedder: every
+/// `CALIBRATION_STRIDE`-th in name order (30 of the 270).
+const CALIBRATION_STRIDE: usize = 9;
+
+/// The authors' offset, which belongs to their embedder.
+const NOMIC_OFFSET: f64 = 0.57;
+
+/// The co-location calibration of `embedder`: the authors' 0.57 for
+/// nomic-embed-text; for any other, the mean cosine between the descriptions of
+/// distinct object types (every ninth Housekeep type), so that an average pair of
+/// objects neither attracts nor repels. Nothing of the households' placements is used.
+pub fn calibrate(
+    m: &mut dyn LanguageModel,
+    embedder: &mut dyn llm::Embedder,
+) -> Result<experiments::Colocation> {
+    let id = embedder.model_id();
+    if id.contains("nomic-embed-text") {
+        return Ok(experiments::Colocation {
+            embedder: id,
+            offset: NOMIC_OFFSET,
+        });
+    }
+    let data = Housekeep::embedded();
+    let mut texts = Vec::new();
+    for o in data.objects().into_iter().step_by(CALIBRATION_STRIDE) {
+        texts.push(crate::llm::describe(m, o)?);
+    }
+    let v = embedder.embed(&texts)?;
+    let (mut sum, mut pairs) = (0.0, 0usize);
+    for i in 0..v.len() {
+        for j in i + 1..v.len() {
+            sum += llm::cosine(&v[i], &v[j]);
+            pairs += 1;
+        }
+    }
+    anyhow::ensure!(pairs > 0, "no object types to calibrate the co-location model");
+    // Rounded so that the study file shows what the records use.
+    let offset = (sum / pairs as f64 * 1e4).round() / 1e4;
+    Ok(experiments::Colocation {
+        embedder: id,
+        offset,
+    })
 }
 
 /// Draws the final state and the robot's track.
@@ -685,6 +761,7 @@ mod tests {
             &backend,
             &mut FlatLetters,
             &mut NoEmbedder,
+            None,
         )
         .unwrap();
         let letters = initial_belief(&h, &mcqa, &advice);
@@ -704,7 +781,8 @@ mod tests {
         assert!(cloze.needs_llm() && cloze.llm_prior());
         assert!(!parse_method("cloze+lgbu").unwrap().colocation);
         // Only what the methods need is asked.
-        let only = advise(&h, &[&mcqa], &backend, &mut FlatLetters, &mut NoEmbedder).unwrap();
+        let only = advise(&h, &[&mcqa], &backend, &mut FlatLetters, &mut NoEmbedder, None);
+        let only = only.unwrap();
         assert!(only.priors.is_some() && only.cloze_priors.is_none());
     }
 }

@@ -26,7 +26,7 @@ pub use progress::Progress;
 pub use report::{report, ReportFiles};
 pub use runner::run;
 pub use store::{merge, MergeSummary, ResultsDir};
-pub use study::{Job, Shard, Study};
+pub use study::{Colocation, Job, Shard, Study};
 
 /// What can go wrong in a study.
 #[derive(Debug, thiserror::Error)]

@@ -33,6 +33,8 @@ struct Episode {
     replans: f64,
     planning: f64,
     execution: f64,
+    /// Metres driven (NaN where the record lacks it).
+    distance: f64,
     /// How the initial belief scored the target's true place, where known.
     prior: Option<PriorScore>,
 }
@@ -60,7 +62,15 @@ impl Episode {
     fn time(&self) -> f64 {
         self.planning + self.execution
     }
+
+    /// The authors' time (their notebook): planning time plus 4 s per metre driven.
+    fn authors_time(&self) -> f64 {
+        self.planning + AUTHORS_SECONDS_PER_METRE * self.distance
+    }
 }
+
+/// Seconds per metre driven in the authors' time (their notebook's formula).
+const AUTHORS_SECONDS_PER_METRE: f64 = 4.0;
 
 /// A number read off an episode.
 type Metric = fn(&Episode) -> f64;
@@ -230,6 +240,7 @@ fn episode(r: &Value) -> Episode {
         replans: num("replans").unwrap_or(f64::NAN),
         planning: num("planning_time").unwrap_or(f64::NAN),
         execution: num("execution_time").unwrap_or(f64::NAN),
+        distance: num("base_distance").unwrap_or(f64::NAN),
         prior: None,
     }
 }
@@ -347,6 +358,7 @@ fn paired(t: &Table, label: &str, best: &str, layout: &str, f: fn(&Episode) -> f
 }
 
 const TIME: fn(&Episode) -> f64 = Episode::time;
+const AUTHORS_TIME: fn(&Episode) -> f64 = Episode::authors_time;
 const REPLANS: fn(&Episode) -> f64 = |e| e.replans;
 
 /// No paper numbers (for studies the paper's tables do not cover).
@@ -376,7 +388,7 @@ fn markdown(t: &Table, layouts: &[String], paper: bool) -> String {
             "Some methods ran fewer households of a layout than others: their cells say how many (n). The best method is chosen among those that ran the most, and each difference is paired over the households both ran."
         );
     }
-    let kinds: [(&str, Metric, Paper, usize); 2] = [
+    let kinds: [(&str, Metric, Paper, usize); 3] = [
         (
             "Cumulative planning + execution time (s)",
             TIME,
@@ -389,8 +401,21 @@ fn markdown(t: &Table, layouts: &[String], paper: bool) -> String {
             if paper { paper::replans } else { none },
             1,
         ),
+        (
+            "The authors' time: planning + 4 s per metre driven (s)",
+            AUTHORS_TIME,
+            if paper { paper::time } else { none },
+            0,
+        ),
     ];
-    for (title, f, theirs, digits) in kinds {
+    let has_distance = t
+        .values()
+        .flat_map(|m| m.values())
+        .flat_map(|e| e.values())
+        .any(|e| e.distance.is_finite());
+    // The authors' time needs the distance driven, which old exports lack.
+    let shown = if has_distance { 3 } else { 2 };
+    for (title, f, theirs, digits) in kinds.into_iter().take(shown) {
         let title_ms = format!("{title}: mean ± std");
         table(&mut s, t, layouts, &title_ms, |label, l| {
             mean_std_cell(t, label, l, f, digits, theirs)
@@ -509,7 +534,7 @@ fn prior_table(s: &mut String, t: &Table, layouts: &[String]) {
 
 fn episodes_csv(t: &Table) -> String {
     let mut s = String::from(
-        "method,layout,household,success,replans,planning_time,execution_time,prior_room,prior_surface,prior_rank,surfaces\n",
+        "method,layout,household,success,replans,planning_time,execution_time,prior_room,prior_surface,prior_rank,surfaces,base_distance\n",
     );
     for (label, layouts) in t.keys().zip(t.values()) {
         for (layout, eps) in layouts {
@@ -517,9 +542,14 @@ fn episodes_csv(t: &Table) -> String {
                 let prior = e.prior.map_or(",,,".into(), |p| {
                     format!("{},{},{},{}", p.room, p.surface, p.rank, p.surfaces)
                 });
+                let distance = if e.distance.is_finite() {
+                    e.distance.to_string()
+                } else {
+                    String::new()
+                };
                 let _ = writeln!(
                     s,
-                    "{label},{layout},{k},{},{},{},{},{prior}",
+                    "{label},{layout},{k},{},{},{},{},{prior},{distance}",
                     e.success, e.replans, e.planning, e.execution
                 );
             }

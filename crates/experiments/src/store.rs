@@ -133,20 +133,25 @@ pub fn read(dir: &Path) -> Result<(Study, Vec<Value>), Error> {
 
 /// Records rebuilt from a report's `episodes.csv` (method, layout, household,
 /// success, replans, planning_time, execution_time, and where known the initial
-/// belief's score: prior_room, prior_surface, prior_rank, surfaces): enough for
-/// another report.
+/// belief's score: prior_room, prior_surface, prior_rank, surfaces, then the
+/// distance driven, base_distance, in reports since session 18): enough for another
+/// report.
 fn read_export(path: &Path) -> Result<Vec<Value>, Error> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let mut out = Vec::new();
     for (k, line) in text.lines().enumerate().skip(1) {
         let bad = || {
-            Error::Results(format!("{}:{}: expected method,layout,household,success,replans,planning_time,execution_time[,prior_room,prior_surface,prior_rank,surfaces]", path.display(), k + 1))
+            Error::Results(format!("{}:{}: expected method,layout,household,success,replans,planning_time,execution_time[,prior_room,prior_surface,prior_rank,surfaces[,base_distance]]", path.display(), k + 1))
         };
         let f: Vec<&str> = line.split(',').collect();
-        let (&[method, layout, household, success, replans, planning, execution], prior) =
+        let (&[method, layout, household, success, replans, planning, execution], rest) =
             (f.get(..7).ok_or_else(bad)?, f.get(7..).unwrap_or_default())
         else {
             return Err(bad());
+        };
+        let (prior, distance) = match rest {
+            [p @ .., d] if rest.len() == 5 => (p, Some(*d)),
+            _ => (rest, None),
         };
         let num = |s: &str| s.parse::<f64>().map_err(|_| bad());
         let mut record = serde_json::json!({
@@ -167,6 +172,9 @@ fn read_export(path: &Path) -> Result<Vec<Value>, Error> {
                 });
             }
             _ => return Err(bad()),
+        }
+        if let Some(d) = distance.filter(|d| !d.is_empty()) {
+            record["result"]["base_distance"] = serde_json::json!(num(d)?);
         }
         out.push(record);
     }

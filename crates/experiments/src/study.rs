@@ -44,18 +44,46 @@ pub struct Study {
     /// embedded default).
     #[serde(default)]
     pub llm: String,
+    /// The co-location model's calibration: the sentence embedder and the cosine
+    /// that maps to no co-location (absent: computed for the embedder when a method
+    /// needs it, and written here).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub colocation: Option<Colocation>,
+    /// The setup (`realistic` or `paper`, the caller checks it): how households are
+    /// generated and what episode parameters default to (absent: realistic).
+    #[serde(default = "default_setup", skip_serializing_if = "is_realistic")]
+    pub setup: String,
     /// Episode parameters changed from their defaults (`[episode]`, by the records'
     /// names, e.g. `[episode.belief] detect_cost_base = 10`).
     #[serde(default, skip_serializing_if = "Overrides::is_empty")]
     pub episode: Overrides,
 }
 
+/// The calibration of the co-location model for one sentence embedder.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Colocation {
+    /// The embedder's id.
+    pub embedder: String,
+    /// The cosine similarity that maps to co-location strength 0.
+    pub offset: f64,
+}
+
 fn default_replans() -> usize {
     100
 }
 
+fn default_setup() -> String {
+    "realistic".into()
+}
+
+fn is_realistic(s: &str) -> bool {
+    s == "realistic"
+}
+
 impl Study {
-    /// The paper's study: all six layouts, all six methods, 50 problems.
+    /// The paper's study: all six layouts, all six methods, 50 problems, in the
+    /// paper setup with a cap of 300 replans.
     pub fn paper() -> Self {
         Study {
             name: "paper".into(),
@@ -64,8 +92,10 @@ impl Study {
             problems: 50,
             seed: 0,
             randomized: false,
-            max_replans: 100,
+            max_replans: 300,
             llm: String::new(),
+            colocation: None,
+            setup: "paper".into(),
             episode: Overrides::default(),
         }
     }
@@ -228,6 +258,9 @@ mod tests {
         assert!(!minimal.randomized);
         assert!(minimal.episode.is_empty());
         assert!(!minimal.to_toml().contains("episode"));
+        assert_eq!(minimal.setup, "realistic");
+        assert!(!minimal.to_toml().contains("setup"));
+        assert!(Study::paper().to_toml().contains("setup = \"paper\""));
     }
 
     #[test]

@@ -26,6 +26,7 @@ pub mod engines;
 pub mod error;
 pub mod ground;
 pub mod heuristic;
+pub mod hierarchy;
 pub mod heuristics;
 pub mod normalize;
 pub mod relaxation;
@@ -39,6 +40,7 @@ pub mod validate;
 
 pub use config::{HeuristicKind, SearchConfig, PRESETS};
 pub use error::PlanError;
+pub use hierarchy::Layer;
 pub use search::{Budget, Exhausted, Stats, Status};
 pub use task::Task;
 pub use validate::{parse_plan, validate, validate_steps, PlanStep, ValidationError};
@@ -97,7 +99,7 @@ pub fn solve(
 ) -> Result<PlanResult, PlanError> {
     let t0 = Instant::now();
     let task = ground_task(domain, problem)?;
-    solve_task(task, t0, config, budget)
+    solve_task(task, t0, config, budget, &[])
 }
 
 /// [`solve`] for a problem given as interned [`normalize::Facts`] and a goal.
@@ -107,6 +109,18 @@ pub fn solve_facts(
     goal: &pddl::ast::Formula,
     config: &SearchConfig,
     budget: &Budget,
+) -> Result<PlanResult, PlanError> {
+    solve_facts_layered(domain, facts, goal, config, budget, &[])
+}
+
+/// [`solve_facts`] by abstraction levels ([`hierarchy`]; no layers: one level).
+pub fn solve_facts_layered(
+    domain: &pddl::Domain,
+    facts: &normalize::Facts,
+    goal: &pddl::ast::Formula,
+    config: &SearchConfig,
+    budget: &Budget,
+    layers: &[Layer],
 ) -> Result<PlanResult, PlanError> {
     let t0 = Instant::now();
     let (norm, ids) = normalize::normalize_facts_indexed(domain, facts, goal)?;
@@ -128,31 +142,22 @@ pub fn solve_facts(
             ground::ground_with(&norm, &more)?
         }
     };
-    solve_task(task, t0, config, budget)
+    solve_task(task, t0, config, budget, layers)
 }
 
-/// Searches a grounded task (grounding began at `t0`).
+/// Searches a grounded task (grounding began at `t0`) by the levels of `layers`.
 fn solve_task(
     task: Task,
     t0: Instant,
     config: &SearchConfig,
     budget: &Budget,
+    layers: &[Layer],
 ) -> Result<PlanResult, PlanError> {
     let task = Arc::new(task);
     let ground_time = t0.elapsed();
-    let mut budget = *budget;
-    if let Some(t) = budget.time {
-        budget.time = Some(t.saturating_sub(ground_time));
-    }
     let t1 = Instant::now();
     let task_size = (task.num_facts(), task.operators.len(), task.axioms.len());
-    let (status, stats) = if task.goal_reachable {
-        let mut engine = config.build(task.clone());
-        let status = search::run(engine.as_mut(), &budget);
-        (status, engine.stats().clone())
-    } else {
-        (Status::Unsolvable, Stats::default())
-    };
+    let (status, stats) = search_levels(&task, config, budget, t0, layers);
     let search_time = t1.elapsed();
     let mut step_costs = Vec::new();
     let outcome = match status {
@@ -182,6 +187,57 @@ fn solve_task(
         step_costs,
         unreachable_goals: task.unreachable_goals.clone(),
     })
+}
+
+/// `budget` less the time spent since `t0`.
+fn remaining(budget: &Budget, t0: Instant) -> Budget {
+    Budget {
+        time: budget.time.map(|t| t.saturating_sub(t0.elapsed())),
+        ..*budget
+    }
+}
+
+/// One search of `task`.
+fn search_once(task: Task, config: &SearchConfig, budget: &Budget) -> (Status, Stats) {
+    if !task.goal_reachable {
+        return (Status::Unsolvable, Stats::default());
+    }
+    let mut engine = config.build(Arc::new(task));
+    let status = search::run(engine.as_mut(), budget);
+    (status, engine.stats().clone())
+}
+
+/// Searches `task` level by level ([`hierarchy`]): each abstract plan becomes the
+/// next level's subgoals; a failed refinement falls back to the full task alone.
+fn search_levels(
+    task: &Task,
+    config: &SearchConfig,
+    budget: &Budget,
+    t0: Instant,
+    layers: &[Layer],
+) -> (Status, Stats) {
+    let mut total = Stats::default();
+    let mut subgoals: Vec<u32> = Vec::new();
+    for level in 0..=layers.len() {
+        let level_task = hierarchy::level_task(task, layers, level, &subgoals);
+        let (status, stats) = search_once(level_task, config, &remaining(budget, t0));
+        total.add(&stats);
+        match status {
+            Status::Solved(plan) => {
+                subgoals = hierarchy::original_ops(task.operators.len(), &subgoals, &plan);
+                if level == layers.len() {
+                    return (Status::Solved(subgoals), total);
+                }
+            }
+            // A relaxation of the task without subgoals has no plan: neither has it.
+            Status::Unsolvable if subgoals.is_empty() => return (Status::Unsolvable, total),
+            Status::Unsolvable => break,
+            exhausted => return (exhausted, total),
+        }
+    }
+    let (status, stats) = search_once(task.clone(), config, &remaining(budget, t0));
+    total.add(&stats);
+    (status, total)
 }
 
 fn to_step(name: &str) -> PlanStep {

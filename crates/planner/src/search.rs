@@ -56,6 +56,17 @@ pub struct Stats {
     pub dead_ends: u64,
 }
 
+impl Stats {
+    /// Adds `other`'s counters to these.
+    pub fn add(&mut self, other: &Stats) {
+        self.expanded += other.expanded;
+        self.evaluated += other.evaluated;
+        self.generated += other.generated;
+        self.reopened += other.reopened;
+        self.dead_ends += other.dead_ends;
+    }
+}
+
 /// What one step produced.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Step {

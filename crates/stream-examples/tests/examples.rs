@@ -65,6 +65,22 @@ fn search_detects_where_move_plus_detect_cost_is_lowest() {
 }
 
 #[test]
+fn an_abstrips_layer_chooses_the_detect_by_its_cost_alone() {
+    // Dropping `at` at the first level: the kitchen's detect (p = 0.6) is cheapest
+    // there; the refinement adds the move to it, 8 m away.
+    let layered = Options {
+        hierarchy: vec![planner::Layer::positive(&["at"])],
+        ..Options::default()
+    };
+    for solver in SOLVERS {
+        let (plan, text) = solve_with("search", 0, solver, &layered);
+        assert_eq!(plan.steps.len(), 2, "{text}");
+        assert_eq!(plan.steps[0].action, "move", "{text}");
+        assert!(text.contains("(detect apple kitchen"), "{text}");
+    }
+}
+
+#[test]
 fn continuous_tamp_moves_the_blocking_block_before_placing_a_in_red() {
     // Regression (from the 1-D version): the focused algorithm once ignored the
     // collision tests hidden under the derived `UnsafePose` and placed a onto b; plans

@@ -36,6 +36,9 @@ pub struct Options {
     /// more than its optimistic bound). Not a proof of optimality: a higher level
     /// could still hold a cheaper plan.
     pub success_cost: f64,
+    /// Abstraction levels of each classical search (PDDLStream's `hierarchy` of
+    /// `ABSTRIPSLayer`s; see [`planner::hierarchy`]): empty, one level.
+    pub hierarchy: Vec<planner::Layer>,
     /// Print the search / sampling interleaving on standard error.
     pub verbose: bool,
 }
@@ -49,6 +52,7 @@ impl Default for Options {
             max_level: 20,
             search_sample_ratio: 2.0,
             success_cost: f64::INFINITY,
+            hierarchy: Vec::new(),
             verbose: false,
         }
     }

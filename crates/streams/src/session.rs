@@ -598,12 +598,13 @@ impl<'p> Session<'p> {
                 .collect();
             self.cost_value(extra, f, &ids)
         };
-        let result = planner::solve_facts(
+        let result = planner::solve_facts_layered(
             &self.problem.domain,
             &self.facts(extra, &lookup),
             &self.problem.goal,
             &self.options.search,
             &budget,
+            &self.options.hierarchy,
         );
         self.stats.searches += 1;
         self.stats.search_time += t.elapsed();

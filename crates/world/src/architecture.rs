@@ -41,12 +41,15 @@ pub struct Architecture {
 const EPS: f64 = 1e-6;
 
 impl Architecture {
-    /// Walls and doorways of `h`'s rooms.
+    /// Walls and doorways of `h`'s rooms (none in the paper geometry).
     pub fn of(h: &Household) -> Architecture {
         let mut arch = Architecture {
             walls: Vec::new(),
             doorways: Vec::new(),
         };
+        if h.params.geometry == crate::household::Geometry::Paper {
+            return arch;
+        }
         for (i, room) in h.rooms.iter().enumerate() {
             for side in Side::ALL {
                 match neighbour(&h.rooms, i, side) {

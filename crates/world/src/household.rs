@@ -11,7 +11,8 @@
 //! ±1.25 m and ±3.75 m from the room's centre, two 0.07 m occluders standing near each
 //! surface's ends, 7 cm objects in up to 8 slots per surface.
 
-use crate::housekeep::Housekeep;
+use crate::housekeep::{Housekeep, PlacementValues};
+use std::borrow::Cow;
 use rand::seq::{IndexedRandom, SliceRandom};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -104,6 +105,29 @@ pub enum Placement {
     Randomized,
 }
 
+/// Where rooms, surfaces, occluders, objects and the robot's start are.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Geometry {
+    /// Rooms filled row by row on the 4 × 2 grid, each enclosed by walls with
+    /// doorways ([`crate::Architecture`]); the robot starts in the first room.
+    #[default]
+    Realistic,
+    /// The authors' scenes: rooms filled column by column (a product of x and y
+    /// centres), no walls, the robot starting at the origin (the corner the middle
+    /// rooms share), surfaces at y offsets −1.25, +1.25, +3.75, −3.75 m in that
+    /// order, occluders 0.47 m either side of a surface's centre, objects in fixed
+    /// slots filled in order.
+    Paper,
+}
+
+impl Geometry {
+    /// Whether this is the default geometry.
+    pub fn is_realistic(&self) -> bool {
+        *self == Geometry::Realistic
+    }
+}
+
 /// Generation parameters.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct GenerationParams {
@@ -115,6 +139,16 @@ pub struct GenerationParams {
     pub placement: Placement,
     /// Seed.
     pub seed: u64,
+    /// How annotator scores become placement values (absent in files: min-max).
+    #[serde(default, skip_serializing_if = "PlacementValues::is_min_max")]
+    pub values: PlacementValues,
+    /// Whether an object type may be placed more than once (instances are then
+    /// named `<type>_<k>`; absent in files: no).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub duplicates: bool,
+    /// The scene's geometry (absent in files: realistic).
+    #[serde(default, skip_serializing_if = "Geometry::is_realistic")]
+    pub geometry: Geometry,
 }
 
 impl GenerationParams {
@@ -126,7 +160,19 @@ impl GenerationParams {
             objects_per_surface: 2,
             placement: Placement::Commonsense,
             seed,
+            values: PlacementValues::MinMax,
+            duplicates: false,
+            geometry: Geometry::Realistic,
         }
+    }
+}
+
+/// The object type of an instance name: `apple_2` → `apple` (Housekeep's type
+/// names never end in `_<digits>`).
+pub fn class_of(name: &str) -> &str {
+    match name.rsplit_once('_') {
+        Some((class, k)) if !k.is_empty() && k.bytes().all(|b| b.is_ascii_digit()) => class,
+        _ => name,
     }
 }
 
@@ -141,8 +187,35 @@ const GRID: [(f64, f64); 8] = [
     (3.75, 6.0),
     (11.25, 6.0),
 ];
+/// Room centres of the authors' scenes: x ∈ {−11.25, −3.75, 3.75, 11.25} by
+/// y ∈ {−6, 6}, filled column by column.
+const PAPER_GRID: [(f64, f64); 8] = [
+    (-11.25, -6.0),
+    (-11.25, 6.0),
+    (-3.75, -6.0),
+    (-3.75, 6.0),
+    (3.75, -6.0),
+    (3.75, 6.0),
+    (11.25, -6.0),
+    (11.25, 6.0),
+];
 /// Surface y offsets from the room centre.
 const OFFSETS: [f64; 4] = [-3.75, 3.75, -1.25, 1.25];
+/// Surface y offsets of the authors' scenes, in order.
+const PAPER_OFFSETS: [f64; 4] = [-1.25, 1.25, 3.75, -3.75];
+/// Object slots of the authors' scenes (x, y from the surface's centre), in order.
+const PAPER_SLOTS: [(f64, f64); SLOTS] = [
+    (0.17, 0.17),
+    (0.17, -0.17),
+    (-0.17, 0.17),
+    (-0.17, -0.17),
+    (0.78, 0.17),
+    (0.78, -0.17),
+    (-0.78, 0.17),
+    (-0.78, -0.17),
+];
+/// Distance of the authors' occluders from the surface's centre (2/3 of its depth).
+const PAPER_OCCLUDER_DX: f64 = 2.0 * 0.7 / 3.0;
 /// Room size (x, y), metres.
 pub const ROOM_SIZE: (f64, f64) = (7.5, 12.0);
 /// Surface size (x, y, height), metres.
@@ -241,6 +314,13 @@ impl Household {
             layout: params.layout.to_string(),
             reason,
         };
+        let data = if data.values() == params.values {
+            Cow::Borrowed(data)
+        } else {
+            Cow::Owned(data.clone().with_values(params.values))
+        };
+        let data = data.as_ref();
+        let paper = params.geometry == Geometry::Paper;
         let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
         let room_types = choose_room_types(data, params, &mut rng).map_err(err)?;
         let all = match params.placement {
@@ -255,21 +335,27 @@ impl Household {
                 .choose_multiple(&mut rng, params.layout.surfaces_per_room)
                 .copied()
                 .collect();
-            let center = GRID[ri];
+            let center = if paper { PAPER_GRID[ri] } else { GRID[ri] };
             let surfaces = chosen
                 .iter()
                 .enumerate()
                 .map(|(si, &rec)| {
+                    let dy = if paper { PAPER_OFFSETS[si] } else { OFFSETS[si] };
                     let body = Aabb {
-                        center: [center.0, center.1 + OFFSETS[si], SURFACE_SIZE.2 / 2.0],
+                        center: [center.0, center.1 + dy, SURFACE_SIZE.2 / 2.0],
                         size: [SURFACE_SIZE.0, SURFACE_SIZE.1, SURFACE_SIZE.2],
                     };
                     let names = fill(data, params, &all, room, rec, &mut used, &mut rng);
+                    let (occluders, objects) = if paper {
+                        (paper_occluders(&body), paper_place(&body, names))
+                    } else {
+                        (occluders(&body), place(&body, names, &mut rng))
+                    };
                     Surface {
                         name: format!("{room}/{rec}"),
                         kind: rec.to_string(),
-                        occluders: occluders(&body),
-                        objects: place(&body, names, &mut rng),
+                        occluders,
+                        objects,
                         body,
                     }
                 })
@@ -280,6 +366,9 @@ impl Household {
                 size: [ROOM_SIZE.0, ROOM_SIZE.1],
                 surfaces,
             });
+        }
+        if params.duplicates {
+            name_instances(&mut rooms);
         }
         let (target, goal) = choose_target_and_goal(&rooms, &mut rng).map_err(err)?;
         Ok(Household {
@@ -301,6 +390,25 @@ impl Household {
         serde_json::from_str(text)
     }
 
+    /// The floor the robot may drive on (min, max corners): the rooms' extent, or
+    /// the whole 4 × 2 grid in the paper geometry (its start is the grid's centre,
+    /// a corner of the rooms when there are four).
+    pub fn floor(&self) -> ([f64; 2], [f64; 2]) {
+        if self.params.geometry == Geometry::Paper {
+            let (hx, hy) = (2.0 * ROOM_SIZE.0, ROOM_SIZE.1);
+            return ([-hx, -hy], [hx, hy]);
+        }
+        let mut lo = [f64::MAX; 2];
+        let mut hi = [f64::MIN; 2];
+        for r in &self.rooms {
+            for k in 0..2 {
+                lo[k] = lo[k].min(r.center[k] - r.size[k] / 2.0);
+                hi[k] = hi[k].max(r.center[k] + r.size[k] / 2.0);
+            }
+        }
+        (lo, hi)
+    }
+
     /// The surface called `name`.
     pub fn surface(&self, name: &str) -> Option<&Surface> {
         self.rooms
@@ -309,11 +417,20 @@ impl Household {
             .find(|s| s.name == name)
     }
 
-    /// Where the robot starts: the centre of the first room, facing +x (a free spot
-    /// in every layout: the surfaces leave the room's centre line clear).
+    /// Where the robot starts, facing +x: the centre of the first room (a free spot
+    /// in every layout: the surfaces leave the room's centre line clear), or the
+    /// origin in the paper geometry.
     pub fn start_config(&self) -> crate::robot::Config {
+        if self.params.geometry == Geometry::Paper {
+            return crate::robot::Config::new(0.0, 0.0, 0.0);
+        }
         let c = self.rooms[0].center;
         crate::robot::Config::new(c[0], c[1], 0.0)
+    }
+
+    /// The target's object type.
+    pub fn target_class(&self) -> &str {
+        class_of(&self.target)
     }
 
     /// The surface an object is on.
@@ -382,11 +499,12 @@ fn fill(
     for _ in 0..params.objects_per_surface.min(SLOTS) {
         let pick = match params.placement {
             Placement::Commonsense => {
-                sample_weighted(&data.object_distribution(room, rec), used, rng)
+                let exclude: &[String] = if params.duplicates { &[] } else { used };
+                sample_weighted(&data.object_distribution(room, rec), exclude, rng)
             }
             Placement::Randomized => all
                 .iter()
-                .filter(|o| !used.iter().any(|u| u == *o))
+                .filter(|o| params.duplicates || !used.iter().any(|u| u == *o))
                 .copied()
                 .collect::<Vec<_>>()
                 .choose(rng)
@@ -429,6 +547,21 @@ fn choose_target_and_goal(
     Ok((target.to_string(), goal.to_string()))
 }
 
+/// Names every placed object `<type>_<k>`, k counting each type's instances from 1
+/// in the order of rooms, surfaces and slots.
+fn name_instances(rooms: &mut [Room]) {
+    let mut counts: std::collections::BTreeMap<String, usize> = Default::default();
+    for o in rooms
+        .iter_mut()
+        .flat_map(|r| r.surfaces.iter_mut())
+        .flat_map(|s| s.objects.iter_mut())
+    {
+        let k = counts.entry(o.name.clone()).or_default();
+        *k += 1;
+        o.name = format!("{}_{k}", o.name);
+    }
+}
+
 /// Draws one object from a distribution, skipping those already used.
 fn sample_weighted(dist: &[(&str, f64)], used: &[String], rng: &mut ChaCha8Rng) -> Option<String> {
     let free: Vec<(&str, f64)> = dist
@@ -467,6 +600,42 @@ fn occluders(body: &Aabb) -> Vec<Aabb> {
         .collect()
 }
 
+/// The authors' two occluders, 0.47 m either side of the surface's centre.
+fn paper_occluders(body: &Aabb) -> Vec<Aabb> {
+    let top = body.center[2] + body.size[2] / 2.0;
+    [-PAPER_OCCLUDER_DX, PAPER_OCCLUDER_DX]
+        .iter()
+        .map(|&d| Aabb {
+            center: [
+                body.center[0] + d,
+                body.center[1],
+                top + OCCLUDER_SIZE.2 / 2.0,
+            ],
+            size: [OCCLUDER_SIZE.0, OCCLUDER_SIZE.1, OCCLUDER_SIZE.2],
+        })
+        .collect()
+}
+
+/// Puts objects in the authors' slots, in order.
+fn paper_place(body: &Aabb, names: Vec<String>) -> Vec<PlacedObject> {
+    let top = body.center[2] + body.size[2] / 2.0;
+    names
+        .into_iter()
+        .zip(PAPER_SLOTS)
+        .map(|(name, (dx, dy))| PlacedObject {
+            name,
+            pose: Aabb {
+                center: [
+                    body.center[0] + dx,
+                    body.center[1] + dy,
+                    top + OBJECT_SIZE / 2.0,
+                ],
+                size: [OBJECT_SIZE; 3],
+            },
+        })
+        .collect()
+}
+
 /// Puts objects in distinct slots along the surface.
 fn place(body: &Aabb, names: Vec<String>, rng: &mut ChaCha8Rng) -> Vec<PlacedObject> {
     let mut slots: Vec<usize> = (0..SLOTS).collect();
@@ -496,10 +665,8 @@ mod tests {
 
     fn params(layout: &str, seed: u64, placement: Placement) -> GenerationParams {
         GenerationParams {
-            layout: Layout::parse(layout).unwrap(),
-            objects_per_surface: 2,
             placement,
-            seed,
+            ..GenerationParams::new(Layout::parse(layout).unwrap(), seed)
         }
     }
 
@@ -527,10 +694,8 @@ mod tests {
                     let h = Household::generate(
                         &data,
                         &GenerationParams {
-                            layout,
-                            objects_per_surface: 2,
                             placement,
-                            seed,
+                            ..GenerationParams::new(layout, seed)
                         },
                     )
                     .unwrap();

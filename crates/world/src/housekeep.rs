@@ -13,6 +13,13 @@
 //! Distributions are the values of the kept entries renormalised to sum to one: over
 //! objects for a receptacle in a room (for placing objects when generating
 //! households), and over receptacles for an object in a room (the oracle prior).
+//!
+//! Min-max values are nearly flat: a receptacle's ~200 kept objects get similar
+//! values, and objects people placed elsewhere (summed score ≤ 0) still get most of
+//! the mass. [`PlacementValues`] names the other readings a setup can choose
+//! ([`Housekeep::with_values`]): `positive` (v ∝ max(S, 0): only objects the
+//! annotators placed there on balance), `top-K` (the K best-scored positive objects
+//! of each receptacle) and `power-E` (positive values raised to the power E).
 
 use std::collections::BTreeMap;
 
@@ -43,8 +50,9 @@ pub struct Entry {
     pub implausible: usize,
     /// Whether more than half said implausible (the entry is dropped).
     pub dropped: bool,
-    /// v in [0, 1]: S min-max normalised over the objects kept on this receptacle in
-    /// this room (0 for a dropped entry).
+    /// v in [0, 1]: S normalised over the objects kept on this receptacle in this
+    /// room, min-max unless [`Housekeep::with_values`] chose otherwise (0 for a
+    /// dropped entry).
     pub value: f64,
 }
 
@@ -57,10 +65,83 @@ pub fn score(label: i32, n: i32) -> i32 {
     }
 }
 
+/// How summed scores become placement values (per room and receptacle, over the
+/// objects kept there).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum PlacementValues {
+    /// v = (S − S_min) / (S_max − S_min) (the seed's appendix I read literally).
+    #[default]
+    MinMax,
+    /// v = max(S, 0) / S_max: objects with a summed score of 0 or less get nothing.
+    Positive,
+    /// The positive values of the K best-scored objects; the rest get nothing.
+    TopK(usize),
+    /// Positive values raised to the power E (sharpened for E > 1).
+    Power(u32),
+}
+
+impl PlacementValues {
+    /// Parses `min-max`, `positive`, `top-K` or `power-E`.
+    pub fn parse(s: &str) -> Result<PlacementValues, String> {
+        let number = |rest: &str, what: &str| -> Result<usize, String> {
+            rest.parse::<usize>()
+                .ok()
+                .filter(|&n| n > 0 && n <= 10_000)
+                .ok_or_else(|| format!("placement values `{s}`: {what} must be 1 to 10000"))
+        };
+        match s {
+            "min-max" => Ok(PlacementValues::MinMax),
+            "positive" => Ok(PlacementValues::Positive),
+            _ => {
+                if let Some(k) = s.strip_prefix("top-") {
+                    return Ok(PlacementValues::TopK(number(k, "K")?));
+                }
+                if let Some(e) = s.strip_prefix("power-") {
+                    let e = number(e, "E")?.min(64) as u32;
+                    return Ok(PlacementValues::Power(e));
+                }
+                Err(format!(
+                    "unknown placement values `{s}`: expected min-max, positive, top-K or power-E"
+                ))
+            }
+        }
+    }
+
+    /// Whether these are the default (min-max) values.
+    pub fn is_min_max(&self) -> bool {
+        *self == PlacementValues::MinMax
+    }
+}
+
+impl std::fmt::Display for PlacementValues {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            PlacementValues::MinMax => write!(f, "min-max"),
+            PlacementValues::Positive => write!(f, "positive"),
+            PlacementValues::TopK(k) => write!(f, "top-{k}"),
+            PlacementValues::Power(e) => write!(f, "power-{e}"),
+        }
+    }
+}
+
+impl serde::Serialize for PlacementValues {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.collect_str(self)
+    }
+}
+
+impl<'de> serde::Deserialize<'de> for PlacementValues {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        PlacementValues::parse(&s).map_err(serde::de::Error::custom)
+    }
+}
+
 /// The annotations, indexed by room → receptacle → object.
 #[derive(Clone, Debug, Default)]
 pub struct Housekeep {
     entries: BTreeMap<String, BTreeMap<String, BTreeMap<String, Entry>>>,
+    values: PlacementValues,
 }
 
 impl Housekeep {
@@ -125,10 +206,32 @@ impl Housekeep {
                     .collect();
                 out.insert(rec, m);
             }
-            normalize_room(&mut out);
+            normalize_room(&mut out, PlacementValues::MinMax);
             entries.insert(room, out);
         }
-        Ok(Housekeep { entries })
+        Ok(Housekeep {
+            entries,
+            values: PlacementValues::MinMax,
+        })
+    }
+
+    /// The shipped annotations read with `values`.
+    pub fn embedded_with(values: PlacementValues) -> Self {
+        Self::embedded().with_values(values)
+    }
+
+    /// The same annotations with their values computed as `values` says.
+    pub fn with_values(mut self, values: PlacementValues) -> Self {
+        for room in self.entries.values_mut() {
+            normalize_room(room, values);
+        }
+        self.values = values;
+        self
+    }
+
+    /// How the values were computed.
+    pub fn values(&self) -> PlacementValues {
+        self.values
     }
 
     /// Room types.
@@ -185,31 +288,51 @@ impl Housekeep {
             .and_then(|r| r.get(receptacle))
             .into_iter()
             .flat_map(|objs| objs.iter())
-            .filter(|(_, e)| !e.dropped)
+            .filter(|(_, e)| !e.dropped && e.value > 0.0)
             .map(|(o, e)| (o.as_str(), e.value))
             .collect();
         normalized(kept)
     }
 }
 
-/// Min-max normalisation of each receptacle's kept scores over its objects.
-fn normalize_room(room: &mut BTreeMap<String, BTreeMap<String, Entry>>) {
+/// Each receptacle's kept scores normalised over its objects as `values` says.
+fn normalize_room(room: &mut BTreeMap<String, BTreeMap<String, Entry>>, values: PlacementValues) {
     for objs in room.values_mut() {
-        let kept: Vec<i32> = objs
+        let mut kept: Vec<i32> = objs
             .values()
             .filter(|e| !e.dropped)
             .map(|e| e.score)
             .collect();
-        let (Some(&lo), Some(&hi)) = (kept.iter().min(), kept.iter().max()) else {
+        kept.sort_unstable_by(|a, b| b.cmp(a));
+        let (Some(&hi), Some(&lo)) = (kept.first(), kept.last()) else {
             continue;
         };
+        // Top-K keeps scores at or above the K-th best (ties at the cut stay).
+        let cut = match values {
+            PlacementValues::TopK(k) => kept.get(k - 1).copied().unwrap_or(lo),
+            _ => i32::MIN,
+        };
         for e in objs.values_mut().filter(|e| !e.dropped) {
-            e.value = if hi > lo {
-                (e.score - lo) as f64 / (hi - lo) as f64
-            } else {
-                1.0
-            };
+            e.value = value(values, e.score, lo, hi, cut);
         }
+    }
+}
+
+/// The value of summed score `s` on a receptacle whose kept scores run from `lo` to
+/// `hi` (`cut`: the top-K threshold).
+fn value(values: PlacementValues, s: i32, lo: i32, hi: i32, cut: i32) -> f64 {
+    let positive = if hi > 0 {
+        f64::from(s.max(0)) / f64::from(hi)
+    } else {
+        0.0
+    };
+    match values {
+        PlacementValues::MinMax if hi > lo => f64::from(s - lo) / f64::from(hi - lo),
+        PlacementValues::MinMax => 1.0,
+        PlacementValues::Positive => positive,
+        PlacementValues::TopK(_) if s >= cut => positive,
+        PlacementValues::TopK(_) => 0.0,
+        PlacementValues::Power(e) => positive.powi(e as i32),
     }
 }
 

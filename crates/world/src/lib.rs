@@ -14,8 +14,8 @@ pub mod scene;
 pub mod sim;
 
 pub use architecture::{Architecture, Doorway};
-pub use household::{GenerationParams, Household, Layout, Placement};
-pub use housekeep::Housekeep;
+pub use household::{class_of, GenerationParams, Geometry, Household, Layout, Placement};
+pub use housekeep::{Housekeep, PlacementValues};
 pub use motion::{MotionError, MotionParams, Path};
 pub use robot::{Config, RobotModel};
 pub use scene::HouseScene;

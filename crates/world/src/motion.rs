@@ -29,6 +29,10 @@ pub struct MotionParams {
     pub doorway_bias: f64,
     /// Shortcutting attempts on a found path.
     pub shortcut_attempts: usize,
+    /// Straight-line motion that ignores obstacles between its ends (the authors'
+    /// `teleport=True`): a path is just start and goal, both still collision-free.
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub teleport: bool,
 }
 
 impl Default for MotionParams {
@@ -40,6 +44,7 @@ impl Default for MotionParams {
             max_samples: 20_000,
             doorway_bias: 0.2,
             shortcut_attempts: 200,
+            teleport: false,
         }
     }
 }
@@ -126,6 +131,11 @@ impl BaseSpace<'_> {
         }
         if !self.valid(&goal) {
             return Err(MotionError::GoalInCollision(goal));
+        }
+        if self.params.teleport {
+            return Ok(Path {
+                configs: vec![start, goal],
+            });
         }
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let mut path = if self.edge_valid(&start, &goal) {

@@ -51,7 +51,7 @@ impl HouseScene {
             kinds: Vec::new(),
             surfaces: BTreeMap::new(),
             objects: BTreeMap::new(),
-            floor: floor_bounds(h),
+            floor: h.floor(),
             architecture: architecture.clone(),
         };
         for w in &architecture.walls {
@@ -155,18 +155,6 @@ impl HouseScene {
         let ignore: Vec<BodyId> = std::iter::once(id).chain(support).collect();
         self.scene.visible(camera, c, &ignore)
     }
-}
-
-fn floor_bounds(h: &Household) -> ([f64; 2], [f64; 2]) {
-    let mut lo = [f64::MAX; 2];
-    let mut hi = [f64::MIN; 2];
-    for r in &h.rooms {
-        for k in 0..2 {
-            lo[k] = lo[k].min(r.center[k] - r.size[k] / 2.0);
-            hi[k] = hi[k].max(r.center[k] + r.size[k] / 2.0);
-        }
-    }
-    (lo, hi)
 }
 
 #[cfg(test)]

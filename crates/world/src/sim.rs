@@ -200,7 +200,7 @@ impl Simulator {
             return Err(SimError::PathNotFromRobot(*first));
         }
         let space = self.base_space(params);
-        for w in path.configs.windows(2) {
+        for w in path.configs.windows(2).filter(|_| !params.teleport) {
             if let Some(bad) = first_collision(&space, &w[0], &w[1]) {
                 return Err(SimError::Collision(bad));
             }
