@@ -783,7 +783,10 @@ impl Run<'_> {
             if !cam.in_view([x, y, z]) {
                 continue;
             }
-            let first = self.knowledge_scene.scene.first_hit(cam.position, [x, y, z], support);
+            let first = self
+                .knowledge_scene
+                .scene
+                .first_hit(cam.position, [x, y, z], support);
             if let Some((id, _)) = first {
                 if let world::scene::Body::Object(name) = self.knowledge_scene.body(id) {
                     hit.insert(name.as_str());

@@ -180,3 +180,91 @@ fn appendix_k_co_location_and_priors_need_fewer_detects_than_baseline() {
         "mcqa+co-model {coco} vs co-model {co_model}"
     );
 }
+
+/// A paper-setup household of `layout` and `seed`.
+fn paper_house(layout: &str, seed: u64) -> Household {
+    let g = agent::Setup::Paper.generation(
+        Layout::parse(layout).unwrap(),
+        seed,
+        world::Placement::Commonsense,
+    );
+    Household::generate(&world::Housekeep::embedded(), &g).unwrap()
+}
+
+/// The surface of the first detect.
+fn first_look(r: &EpisodeRecord) -> String {
+    let look = r.steps.iter().find_map(|s| s.look.as_ref());
+    look.expect("a detect").0.clone()
+}
+
+#[test]
+fn the_abstract_level_looks_at_the_likeliest_surface_however_far() {
+    // The farthest surface from the start is 1.5 times likelier than the others:
+    // one level trades that for distance, the paper setup's ABSTRIPS layer does not.
+    let h = paper_house("8/16", 4);
+    let far = h
+        .rooms
+        .iter()
+        .flat_map(|r| &r.surfaces)
+        .max_by(|a, b| a.body.center[0].abs().total_cmp(&b.body.center[0].abs()))
+        .unwrap()
+        .name
+        .clone();
+    let (ri, si) = h.place_of(&h.target).unwrap();
+    let mut priors = Priors::uniform(&h);
+    for (i, r) in h.rooms.iter().enumerate() {
+        for (j, s) in r.surfaces.iter().enumerate() {
+            if s.name == far {
+                priors.rooms[i] = 1.5;
+                priors.surfaces[i][j] = 1.5;
+            }
+        }
+    }
+    let layered = agent::Setup::Paper.episode();
+    let flat = EpisodeParams {
+        hierarchy: Vec::new(),
+        ..layered.clone()
+    };
+    let a = run_episode(&h, &priors, &layered, None);
+    let b = run_episode(&h, &priors, &flat, None);
+    assert!(a.success && b.success, "{:?} {:?}", a.failure, b.failure);
+    assert_eq!(first_look(&a), far);
+    assert_ne!(first_look(&b), far);
+    // Exact detection: the target is found at the first look at its surface.
+    let truth = &h.rooms[ri].surfaces[si].name;
+    let looks = a.steps.iter().filter_map(|s| s.look.as_ref());
+    assert_eq!(looks.filter(|l| &l.0 == truth).count(), 1);
+}
+
+#[test]
+fn paper_co_location_counts_each_object_once_in_the_line_of_sight() {
+    let h = paper_house("6/12", 2);
+    let strength = |_: &str| 0.5;
+    let params = agent::Setup::Paper.episode();
+    let r = run_episode(&h, &Priors::uniform(&h), &params, Some(&strength));
+    assert!(r.success, "{:?}", r.failure);
+    let mut applied: Vec<&str> = Vec::new();
+    for s in r.steps.iter().filter(|s| s.look.is_some()) {
+        for (name, _) in &s.factors {
+            assert!(!applied.contains(&name.as_str()), "{name} counted twice");
+            assert!(s.seen.contains(name), "{name} was seen");
+            applied.push(name);
+        }
+    }
+    assert!(!applied.is_empty());
+    let every = EpisodeParams {
+        colocation_once: false,
+        ..params.clone()
+    };
+    let r2 = run_episode(&h, &Priors::uniform(&h), &every, Some(&strength));
+    let n2: usize = r2.steps.iter().map(|s| s.factors.len()).sum();
+    let seen2: usize = r2
+        .steps
+        .iter()
+        .filter(|s| s.look.is_some())
+        .map(|s| s.seen.len())
+        .sum();
+    // Counted at every look, objects seen again count again.
+    assert!(n2 > applied.len(), "{n2} vs {}", applied.len());
+    assert!(n2 <= seen2);
+}

@@ -51,7 +51,11 @@ pub struct ExampleArgs {
 fn layers(args: &[String]) -> Vec<planner::Layer> {
     args.iter()
         .map(|a| {
-            let names: Vec<&str> = a.split(',').map(str::trim).filter(|n| !n.is_empty()).collect();
+            let names: Vec<&str> = a
+                .split(',')
+                .map(str::trim)
+                .filter(|n| !n.is_empty())
+                .collect();
             planner::Layer::positive(&names)
         })
         .collect()

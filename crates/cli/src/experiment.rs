@@ -259,8 +259,15 @@ impl Advisor {
             };
             let asked = household(&self.study, layout, *problem).and_then(|h| {
                 let c = self.study.colocation.as_ref();
-                advise(&h, &needy, &self.backend, model.as_mut(), embedder.as_mut(), c)
-                    .with_context(|| format!("asking about {layout} seed {problem}"))
+                advise(
+                    &h,
+                    &needy,
+                    &self.backend,
+                    model.as_mut(),
+                    embedder.as_mut(),
+                    c,
+                )
+                .with_context(|| format!("asking about {layout} seed {problem}"))
             });
             // A failure is recorded before the episodes waiting for it hear of it,
             // so that the study reports this error rather than an interruption.
@@ -389,13 +396,16 @@ fn start_advisors(
 /// Runs `cocotamp experiment`.
 pub fn run(args: ExperimentArgs) -> Result<u8> {
     let mut study = study(&args)?;
-    calibrated(&mut study, &args.backend)?;
     // Overrides are checked before anything is written.
     let base = base_params(setup_of(&study)?, &study.episode)?;
     let out = args
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("results").join(&study.name));
+    if args.backend.is_offline() {
+        import_exports(&args, &out)?;
+    }
+    calibrated(&mut study, &args.backend)?;
     let mut results = ResultsDir::open(&out, &study, args.resume)?;
     let shard = args.shard.unwrap_or(Shard::ALL);
     let todo = results.pending(shard);
@@ -442,6 +452,26 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
     }
     conclude(&args, &results, ran?, stop.load(Ordering::SeqCst))
 }
+
+/// Offline, the answers exported beside the study file and in the results folder
+/// (`answers.tsv`) are added to the cache first, so that a fresh clone replays a
+/// committed study.
+fn import_exports(args: &ExperimentArgs, out: &std::path::Path) -> Result<()> {
+    let beside = args
+        .study
+        .as_ref()
+        .and_then(|s| s.parent())
+        .map(|d| d.join(ANSWERS));
+    for f in beside.into_iter().chain([out.join(ANSWERS)]) {
+        if f.is_file() {
+            crate::llm::import_answers(&args.backend.cache_path(), &f)?;
+        }
+    }
+    Ok(())
+}
+
+/// The file name of a study's exported answers.
+const ANSWERS: &str = "answers.tsv";
 
 /// Fills in the study's co-location calibration for the embedder when a method
 /// needs it and the study file gives none (descriptions are cached: quick again).
@@ -499,7 +529,14 @@ impl Player<'_> {
             base: self.base.clone(),
         };
         let played = episode(&h, method, &settings, a, self.model);
-        let line = Line::new(&h, setup_of(&self.study).map_err(|e| e.to_string())?, None, method, a, &played);
+        let line = Line::new(
+            &h,
+            setup_of(&self.study).map_err(|e| e.to_string())?,
+            None,
+            method,
+            a,
+            &played,
+        );
         Ok(serde_json::to_value(&line).expect("records serialise"))
     }
 }

@@ -56,11 +56,19 @@ pub struct BackendArgs {
 
 impl BackendArgs {
     fn cache(&self) -> Result<AnswerCache> {
-        let path = self
-            .cache
+        Ok(AnswerCache::open(&self.cache_path())?)
+    }
+
+    /// Where the answer cache is.
+    pub fn cache_path(&self) -> PathBuf {
+        self.cache
             .clone()
-            .unwrap_or_else(|| llm::models_dir().join("answers.sqlite"));
-        Ok(AnswerCache::open(&path)?)
+            .unwrap_or_else(|| llm::models_dir().join("answers.sqlite"))
+    }
+
+    /// Whether answers come from the cache alone.
+    pub fn is_offline(&self) -> bool {
+        self.offline
     }
 
     fn http(&self, url: &str) -> OpenAiClient {
@@ -191,6 +199,34 @@ enum LlmCommand {
     Precompute(PrecomputeArgs),
     /// Add the answers of other caches (a cluster's per-task copies) to the answer cache.
     MergeCaches(MergeCachesArgs),
+    /// Write the cache's answers without their prompts (key hash → answer; no
+    /// embeddings, which the shipped embedder recomputes), to commit beside a study.
+    ExportAnswers(ExportArgs),
+    /// Add an export's answers to the answer cache (`experiment --offline` does it
+    /// for the `answers.tsv` beside its study file and in its folder).
+    ImportAnswers(ImportArgs),
+}
+
+/// Arguments of `cocotamp llm export-answers`.
+#[derive(Args)]
+struct ExportArgs {
+    /// Where to write the export (written whole, then renamed).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// The cache to export (default: models/answers.sqlite; env COCOTAMP_CACHE).
+    #[arg(long, env = "COCOTAMP_CACHE")]
+    cache: Option<PathBuf>,
+}
+
+/// Arguments of `cocotamp llm import-answers`.
+#[derive(Args)]
+struct ImportArgs {
+    /// Exports to import.
+    #[arg(required = true)]
+    from: Vec<PathBuf>,
+    /// The cache they go into (default: models/answers.sqlite; env COCOTAMP_CACHE).
+    #[arg(long, env = "COCOTAMP_CACHE")]
+    cache: Option<PathBuf>,
 }
 
 /// Arguments of `cocotamp llm merge-caches`.
@@ -338,7 +374,56 @@ pub fn run(args: LlmArgs) -> Result<u8> {
         LlmCommand::Serve(a) => serve(a),
         LlmCommand::Precompute(a) => precompute(a),
         LlmCommand::MergeCaches(a) => merge_caches(a),
+        LlmCommand::ExportAnswers(a) => export_answers(a),
+        LlmCommand::ImportAnswers(a) => {
+            let cache = a
+                .cache
+                .unwrap_or_else(|| llm::models_dir().join("answers.sqlite"));
+            for f in &a.from {
+                import_answers(&cache, f)?;
+            }
+            Ok(exit::OK)
+        }
     }
+}
+
+fn export_answers(a: ExportArgs) -> Result<u8> {
+    let path = a
+        .cache
+        .unwrap_or_else(|| llm::models_dir().join("answers.sqlite"));
+    let cache = AnswerCache::open(&path)?;
+    let mut text = Vec::new();
+    let n = cache.export(&mut text, &["embed"])?;
+    let tmp = a.output.with_extension("tsv.partial");
+    std::fs::write(&tmp, &text).with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::rename(&tmp, &a.output)
+        .with_context(|| format!("cannot write {}", a.output.display()))?;
+    eprintln!(
+        "{}: {n} answer(s) from {}",
+        a.output.display(),
+        path.display()
+    );
+    Ok(exit::OK)
+}
+
+/// Adds the answers exported in `from` to the cache at `cache`, saying how many.
+pub fn import_answers(cache: &std::path::Path, from: &std::path::Path) -> Result<()> {
+    let text =
+        std::fs::read_to_string(from).with_context(|| format!("cannot read {}", from.display()))?;
+    let seen = AnswerCache::open(cache)?.import(&text, &from.display().to_string())?;
+    eprintln!(
+        "{}: {} answer(s) added to {}, {} known already{}",
+        from.display(),
+        seen.added,
+        cache.display(),
+        seen.known,
+        if seen.differing > 0 {
+            format!(" ({} answered differently there; kept)", seen.differing)
+        } else {
+            String::new()
+        }
+    );
+    Ok(())
 }
 
 fn merge_caches(a: MergeCachesArgs) -> Result<u8> {

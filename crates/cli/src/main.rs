@@ -6,6 +6,7 @@
 //! 12 a plan failed validation.
 
 mod belief_plots;
+mod ceiling;
 mod example;
 mod experiment;
 mod household;
@@ -95,6 +96,9 @@ enum Command {
     View(view::ViewArgs),
     /// Ask a language model: priors, descriptions, toggler, evaluation, serving.
     Llm(llm::LlmArgs),
+    /// How much a prior could know: the true surface's rank under the generator's
+    /// odds, the oracle prior and a uniform belief, per layout and placement values.
+    Ceiling(ceiling::CeilingArgs),
     /// Draw the belief model's figures (co-location factors, particles after a failed detect).
     BeliefPlots(belief_plots::PlotArgs),
 }
@@ -124,6 +128,7 @@ fn main() -> ExitCode {
         Command::Plan(args) => plan::plan(args),
         Command::Validate(args) => plan::validate(args),
         Command::BeliefPlots(args) => belief_plots::run(args),
+        Command::Ceiling(args) => ceiling::run(args),
         Command::Example(args) => example::run(args),
         Command::Housekeep(args) => housekeep::run(args),
         Command::Household(args) => household::run(args),

@@ -514,7 +514,7 @@ fn per_surface(h: &Household, f: impl Fn(&str, &str) -> f64) -> Vec<Vec<f64>> {
 /// The generator's odds of the target's place: per surface the probability that one
 /// draw of `Housekeep::object_distribution` there picks the target's class, relative
 /// to the house's most likely surface and floored at 0.01; per room their sum.
-fn posterior(h: &Household) -> Priors {
+pub fn posterior(h: &Household) -> Priors {
     if h.params.placement == world::Placement::Randomized {
         return Priors::uniform(h);
     }
@@ -536,7 +536,7 @@ fn posterior(h: &Household) -> Priors {
 
 /// Housekeep's placement values of the target: per surface v(room, receptacle,
 /// target) (0 where dropped), floored at 0.01; per room their maximum.
-fn oracle(h: &Household) -> Priors {
+pub fn oracle(h: &Household) -> Priors {
     let data = Housekeep::embedded_with(h.params.values);
     let surfaces = per_surface(h, |room, kind| {
         data.entry(room, kind, h.target_class())
@@ -582,7 +582,12 @@ fn similarities(
     let strength: BTreeMap<&str, f64> = classes
         .iter()
         .enumerate()
-        .map(|(i, c)| (*c, map.strength(llm::cosine(&v[0], &v[i + 1]), *c == target)))
+        .map(|(i, c)| {
+            (
+                *c,
+                map.strength(llm::cosine(&v[0], &v[i + 1]), *c == target),
+            )
+        })
         .collect();
     Ok(names
         .iter()
@@ -625,7 +630,10 @@ pub fn calibrate(
             pairs += 1;
         }
     }
-    anyhow::ensure!(pairs > 0, "no object types to calibrate the co-location model");
+    anyhow::ensure!(
+        pairs > 0,
+        "no object types to calibrate the co-location model"
+    );
     // Rounded so that the study file shows what the records use.
     let offset = (sum / pairs as f64 * 1e4).round() / 1e4;
     Ok(experiments::Colocation {
@@ -781,7 +789,14 @@ mod tests {
         assert!(cloze.needs_llm() && cloze.llm_prior());
         assert!(!parse_method("cloze+lgbu").unwrap().colocation);
         // Only what the methods need is asked.
-        let only = advise(&h, &[&mcqa], &backend, &mut FlatLetters, &mut NoEmbedder, None);
+        let only = advise(
+            &h,
+            &[&mcqa],
+            &backend,
+            &mut FlatLetters,
+            &mut NoEmbedder,
+            None,
+        );
         let only = only.unwrap();
         assert!(only.priors.is_some() && only.cloze_priors.is_none());
     }

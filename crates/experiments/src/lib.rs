@@ -23,7 +23,7 @@ mod study;
 
 pub use overrides::Overrides;
 pub use progress::Progress;
-pub use report::{report, ReportFiles};
+pub use report::{belief_rank, report, ReportFiles};
 pub use runner::run;
 pub use store::{merge, MergeSummary, ResultsDir};
 pub use study::{Colocation, Job, Shard, Study};

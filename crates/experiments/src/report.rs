@@ -259,15 +259,8 @@ fn exported_prior(r: &Value) -> Option<PriorScore> {
 
 /// Scores the record's `/result/initial_belief` at the target's true place `at`.
 fn prior_score(r: &Value, at: (usize, usize)) -> Option<PriorScore> {
-    let numbers = |v: &Value| -> Option<Vec<f64>> {
-        let v: Vec<f64> = v
-            .as_array()?
-            .iter()
-            .map(Value::as_f64)
-            .collect::<Option<_>>()?;
-        let sum: f64 = v.iter().sum();
-        (sum > 0.0).then(|| v.iter().map(|x| x / sum).collect())
-    };
+    let numbers =
+        |v: &Value| -> Option<Vec<f64>> { v.as_array()?.iter().map(Value::as_f64).collect() };
     let b = r.pointer("/result/initial_belief")?;
     let rooms = numbers(b.get("rooms")?)?;
     let surfaces: Vec<Vec<f64>> = b
@@ -276,6 +269,32 @@ fn prior_score(r: &Value, at: (usize, usize)) -> Option<PriorScore> {
         .iter()
         .map(numbers)
         .collect::<Option<_>>()?;
+    let (room, surface, rank) = belief_rank(&rooms, &surfaces, at)?;
+    Some(PriorScore {
+        room,
+        surface,
+        rank,
+        surfaces: surfaces.iter().map(Vec::len).sum(),
+    })
+}
+
+/// How a belief of room weights and per-room surface weights (each normalised
+/// here) knows the place `at` (room index, surface index): bel(room),
+/// bel(surface | room) there, and the rank of that surface among all by
+/// bel(room) · bel(surface | room), ties sharing the mean of their ranks (a uniform
+/// belief ranks it (N + 1) / 2). None for an empty or zero weight list, or `at`
+/// outside.
+pub fn belief_rank(
+    rooms: &[f64],
+    surfaces: &[Vec<f64>],
+    at: (usize, usize),
+) -> Option<(f64, f64, f64)> {
+    let normal = |v: &[f64]| -> Option<Vec<f64>> {
+        let sum: f64 = v.iter().sum();
+        (sum > 0.0).then(|| v.iter().map(|x| x / sum).collect())
+    };
+    let rooms = normal(rooms)?;
+    let surfaces: Vec<Vec<f64>> = surfaces.iter().map(|s| normal(s)).collect::<Option<_>>()?;
     let (room, surface) = (*rooms.get(at.0)?, *surfaces.get(at.0)?.get(at.1)?);
     let joint: Vec<f64> = rooms
         .iter()
@@ -286,12 +305,11 @@ fn prior_score(r: &Value, at: (usize, usize)) -> Option<PriorScore> {
     let tie = |x: f64| (x - mine).abs() <= 1e-12 * mine.max(1e-300);
     let above = joint.iter().filter(|&&x| x > mine && !tie(x)).count();
     let tied = joint.iter().filter(|&&x| tie(x)).count();
-    Some(PriorScore {
+    Some((
         room,
         surface,
-        rank: 1.0 + above as f64 + (tied as f64 - 1.0) / 2.0,
-        surfaces: joint.len(),
-    })
+        1.0 + above as f64 + (tied as f64 - 1.0) / 2.0,
+    ))
 }
 
 /// Rooms and surfaces of a layout name (`R/S`).

@@ -16,6 +16,9 @@ use std::time::Duration;
 const INSERT: &str =
     "INSERT OR IGNORE INTO answers (key, model, kind, request, response) VALUES (?1, ?2, ?3, ?4, ?5)";
 
+/// The first line of an answers export.
+const EXPORT_HEADER: &str = "# cocotamp answers v1: key\tmodel\tkind\tresponse";
+
 /// The answer stored for a key.
 const ANSWER: &str = "SELECT response FROM answers WHERE key = ?1";
 
@@ -150,6 +153,83 @@ impl AnswerCache {
                 row.map_err(err)?;
             let added = insert
                 .execute(params![key, model, kind, request, response])
+                .map_err(|e| self.err(e))?;
+            if added == 1 {
+                seen.added += 1;
+                continue;
+            }
+            seen.known += 1;
+            let here: String = ours
+                .query_row(params![key], |r| r.get(0))
+                .map_err(|e| self.err(e))?;
+            seen.differing += usize::from(here != response);
+        }
+        drop((insert, ours));
+        tx.commit().map_err(|e| self.err(e))?;
+        Ok(seen)
+    }
+
+    /// Writes the answers, except those of the `skip` kinds, in the compact form
+    /// [`AnswerCache::import`] reads: a header line, then one line per answer,
+    /// `key<TAB>model<TAB>kind<TAB>response` sorted by key, without the prompts
+    /// (the key is their hash). Returns the count written.
+    pub fn export(&self, out: &mut dyn std::io::Write, skip: &[&str]) -> Result<usize, LlmError> {
+        let mut rows = self
+            .conn
+            .prepare("SELECT key, model, kind, response FROM answers ORDER BY key")
+            .map_err(|e| self.err(e))?;
+        let answers = rows
+            .query_map([], |r| Ok((r.get(0)?, r.get(1)?, r.get(2)?, r.get(3)?)))
+            .map_err(|e| self.err(e))?;
+        let io = |e: std::io::Error| self.err(e);
+        writeln!(out, "{EXPORT_HEADER}").map_err(io)?;
+        let mut n = 0;
+        for row in answers {
+            let (key, model, kind, response): (String, String, String, String) =
+                row.map_err(|e| self.err(e))?;
+            if skip.contains(&kind.as_str()) {
+                continue;
+            }
+            writeln!(out, "{key}\t{model}\t{kind}\t{response}").map_err(io)?;
+            n += 1;
+        }
+        Ok(n)
+    }
+
+    /// Adds the answers of an export's `text` (read from `file`, named in errors)
+    /// that this cache lacks, as [`AnswerCache::absorb`] does; nothing is added if
+    /// any line is malformed.
+    pub fn import(&self, text: &str, file: &str) -> Result<Absorbed, LlmError> {
+        let bad = |line: usize, why: &str| LlmError::Cache {
+            path: format!("{file}:{line}"),
+            message: why.to_string(),
+        };
+        let mut lines = text.lines().enumerate();
+        match lines.next() {
+            Some((_, h)) if h == EXPORT_HEADER => {}
+            _ => return Err(bad(1, "not an answers export (its first line differs)")),
+        }
+        let mut parsed = Vec::new();
+        for (i, line) in lines {
+            let f: Vec<&str> = line.splitn(4, '\t').collect();
+            let [key, model, kind, response] = f[..] else {
+                return Err(bad(i + 1, "expected key, model, kind and response"));
+            };
+            if key.len() != 64 || !key.bytes().all(|b| b.is_ascii_hexdigit()) {
+                return Err(bad(i + 1, "the key is not a SHA-256 in hex"));
+            }
+            if serde_json::from_str::<serde_json::Value>(response).is_err() {
+                return Err(bad(i + 1, "the response is not JSON"));
+            }
+            parsed.push((key, model, kind, response));
+        }
+        let mut seen = Absorbed::default();
+        let tx = self.conn.unchecked_transaction().map_err(|e| self.err(e))?;
+        let mut insert = tx.prepare(INSERT).map_err(|e| self.err(e))?;
+        let mut ours = tx.prepare(ANSWER).map_err(|e| self.err(e))?;
+        for (key, model, kind, response) in parsed {
+            let added = insert
+                .execute(params![key, model, kind, "", response])
                 .map_err(|e| self.err(e))?;
             if added == 1 {
                 seen.added += 1;
@@ -325,6 +405,43 @@ mod tests {
             self.0 += 1;
             Ok(chat.user.to_uppercase())
         }
+    }
+
+    #[test]
+    fn an_export_without_prompts_replays_offline_in_a_fresh_cache() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut m = Cached::new(
+            Counting(0),
+            "counting".into(),
+            AnswerCache::open(&dir.path().join("a.sqlite")).unwrap(),
+        );
+        let chat = Chat::user("where is the kettle");
+        let c = vec!["A".to_string(), "B".to_string()];
+        let asked = m.next_token_logprobs(&chat, &c).unwrap();
+        let said = m.generate(&chat, &Generation::default()).unwrap();
+        let mut out = Vec::new();
+        assert_eq!(m.cache().export(&mut out, &["generate"]).unwrap(), 1);
+        let text = String::from_utf8(out).unwrap();
+        assert!(!text.contains("kettle"), "no prompts: {text}");
+        let fresh = AnswerCache::open(&dir.path().join("b.sqlite")).unwrap();
+        assert_eq!(fresh.import(&text, "answers.tsv").unwrap().added, 1);
+        assert_eq!(fresh.import(&text, "answers.tsv").unwrap().known, 1);
+        let mut offline = Cached::<Counting>::offline("counting".into(), fresh);
+        let replayed = offline.next_token_logprobs(&chat, &c).unwrap();
+        assert_eq!(
+            replayed.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
+            asked.iter().map(|x| x.to_bits()).collect::<Vec<_>>()
+        );
+        // The skipped kind is not there, and says so.
+        assert!(offline.generate(&chat, &Generation::default()).is_err());
+        assert!(!said.is_empty());
+        // A malformed export adds nothing and names its line.
+        let broken = format!("{text}{}\tcounting\tgenerate\tnot json\n", "a".repeat(64));
+        let err = AnswerCache::open(&dir.path().join("c.sqlite"))
+            .unwrap()
+            .import(&broken, "answers.tsv")
+            .unwrap_err();
+        assert!(err.to_string().contains("answers.tsv:3"), "{err}");
     }
 
     #[test]

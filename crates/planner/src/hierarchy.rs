@@ -161,7 +161,13 @@ mod tests {
         assert_eq!(t.goal, vec![2, 4]);
         let copy = &t.operators[2];
         assert_eq!(copy.name, "(look b)");
-        assert_eq!((copy.pre.clone(), copy.add.clone()), (vec![1, 3], vec![2, 4]));
-        assert_eq!(original_ops(base.operators.len(), &[1], &[0, 2]), vec![0, 1]);
+        assert_eq!(
+            (copy.pre.clone(), copy.add.clone()),
+            (vec![1, 3], vec![2, 4])
+        );
+        assert_eq!(
+            original_ops(base.operators.len(), &[1], &[0, 2]),
+            vec![0, 1]
+        );
     }
 }

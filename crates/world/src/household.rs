@@ -12,11 +12,11 @@
 //! surface's ends, 7 cm objects in up to 8 slots per surface.
 
 use crate::housekeep::{Housekeep, PlacementValues};
-use std::borrow::Cow;
 use rand::seq::{IndexedRandom, SliceRandom};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
+use std::borrow::Cow;
 
 /// Rooms and surfaces per room.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -340,7 +340,11 @@ impl Household {
                 .iter()
                 .enumerate()
                 .map(|(si, &rec)| {
-                    let dy = if paper { PAPER_OFFSETS[si] } else { OFFSETS[si] };
+                    let dy = if paper {
+                        PAPER_OFFSETS[si]
+                    } else {
+                        OFFSETS[si]
+                    };
                     let body = Aabb {
                         center: [center.0, center.1 + dy, SURFACE_SIZE.2 / 2.0],
                         size: [SURFACE_SIZE.0, SURFACE_SIZE.1, SURFACE_SIZE.2],
@@ -767,5 +771,78 @@ mod tests {
             score_common > 0.0 && score_random < score_common / 2.0,
             "{score_common} vs {score_random}"
         );
+    }
+
+    #[test]
+    fn the_paper_geometry_places_rooms_surfaces_and_start_as_the_authors() {
+        let data = Housekeep::embedded();
+        let params = GenerationParams {
+            geometry: Geometry::Paper,
+            ..GenerationParams::new(Layout::parse("8/32").unwrap(), 2)
+        };
+        let h = Household::generate(&data, &params).unwrap();
+        let centres: Vec<[f64; 2]> = h.rooms.iter().map(|r| r.center).collect();
+        assert_eq!(centres[..3], [[-11.25, -6.0], [-11.25, 6.0], [-3.75, -6.0]]);
+        let dy: Vec<f64> = h.rooms[0]
+            .surfaces
+            .iter()
+            .map(|s| s.body.center[1] - h.rooms[0].center[1])
+            .collect();
+        assert_eq!(dy, [-1.25, 1.25, 3.75, -3.75]);
+        let s = &h.rooms[0].surfaces[0];
+        let dx: Vec<f64> = s
+            .occluders
+            .iter()
+            .map(|o| o.center[0] - s.body.center[0])
+            .collect();
+        assert!((dx[1] - 0.7 * 2.0 / 3.0).abs() < 1e-12 && (dx[0] + dx[1]).abs() < 1e-12);
+        let o = &s.objects[0].pose.center;
+        assert!((o[0] - s.body.center[0] - 0.17).abs() < 1e-12);
+        let q = h.start_config();
+        assert_eq!((q.x, q.y), (0.0, 0.0));
+        assert!(crate::Architecture::of(&h).walls.is_empty());
+        // The JSON names the non-default parameters, and old files read as realistic.
+        let json = h.to_json();
+        assert!(json.contains("\"geometry\": \"paper\""));
+        let old = Household::sample(Layout::parse("4/8").unwrap(), 1)
+            .unwrap()
+            .to_json();
+        assert!(!old.contains("geometry") && !old.contains("values"));
+    }
+
+    #[test]
+    fn duplicates_name_instances_by_type_and_positive_values_skip_disliked_objects() {
+        let data = Housekeep::embedded();
+        let mut twice = 0;
+        for seed in 0..10 {
+            let params = GenerationParams {
+                duplicates: true,
+                values: PlacementValues::Positive,
+                ..GenerationParams::new(Layout::parse("8/32").unwrap(), seed)
+            };
+            let h = Household::generate(&data, &params).unwrap();
+            let names: Vec<&str> = h
+                .rooms
+                .iter()
+                .flat_map(|r| r.surfaces.iter().flat_map(|s| &s.objects))
+                .map(|o| o.name.as_str())
+                .collect();
+            assert!(names.iter().all(|n| class_of(n) != *n), "{names:?}");
+            twice += names.iter().filter(|n| n.ends_with("_2")).count();
+            for r in &h.rooms {
+                for s in &r.surfaces {
+                    for o in &s.objects {
+                        let e = data.entry(&r.name, &s.kind, class_of(&o.name)).unwrap();
+                        assert!(e.score > 0, "{} on {}: {}", o.name, s.name, e.score);
+                    }
+                }
+            }
+            assert!(h.surface_of(&h.target).is_some());
+            assert_eq!(h.target_class(), class_of(&h.target));
+        }
+        assert!(twice > 0, "some type is placed twice in ten houses");
+        assert_eq!(class_of("apple_12"), "apple");
+        assert_eq!(class_of("set-top_box"), "set-top_box");
+        assert_eq!(class_of("box_"), "box_");
     }
 }

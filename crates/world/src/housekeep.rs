@@ -419,4 +419,25 @@ mod tests {
         let e = Housekeep::parse("header\nk\tc\to\t1\t2\t3\t4\t5\t6\t7\t8\t9\tx\n").unwrap_err();
         assert!(e.message.contains("annotator 10"));
     }
+
+    #[test]
+    fn placement_values_parse_and_read_the_scores_as_named() {
+        for name in ["min-max", "positive", "top-5", "power-3"] {
+            assert_eq!(PlacementValues::parse(name).unwrap().to_string(), name);
+        }
+        for bad in ["top-0", "top-x", "power-", "max", ""] {
+            assert!(PlacementValues::parse(bad).is_err(), "{bad}");
+        }
+        let (lo, hi) = (-4, 8);
+        assert_eq!(value(PlacementValues::MinMax, -4, lo, hi, 0), 0.0);
+        assert_eq!(value(PlacementValues::Positive, -4, lo, hi, 0), 0.0);
+        assert_eq!(value(PlacementValues::Positive, 4, lo, hi, 0), 0.5);
+        assert_eq!(value(PlacementValues::Power(2), 4, lo, hi, 0), 0.25);
+        assert_eq!(value(PlacementValues::TopK(3), 4, lo, hi, 6), 0.0);
+        let top = Housekeep::embedded_with(PlacementValues::TopK(5));
+        let (room, rec) = ("kitchen", "counter");
+        assert!(top.object_distribution(room, rec).len() <= 10);
+        assert!(top.object_distribution(room, rec).len() >= 5);
+        assert_eq!(top.values(), PlacementValues::TopK(5));
+    }
 }
