@@ -27,6 +27,10 @@ const INF: Cost = Cost::MAX / 4;
 /// Largest unary cost for which the exploration uses buckets instead of a heap.
 const MAX_BUCKET_COST: Cost = 100;
 
+/// Costs from here on go to the heap (the sums of h_add can grow far past the
+/// operators' costs).
+const BUCKET_LIMIT: Cost = 1 << 22;
+
 /// The exploration's priority queue: buckets for small integer costs (LIFO within a
 /// bucket, as Fast Downward's), a binary heap otherwise.
 #[derive(Default)]
@@ -38,30 +42,42 @@ struct Queue {
 }
 
 impl Queue {
+    /// Empties both the buckets and the heap (an exploration that switched to the
+    /// heap and stopped early leaves entries in it, which must not reach the next).
     fn clear(&mut self) {
-        if self.use_buckets {
-            let from = self.current.min(self.buckets.len());
-            for b in &mut self.buckets[from..] {
-                b.clear();
-            }
-            self.current = 0;
-        } else {
-            self.heap.clear();
+        let from = self.current.min(self.buckets.len());
+        for b in &mut self.buckets[from..] {
+            b.clear();
         }
+        self.current = 0;
+        self.heap.clear();
     }
 
     #[inline]
     fn push(&mut self, c: Cost, f: FactId) {
-        if self.use_buckets && c < (1 << 22) {
+        if self.use_buckets && c < BUCKET_LIMIT {
             let c = c as usize;
             if c >= self.buckets.len() {
                 self.buckets.resize_with(c + 1, Vec::new);
             }
             self.buckets[c].push(f);
         } else {
-            self.use_buckets = false;
+            if self.use_buckets {
+                self.spill();
+            }
             self.heap.push(Reverse((c, f)));
         }
+    }
+
+    /// Moves what the buckets hold into the heap, which serves from now on.
+    fn spill(&mut self) {
+        self.use_buckets = false;
+        let from = self.current.min(self.buckets.len());
+        for (c, b) in self.buckets.iter_mut().enumerate().skip(from) {
+            self.heap
+                .extend(b.drain(..).map(|f| Reverse((c as Cost, f))));
+        }
+        self.current = 0;
     }
 
     #[inline]
@@ -234,7 +250,6 @@ impl Relaxed {
     /// Runs the relaxed exploration; returns the goal's h_max or h_add value.
     fn explore(&mut self, state: &[u64]) -> Option<Cost> {
         self.fact_cost.fill(INF);
-        self.queue.use_buckets = self.bucketable;
         self.queue.clear();
         self.queue.use_buckets = self.bucketable;
         self.generation = self.generation.wrapping_add(1);
@@ -485,5 +500,27 @@ mod tests {
             all_three(&t, CostType::Normal, &["(s)"]),
             [Some(5), Some(9), Some(5)]
         );
+    }
+
+    #[test]
+    fn the_queue_keeps_its_entries_when_it_leaves_the_buckets_and_forgets_them_when_cleared() {
+        let mut q = Queue {
+            use_buckets: true,
+            ..Queue::default()
+        };
+        q.push(3, 7);
+        q.push(1, 8);
+        q.push(BUCKET_LIMIT + 5, 9);
+        assert_eq!(q.pop(), Some((1, 8)));
+        assert_eq!(q.pop(), Some((3, 7)));
+        q.push(BUCKET_LIMIT * 2, 10);
+        q.clear();
+        q.use_buckets = true;
+        q.push(2, 11);
+        q.push(BUCKET_LIMIT, 12);
+        // The entries of before the clear are gone.
+        assert_eq!(q.pop(), Some((2, 11)));
+        assert_eq!(q.pop(), Some((BUCKET_LIMIT, 12)));
+        assert_eq!(q.pop(), None);
     }
 }
