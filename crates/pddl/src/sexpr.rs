@@ -128,9 +128,12 @@ impl Reader<'_> {
         }
     }
 
+    /// An atom: up to whitespace, a parenthesis, a comment or a `?` (which starts a
+    /// token, as in Fast Downward's reader: IPC files write `(at?x)` for `(at ?x)`).
     fn read_atom(&mut self, start: usize) -> SExpr {
         while let Some(&b) = self.bytes.get(self.pos) {
-            if b.is_ascii_whitespace() || b == b'(' || b == b')' || b == b';' {
+            let starts_variable = b == b'?' && self.pos > start;
+            if b.is_ascii_whitespace() || b == b'(' || b == b')' || b == b';' || starts_variable {
                 break;
             }
             self.pos += 1;
@@ -255,6 +258,14 @@ mod tests {
         assert!(items[0].is_atom("a"));
         assert!(items[1].as_list().unwrap()[1].is_atom("?x"));
         assert!(items[2].is_atom(":init"));
+    }
+
+    #[test]
+    fn a_question_mark_starts_a_token_as_in_fast_downwards_reader() {
+        let e = read("(at?x?y)").unwrap();
+        let items = e[0].as_list().unwrap();
+        let atoms: Vec<&str> = items.iter().filter_map(SExpr::as_atom).collect();
+        assert_eq!(atoms, ["at", "?x", "?y"]);
     }
 
     #[test]
