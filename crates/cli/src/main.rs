@@ -1,9 +1,9 @@
 //! `cocotamp`: task and motion planning under partial observability.
 //!
 //! Exit codes (documented in the README):
-//! 0 success; 1 internal error; 2 input error (bad file, bad flag);
-//! 10 proven unsolvable; 11 budget exhausted (time, expansions or memory);
-//! 12 a plan failed validation.
+//! 0 success; 1 internal error (a bug); 2 input error (bad file, bad flag, bad
+//! value); 10 proven unsolvable; 11 budget exhausted (time, expansions or memory);
+//! 12 a plan failed validation; 13 an episode ran and failed; 130 interrupted.
 
 mod belief_plots;
 mod ceiling;
@@ -43,7 +43,7 @@ fn no_transparent_huge_pages() {
 pub mod exit {
     /// Success.
     pub const OK: u8 = 0;
-    /// An unexpected internal error.
+    /// An unexpected internal error: a bug (a panic).
     pub const INTERNAL: u8 = 1;
     /// Bad input: unreadable or malformed files, bad arguments.
     pub const INPUT: u8 = 2;
@@ -53,6 +53,8 @@ pub mod exit {
     pub const BUDGET: u8 = 11;
     /// A plan failed validation.
     pub const INVALID_PLAN: u8 = 12;
+    /// An episode ran and did not succeed (`run`).
+    pub const EPISODE_FAILED: u8 = 13;
     /// Interrupted (Ctrl-C); the work done so far is kept.
     pub const INTERRUPTED: u8 = 130;
 }
@@ -124,7 +126,26 @@ fn main() -> ExitCode {
     no_transparent_huge_pages();
     exit_quietly_on_broken_pipe();
     let cli = Cli::parse();
-    let result = match cli.command {
+    // A panic is a bug: it is printed by the hook and ends in the internal code.
+    match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| dispatch(cli))) {
+        Ok(Ok(code)) => ExitCode::from(code),
+        Ok(Err(e)) => {
+            // Every error that reaches here is about what the user gave: a file, a
+            // flag, a value, a model or server that cannot answer.
+            eprintln!("error: {e:#}");
+            ExitCode::from(exit::INPUT)
+        }
+        Err(_) => {
+            eprintln!(
+                "error: internal error (a bug in cocotamp; please report it with the command)"
+            );
+            ExitCode::from(exit::INTERNAL)
+        }
+    }
+}
+
+fn dispatch(cli: Cli) -> anyhow::Result<u8> {
+    match cli.command {
         Command::Plan(args) => plan::plan(args),
         Command::Validate(args) => plan::validate(args),
         Command::BeliefPlots(args) => belief_plots::run(args),
@@ -144,21 +165,6 @@ fn main() -> ExitCode {
                 println!("{name:16} {about}");
             }
             Ok(exit::OK)
-        }
-    };
-    match result {
-        Ok(code) => ExitCode::from(code),
-        Err(e) => {
-            eprintln!("error: {e:#}");
-            let input = e.chain().any(|c| {
-                c.downcast_ref::<pddl::Error>().is_some()
-                    || c.downcast_ref::<pddl::ParseError>().is_some()
-                    || c.downcast_ref::<planner::PlanError>().is_some()
-                    || c.downcast_ref::<streams::SolveError>().is_some()
-                    || c.downcast_ref::<std::io::Error>().is_some()
-                    || c.downcast_ref::<::llm::LlmError>().is_some()
-            });
-            ExitCode::from(if input { exit::INPUT } else { exit::INTERNAL })
         }
     }
 }

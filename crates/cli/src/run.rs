@@ -421,7 +421,7 @@ pub fn run(args: RunArgs) -> Result<u8> {
     Ok(if r.success {
         exit::OK
     } else {
-        exit::UNSOLVABLE
+        exit::EPISODE_FAILED
     })
 }
 

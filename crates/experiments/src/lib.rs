@@ -33,12 +33,12 @@ pub use study::{Colocation, Job, Shard, Study};
 #[non_exhaustive]
 pub enum Error {
     /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    #[error("{path}: {reason}")]
     Io {
         /// The file.
         path: String,
-        /// Why.
-        source: std::io::Error,
+        /// Why (in the message, so not also a source printed again).
+        reason: std::io::Error,
     },
     /// A study file or flag is malformed.
     #[error("{0}")]
@@ -49,10 +49,10 @@ pub enum Error {
 }
 
 impl Error {
-    fn io(path: &std::path::Path, source: std::io::Error) -> Self {
+    fn io(path: &std::path::Path, reason: std::io::Error) -> Self {
         Error::Io {
             path: path.display().to_string(),
-            source,
+            reason,
         }
     }
 }

@@ -47,12 +47,13 @@ impl std::error::Error for ParseError {}
 #[non_exhaustive]
 pub enum Error {
     /// The file could not be read.
-    #[error("cannot read {path}: {source}")]
+    #[error("cannot read {path}: {reason}")]
     Io {
         /// The path that failed.
         path: String,
-        /// The underlying error.
-        source: std::io::Error,
+        /// The underlying error (in the message, so not also a source that
+        /// error reporters would print again).
+        reason: std::io::Error,
     },
     /// The text is not valid PDDL.
     #[error(transparent)]

@@ -38,9 +38,9 @@ pub use stream::{parse_streams, FunctionDecl, PredicateDecl, StreamDecl, StreamF
 /// Reads and parses a domain file.
 pub fn read_domain(path: impl AsRef<std::path::Path>) -> Result<Domain, Error> {
     let path = path.as_ref();
-    let src = Source::from_file(path).map_err(|source| Error::Io {
+    let src = Source::from_file(path).map_err(|reason| Error::Io {
         path: path.display().to_string(),
-        source,
+        reason,
     })?;
     Ok(parse_domain(&src)?)
 }
@@ -48,9 +48,9 @@ pub fn read_domain(path: impl AsRef<std::path::Path>) -> Result<Domain, Error> {
 /// Reads and parses a problem file against `domain`.
 pub fn read_problem(path: impl AsRef<std::path::Path>, domain: &Domain) -> Result<Problem, Error> {
     let path = path.as_ref();
-    let src = Source::from_file(path).map_err(|source| Error::Io {
+    let src = Source::from_file(path).map_err(|reason| Error::Io {
         path: path.display().to_string(),
-        source,
+        reason,
     })?;
     Ok(parse_problem(&src, domain)?)
 }
@@ -61,9 +61,9 @@ pub fn read_streams(
     domain: &Domain,
 ) -> Result<StreamFile, Error> {
     let path = path.as_ref();
-    let src = Source::from_file(path).map_err(|source| Error::Io {
+    let src = Source::from_file(path).map_err(|reason| Error::Io {
         path: path.display().to_string(),
-        source,
+        reason,
     })?;
     Ok(parse_streams(&src, domain)?)
 }

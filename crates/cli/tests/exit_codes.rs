@@ -1,0 +1,75 @@
+//! Every subcommand answers a user's mistake with exit code 2 and a message, as the
+//! README's table says.
+
+use std::process::Command;
+
+fn run(args: &[&str]) -> (Option<i32>, String) {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_cocotamp"))
+        .args(args)
+        .current_dir(dir.path())
+        .env("COCOTAMP_CACHE", dir.path().join("answers.sqlite"))
+        .output()
+        .unwrap();
+    (
+        out.status.code(),
+        String::from_utf8_lossy(&out.stderr).into_owned(),
+    )
+}
+
+fn repo(path: &str) -> String {
+    format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn user_mistakes_exit_with_the_input_code_and_say_what_is_wrong() {
+    let domain = repo("benchmarks/pddl/gripper/domain.pddl");
+    let problem = repo("benchmarks/pddl/gripper/prob01.pddl");
+    let records = tempfile::NamedTempFile::new().unwrap();
+    std::fs::write(records.path(), "").unwrap();
+    let cases: Vec<(Vec<&str>, &str)> = vec![
+        (
+            vec!["plan", &domain, &problem, "--search", "lama"],
+            "unknown search",
+        ),
+        (vec!["plan", &domain, "nothere.pddl"], "nothere.pddl"),
+        (vec!["housekeep", "toastr"], "toastr"),
+        (vec!["experiment", "--layouts", "4x8", "--out", "x"], "4x8"),
+        (vec!["experiment", "--preset", "papr", "--out", "x"], "papr"),
+        (vec!["experiment", "--setup", "papr", "--out", "x"], "papr"),
+        (vec!["report", "nothere"], "nothere"),
+        (
+            vec!["view", records.path().to_str().unwrap(), "-o", "v.html"],
+            "record",
+        ),
+        (vec!["run", "--layout", "4x8"], "4x8"),
+        (vec!["household", "--values", "top-0"], "top-0"),
+        (vec!["example", "nothere"], "nothere"),
+        (vec!["ceiling", "--layouts", "9/9"], "9/9"),
+    ];
+    for (args, says) in cases {
+        let (code, err) = run(&args);
+        assert_eq!(code, Some(2), "{args:?}: {err}");
+        assert!(err.contains(says), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?}: {err}");
+    }
+}
+
+#[test]
+fn a_failed_episode_has_its_own_code() {
+    // One replan allowed: the baseline cannot find the target in an 8/32 house.
+    let (code, err) = run(&[
+        "run",
+        "--layout",
+        "8/32",
+        "--seed",
+        "2",
+        "--method",
+        "baseline",
+        "--setup",
+        "paper",
+        "--max-replans",
+        "0",
+    ]);
+    assert_eq!(code, Some(13), "{err}");
+}
