@@ -79,8 +79,8 @@ fn row(args: &CeilingArgs, data: &Housekeep, l: Layout, v: PlacementValues) -> R
                 .generation(l, args.seed + k, Placement::Commonsense)
         };
         let h = Household::generate(data, &params)?;
-        p += rank(&h, &crate::run::posterior(&h))?;
-        o += rank(&h, &crate::run::oracle(&h))?;
+        p += rank(&h, &cocotamp::posterior(&h))?;
+        o += rank(&h, &cocotamp::oracle(&h))?;
         u += rank(&h, &agent::executive::Priors::uniform(&h))?;
     }
     let n = args.problems.max(1) as f64;

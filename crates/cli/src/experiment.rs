@@ -4,10 +4,11 @@
 //! advice workers (answers are cached).
 
 use crate::llm::BackendArgs;
-use crate::pool::{Loader, ModelPool};
-use crate::run::{advise, base_params, episode, parse_method, Advice, Line, Method, Settings};
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use cocotamp::{
+    advise, base_params, episode, parse_method, Advice, Line, Loader, Method, ModelPool, Settings,
+};
 use experiments::{Job, Progress, ResultsDir, Shard, Study};
 use llm::LanguageModel;
 use std::collections::BTreeMap;
@@ -259,15 +260,9 @@ impl Advisor {
             };
             let asked = household(&self.study, layout, *problem).and_then(|h| {
                 let c = self.study.colocation.as_ref();
-                advise(
-                    &h,
-                    &needy,
-                    &self.backend,
-                    model.as_mut(),
-                    embedder.as_mut(),
-                    c,
-                )
-                .with_context(|| format!("asking about {layout} seed {problem}"))
+                let reading = self.backend.resolve(crate::llm::Method::Auto);
+                advise(&h, &needy, reading, model.as_mut(), embedder.as_mut(), c)
+                    .with_context(|| format!("asking about {layout} seed {problem}"))
             });
             // A failure is recorded before the episodes waiting for it hear of it,
             // so that the study reports this error rather than an interruption.
@@ -358,7 +353,7 @@ fn lgbu_pool(
     if !lgbu {
         return Ok(None);
     }
-    let backend = args.backend.clone();
+    let backend = args.backend.spec();
     let load: Loader = Box::new(move || backend.language_model());
     let copies = args.lgbu_copies.unwrap_or(jobs);
     Ok(Some(ModelPool::new(
@@ -482,7 +477,7 @@ fn calibrated(study: &mut Study, backend: &BackendArgs) -> Result<()> {
     eprintln!("calibrating the co-location model for the embedder (30 descriptions, cached)");
     let mut model = backend.language_model()?;
     let mut embedder = backend.embedder()?;
-    study.colocation = Some(crate::run::calibrate(model.as_mut(), embedder.as_mut())?);
+    study.colocation = Some(cocotamp::calibrate(model.as_mut(), embedder.as_mut())?);
     Ok(())
 }
 
@@ -531,7 +526,7 @@ impl Player<'_> {
         let played = episode(&h, method, &settings, a, self.model);
         let line = Line::new(
             &h,
-            setup_of(&self.study).map_err(|e| e.to_string())?,
+            setup_of(self.study).map_err(|e| e.to_string())?,
             None,
             method,
             a,

@@ -4,21 +4,15 @@
 use crate::exit;
 use anyhow::{bail, Context, Result};
 use clap::{Args, Subcommand};
-use llm::cache::{AnswerCache, Cached, CachedEmbedder};
+use llm::cache::AnswerCache;
 use llm::embedded::{EmbeddedModel, LoadOptions};
-use llm::http::{HttpConfig, OpenAiClient};
 use llm::prior::{PriorMethod, PriorParams};
 use llm::{Embedder, LanguageModel};
 use std::io::Write;
 use std::path::PathBuf;
 use world::Housekeep;
 
-/// The default embedded model (fetched by `scripts/fetch-models`).
-pub const DEFAULT_GGUF: &str = "qwen2.5-coder-1.5b-instruct-q4_k_m.gguf";
-/// The other installable GGUF model.
-pub const SMALL_GGUF: &str = "SmolLM2-135M-Instruct.Q4_1.gguf";
-/// The embedding model's folder.
-pub const MINILM_DIR: &str = "all-MiniLM-L6-v2";
+pub use cocotamp::{DEFAULT_GGUF, MINILM_DIR, SMALL_GGUF};
 
 /// Which model answers, and through which cache.
 #[derive(Args, Clone, Debug)]
@@ -55,15 +49,24 @@ pub struct BackendArgs {
 }
 
 impl BackendArgs {
-    fn cache(&self) -> Result<AnswerCache> {
-        Ok(AnswerCache::open(&self.cache_path())?)
+    /// The backend these flags name.
+    pub fn spec(&self) -> cocotamp::BackendSpec {
+        cocotamp::BackendSpec {
+            model: self.model.clone(),
+            server: self.server.clone(),
+            server_model: self.server_model.clone(),
+            server_embedding_model: self.server_embedding_model.clone(),
+            no_prefill: self.no_prefill,
+            timeout: self.timeout,
+            threads: self.threads,
+            cache: self.cache.clone(),
+            offline: self.offline,
+        }
     }
 
     /// Where the answer cache is.
     pub fn cache_path(&self) -> PathBuf {
-        self.cache
-            .clone()
-            .unwrap_or_else(|| llm::models_dir().join("answers.sqlite"))
+        self.spec().cache_path()
     }
 
     /// Whether answers come from the cache alone.
@@ -71,94 +74,28 @@ impl BackendArgs {
         self.offline
     }
 
-    fn http(&self, url: &str) -> OpenAiClient {
-        let mut c = HttpConfig::new(url, &self.server_model);
-        c.embedding_model = self.server_embedding_model.clone();
-        c.prefill = !self.no_prefill;
-        c.timeout = std::time::Duration::from_secs(self.timeout);
-        OpenAiClient::new(c)
-    }
-
-    /// The GGUF path to load.
-    pub fn gguf(&self) -> PathBuf {
-        self.model
-            .clone()
-            .unwrap_or_else(|| llm::models_dir().join(DEFAULT_GGUF))
-    }
-
-    /// The backend in one line, for study records: `server:URL#MODEL` or the GGUF path.
+    /// The backend in one line, for study records.
     pub fn describe(&self) -> String {
-        match (&self.server, &self.model) {
-            (Some(url), _) => format!("server:{url}#{}", self.server_model),
-            (None, Some(path)) => path.display().to_string(),
-            (None, None) => format!("embedded default ({DEFAULT_GGUF})"),
-        }
-    }
-
-    /// Whether the backend is a server.
-    pub fn is_http(&self) -> bool {
-        self.server.is_some()
+        self.spec().describe()
     }
 
     /// The language model, behind the cache.
     pub fn language_model(&self) -> Result<Box<dyn LanguageModel + Send>> {
-        let cache = self.cache()?;
-        if let Some(url) = &self.server {
-            let c = self.http(url);
-            let id = LanguageModel::model_id(&c);
-            return Ok(Box::new(if self.offline {
-                Cached::offline(id, cache)
-            } else {
-                Cached::new(c, id, cache)
-            }));
-        }
-        let path = self.gguf();
-        if self.offline {
-            let id = llm::embedded::model_id_of(&path)
-                .with_context(|| format!("cannot identify {}", path.display()))?;
-            return Ok(Box::new(Cached::<EmbeddedModel>::offline(id, cache)));
-        }
-        let m = EmbeddedModel::load(
-            &path,
-            &LoadOptions {
-                threads: self.threads,
-            },
-        )?;
-        let id = m.model_id();
-        Ok(Box::new(Cached::new(m, id, cache)))
+        Ok(self.spec().language_model()?)
     }
 
     /// The embedder, behind the cache.
     pub fn embedder(&self) -> Result<Box<dyn Embedder + Send>> {
-        let cache = self.cache()?;
-        if let Some(url) = &self.server {
-            let c = self.http(url);
-            let id = Embedder::model_id(&c);
-            return Ok(Box::new(CachedEmbedder::new(c, id, cache)));
-        }
-        let m = llm::minilm::MiniLm::load(&llm::models_dir().join(MINILM_DIR))?;
-        let id = m.model_id();
-        Ok(Box::new(CachedEmbedder::new(m, id, cache)))
+        Ok(self.spec().embedder()?)
     }
 
-    /// The prior method `auto` stands for, by `cocotamp llm eval` (BENCHMARKS.md):
-    /// MCQA for servers and for embedded models of at least 500 MB (Qwen2.5-1.5B:
-    /// 15/15 MCQA, 12/15 cloze), cloze for smaller ones (SmolLM2-135M answers "C" to
-    /// everything: 6/15 MCQA, 12/15 cloze).
+    /// The prior method `m` stands for ([`cocotamp::BackendSpec::resolve`]).
     pub fn resolve(&self, m: Method) -> PriorMethod {
-        match m {
-            Method::Mcqa => PriorMethod::Mcqa,
-            Method::Cloze => PriorMethod::Cloze,
-            Method::Auto if self.is_http() => PriorMethod::Mcqa,
-            Method::Auto => {
-                let size = std::fs::metadata(self.gguf()).map_or(u64::MAX, |m| m.len());
-                if size >= 500_000_000 {
-                    PriorMethod::Mcqa
-                } else {
-                    PriorMethod::Cloze
-                }
-            }
-        }
+        self.spec().resolve(match m {
+            Method::Auto => cocotamp::PriorReading::Auto,
+            Method::Mcqa => cocotamp::PriorReading::Mcqa,
+            Method::Cloze => cocotamp::PriorReading::Cloze,
+        })
     }
 }
 
@@ -453,12 +390,7 @@ fn merge_caches(a: MergeCachesArgs) -> Result<u8> {
 
 /// The description of a class (greedy, 96 tokens).
 pub fn describe(m: &mut dyn LanguageModel, object: &str) -> Result<String> {
-    Ok(m.generate(
-        &llm::prompts::description(object),
-        &llm::Generation::default(),
-    )?
-    .trim()
-    .to_string())
+    Ok(cocotamp::describe(m, object)?)
 }
 
 fn mcqa(a: McqaArgs) -> Result<u8> {
@@ -533,7 +465,7 @@ fn eval(a: EvalArgs) -> Result<u8> {
     );
     for (name, backend) in backends {
         let mut m = backend.language_model()?;
-        let cloze = !a.no_cloze && !backend.is_http();
+        let cloze = !a.no_cloze && !backend.spec().is_http();
         for (kind, qs) in [("surfaces", &surfaces), ("rooms", &rooms)] {
             let mut progress = |i: usize| {
                 eprint!("\r{name} {kind}: {i}/{}", qs.len());
@@ -550,7 +482,7 @@ fn eval(a: EvalArgs) -> Result<u8> {
 /// The models `llm eval` asks, each with its name: the server's, the GGUF files
 /// given, or the installed ones.
 fn eval_backends(a: &EvalArgs) -> Result<Vec<(String, BackendArgs)>> {
-    if a.backend.is_http() {
+    if a.backend.spec().is_http() {
         return Ok(vec![(a.backend.server_model.clone(), a.backend.clone())]);
     }
     let files = if a.ggufs.is_empty() {
@@ -618,10 +550,10 @@ fn similarity(a: PairArgs) -> Result<u8> {
 }
 
 fn serve(a: ServeArgs) -> Result<u8> {
-    if a.backend.is_http() {
+    if a.backend.spec().is_http() {
         bail!("serve runs the embedded model; --server does not apply");
     }
-    let path = a.backend.gguf();
+    let path = a.backend.spec().gguf();
     let m = EmbeddedModel::load(
         &path,
         &LoadOptions {

@@ -13,7 +13,6 @@ mod household;
 mod housekeep;
 mod llm;
 mod plan;
-mod pool;
 mod questions;
 mod render;
 mod run;

@@ -4,15 +4,13 @@
 //! embedded model's answers do not depend on what it was asked before, and they go
 //! through the answer cache), so any number of copies gives the same episodes.
 
-use anyhow::Result;
+pub use crate::backend::Model;
+use crate::Error;
 use llm::LanguageModel;
 use std::sync::{Condvar, Mutex};
 
-/// A boxed model.
-pub type Model = Box<dyn LanguageModel + Send>;
-
 /// Loads one more copy.
-pub type Loader = Box<dyn Fn() -> Result<Model> + Send + Sync>;
+pub type Loader = Box<dyn Fn() -> Result<Model, Error> + Send + Sync>;
 
 /// Up to `limit` copies of one model.
 pub struct ModelPool {
@@ -61,7 +59,11 @@ impl ModelPool {
 
     /// A pool of just `only`: its questions take turns.
     pub fn one(only: Model) -> Self {
-        let none: Loader = Box::new(|| anyhow::bail!("a pool of one copy loads no other"));
+        let none: Loader = Box::new(|| {
+            Err(crate::Error::Pool(
+                "a pool of one copy loads no other".into(),
+            ))
+        });
         ModelPool::new(only, 1, none)
     }
 
@@ -199,7 +201,7 @@ mod tests {
         let failing = ModelPool::new(
             Box::new(Numbered(0)),
             2,
-            Box::new(|| anyhow::bail!("no memory")),
+            Box::new(|| Err(crate::Error::Pool("no memory".into()))),
         );
         // The first copy is busy, so the question inside needs a second one.
         let inner = failing.with(|_| failing.with(|_| ()).unwrap_err()).unwrap();

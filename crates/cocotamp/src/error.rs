@@ -1,0 +1,27 @@
+//! What can go wrong in the application.
+
+/// An error of the application library.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum Error {
+    /// A language model, embedder or cache failed.
+    #[error(transparent)]
+    Llm(#[from] llm::LlmError),
+    /// A study's overrides or files are wrong.
+    #[error(transparent)]
+    Study(#[from] experiments::Error),
+    /// A model file cannot be identified.
+    #[error("cannot identify the model {path}: {reason}")]
+    Model {
+        /// The file.
+        path: String,
+        /// Why.
+        reason: String,
+    },
+    /// No copy of the language model could be lent.
+    #[error("{0}")]
+    Pool(String),
+    /// The co-location model cannot be calibrated.
+    #[error("cannot calibrate the co-location model: {0}")]
+    Calibration(String),
+}

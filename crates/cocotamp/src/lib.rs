@@ -1,0 +1,29 @@
+//! The cocotamp application: the paper's methods as data, their initial beliefs and
+//! co-location strengths from a language model, the oracle or the household
+//! generator, one episode of a method in a household with its record, and the
+//! language-model backends they use. The `cocotamp` binary parses arguments and
+//! prints; everything it runs is here (and in the crates below it).
+//!
+//! ```
+//! let m = cocotamp::parse_method("mcqa+co-model").unwrap();
+//! assert!(m.colocation && m.llm_prior());
+//! assert!(cocotamp::parse_method("mqca").is_err());
+//! ```
+
+mod advice;
+mod backend;
+mod episode;
+mod error;
+mod method;
+mod pool;
+mod priors;
+mod record;
+
+pub use advice::{advise, Advice};
+pub use backend::{BackendSpec, Model, PriorReading, DEFAULT_GGUF, MINILM_DIR, SMALL_GGUF};
+pub use episode::{base_params, episode, Played, Settings, RESERVED};
+pub use error::Error;
+pub use method::{methods, parse_method, Method, PriorSource};
+pub use pool::{Loader, ModelPool};
+pub use priors::{calibrate, describe, oracle, posterior};
+pub use record::Line;
