@@ -353,6 +353,13 @@ pub fn run_episode_with<'a>(
     params: &'a EpisodeParams,
     hooks: Hooks<'a>,
 ) -> (EpisodeRecord, Household) {
+    if let Err(e) = params.validate() {
+        let record = EpisodeRecord {
+            failure: Some(e.to_string()),
+            ..EpisodeRecord::default()
+        };
+        return (record, h.clone());
+    }
     let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
     let lay = layout(h);
     let belief = match TargetBelief::new(

@@ -6,6 +6,7 @@
 
 pub mod bindings;
 pub mod executive;
+pub mod params;
 pub mod samplers;
 pub mod setup;
 

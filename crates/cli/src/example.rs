@@ -29,7 +29,7 @@ pub struct ExampleArgs {
     #[arg(long, value_enum, default_value_t = Algorithm::Adaptive)]
     algorithm: Algorithm,
     /// Time limit in seconds.
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(long, default_value_t = 60.0, value_parser = crate::seconds)]
     time_limit: f64,
     /// Adaptive: return the first plan cheaper than this; below it, keep the
     /// cheapest and return it once the optimistic search at the current level finds

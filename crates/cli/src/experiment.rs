@@ -393,10 +393,10 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
     let mut study = study(&args)?;
     // Overrides are checked before anything is written.
     let base = base_params(setup_of(&study)?, &study.episode)?;
-    let out = args
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("results").join(&study.name));
+    let out = match &args.out {
+        Some(o) => o.clone(),
+        None => PathBuf::from("results").join(folder_name(&study.name)?),
+    };
     if args.backend.is_offline() {
         import_exports(&args, &out)?;
     }
@@ -446,6 +446,18 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         return Err(e);
     }
     conclude(&args, &results, ran?, stop.load(Ordering::SeqCst))
+}
+
+/// A study's name as the folder under `results/` that holds it: one plain path
+/// component, so that no name writes elsewhere.
+fn folder_name(name: &str) -> Result<&str> {
+    let mut parts = std::path::Path::new(name).components();
+    match (parts.next(), parts.next()) {
+        (Some(std::path::Component::Normal(_)), None) => Ok(name),
+        _ => bail!(
+            "the study name `{name}` is not a plain folder name (it names the folder results/NAME); rename it or give --out"
+        ),
+    }
 }
 
 /// Offline, the answers exported beside the study file and in the results folder

@@ -104,6 +104,22 @@ enum Command {
     BeliefPlots(belief_plots::PlotArgs),
 }
 
+/// A time limit in seconds: a positive, finite number of at most a million (a day is
+/// 86 400).
+pub fn seconds(s: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("`{s}` is not a number of seconds"))?;
+    if v.is_finite() && v > 0.0 && v <= 1e6 {
+        Ok(v)
+    } else {
+        Err(format!(
+            "`{s}`: a time limit must be above 0 and at most 1000000 seconds"
+        ))
+    }
+}
+
 /// Ends quietly when standard output is closed early (`cocotamp ... | head`), as
 /// command-line tools do, instead of reporting a panic.
 fn exit_quietly_on_broken_pipe() {

@@ -21,7 +21,7 @@ pub struct PlanArgs {
     #[arg(long, default_value = "default")]
     search: String,
     /// Wall-clock limit in seconds (parse, grounding and search together).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::seconds)]
     time_limit: Option<f64>,
     /// Limit on expanded states.
     #[arg(long)]

@@ -46,6 +46,27 @@ fn user_mistakes_exit_with_the_input_code_and_say_what_is_wrong() {
         (vec!["household", "--values", "top-0"], "top-0"),
         (vec!["example", "nothere"], "nothere"),
         (vec!["ceiling", "--layouts", "9/9"], "9/9"),
+        (
+            vec!["plan", &domain, &problem, "--time-limit", "nan"],
+            "time limit",
+        ),
+        (
+            vec!["example", "search", "--time-limit", "inf"],
+            "time limit",
+        ),
+        (
+            vec!["run", "--set", "plan_time_limit=-1.0"],
+            "plan_time_limit",
+        ),
+        (
+            vec!["run", "--set", "motion.resolution=0.0"],
+            "motion.resolution",
+        ),
+        (vec!["run", "--set", "search=\"nosuch\""], "nosuch"),
+        (
+            vec!["experiment", "--name", "../escaped", "--layouts", "4/8"],
+            "name",
+        ),
     ];
     for (args, says) in cases {
         let (code, err) = run(&args);

@@ -36,12 +36,15 @@ pub const RESERVED: [&str; 5] = [
     "sim.seed",
 ];
 
-/// The episode parameters of `setup` with `overrides`.
+/// The episode parameters of `setup` with `overrides`, checked
+/// ([`EpisodeParams::validate`]).
 pub fn base_params(
     setup: agent::Setup,
     overrides: &experiments::Overrides,
 ) -> Result<EpisodeParams, crate::Error> {
-    Ok(overrides.apply(&setup.episode(), &RESERVED)?)
+    let p: EpisodeParams = overrides.apply(&setup.episode(), &RESERVED)?;
+    p.validate()?;
+    Ok(p)
 }
 
 /// One episode played.

@@ -10,6 +10,9 @@ pub enum Error {
     /// A study's overrides or files are wrong.
     #[error(transparent)]
     Study(#[from] experiments::Error),
+    /// An episode parameter is out of range.
+    #[error(transparent)]
+    Params(#[from] agent::params::InvalidParameter),
     /// A model file cannot be identified.
     #[error("cannot identify the model {path}: {reason}")]
     Model {

@@ -25,6 +25,48 @@ pub struct ResultsDir {
     study: Study,
     records: Vec<Value>,
     file: File,
+    /// Held locked while the folder is open, so that a second writer is refused.
+    _lock: File,
+}
+
+/// The lock file of a results folder.
+const LOCK: &str = ".lock";
+
+/// Locks `dir` for one writer.
+fn lock(dir: &Path) -> Result<File, Error> {
+    let path = dir.join(LOCK);
+    let f = OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| Error::io(&path, e))?;
+    match f.try_lock() {
+        Ok(()) => Ok(f),
+        Err(std::fs::TryLockError::WouldBlock) => Err(Error::Results(format!(
+            "{} is being written by another cocotamp experiment; wait for it to end, or choose another --out folder",
+            dir.display()
+        ))),
+        Err(std::fs::TryLockError::Error(e)) => Err(Error::io(&path, e)),
+    }
+}
+
+/// Refuses records that are not jobs of `study`, or that repeat a job.
+fn check_jobs(path: &Path, study: &Study, records: &[Value]) -> Result<(), Error> {
+    let jobs: std::collections::BTreeSet<Job> = study.jobs().into_iter().collect();
+    let mut seen = std::collections::BTreeSet::new();
+    for (i, r) in records.iter().enumerate() {
+        let bad =
+            |why: &str| Error::Results(format!("{}: record {}: {why}", path.display(), i + 1));
+        let job = job_of(r).ok_or_else(|| bad("no job"))?;
+        if !jobs.contains(&job) {
+            return Err(bad(&format!("{job:?} is not a job of this study")));
+        }
+        if !seen.insert(job.clone()) {
+            return Err(bad(&format!("{job:?} is recorded twice")));
+        }
+    }
+    Ok(())
 }
 
 impl ResultsDir {
@@ -33,6 +75,7 @@ impl ResultsDir {
     /// existing folder without `resume`.
     pub fn open(dir: &Path, study: &Study, resume: bool) -> Result<Self, Error> {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        let lock = lock(dir)?;
         let study_path = dir.join(STUDY);
         match read_study(dir)? {
             None => write_atomic(&study_path, study.to_toml().as_bytes())?,
@@ -53,6 +96,7 @@ impl ResultsDir {
         }
         let episodes = dir.join(EPISODES);
         let (records, good_len) = read_records(&episodes)?;
+        check_jobs(&episodes, study, &records)?;
         let file = OpenOptions::new()
             .create(true)
             .append(true)
@@ -66,6 +110,7 @@ impl ResultsDir {
             study: study.clone(),
             records,
             file,
+            _lock: lock,
         })
     }
 
@@ -128,7 +173,10 @@ pub fn read(dir: &Path) -> Result<(Study, Vec<Value>), Error> {
     if !jsonl.exists() && csv.exists() {
         return Ok((study, read_export(&csv)?));
     }
-    Ok((study, read_records(&jsonl)?.0))
+    let records = read_records(&jsonl)?.0;
+    // A duplicate or foreign line would silently change a report's means.
+    check_jobs(&jsonl, &study, &records)?;
+    Ok((study, records))
 }
 
 /// Records rebuilt from a report's `episodes.csv` (method, layout, household,
@@ -360,6 +408,28 @@ mod tests {
         };
         let err = ResultsDir::open(dir.path(), &other, true).err().unwrap();
         assert!(err.to_string().contains("problems = 3"), "{err}");
+    }
+
+    #[test]
+    fn a_second_writer_duplicates_and_foreign_records_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut first = ResultsDir::open(dir.path(), &study(), false).unwrap();
+        let err = ResultsDir::open(dir.path(), &study(), true).err().unwrap();
+        assert!(
+            err.to_string().contains("another cocotamp experiment"),
+            "{err}"
+        );
+        first.append(record(0)).unwrap();
+        drop(first);
+        let path = dir.path().join(EPISODES);
+        let mut f = OpenOptions::new().append(true).open(&path).unwrap();
+        writeln!(f, "{}", record(0)).unwrap();
+        drop(f);
+        let err = ResultsDir::open(dir.path(), &study(), true).err().unwrap();
+        assert!(err.to_string().contains("recorded twice"), "{err}");
+        std::fs::write(&path, format!("{}\n", record(7))).unwrap();
+        let err = ResultsDir::open(dir.path(), &study(), true).err().unwrap();
+        assert!(err.to_string().contains("not a job"), "{err}");
     }
 
     #[test]
