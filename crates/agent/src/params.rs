@@ -109,8 +109,10 @@ mod tests {
         let mut p = EpisodeParams::default();
         p.motion.resolution = 0.0;
         assert_eq!(p.validate().unwrap_err().name, "motion.resolution");
-        let mut p = EpisodeParams::default();
-        p.plan_time_limit = -1.0;
+        let p = EpisodeParams {
+            plan_time_limit: -1.0,
+            ..EpisodeParams::default()
+        };
         assert!(p
             .validate()
             .unwrap_err()
