@@ -443,6 +443,7 @@ fn markdown(t: &Table, layouts: &[String], paper: bool) -> String {
             difference_cell(t, label, l, f, digits)
         });
     }
+    saving_table(&mut s, t, layouts, paper);
     prior_table(&mut s, t, layouts);
     table(&mut s, t, layouts, "Success rate", |label, l| {
         let v = values(t, label, l, |e| f64::from(u8::from(e.success)));
@@ -517,6 +518,41 @@ fn difference_cell(t: &Table, label: &str, l: &str, f: Metric, digits: usize) ->
         },
         None => "–".into(),
     }
+}
+
+/// Replans a method saves against the baseline of its folder (its label's tag), paired
+/// over the households both ran, with the 95 % half-width, and the paper's saving
+/// (the difference of its means) in brackets.
+fn saving_cell(t: &Table, label: &str, l: &str, paper: bool) -> String {
+    let base = label.replacen(method(label), "baseline", 1);
+    if base == label || t.get(&base).is_none() {
+        return "–".into();
+    }
+    let (m, h) = paired(t, &base, label, l, REPLANS);
+    if m.is_nan() {
+        return "–".into();
+    }
+    let theirs = paper
+        .then(|| Some(paper::replans("baseline", l)?.0 - paper::replans(method(label), l)?.0))
+        .flatten()
+        .map(|d| format!(" [{d:.1}]"))
+        .unwrap_or_default();
+    format!("{m:.1} ± {h:.1}{theirs}")
+}
+
+/// The table of [`saving_cell`]s, where a baseline ran.
+fn saving_table(s: &mut String, t: &Table, layouts: &[String], paper: bool) {
+    if !t.keys().any(|k| method(k) == "baseline") {
+        return;
+    }
+    let title = "Replans saved against the baseline: mean ± 95 % CI (paired over the same households, t-based); the paper's saving in brackets";
+    table(s, t, layouts, title, |label, l| {
+        if method(label) == "baseline" {
+            "–".to_string()
+        } else {
+            saving_cell(t, label, l, paper)
+        }
+    });
 }
 
 /// The initial beliefs' scores at the targets' true places, where any is known.
@@ -1009,6 +1045,8 @@ mod tests {
         assert!(md.contains("| co-model | **0** (best) |"), "{md}");
         assert!(md.contains("| baseline | 10 ± 0 |"), "{md}");
         assert!(md.contains("| baseline | 3/3 |"), "{md}");
+        // The same replans on every household: nothing saved; the paper saved 6.5.
+        assert!(md.contains("| co-model | 0.0 ± 0.0 [6.5] |"), "{md}");
         let csv = std::fs::read_to_string(&files.csv).unwrap();
         assert!(
             csv.lines()
