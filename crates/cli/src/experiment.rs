@@ -3,12 +3,12 @@
 //! language model is asked once per household, ahead of its episodes, by one or more
 //! advice workers (answers are cached).
 
-use crate::llm::BackendArgs;
 use anyhow::{bail, Context, Result};
 use clap::Args;
 use cocotamp::{
     advise, base_params, episode, parse_method, Advice, Line, Loader, Method, ModelPool, Settings,
 };
+use cocotamp::{BackendSpec, PriorReading};
 use experiments::{Job, Progress, ResultsDir, Shard, Study};
 use llm::LanguageModel;
 use std::collections::BTreeMap;
@@ -43,6 +43,9 @@ pub struct ExperimentArgs {
     /// Households are seeds BASE, BASE+1, …
     #[arg(long)]
     seed: Option<u64>,
+    /// Added to each household's seed for its episodes' seed (default 0).
+    #[arg(long)]
+    episode_seed: Option<u64>,
     /// Place objects uniformly at random.
     #[arg(long)]
     randomized: bool,
@@ -90,7 +93,7 @@ pub struct ExperimentArgs {
     #[arg(long)]
     report: bool,
     #[command(flatten)]
-    backend: BackendArgs,
+    backend: crate::llm::BackendArgs,
 }
 
 /// The methods of these names.
@@ -115,6 +118,7 @@ fn study(args: &ExperimentArgs) -> Result<Study> {
         || args.methods.is_some()
         || args.problems.is_some()
         || args.seed.is_some()
+        || args.episode_seed.is_some()
         || args.randomized
         || args.setup.is_some()
         || !args.set.is_empty();
@@ -139,6 +143,9 @@ fn study(args: &ExperimentArgs) -> Result<Study> {
     if let Some(b) = args.seed {
         s.seed = b;
     }
+    if let Some(e) = args.episode_seed {
+        s.episode_seed = e;
+    }
     s.randomized |= args.randomized;
     if let Some(r) = args.max_replans {
         s.max_replans = r;
@@ -147,7 +154,10 @@ fn study(args: &ExperimentArgs) -> Result<Study> {
         s.setup = setup.name().into();
     }
     setup_of(&s)?;
-    s.llm = args.backend.describe();
+    // The flags choose the model only when given; otherwise the study file's `llm`.
+    if args.backend.model.is_some() || args.backend.server.is_some() || s.llm.is_empty() {
+        s.llm = args.backend.describe();
+    }
     for l in &s.layouts {
         Layout::parse(l).map_err(anyhow::Error::msg)?;
     }
@@ -179,7 +189,7 @@ struct Advisor {
     study: Study,
     /// The study's methods that need advice (a prior or co-location strengths).
     needy: Vec<Method>,
-    backend: BackendArgs,
+    backend: BackendSpec,
     /// The households to ask about, in the order of their first episode.
     queue: Vec<(String, u64)>,
     /// The next entry of `queue` to take.
@@ -200,7 +210,7 @@ struct AdviceState {
 }
 
 impl Advisor {
-    fn new(study: &Study, methods: &[Method], backend: &BackendArgs, todo: &[Job]) -> Self {
+    fn new(study: &Study, methods: &[Method], backend: &BackendSpec, todo: &[Job]) -> Self {
         let needy: Vec<Method> = methods
             .iter()
             .filter(|m| m.llm_prior() || m.colocation)
@@ -260,7 +270,7 @@ impl Advisor {
             };
             let asked = household(&self.study, layout, *problem).and_then(|h| {
                 let c = self.study.colocation.as_ref();
-                let reading = self.backend.resolve(crate::llm::Method::Auto);
+                let reading = self.backend.resolve(PriorReading::Auto);
                 advise(&h, &needy, reading, model.as_mut(), embedder.as_mut(), c)
                     .with_context(|| format!("asking about {layout} seed {problem}"))
             });
@@ -343,6 +353,7 @@ fn announce(study: &Study, out: &std::path::Path, shard: Shard) {
 /// when no job to run is an LGBU method's.
 fn lgbu_pool(
     args: &ExperimentArgs,
+    backend: &BackendSpec,
     methods: &[Method],
     todo: &[Job],
     jobs: usize,
@@ -353,11 +364,11 @@ fn lgbu_pool(
     if !lgbu {
         return Ok(None);
     }
-    let backend = args.backend.spec();
-    let load: Loader = Box::new(move || backend.language_model());
+    let loader = backend.clone();
+    let load: Loader = Box::new(move || loader.language_model());
     let copies = args.lgbu_copies.unwrap_or(jobs);
     Ok(Some(ModelPool::new(
-        args.backend.language_model()?,
+        backend.language_model()?,
         copies,
         load,
     )))
@@ -382,7 +393,7 @@ fn start_advisors(
     for _ in 0..workers {
         let (advisor, stop, model) = (advisor.clone(), stop.clone(), first.take());
         std::thread::spawn(move || {
-            let m = model.map_or_else(|| advisor.backend.language_model(), Ok);
+            let m = model.map_or_else(|| Ok(advisor.backend.language_model()?), Ok);
             advisor.work(m, &stop);
         });
     }
@@ -397,10 +408,11 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         Some(o) => o.clone(),
         None => PathBuf::from("results").join(folder_name(&study.name)?),
     };
-    if args.backend.is_offline() {
+    let backend = args.backend.spec().with_llm(&study.llm);
+    if backend.offline {
         import_exports(&args, &out)?;
     }
-    calibrated(&mut study, &args.backend)?;
+    calibrated(&mut study, &backend)?;
     let mut results = ResultsDir::open(&out, &study, args.resume)?;
     let shard = args.shard.unwrap_or(Shard::ALL);
     let todo = results.pending(shard);
@@ -409,14 +421,14 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
     let jobs = args.jobs.unwrap_or_else(|| {
         std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
     });
-    let model = lgbu_pool(&args, &methods, &todo, jobs)?;
-    let advisor = Arc::new(Advisor::new(&study, &methods, &args.backend, &todo));
+    let model = lgbu_pool(&args, &backend, &methods, &todo, jobs)?;
+    let advisor = Arc::new(Advisor::new(&study, &methods, &backend, &todo));
     // The first advice worker's model is loaded here, so that a missing model or an
     // unreachable server fails the command before any episode starts.
     let first = if advisor.queue.is_empty() {
         None
     } else {
-        Some(args.backend.language_model()?)
+        Some(backend.language_model()?)
     };
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
@@ -471,7 +483,7 @@ fn import_exports(args: &ExperimentArgs, out: &std::path::Path) -> Result<()> {
         .map(|d| d.join(ANSWERS));
     for f in beside.into_iter().chain([out.join(ANSWERS)]) {
         if f.is_file() {
-            crate::llm::import_answers(&args.backend.cache_path(), &f)?;
+            crate::llm::import_answers(&args.backend.spec().cache_path(), &f)?;
         }
     }
     Ok(())
@@ -482,7 +494,7 @@ const ANSWERS: &str = "answers.tsv";
 
 /// Fills in the study's co-location calibration for the embedder when a method
 /// needs it and the study file gives none (descriptions are cached: quick again).
-fn calibrated(study: &mut Study, backend: &BackendArgs) -> Result<()> {
+fn calibrated(study: &mut Study, backend: &BackendSpec) -> Result<()> {
     if study.colocation.is_some() || !built(&study.methods)?.iter().any(|m| m.colocation) {
         return Ok(());
     }
@@ -530,7 +542,7 @@ impl Player<'_> {
         };
         let a = a.as_ref();
         let settings = Settings {
-            seed: job.problem,
+            seed: job.problem.wrapping_add(self.study.episode_seed),
             max_replans: self.study.max_replans,
             snapshot_particles: 0,
             base: self.base.clone(),

@@ -64,16 +64,6 @@ impl BackendArgs {
         }
     }
 
-    /// Where the answer cache is.
-    pub fn cache_path(&self) -> PathBuf {
-        self.spec().cache_path()
-    }
-
-    /// Whether answers come from the cache alone.
-    pub fn is_offline(&self) -> bool {
-        self.offline
-    }
-
     /// The backend in one line, for study records.
     pub fn describe(&self) -> String {
         self.spec().describe()

@@ -110,6 +110,25 @@ impl BackendSpec {
         }
     }
 
+    /// The backend a study file's `llm` names, as [`BackendSpec::describe`] writes it
+    /// (empty or `embedded default (…)`: the default GGUF; `server:URL#MODEL`; else a
+    /// GGUF path), keeping this one's cache, threads and other settings.
+    pub fn with_llm(&self, llm: &str) -> BackendSpec {
+        let mut b = self.clone();
+        (b.model, b.server) = (None, None);
+        if llm.is_empty() || llm.starts_with("embedded default") {
+            return b;
+        }
+        if let Some(rest) = llm.strip_prefix("server:") {
+            let (url, model) = rest.rsplit_once('#').unwrap_or((rest, &self.server_model));
+            b.server = Some(url.to_string());
+            b.server_model = model.to_string();
+        } else {
+            b.model = Some(PathBuf::from(llm));
+        }
+        b
+    }
+
     /// Whether the backend is a server.
     pub fn is_http(&self) -> bool {
         self.server.is_some()
@@ -176,5 +195,36 @@ impl BackendSpec {
                 }
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_study_files_llm_names_the_backend_it_was_written_from() {
+        let base = BackendSpec {
+            threads: 2,
+            ..BackendSpec::default()
+        };
+        for b in [
+            BackendSpec::default(),
+            BackendSpec {
+                model: Some("models/other.gguf".into()),
+                ..BackendSpec::default()
+            },
+            BackendSpec {
+                server: Some("http://127.0.0.1:8080/v1".into()),
+                server_model: "qwen".into(),
+                ..BackendSpec::default()
+            },
+        ] {
+            let again = base.with_llm(&b.describe());
+            assert_eq!((&again.model, &again.server), (&b.model, &b.server));
+            assert_eq!(again.server_model, b.server_model);
+            assert_eq!(again.threads, 2);
+        }
+        assert_eq!(base.with_llm(""), base);
     }
 }

@@ -34,6 +34,11 @@ pub struct Study {
     /// same ones.
     #[serde(default)]
     pub seed: u64,
+    /// Added to a household's seed to make its episodes' seed (default 0: the same
+    /// number), so that the same households can be rerun with other belief,
+    /// sampler and detector draws.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub episode_seed: u64,
     /// Objects placed uniformly at random instead of by Housekeep (figure 10).
     #[serde(default)]
     pub randomized: bool,
@@ -73,6 +78,10 @@ fn default_replans() -> usize {
     100
 }
 
+fn is_zero(x: &u64) -> bool {
+    *x == 0
+}
+
 fn default_setup() -> String {
     "realistic".into()
 }
@@ -91,6 +100,7 @@ impl Study {
             methods: METHODS.map(String::from).to_vec(),
             problems: 50,
             seed: 0,
+            episode_seed: 0,
             randomized: false,
             max_replans: 300,
             llm: String::new(),
