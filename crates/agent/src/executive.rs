@@ -1,4 +1,4 @@
-//! The replanning executive (SPEC section 6): plan with the stream planner from what
+//! The replanning executive: plan with the stream planner from what
 //! the robot believes; execute up to and including the first `detect`; feed the
 //! observation to the belief; replan; stop when the target is on the goal surface in
 //! the true world (success), when the planner finds no plan (failure), or at the
@@ -764,7 +764,7 @@ fn sample(p: &belief::Particles, n: usize) -> Vec<[f32; 3]> {
         .collect()
 }
 
-/// The floor of advised probabilities (SPEC: 0.01).
+/// The floor of advised probabilities (0.01, the floor of the priors too).
 const ADVICE_FLOOR: f64 = 0.01;
 
 impl Run<'_> {

@@ -1,4 +1,4 @@
-//! Households generated from the Housekeep data (the seed's appendix I; SPEC section 2).
+//! Households generated from the Housekeep data (the seed's appendix I).
 //!
 //! A layout names R rooms and S surfaces per room. Generation from (layout, seed) picks
 //! R distinct room types, S distinct receptacle types per room (each with objects that
