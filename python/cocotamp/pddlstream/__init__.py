@@ -1,0 +1,1 @@
+"""PDDLStream's API over cocotamp's stream planner (see `algorithms.meta.solve`)."""

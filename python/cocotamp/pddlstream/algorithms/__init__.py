@@ -1,0 +1,1 @@
+"""How a stream problem is solved."""

@@ -1,0 +1,1 @@
+"""What a stream problem is: constants, formulas, stream adapters, infos."""

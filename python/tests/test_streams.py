@@ -1,0 +1,128 @@
+"""Ports of the Rust stream examples, written as a PDDLStream user writes them (only
+the imports differ), and the behaviours PDDLStream users rely on."""
+
+import math
+
+import numpy as np
+import pytest
+
+from conftest import example_files
+from cocotamp.pddlstream.algorithms.downward import ABSTRIPSLayer
+from cocotamp.pddlstream.algorithms.meta import solve
+from cocotamp.pddlstream.language.constants import And, PDDLProblem, print_solution
+from cocotamp.pddlstream.language.generator import from_fn, from_gen_fn, from_test
+
+ROOMS = {"kitchen": ((8.0, 0.0), 0.6), "living_room": ((0.0, 6.0), 0.3),
+         "bathroom": ((-3.0, 0.0), 0.1)}
+
+
+def search_problem():
+    """The `search` example: find the apple; detect costs 1 / p, moves 1 + distance."""
+    domain, streams = example_files("search")
+    start = (0.0, 0.0)
+    init = [("item", "apple"), ("conf", start), ("at", start)]
+    init += [("room", r) for r in ROOMS]
+    stream_map = {
+        "sample-view": from_fn(lambda r: (ROOMS[r][0],)),
+        "MoveCost": lambda a, b: 1.0 + math.dist(a, b),
+        "DetectCost": lambda o, r: 1.0 / ROOMS[r][1],
+    }
+    return PDDLProblem(domain, {}, streams, stream_map, init, ("found", "apple"))
+
+
+def test_search_detects_where_move_plus_detect_is_cheapest_and_plans_hold_user_values():
+    plan, cost, _ = solve(search_problem(), algorithm="focused")
+    assert [name for name, _ in plan] == ["move", "detect"]
+    assert plan[0].args == ((0.0, 0.0), (0.0, 6.0))
+    assert plan[1].args[1] == "living_room"
+    assert cost == pytest.approx(1.0 + 6.0 + 1.0 / 0.3, abs=1e-3)
+
+
+def test_an_abstrips_layer_chooses_the_detect_by_its_cost_alone():
+    layers = [ABSTRIPSLayer(pos_pre=["at"])]
+    plan, _, _ = solve(search_problem(), algorithm="focused", hierarchy=layers)
+    assert [name for name, _ in plan] == ["move", "detect"]
+    assert plan[1].args[1] == "kitchen"
+
+
+@pytest.mark.parametrize("algorithm", ["adaptive", "focused", "incremental"])
+def test_blocks_builds_the_tower_with_every_algorithm(algorithm, capsys):
+    domain, streams = example_files("blocks")
+    blocks = ["a", "b", "c", "d"]
+    init = [("block", b) for b in blocks] + [("handempty",), ("ontable", "a"), ("clear", "d")]
+    init += [("on", top, below) for below, top in zip(blocks, blocks[1:])]
+    goal = And(("on", "a", "b"), ("on", "b", "c"), ("on", "c", "d"))
+    problem = PDDLProblem(domain, {}, streams, {"placeable": from_test(lambda x, y: x != y)},
+                          init, goal)
+    solution = solve(problem, algorithm=algorithm)
+    plan, cost, _ = solution
+    assert len(plan) == 8 and cost == 8
+    assert plan[-1].name == "stack" and plan[-1].args == ("a", "b")
+    print_solution(solution)
+    assert "Length: 8" in capsys.readouterr().out
+
+
+LINE_DOMAIN = """(define (domain line)
+  (:predicates (conf ?q) (step ?a ?b) (at ?q) (far ?q) (done))
+  (:action move :parameters (?a ?b) :precondition (and (at ?a) (step ?a ?b))
+     :effect (and (at ?b) (not (at ?a))))
+  (:action finish :parameters (?q) :precondition (and (at ?q) (far ?q))
+     :effect (done)))"""
+
+LINE_STREAMS = """(define (stream line)
+  (:stream next :inputs (?a) :domain (conf ?a) :outputs (?b)
+     :certified (and (conf ?b) (step ?a ?b)))
+  (:stream far :inputs (?q) :domain (conf ?q) :certified (far ?q)))"""
+
+
+def line_problem(next_fn):
+    start = np.zeros(2)
+    stream_map = {"next": from_gen_fn(next_fn),
+                  "far": from_test(lambda q: np.linalg.norm(q) >= 2.5)}
+    return PDDLProblem(LINE_DOMAIN, {}, LINE_STREAMS, stream_map,
+                       [("conf", start), ("at", start)], ("done",))
+
+
+def test_numpy_values_flow_through_streams_and_come_back_as_the_same_objects():
+    made = []
+
+    def step(q):
+        out = q + np.array([1.0, 0.0])
+        made.append(out)
+        yield (out,)
+
+    plan, _, _ = solve(line_problem(step))
+    assert [name for name, _ in plan] == ["move", "move", "move", "finish"]
+    final = plan[-1].args[0]
+    assert isinstance(final, np.ndarray) and final[0] == 3.0
+    assert any(final is m for m in made)
+
+
+def test_a_stream_that_raises_is_reported_with_its_traceback_and_inputs():
+    def broken(q):
+        raise RuntimeError("the IK solver diverged")
+        yield
+
+    plan, cost, stats = solve(line_problem(broken), max_time=5)
+    assert plan is None and cost == math.inf
+    assert any("the IK solver diverged" in e and "Traceback" in e for e in stats["errors"])
+
+
+def test_a_problem_without_a_plan_ends_with_diagnostics():
+    domain, streams = example_files("search")
+    problem = search_problem()._replace(init=[("item", "apple"), ("conf", (0.0, 0.0)),
+                                               ("at", (0.0, 0.0))])
+    plan, _, stats = solve(problem, max_time=5)
+    assert plan is None
+    assert stats["calls"] == {} or all(n == 0 for n, _ in stats["calls"].values())
+
+
+def test_mistakes_are_clear_errors():
+    with pytest.raises(ValueError, match="sample-view"):
+        solve(search_problem()._replace(stream_map={}))
+    with pytest.raises(ValueError, match="no such predicate"):
+        solve(search_problem()._replace(init=[("nosuch", 1)]))
+    with pytest.raises(ValueError, match="domain.pddl"):
+        solve(search_problem()._replace(domain_pddl="(define (domain"))
+    with pytest.raises(ValueError, match="algorithm"):
+        solve(search_problem(), algorithm="magic")
