@@ -21,6 +21,9 @@ pub enum Error {
         /// Why.
         reason: String,
     },
+    /// A household cannot be generated.
+    #[error("{0}")]
+    Household(String),
     /// No copy of the language model could be lent.
     #[error("{0}")]
     Pool(String),

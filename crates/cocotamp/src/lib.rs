@@ -15,6 +15,7 @@ mod backend;
 mod episode;
 mod error;
 mod method;
+mod play;
 mod pool;
 mod priors;
 mod record;
@@ -24,6 +25,7 @@ pub use backend::{BackendSpec, Model, PriorReading, DEFAULT_GGUF, MINILM_DIR, SM
 pub use episode::{base_params, episode, Played, Settings, RESERVED};
 pub use error::Error;
 pub use method::{methods, parse_method, Method, PriorSource};
+pub use play::{household, play, Request};
 pub use pool::{Loader, ModelPool};
 pub use priors::{calibrate, describe, oracle, posterior};
 pub use record::Line;

@@ -63,9 +63,7 @@ pub fn stream_map(
     for d in &file.functions {
         let f = entry(map, &d.name)?.ok_or_else(|| missing("function", &d.name))?;
         let (f, what) = (f.unbind(), format!("function {}", d.name));
-        m = m.function(&d.name, move |args| {
-            call(&f, args, &what, f64::INFINITY)
-        });
+        m = m.function(&d.name, move |args| call(&f, args, &what, f64::INFINITY));
     }
     for d in &file.predicates {
         let f = entry(map, &d.name)?.ok_or_else(|| missing("predicate", &d.name))?;
@@ -96,7 +94,8 @@ fn object(p: &mut StreamProblem, v: &Bound<'_, PyAny>) -> ObjectId {
         .map(|s| s.to_string().to_lowercase())
         .filter(|s| {
             s.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
-                && s.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
+                && s.chars()
+                    .all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_')
                 && p.objects.by_name(s).is_none()
         })
         .unwrap_or_else(|| format!("o{}", p.objects.len()));
@@ -108,10 +107,14 @@ pub fn init(p: &mut StreamProblem, init: &[Bound<'_, PyTuple>]) -> PyResult<()> 
     for (i, fact) in init.iter().enumerate() {
         let items: Vec<Bound<'_, PyAny>> = fact.iter().collect();
         let Some((head, args)) = items.split_first() else {
-            return Err(PyValueError::new_err(format!("init[{i}] is an empty tuple")));
+            return Err(PyValueError::new_err(format!(
+                "init[{i}] is an empty tuple"
+            )));
         };
         let pred: String = head.extract().map_err(|_| {
-            PyValueError::new_err(format!("init[{i}]: the first item must be the predicate's name"))
+            PyValueError::new_err(format!(
+                "init[{i}]: the first item must be the predicate's name"
+            ))
         })?;
         if pred == "=" {
             // Function values (`Equal((TOTAL_COST,), 0)`): total-cost starts at 0.
@@ -126,9 +129,9 @@ pub fn init(p: &mut StreamProblem, init: &[Bound<'_, PyTuple>]) -> PyResult<()> 
 
 /// A goal formula: `(predicate, value, …)` atoms under `and`, `or`, `not`, `imply`.
 pub fn formula(p: &mut StreamProblem, f: &Bound<'_, PyAny>) -> PyResult<Formula> {
-    let t = f.downcast::<PyTuple>().map_err(|_| {
-        PyValueError::new_err(format!("a goal formula must be a tuple, got {f}"))
-    })?;
+    let t = f
+        .downcast::<PyTuple>()
+        .map_err(|_| PyValueError::new_err(format!("a goal formula must be a tuple, got {f}")))?;
     let items: Vec<Bound<'_, PyAny>> = t.iter().collect();
     let Some((head, rest)) = items.split_first() else {
         return Ok(Formula::True);
@@ -169,11 +172,7 @@ pub fn formula(p: &mut StreamProblem, f: &Bound<'_, PyAny>) -> PyResult<Formula>
 }
 
 /// The plan as `[(action, (value, …))]` of the user's objects.
-pub fn plan(
-    py: Python<'_>,
-    p: &StreamProblem,
-    plan: &Plan,
-) -> PyResult<crate::Steps> {
+pub fn plan(py: Python<'_>, p: &StreamProblem, plan: &Plan) -> PyResult<crate::Steps> {
     plan.steps
         .iter()
         .map(|s| {

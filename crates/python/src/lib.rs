@@ -7,7 +7,11 @@
 //! by identity). Streams, cost functions and external predicates run under the GIL;
 //! the search runs without it. An exception in a stream is reported, with its Python
 //! traceback and the stream's inputs, as a failed call (the planner carries on).
+//!
+//! The agent is there too: households and episodes of any method and setup, as the
+//! JSON the command line writes (`cocotamp.agent` reads it into Python objects).
 
+mod agent;
 mod convert;
 mod value;
 
@@ -51,8 +55,8 @@ fn solve(
 ) -> PyResult<Answer> {
     let parse_err = |e: pddl::ParseError| PyValueError::new_err(e.to_string());
     let d = pddl::parse_domain(&pddl::Source::new("domain.pddl", domain)).map_err(parse_err)?;
-    let s = pddl::parse_streams(&pddl::Source::new("stream.pddl", stream), &d)
-        .map_err(parse_err)?;
+    let s =
+        pddl::parse_streams(&pddl::Source::new("stream.pddl", stream), &d).map_err(parse_err)?;
     let map = convert::stream_map(&s, &stream_map, &eager)?;
     let mut problem = StreamProblem::new(d, s);
     convert::constants(&mut problem, &constants)?;
@@ -122,6 +126,9 @@ fn run(
 #[pymodule]
 fn _cocotamp(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(solve, m)?)?;
+    m.add_function(wrap_pyfunction!(agent::household_json, m)?)?;
+    m.add_function(wrap_pyfunction!(agent::episode_json, m)?)?;
+    m.add_function(wrap_pyfunction!(agent::methods, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -35,7 +35,10 @@ impl PyValue {
             .map(|r| r.to_string())
             .unwrap_or_else(|_| "<object>".into());
         if repr.len() > 80 {
-            let cut = (0..=77).rev().find(|&i| repr.is_char_boundary(i)).unwrap_or(0);
+            let cut = (0..=77)
+                .rev()
+                .find(|&i| repr.is_char_boundary(i))
+                .unwrap_or(0);
             repr.truncate(cut);
             repr.push_str("...");
         }
@@ -61,12 +64,7 @@ impl PartialEq for PyValue {
         if self.by_identity || other.by_identity || self.hash != other.hash {
             return false;
         }
-        Python::with_gil(|py| {
-            self.obj
-                .bind(py)
-                .eq(other.obj.bind(py))
-                .unwrap_or(false)
-        })
+        Python::with_gil(|py| self.obj.bind(py).eq(other.obj.bind(py)).unwrap_or(false))
     }
 }
 
