@@ -1,6 +1,7 @@
 //! Parsing of `(define (domain ...))`.
 
 use crate::ast::*;
+use crate::dialect::{self, Dialect};
 use crate::error::Result;
 use crate::parse::{describe, Ctx, Vocabulary};
 use crate::sexpr::{self, SExpr};
@@ -23,8 +24,13 @@ pub const SUPPORTED_REQUIREMENTS: &[&str] = &[
     ":constants",
 ];
 
-/// Parses and checks a domain file's text.
+/// Parses and checks a domain file's text (strict PDDL).
 pub fn parse_domain(src: &Source) -> Result<Domain> {
+    parse_domain_with(src, Dialect::Strict)
+}
+
+/// Parses and checks a domain file's text in `dialect`.
+pub fn parse_domain_with(src: &Source, dialect: Dialect) -> Result<Domain> {
     let root = sexpr::read_one(src)?;
     let mut ctx = Ctx::new(src, Vocabulary::default());
     let (name, sections) = ctx.define(&root, "domain")?;
@@ -32,7 +38,10 @@ pub fn parse_domain(src: &Source) -> Result<Domain> {
         name,
         ..Domain::default()
     };
-    declarations(&mut ctx, sections, &mut domain)?;
+    declarations(&mut ctx, sections, &mut domain, dialect)?;
+    if dialect == Dialect::PddlStream {
+        implicit_declarations(&mut ctx, sections, &mut domain);
+    }
     for s in sections {
         let list = ctx.list(s, "a domain section such as `(:action ...)`")?;
         match list.first().and_then(SExpr::as_atom) {
@@ -46,7 +55,12 @@ pub fn parse_domain(src: &Source) -> Result<Domain> {
 
 /// First pass: requirements, types, constants, predicates and functions, so that
 /// actions may be written before the declarations they use.
-fn declarations(ctx: &mut Ctx, sections: &[SExpr], domain: &mut Domain) -> Result<()> {
+fn declarations(
+    ctx: &mut Ctx,
+    sections: &[SExpr],
+    domain: &mut Domain,
+    dialect: Dialect,
+) -> Result<()> {
     fn keyed<'s>(sections: &'s [SExpr], key: &'s str) -> impl Iterator<Item = &'s SExpr> {
         sections.iter().filter(move |s| {
             s.as_list()
@@ -65,6 +79,12 @@ fn declarations(ctx: &mut Ctx, sections: &[SExpr], domain: &mut Domain) -> Resul
                 ),
                 _,
             )) => {}
+            Some((Some(":durative-action"), span)) => {
+                return ctx.err(
+                    span,
+                    "durative actions (temporal planning) are not supported: cocotamp plans with instantaneous `:action`s",
+                )
+            }
             Some((_, span)) => {
                 return ctx.err(
                     span,
@@ -100,12 +120,15 @@ fn declarations(ctx: &mut Ctx, sections: &[SExpr], domain: &mut Domain) -> Resul
     for s in keyed(sections, ":predicates") {
         for p in &s.as_list().expect("list")[1..] {
             let sig = signature(ctx, p, "a predicate declaration `(name ?x ...)`")?;
-            if ctx
+            let before = ctx
                 .vocab
                 .predicates
-                .insert(sig.name.clone(), sig.params.len())
-                .is_some()
-            {
+                .insert(sig.name.clone(), sig.params.len());
+            // PDDLStream's reader keeps a repeated declaration of the same arity.
+            if dialect == Dialect::PddlStream && before == Some(sig.params.len()) {
+                continue;
+            }
+            if before.is_some() {
                 return ctx.err(
                     p.span(),
                     format!("predicate `{}` is declared twice", sig.name),
@@ -118,6 +141,26 @@ fn declarations(ctx: &mut Ctx, sections: &[SExpr], domain: &mut Domain) -> Resul
         functions(ctx, &s.as_list().expect("list")[1..], domain)?;
     }
     Ok(())
+}
+
+/// PDDLStream's implicit declarations: `total-cost`, and the predicates the actions
+/// and axioms use without declaring them.
+fn implicit_declarations(ctx: &mut Ctx, sections: &[SExpr], domain: &mut Domain) {
+    if dialect::implicit_total_cost(domain) {
+        ctx.vocab.functions.insert("total-cost".into(), 0);
+    }
+    let mut used = Vec::new();
+    for s in sections {
+        let head = s.as_list().and_then(|l| l.first()).and_then(SExpr::as_atom);
+        if matches!(head, Some(":action" | ":derived")) {
+            let known = |p: &str| ctx.vocab.predicates.contains_key(p);
+            dialect::used_predicates(s, &known, &mut used);
+        }
+    }
+    for (name, arity) in used {
+        ctx.vocab.predicates.insert(name.clone(), arity);
+        dialect::declare(domain, &name, arity);
+    }
 }
 
 fn declare_types(ctx: &mut Ctx, items: &[SExpr], domain: &mut Domain) -> Result<()> {

@@ -20,6 +20,7 @@
 //! ```
 
 pub mod ast;
+pub mod dialect;
 mod domain;
 pub mod error;
 mod parse;
@@ -29,11 +30,14 @@ pub mod source;
 mod stream;
 
 pub use ast::*;
-pub use domain::{parse_domain, SUPPORTED_REQUIREMENTS};
+pub use dialect::Dialect;
+pub use domain::{parse_domain, parse_domain_with, SUPPORTED_REQUIREMENTS};
 pub use error::{Error, ParseError};
 pub use problem::parse_problem;
 pub use source::{Location, Source, Span};
-pub use stream::{parse_streams, FunctionDecl, PredicateDecl, StreamDecl, StreamFile};
+pub use stream::{
+    parse_streams, parse_streams_lenient, FunctionDecl, PredicateDecl, StreamDecl, StreamFile,
+};
 
 /// Reads and parses a domain file.
 pub fn read_domain(path: impl AsRef<std::path::Path>) -> Result<Domain, Error> {

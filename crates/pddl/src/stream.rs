@@ -82,6 +82,33 @@ pub struct StreamFile {
     pub rules: Vec<StreamDecl>,
 }
 
+/// Parses a stream file in PDDLStream's dialect: predicates it names that `domain`
+/// does not are declared in `domain` first (with the arity of their first use).
+pub fn parse_streams_lenient(src: &Source, domain: &mut Domain) -> Result<StreamFile> {
+    let root = sexpr::read_one(src)?;
+    let mut used = Vec::new();
+    {
+        let known = |p: &str| domain.predicate(p).is_some();
+        if let Some(items) = root.as_list() {
+            for section in items.iter().skip(2) {
+                let Some(parts) = section.as_list() else {
+                    continue;
+                };
+                // The function and predicate declarations name functions and
+                // external predicates, which are not domain predicates.
+                if parts.first().is_some_and(|h| h.is_atom(":function")) {
+                    continue;
+                }
+                crate::dialect::used_predicates(section, &known, &mut used);
+            }
+        }
+    }
+    for (name, arity) in used {
+        crate::dialect::declare(domain, &name, arity);
+    }
+    parse_streams(src, domain)
+}
+
 /// Parses and checks a stream file against `domain`.
 pub fn parse_streams(src: &Source, domain: &Domain) -> Result<StreamFile> {
     let root = sexpr::read_one(src)?;

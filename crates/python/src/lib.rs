@@ -54,9 +54,15 @@ fn solve(
     verbose: bool,
 ) -> PyResult<Answer> {
     let parse_err = |e: pddl::ParseError| PyValueError::new_err(e.to_string());
-    let d = pddl::parse_domain(&pddl::Source::new("domain.pddl", domain)).map_err(parse_err)?;
-    let s =
-        pddl::parse_streams(&pddl::Source::new("stream.pddl", stream), &d).map_err(parse_err)?;
+    // PDDLStream's own files rely on its reader's leniency (undeclared
+    // predicates, an undeclared total-cost), so Python reads that dialect.
+    let mut d = pddl::parse_domain_with(
+        &pddl::Source::new("domain.pddl", domain),
+        pddl::Dialect::PddlStream,
+    )
+    .map_err(parse_err)?;
+    let s = pddl::parse_streams_lenient(&pddl::Source::new("stream.pddl", stream), &mut d)
+        .map_err(parse_err)?;
     let map = convert::stream_map(&s, &stream_map, &eager)?;
     let mut problem = StreamProblem::new(d, s);
     convert::constants(&mut problem, &constants)?;
