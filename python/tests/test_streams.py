@@ -126,3 +126,52 @@ def test_mistakes_are_clear_errors():
         solve(search_problem()._replace(domain_pddl="(define (domain"))
     with pytest.raises(ValueError, match="algorithm"):
         solve(search_problem(), algorithm="magic")
+
+
+# Written as PDDLStream's own examples are: `total-cost` increased but never declared,
+# `Motion` and `Kin` used by the actions but declared only by what the streams certify,
+# `AtConf` declared twice.
+LENIENT_DOMAIN = """(define (domain reach)
+  (:requirements :strips :equality)
+  (:predicates (Conf ?q) (Block ?b) (Pose ?b ?p) (AtConf ?q) (AtConf ?q)
+               (AtPose ?b ?p) (Holding ?b) (HandEmpty))
+  (:functions (Distance ?q1 ?q2))
+  (:action move :parameters (?q1 ?q2)
+     :precondition (and (Motion ?q1 ?q2) (AtConf ?q1))
+     :effect (and (AtConf ?q2) (not (AtConf ?q1))
+                  (increase (total-cost) (Distance ?q1 ?q2))))
+  (:action pick :parameters (?b ?p ?q)
+     :precondition (and (Kin ?b ?p ?q) (AtPose ?b ?p) (AtConf ?q) (HandEmpty))
+     :effect (and (Holding ?b) (not (AtPose ?b ?p)) (not (HandEmpty))
+                  (increase (total-cost) 1))))"""
+
+LENIENT_STREAMS = """(define (stream reach)
+  (:stream inverse-kinematics :inputs (?b ?p) :domain (Pose ?b ?p)
+     :outputs (?q) :certified (and (Conf ?q) (Kin ?b ?p ?q)))
+  (:stream plan-motion :inputs (?q1 ?q2) :domain (and (Conf ?q1) (Conf ?q2))
+     :certified (Motion ?q1 ?q2))
+  (:function (Distance ?q1 ?q2) (and (Conf ?q1) (Conf ?q2))))"""
+
+
+def test_pddlstreams_dialect_undeclared_cost_and_stream_certified_predicates():
+    start, pose = (0.0, 0.0), (3.0, 4.0)
+    stream_map = {
+        "inverse-kinematics": from_fn(lambda b, p: ((p[0], p[1] - 1.0),)),
+        "plan-motion": from_test(lambda a, b: True),
+        "Distance": lambda a, b: math.dist(a, b),
+    }
+    init = [("Conf", start), ("AtConf", start), ("HandEmpty",), ("Block", "b"),
+            ("Pose", "b", pose), ("AtPose", "b", pose)]
+    problem = PDDLProblem(LENIENT_DOMAIN, {}, LENIENT_STREAMS, stream_map, init,
+                          ("Holding", "b"))
+    plan, cost, _ = solve(problem, algorithm="adaptive")
+    assert [a.name for a in plan] == ["move", "pick"]
+    assert plan[0].args == (start, (3.0, 3.0))
+    assert cost == pytest.approx(math.dist(start, (3.0, 3.0)) + 1.0, abs=1e-3)
+
+
+def test_a_durative_action_is_refused_with_its_place():
+    domain = "(define (domain t)\n  (:durative-action go :parameters ()))"
+    problem = PDDLProblem(domain, {}, "(define (stream t))", {}, [], ("done",))
+    with pytest.raises(ValueError, match=r"domain.pddl:2.*durative"):
+        solve(problem)

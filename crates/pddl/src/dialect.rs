@@ -43,9 +43,10 @@ const KEYWORDS: &[&str] = &[
     "either",
 ];
 
-/// Adds `total-cost` to the functions when it is not declared.
-pub(crate) fn implicit_total_cost(domain: &mut Domain) -> bool {
-    if domain.function("total-cost").is_some() {
+/// Adds `total-cost` to the functions when `sections` use it without declaring it
+/// (a domain that never names it keeps unit costs).
+pub(crate) fn implicit_total_cost(domain: &mut Domain, sections: &[SExpr]) -> bool {
+    if domain.function("total-cost").is_some() || !sections.iter().any(names_total_cost) {
         return false;
     }
     domain.functions.push(Signature {
@@ -53,6 +54,14 @@ pub(crate) fn implicit_total_cost(domain: &mut Domain) -> bool {
         params: Vec::new(),
     });
     true
+}
+
+/// Whether `e` names `total-cost` anywhere.
+fn names_total_cost(e: &SExpr) -> bool {
+    match e.as_list() {
+        Some(items) => items.iter().any(names_total_cost),
+        None => e.is_atom("total-cost"),
+    }
 }
 
 /// The predicates used in `e` (a formula or effect, or a whole section) that
@@ -129,6 +138,12 @@ mod tests {
         assert!(strict.contains("declared twice"), "{strict}");
         let mut d = parse_domain_with(&src, Dialect::PddlStream).unwrap();
         assert!(d.function("total-cost").is_some());
+        let plain = "(define (domain p) (:predicates (a)) (:action x :parameters () :effect (a)))";
+        let p = parse_domain_with(&Source::new("p.pddl", plain), Dialect::PddlStream).unwrap();
+        assert!(
+            p.function("total-cost").is_none(),
+            "unit costs stay unit costs"
+        );
         assert_eq!(d.predicate("motion").map(|p| p.params.len()), Some(2));
         assert_eq!(d.predicate("unsafe").map(|p| p.params.len()), Some(0));
         assert_eq!(d.predicates.iter().filter(|p| p.name == "at").count(), 1);

@@ -146,7 +146,7 @@ fn declarations(
 /// PDDLStream's implicit declarations: `total-cost`, and the predicates the actions
 /// and axioms use without declaring them.
 fn implicit_declarations(ctx: &mut Ctx, sections: &[SExpr], domain: &mut Domain) {
-    if dialect::implicit_total_cost(domain) {
+    if dialect::implicit_total_cost(domain, sections) {
         ctx.vocab.functions.insert("total-cost".into(), 0);
     }
     let mut used = Vec::new();
