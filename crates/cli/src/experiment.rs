@@ -498,10 +498,18 @@ fn calibrated(study: &mut Study, backend: &BackendSpec) -> Result<()> {
     if study.colocation.is_some() || !built(&study.methods)?.iter().any(|m| m.colocation) {
         return Ok(());
     }
-    eprintln!("calibrating the co-location model for the embedder (30 descriptions, cached)");
+    eprintln!("calibrating the co-location model for the embedder (descriptions are cached)");
     let mut model = backend.language_model()?;
     let mut embedder = backend.embedder()?;
-    study.colocation = Some(cocotamp::calibrate(model.as_mut(), embedder.as_mut())?);
+    let mut progress = |done: usize, of: usize| {
+        eprint!("\r  described {done}/{of} object types");
+        if done == of {
+            eprintln!();
+        }
+    };
+    let c = cocotamp::calibrate(model.as_mut(), embedder.as_mut(), &mut progress)?;
+    eprintln!("  offset {} for {}", c.offset, c.embedder);
+    study.colocation = Some(c);
     Ok(())
 }
 

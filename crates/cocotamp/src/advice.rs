@@ -50,7 +50,7 @@ pub fn advise(
     if methods.iter().any(|m| m.colocation) {
         let c = match colocation {
             Some(c) => c.clone(),
-            None => calibrate(model, embedder)?,
+            None => calibrate(model, embedder, &mut |_, _| {})?,
         };
         advice.strength = similarities(h, model, embedder, c.offset)?;
         advice.colocation = Some(c);

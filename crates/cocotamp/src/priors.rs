@@ -136,9 +136,11 @@ const NOMIC_OFFSET: f64 = 0.57;
 /// nomic-embed-text; for any other, the mean cosine between the descriptions of
 /// distinct object types (every ninth Housekeep type), so that an average pair of
 /// objects neither attracts nor repels. Nothing of the households' placements is used.
+/// `progress` is told (described, of) after each description.
 pub fn calibrate(
     m: &mut dyn LanguageModel,
     embedder: &mut dyn llm::Embedder,
+    progress: &mut dyn FnMut(usize, usize),
 ) -> Result<experiments::Colocation, Error> {
     let id = embedder.model_id();
     if id.contains("nomic-embed-text") {
@@ -148,9 +150,15 @@ pub fn calibrate(
         });
     }
     let data = Housekeep::embedded();
+    let objects: Vec<_> = data
+        .objects()
+        .into_iter()
+        .step_by(CALIBRATION_STRIDE)
+        .collect();
     let mut texts = Vec::new();
-    for o in data.objects().into_iter().step_by(CALIBRATION_STRIDE) {
+    for o in &objects {
         texts.push(describe(m, o)?);
+        progress(texts.len(), objects.len());
     }
     let v = embedder.embed(&texts)?;
     let (mut sum, mut pairs) = (0.0, 0usize);

@@ -1,15 +1,31 @@
 //! A progress line on standard error: episodes done of the total, rate, time left,
 //! failures so far; and a summary line as each layout finishes.
+//!
+//! On a terminal the line is redrawn in place; otherwise (a log file, a pipe) a plain
+//! line is written at most every [`PLAIN_EVERY`] seconds, without escape codes. The
+//! rate and time left come from the last [`WINDOW`] episodes, so that a slow start
+//! (the language model answering the first households) fades out of the estimate.
 
 use crate::study::Job;
-use std::collections::BTreeMap;
-use std::io::Write;
-use std::time::Instant;
+use std::collections::{BTreeMap, VecDeque};
+use std::io::{IsTerminal, Write};
+use std::time::{Duration, Instant};
+
+/// Episodes the rate is measured over.
+pub const WINDOW: usize = 50;
+
+/// Seconds between plain progress lines when standard error is not a terminal.
+pub const PLAIN_EVERY: u64 = 30;
 
 /// Progress of a study.
 pub struct Progress {
     enabled: bool,
+    terminal: bool,
     start: Instant,
+    /// When the last `WINDOW` episodes finished.
+    recent: VecDeque<Instant>,
+    /// When the last plain line was written.
+    last_line: Option<Instant>,
     total: usize,
     earlier: usize,
     done: usize,
@@ -23,6 +39,7 @@ impl Progress {
     pub fn stderr() -> Self {
         Progress {
             enabled: true,
+            terminal: std::io::stderr().is_terminal(),
             ..Self::quiet()
         }
     }
@@ -31,7 +48,10 @@ impl Progress {
     pub fn quiet() -> Self {
         Progress {
             enabled: false,
+            terminal: false,
             start: Instant::now(),
+            recent: VecDeque::new(),
+            last_line: None,
             total: 0,
             earlier: 0,
             done: 0,
@@ -74,28 +94,54 @@ impl Progress {
         if !self.enabled {
             return;
         }
-        let secs = self.start.elapsed().as_secs_f64();
-        let rate = self.done as f64 / secs.max(1e-9);
-        let left = (self.total - self.done) as f64 / rate.max(1e-9);
-        let mut err = std::io::stderr();
-        if let Some(s) = summary {
-            let _ = write!(err, "\r\x1b[K{s}\n");
+        let now = Instant::now();
+        if self.recent.len() == WINDOW {
+            self.recent.pop_front();
         }
-        let _ = write!(
-            err,
-            "\r\x1b[K[{}/{}] {:.2} episodes/s, ETA {}, {} failed",
+        self.recent.push_back(now);
+        let line = format!(
+            "[{}/{}] {:.2} episodes/s, ETA {}, {} failed",
             self.done,
             self.total,
-            rate,
-            clock(left),
+            self.rate(now),
+            clock((self.total - self.done) as f64 / self.rate(now).max(1e-9)),
             self.failures
         );
-        let _ = err.flush();
+        if self.terminal {
+            let mut err = std::io::stderr();
+            if let Some(s) = summary {
+                let _ = write!(err, "\r\x1b[K{s}\n");
+            }
+            let _ = write!(err, "\r\x1b[K{line}");
+            let _ = err.flush();
+            return;
+        }
+        if let Some(s) = summary {
+            eprintln!("{s}");
+        }
+        let due = self
+            .last_line
+            .is_none_or(|t| now - t >= Duration::from_secs(PLAIN_EVERY));
+        if due || self.done == self.total {
+            eprintln!("{line}");
+            self.last_line = Some(now);
+        }
+    }
+
+    /// Episodes per second over the recent window (over the whole run until the
+    /// window holds two episodes).
+    fn rate(&self, now: Instant) -> f64 {
+        match (self.recent.front(), self.recent.len()) {
+            (Some(first), n) if n >= 2 && now > *first => {
+                (n - 1) as f64 / (now - *first).as_secs_f64()
+            }
+            _ => self.done as f64 / self.start.elapsed().as_secs_f64().max(1e-9),
+        }
     }
 
     /// The run ended.
     pub fn end(&mut self) {
-        if self.enabled && self.total > 0 {
+        if self.enabled && self.terminal && self.total > 0 {
             eprintln!();
         }
     }
