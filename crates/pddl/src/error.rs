@@ -23,21 +23,46 @@ impl ParseError {
     }
 }
 
+/// The most characters of the offending line shown; a longer line is cut around
+/// the column, with `…` where it was cut.
+const SHOWN: usize = 120;
+
 impl fmt::Display for ParseError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let loc = &self.location;
         let gutter = loc.line.to_string().len();
+        let (text, column) = clipped(&loc.line_text, loc.column - 1);
         writeln!(f, "{}: {}", loc, self.message)?;
         writeln!(f, "{:gutter$} |", "")?;
-        writeln!(f, "{} | {}", loc.line, loc.line_text)?;
+        writeln!(f, "{} | {}", loc.line, text)?;
         write!(
             f,
             "{:gutter$} | {}{}",
             "",
-            " ".repeat(loc.column - 1),
+            " ".repeat(column),
             "^".repeat(loc.width.min(80))
         )
     }
+}
+
+/// At most [`SHOWN`] characters of `line` around character `column`, and the
+/// column within them.
+fn clipped(line: &str, column: usize) -> (String, usize) {
+    let chars = line.chars().count();
+    if chars <= SHOWN {
+        return (line.to_string(), column);
+    }
+    let first = column.saturating_sub(SHOWN / 2).min(chars - SHOWN);
+    let mut text: String = line.chars().skip(first).take(SHOWN).collect();
+    let mut column = column - first;
+    if first > 0 {
+        text.insert(0, '…');
+        column += 1;
+    }
+    if first + SHOWN < chars {
+        text.push('…');
+    }
+    (text, column)
 }
 
 impl std::error::Error for ParseError {}
@@ -62,3 +87,20 @@ pub enum Error {
 
 /// Result type of this crate.
 pub type Result<T, E = ParseError> = std::result::Result<T, E>;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Source, Span};
+
+    #[test]
+    fn a_long_line_is_shown_around_the_error_only() {
+        let text = format!("{}(b{}", "a ".repeat(5000), " c".repeat(5000));
+        let e = ParseError::new(&Source::new("f", text), Span::new(10_000, 10_001), "here");
+        let shown = e.to_string();
+        assert!(shown.len() < 600, "{shown}");
+        let lines: Vec<&str> = shown.lines().collect();
+        let caret = lines[3].chars().position(|c| c == '^').unwrap();
+        assert_eq!(lines[2].chars().nth(caret), Some('('), "{shown}");
+    }
+}

@@ -43,12 +43,18 @@ impl SExpr {
     }
 }
 
+/// The deepest nesting of parentheses read. Real PDDL nests a few dozen levels;
+/// the limit keeps the recursive reader and every pass over formulas after it
+/// within the stack on any input.
+pub const MAX_DEPTH: usize = 256;
+
 /// Reads every top-level S-expression of `source`.
 pub fn read_all(source: &Source) -> Result<Vec<SExpr>> {
     let mut reader = Reader {
         source,
         bytes: source.text().as_bytes(),
         pos: 0,
+        depth: 0,
     };
     let mut out = Vec::new();
     loop {
@@ -82,6 +88,8 @@ struct Reader<'a> {
     source: &'a Source,
     bytes: &'a [u8],
     pos: usize,
+    /// Lists open around `pos`.
+    depth: usize,
 }
 
 impl Reader<'_> {
@@ -113,6 +121,14 @@ impl Reader<'_> {
     }
 
     fn read_list(&mut self, start: usize) -> Result<SExpr> {
+        if self.depth == MAX_DEPTH {
+            return Err(ParseError::new(
+                self.source,
+                Span::new(start, start + 1),
+                format!("lists nest deeper than {MAX_DEPTH} levels here"),
+            ));
+        }
+        self.depth += 1;
         self.pos += 1;
         let mut items = Vec::new();
         loop {
@@ -121,6 +137,7 @@ impl Reader<'_> {
                 None => return Err(unclosed(self.source, start)),
                 Some(b')') => {
                     self.pos += 1;
+                    self.depth -= 1;
                     return Ok(SExpr::List(items, Span::new(start, self.pos)));
                 }
                 Some(_) => items.push(self.read()?),
@@ -248,6 +265,18 @@ mod tests {
 
     fn read(text: &str) -> Result<Vec<SExpr>> {
         read_all(&Source::new("t", text))
+    }
+
+    #[test]
+    fn nesting_is_bounded_with_the_place_it_goes_too_deep() {
+        let ok = format!("{}{}", "(".repeat(MAX_DEPTH), ")".repeat(MAX_DEPTH));
+        assert!(read(&ok).is_ok());
+        let deep = format!("{}{}", "(\n".repeat(100_000), ")".repeat(100_000));
+        let err = read(&deep).unwrap_err().to_string();
+        assert!(
+            err.contains("deeper than 256") && err.contains("t:257"),
+            "{err}"
+        );
     }
 
     #[test]
