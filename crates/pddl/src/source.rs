@@ -69,7 +69,20 @@ impl Source {
     /// Reads a file; the path becomes the source's name.
     pub fn from_file(path: impl AsRef<Path>) -> std::io::Result<Self> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path)?;
+        let bytes = std::fs::read(path)?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
+            let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
+            let start = good.iter().rposition(|&b| b == b'\n').map_or(0, |i| i + 1);
+            let column = String::from_utf8_lossy(&good[start..]).chars().count() + 1;
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!(
+                    "not UTF-8 text: an invalid byte at line {line}, column {column} (byte offset {})",
+                    good.len()
+                ),
+            )
+        })?;
         Ok(Source::new(path.display().to_string(), text))
     }
 
@@ -123,6 +136,15 @@ impl fmt::Display for Location {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_file_that_is_not_utf8_is_refused_with_the_place_of_its_bad_byte() {
+        let path = std::env::temp_dir().join(format!("pddl-utf8-{}.pddl", std::process::id()));
+        std::fs::write(&path, b"(define\n  (domain \xc3\xa9d\xff))").unwrap();
+        let err = Source::from_file(&path).unwrap_err().to_string();
+        std::fs::remove_file(&path).unwrap();
+        assert!(err.contains("line 2, column 13 (byte offset 21)"), "{err}");
+    }
 
     #[test]
     fn locates_lines_and_columns() {
