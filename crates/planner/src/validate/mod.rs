@@ -30,7 +30,7 @@ impl std::fmt::Display for PlanStep {
 
 /// Why a plan is invalid.
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("step {step}: {message}")]
+#[error("{}{message}", if *step == 0 { String::new() } else { format!("step {step}: ") })]
 pub struct ValidationError {
     /// 1-based step number (0 for the plan file itself, plan length + 1 for the goal).
     pub step: usize,
@@ -38,41 +38,59 @@ pub struct ValidationError {
     pub message: String,
 }
 
-/// Parses IPC plan text: one `(action args)` per line, `;` comments, optional `N:` prefixes.
+/// Parses IPC plan text: `(action args)` steps, one or more per line, `;` comments,
+/// optional `N:` prefixes and `[duration]` suffixes (as temporal planners write them).
+/// A step left open, a nested `(`, or other text is an error naming its line.
 pub fn parse_plan(text: &str) -> Result<Vec<PlanStep>, ValidationError> {
     let mut steps = Vec::new();
     for (i, line) in text.lines().enumerate() {
-        let line = line.split(';').next().unwrap_or("").trim();
-        if line.is_empty() {
+        let line = line.split(';').next().unwrap_or("");
+        parse_plan_line(line, &mut steps).map_err(|why| ValidationError {
+            step: 0,
+            message: format!("line {}: {why}, in `{}`", i + 1, line.trim()),
+        })?;
+    }
+    Ok(steps)
+}
+
+/// The steps of one plan line (its comment removed), appended to `steps`.
+fn parse_plan_line(line: &str, steps: &mut Vec<PlanStep>) -> Result<(), String> {
+    let mut rest = line.trim_start();
+    // An optional `N:` (a step number or start time).
+    if let Some((head, tail)) = rest.split_once(':') {
+        if !head.contains('(') && head.trim().parse::<f64>().is_ok() {
+            rest = tail;
+        }
+    }
+    loop {
+        rest = rest.trim_start();
+        if rest.is_empty() {
+            return Ok(());
+        }
+        if let Some(after) = rest.strip_prefix('[') {
+            // A duration, as in `0.000: (move a b) [1.000]`.
+            let (d, tail) = after.split_once(']').ok_or("a `[` without its `]`")?;
+            d.trim()
+                .parse::<f64>()
+                .map_err(|_| format!("`[{d}]` is not a duration"))?;
+            rest = tail;
             continue;
         }
-        let line = match line.find('(') {
-            Some(p) => &line[p..],
-            None => line,
-        };
-        let inner = line
+        let body = rest
             .strip_prefix('(')
-            .and_then(|l| l.split(')').next())
-            .ok_or_else(|| ValidationError {
-                step: 0,
-                message: format!(
-                    "line {}: expected `(action args ...)`, found `{line}`",
-                    i + 1
-                ),
-            })?;
+            .ok_or_else(|| format!("expected `(action args ...)`, found `{}`", rest.trim()))?;
+        let (inner, tail) = body.split_once(')').ok_or("a step `(` without its `)`")?;
+        if inner.contains('(') {
+            return Err("a `(` inside a step".into());
+        }
         let mut words = inner.split_whitespace().map(str::to_lowercase);
-        let Some(action) = words.next() else {
-            return Err(ValidationError {
-                step: 0,
-                message: format!("line {}: empty step `()`", i + 1),
-            });
-        };
+        let action = words.next().ok_or("an empty step `()`")?;
         steps.push(PlanStep {
             action,
             args: words.collect(),
         });
+        rest = tail;
     }
-    Ok(steps)
 }
 
 struct World<'a> {
@@ -456,5 +474,45 @@ fn uses<'f>(f: &'f Formula, neg: bool, out: &mut dyn FnMut(&'f str, bool)) {
             uses(c, neg, out);
         }
         Formula::Exists(_, c) | Formula::Forall(_, c) => uses(c, neg, out),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::parse_plan;
+
+    fn names(text: &str) -> Vec<String> {
+        let steps = parse_plan(text).unwrap();
+        steps.iter().map(ToString::to_string).collect()
+    }
+
+    #[test]
+    fn plans_are_read_step_by_step_with_numbers_durations_and_comments() {
+        let text = "(pick-up d) (stack d c) ; two on a line\n1: (Move A B)\n0.500: (go b) [1.0]\n";
+        assert_eq!(
+            names(text),
+            ["(pick-up d)", "(stack d c)", "(move a b)", "(go b)"]
+        );
+    }
+
+    #[test]
+    fn malformed_steps_are_refused_with_their_line() {
+        for (text, why) in [
+            (
+                "(pick-up d)\n(stack d c",
+                "line 2: a step `(` without its `)`",
+            ),
+            ("((pick-up b))", "line 1: a `(` inside a step"),
+            (
+                "(a) junk",
+                "line 1: expected `(action args ...)`, found `junk`",
+            ),
+            ("()", "line 1: an empty step `()`"),
+            ("(a) [x]", "line 1: `[x]` is not a duration"),
+        ] {
+            let err = parse_plan(text).unwrap_err();
+            assert_eq!(err.step, 0);
+            assert!(err.message.starts_with(why), "{text:?}: {}", err.message);
+        }
     }
 }
