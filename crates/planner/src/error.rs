@@ -13,9 +13,12 @@ pub enum PlanError {
     /// A cost refers to a function value that `:init` does not give.
     #[error("function value `{0}` is not given in `:init`")]
     MissingFunctionValue(String),
-    /// A cost is negative.
+    /// A cost is negative (or not a number).
     #[error("action `{0}` has a negative cost {1}")]
     NegativeCost(String, f64),
+    /// A cost is beyond what plan costs can sum exactly.
+    #[error("action `{0}` costs {1}, more than the largest supported action cost {max}", max = crate::task::MAX_ACTION_COST)]
+    CostTooLarge(String, f64),
     /// Reading or parsing the input failed.
     #[error(transparent)]
     Pddl(#[from] pddl::Error),

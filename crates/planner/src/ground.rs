@@ -720,8 +720,11 @@ impl Builder<'_, '_> {
                 }
             }
         };
-        if v < 0.0 || !v.is_finite() {
+        if v < 0.0 || v.is_nan() {
             return Err(PlanError::NegativeCost(op.to_string(), v));
+        }
+        if v > crate::task::MAX_ACTION_COST {
+            return Err(PlanError::CostTooLarge(op.to_string(), v));
         }
         Ok(v)
     }

@@ -8,6 +8,11 @@ pub type OpId = u32;
 /// An integer cost (the task's costs multiplied by [`Task::cost_scale`]).
 pub type Cost = i64;
 
+/// The largest action cost accepted (2^40, about 1.1e12, in the task's units): a
+/// plan of a million such steps, scaled by 1000 for fractional costs, still sums
+/// exactly in a [`Cost`].
+pub const MAX_ACTION_COST: f64 = 1_099_511_627_776.0;
+
 /// A conditional effect of a ground operator.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct CondEffect {

@@ -388,3 +388,38 @@ fn cost_values_asked_on_demand_give_the_listed_values_plan() {
         "{e:?}"
     );
 }
+
+#[test]
+fn costs_beyond_exact_sums_are_refused_and_large_ones_sum_exactly() {
+    let domain = "(define (domain c) (:requirements :action-costs)
+      (:predicates (a) (b)) (:functions (total-cost) (k))
+      (:action go :parameters () :precondition (a) :effect (and (b) (increase (total-cost) (k)))))";
+    let d = pddl::parse_domain(&pddl::Source::new("d", domain)).unwrap();
+    let config = SearchConfig::preset("default").unwrap();
+    for (k, ok) in [
+        ("1099511627776", true),
+        ("4611686018427387904", false),
+        ("1e20", false),
+    ] {
+        let text = format!(
+            "(define (problem p) (:domain c) (:init (a) (= (k) {k}) (= (total-cost) 0)) (:goal (b)) (:metric minimize (total-cost)))"
+        );
+        let p = pddl::parse_problem(&pddl::Source::new("p", text), &d).unwrap();
+        match solve(&d, &p, &config, &Budget::default()) {
+            Ok(r) => {
+                assert!(ok, "{k} was accepted");
+                let Outcome::Solved { cost, .. } = r.outcome else {
+                    panic!("{k}: {:?}", r.outcome)
+                };
+                assert_eq!(cost, k.parse::<f64>().unwrap());
+            }
+            Err(e) => {
+                assert!(!ok, "{k}: {e}");
+                assert!(
+                    e.to_string().contains("largest supported action cost"),
+                    "{e}"
+                );
+            }
+        }
+    }
+}
