@@ -49,7 +49,7 @@ pub fn run(args: RenderArgs) -> Result<u8> {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("cannot read {}", path.display()))?;
             Household::from_json(&text)
-                .with_context(|| format!("{} is not a household file", path.display()))?
+                .with_context(|| format!("{}", path.display()))?
         }
         None => args.generate.generate()?,
     };

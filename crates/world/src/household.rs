@@ -389,9 +389,9 @@ impl Household {
         serde_json::to_string_pretty(self).expect("households serialise")
     }
 
-    /// Reads a household from JSON.
-    pub fn from_json(text: &str) -> Result<Household, serde_json::Error> {
-        serde_json::from_str(text)
+    /// Reads a household from JSON and checks it ([`crate::household_file::check`]).
+    pub fn from_json(text: &str) -> Result<Household, crate::household_file::HouseholdFileError> {
+        crate::household_file::read(text)
     }
 
     /// The floor the robot may drive on (min, max corners): the rooms' extent, or

@@ -5,6 +5,7 @@
 
 pub mod architecture;
 pub mod household;
+pub mod household_file;
 pub mod housekeep;
 pub mod motion;
 pub mod render;
