@@ -48,8 +48,7 @@ pub fn run(args: RenderArgs) -> Result<u8> {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("cannot read {}", path.display()))?;
-            Household::from_json(&text)
-                .with_context(|| format!("{}", path.display()))?
+            Household::from_json(&text).with_context(|| format!("{}", path.display()))?
         }
         None => args.generate.generate()?,
     };

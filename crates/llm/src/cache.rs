@@ -16,6 +16,10 @@ use std::time::Duration;
 const INSERT: &str =
     "INSERT OR IGNORE INTO answers (key, model, kind, request, response) VALUES (?1, ?2, ?3, ?4, ?5)";
 
+/// Replaces an invalid stored answer.
+const REPLACE: &str =
+    "INSERT OR REPLACE INTO answers (key, model, kind, request, response) VALUES (?1, ?2, ?3, ?4, ?5)";
+
 /// The first line of an answers export.
 const EXPORT_HEADER: &str = "# cocotamp answers v1: key\tmodel\tkind\tresponse";
 
@@ -100,9 +104,19 @@ impl AnswerCache {
         request: &str,
         answer: &T,
     ) -> Result<(), LlmError> {
+        self.write(INSERT, [key, model, kind, request], answer)
+    }
+
+    /// Stores an answer in place of the one stored for its key.
+    fn replace<T: Serialize>(&self, row: [&str; 4], answer: &T) -> Result<(), LlmError> {
+        self.write(REPLACE, row, answer)
+    }
+
+    fn write<T: Serialize>(&self, sql: &str, row: [&str; 4], answer: &T) -> Result<(), LlmError> {
         let response = serde_json::to_string(answer).map_err(|e| self.err(e))?;
+        let [key, model, kind, request] = row;
         self.conn
-            .execute(INSERT, params![key, model, kind, request, response])
+            .execute(sql, params![key, model, kind, request, response])
             .map_err(|e| self.err(e))?;
         Ok(())
     }
@@ -297,26 +311,49 @@ impl<M> Cached<M> {
         &self.cache
     }
 
+    /// The answer to `query`: from the cache when it holds a valid one, else from
+    /// the model (checked by `check` before it is stored). A stored answer that no
+    /// longer reads or passes `check` (written by an older version, or edited) is
+    /// asked again and replaced; offline it is an error naming it.
     fn through<Q: Serialize, T: Serialize + DeserializeOwned>(
         &mut self,
         kind: &str,
         query: &Q,
+        check: impl Fn(&T) -> Result<(), String>,
         ask: impl FnOnce(&mut M) -> Result<T, LlmError>,
     ) -> Result<T, LlmError> {
         let request = serde_json::to_string(query).map_err(|e| self.cache.err(e))?;
         let key = AnswerCache::key(&self.model_id, kind, &request);
-        if let Some(hit) = self.cache.get(&key)? {
-            return Ok(hit);
+        let bad = |message: String| LlmError::BadAnswer {
+            prompt_id: key[..16].to_string(),
+            message,
+        };
+        let mut stale = None;
+        if let Some(hit) = self.cache.get::<serde_json::Value>(&key)? {
+            match serde_json::from_value::<T>(hit)
+                .map_err(|e| e.to_string())
+                .and_then(|t| check(&t).map(|()| t))
+            {
+                Ok(t) => return Ok(t),
+                Err(why) => stale = Some(why),
+            }
         }
         let Some(inner) = self.inner.as_mut() else {
-            return Err(LlmError::BadAnswer {
-                prompt_id: key[..16].to_string(),
-                message: format!("not in the cache and the cache is offline ({kind})"),
-            });
+            return Err(bad(match stale {
+                Some(why) => format!(
+                    "the cache's answer ({kind}) is invalid: {why}; run once online to replace it"
+                ),
+                None => format!("not in the cache and the cache is offline ({kind})"),
+            }));
         };
         let answer = ask(inner)?;
-        self.cache
-            .put(&key, &self.model_id, kind, &request, &answer)?;
+        check(&answer)
+            .map_err(|why| bad(format!("the model's answer ({kind}) is invalid: {why}")))?;
+        let row = [key.as_str(), &self.model_id, kind, &request];
+        match stale {
+            Some(_) => self.cache.replace(row, &answer)?,
+            None => self.cache.put(row[0], row[1], kind, &request, &answer)?,
+        }
         Ok(answer)
     }
 }
@@ -331,8 +368,9 @@ impl<M: LanguageModel> LanguageModel for Cached<M> {
         chat: &Chat,
         candidates: &[String],
     ) -> Result<Vec<f64>, LlmError> {
-        self.through("next_token", &(chat, candidates), |m| {
-            m.next_token_logprobs(chat, candidates)
+        let check = |v: &Vec<f64>| logprobs(v, candidates.len());
+        self.through("next_token", &(chat, candidates), check, |m| {
+            m.next_token_logprobs(chat, candidates).map(floored)
         })
     }
 
@@ -341,13 +379,19 @@ impl<M: LanguageModel> LanguageModel for Cached<M> {
         chat: &Chat,
         continuations: &[String],
     ) -> Result<Vec<f64>, LlmError> {
-        self.through("continuation", &(chat, continuations), |m| {
-            m.continuation_logprobs(chat, continuations)
+        let check = |v: &Vec<f64>| logprobs(v, continuations.len());
+        self.through("continuation", &(chat, continuations), check, |m| {
+            m.continuation_logprobs(chat, continuations).map(floored)
         })
     }
 
     fn generate(&mut self, chat: &Chat, params: &Generation) -> Result<String, LlmError> {
-        self.through("generate", &(chat, params), |m| m.generate(chat, params))
+        self.through(
+            "generate",
+            &(chat, params),
+            |_| Ok(()),
+            |m| m.generate(chat, params),
+        )
     }
 }
 
@@ -374,12 +418,52 @@ impl<E: Embedder> Embedder for CachedEmbedder<E> {
         texts
             .iter()
             .map(|t| {
-                self.inner.through("embed", t, |e| {
+                self.inner.through("embed", t, embedding, |e| {
                     Ok(e.embed(std::slice::from_ref(t))?.remove(0))
                 })
             })
             .collect()
     }
+}
+
+/// The log-probability stored for an impossible option: JSON has no −∞, and
+/// exp of it is 0 as of −∞.
+pub const LOGPROB_FLOOR: f64 = -1e300;
+
+/// −∞ (an option a server did not list) as [`LOGPROB_FLOOR`].
+fn floored(v: Vec<f64>) -> Vec<f64> {
+    v.into_iter()
+        .map(|x| {
+            if x == f64::NEG_INFINITY {
+                LOGPROB_FLOOR
+            } else {
+                x
+            }
+        })
+        .collect()
+}
+
+/// One log-probability per option, each finite and at most 0 (a rounding of 1e-6
+/// above it is allowed).
+fn logprobs(v: &[f64], options: usize) -> Result<(), String> {
+    if v.len() != options {
+        return Err(format!(
+            "{} log-probabilities for {options} options",
+            v.len()
+        ));
+    }
+    match v.iter().find(|x| !x.is_finite() || **x > 1e-6) {
+        Some(x) => Err(format!("{x} is not a log-probability")),
+        None => Ok(()),
+    }
+}
+
+/// A non-empty vector of finite numbers.
+fn embedding(v: &Vec<f32>) -> Result<(), String> {
+    if v.is_empty() || v.iter().any(|x| !x.is_finite()) {
+        return Err("an embedding must be a non-empty vector of finite numbers".into());
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -399,7 +483,7 @@ mod tests {
         }
         fn continuation_logprobs(&mut self, _: &Chat, c: &[String]) -> Result<Vec<f64>, LlmError> {
             self.0 += 1;
-            Ok(vec![0.1; c.len()])
+            Ok(vec![-0.1; c.len()])
         }
         fn generate(&mut self, chat: &Chat, _: &Generation) -> Result<String, LlmError> {
             self.0 += 1;
@@ -483,6 +567,81 @@ mod tests {
             .unwrap_err();
         assert!(miss.to_string().contains("not in the cache"), "{miss}");
         assert_eq!(off.cache().len().unwrap(), 3);
+    }
+
+    /// A model whose answers are not log-probabilities where asked about "bad".
+    struct Odd;
+
+    impl LanguageModel for Odd {
+        fn model_id(&self) -> String {
+            "odd".into()
+        }
+        fn next_token_logprobs(&mut self, chat: &Chat, c: &[String]) -> Result<Vec<f64>, LlmError> {
+            let x = if chat.user == "bad" {
+                1e308
+            } else {
+                f64::NEG_INFINITY
+            };
+            Ok(vec![x; c.len()])
+        }
+        fn continuation_logprobs(&mut self, _: &Chat, c: &[String]) -> Result<Vec<f64>, LlmError> {
+            Ok(vec![-1.0; c.len() + 1])
+        }
+        fn generate(&mut self, _: &Chat, _: &Generation) -> Result<String, LlmError> {
+            Ok(String::new())
+        }
+    }
+
+    #[test]
+    fn invalid_answers_are_never_stored_and_poisoned_rows_are_asked_again() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("cache.sqlite");
+        let mut m = Cached::new(Odd, "odd".into(), AnswerCache::open(&path).unwrap());
+        let c = vec!["A".to_string(), "B".to_string()];
+        // An option a server did not list (−∞) is stored as the floor and replays.
+        let unlisted = m.next_token_logprobs(&Chat::user("ok"), &c).unwrap();
+        assert_eq!(unlisted, [LOGPROB_FLOOR; 2]);
+        let bad = m.next_token_logprobs(&Chat::user("bad"), &c).unwrap_err();
+        assert!(bad.to_string().contains("not a log-probability"), "{bad}");
+        let short = m.continuation_logprobs(&Chat::user("x"), &c).unwrap_err();
+        assert!(
+            short.to_string().contains("3 log-probabilities for 2"),
+            "{short}"
+        );
+        assert_eq!(m.cache().len().unwrap(), 1, "nothing invalid was stored");
+        // Rows written by older versions or by hand: null, too short, above 0.
+        let mut online = Cached::new(
+            Counting(0),
+            "counting".into(),
+            AnswerCache::open(&path).unwrap(),
+        );
+        for (i, row) in [
+            serde_json::json!([null, -0.5]),
+            serde_json::json!([-0.5]),
+            serde_json::json!([1e300, -1.0]),
+        ]
+        .iter()
+        .enumerate()
+        {
+            let chat = Chat::user(&format!("poisoned {i}"));
+            let request = serde_json::to_string(&(&chat, &c)).unwrap();
+            let key = AnswerCache::key("counting", "next_token", &request);
+            online
+                .cache()
+                .put(&key, "counting", "next_token", &request, row)
+                .unwrap();
+            let mut offline =
+                Cached::<Counting>::offline("counting".into(), AnswerCache::open(&path).unwrap());
+            let err = offline.next_token_logprobs(&chat, &c).unwrap_err();
+            assert!(err.to_string().contains("is invalid"), "{err}");
+            let fixed = online.next_token_logprobs(&chat, &c).unwrap();
+            assert_eq!(fixed, [-1.0 / 3.0; 2]);
+            assert_eq!(
+                offline.next_token_logprobs(&chat, &c).unwrap(),
+                fixed,
+                "replaced"
+            );
+        }
     }
 
     #[test]
