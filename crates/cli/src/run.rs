@@ -72,6 +72,7 @@ pub fn run(args: RunArgs) -> Result<u8> {
         args.method.name
     );
     let (advice, model) = advice_for(&args, &h)?;
+    print_prior(&h, &cocotamp::initial_belief(&h, &args.method, &advice));
     let settings = Settings {
         seed: args.episode_seed,
         max_replans: args.max_replans.unwrap_or(setup.max_replans()),
@@ -105,6 +106,15 @@ fn advice_for(args: &RunArgs, h: &Household) -> Result<(Advice, Option<ModelPool
     let mut model = args.backend.language_model()?;
     let mut embedder = args.backend.embedder()?;
     let reading = args.backend.spec().resolve(cocotamp::PriorReading::Auto);
+    eprintln!(
+        "asking {} for {} (a minute or two on one thread; cached answers replay at once)",
+        model.model_id(),
+        if args.method.colocation {
+            "the prior and the co-location strengths"
+        } else {
+            "the prior"
+        }
+    );
     let advice = advise(
         h,
         &[&args.method],
@@ -117,6 +127,35 @@ fn advice_for(args: &RunArgs, h: &Household) -> Result<(Advice, Option<ModelPool
 }
 
 /// Prints the episode's steps and a summary line.
+/// The prior, most likely rooms first, each with its surfaces most likely first.
+fn print_prior(h: &Household, p: &agent::executive::Priors) {
+    let uniform = agent::executive::Priors::uniform(h);
+    if *p == uniform {
+        println!("prior: uniform");
+        return;
+    }
+    let mut rooms: Vec<usize> = (0..h.rooms.len()).collect();
+    rooms.sort_by(|&a, &b| p.rooms[b].total_cmp(&p.rooms[a]));
+    println!("prior (normalised: the room, then each surface within it):");
+    let total: f64 = p.rooms.iter().sum();
+    for ri in rooms {
+        let r = &h.rooms[ri];
+        let within: f64 = p.surfaces[ri].iter().sum();
+        let mut s: Vec<usize> = (0..r.surfaces.len()).collect();
+        s.sort_by(|&a, &b| p.surfaces[ri][b].total_cmp(&p.surfaces[ri][a]));
+        let shown: Vec<String> = s
+            .iter()
+            .map(|&si| format!("{} {:.2}", r.surfaces[si].kind, p.surfaces[ri][si] / within))
+            .collect();
+        println!(
+            "  {:14} {:.2}: {}",
+            r.name,
+            p.rooms[ri] / total,
+            shown.join(", ")
+        );
+    }
+}
+
 fn print_trace(r: &EpisodeRecord) {
     for (i, s) in r.steps.iter().enumerate() {
         println!(

@@ -110,7 +110,7 @@ pub fn episode(
 
 /// The room and surface priors `method` starts from in `h`; `advice` holds the
 /// language model's priors its `prior` needs (computed by [`advise`]).
-fn initial_belief(h: &Household, method: &Method, advice: &Advice) -> Priors {
+pub fn initial_belief(h: &Household, method: &Method, advice: &Advice) -> Priors {
     match method.prior {
         PriorSource::Uniform => Priors::uniform(h),
         PriorSource::Oracle => oracle(h),
