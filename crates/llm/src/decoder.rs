@@ -469,6 +469,37 @@ impl Layer {
     }
 }
 
+/// The largest context whose rotary tables are built (positions beyond it are an
+/// error): 128 Ki tokens, 64 MB of tables for heads of 128.
+pub const MAX_CONTEXT: usize = 1 << 17;
+
+/// Checks a model's header dimensions before anything is allocated from them: a
+/// file with zero heads, an embedding its heads do not divide, or an absurd context
+/// is refused rather than divided by zero or allocated.
+fn check_dims(
+    heads: usize,
+    kv_heads: usize,
+    hidden: usize,
+    blocks: usize,
+    context: usize,
+    eps: f64,
+) -> Result<()> {
+    let why = if heads == 0 || kv_heads == 0 || heads % kv_heads != 0 {
+        format!("{heads} attention heads and {kv_heads} key-value heads")
+    } else if hidden == 0 || hidden > 1 << 16 || hidden % heads != 0 || (hidden / heads) % 2 == 1 {
+        format!("an embedding of {hidden} over {heads} heads")
+    } else if blocks == 0 || blocks > 1024 {
+        format!("{blocks} blocks")
+    } else if context == 0 || context > MAX_CONTEXT {
+        format!("a context of {context} tokens (at most {MAX_CONTEXT} are supported)")
+    } else if !(eps.is_finite() && eps > 0.0) {
+        format!("a norm epsilon of {eps}")
+    } else {
+        return Ok(());
+    };
+    candle_core::bail!("the model's header gives {why}")
+}
+
 impl Decoder {
     /// Reads a model of architecture `arch` from a GGUF file's content.
     pub fn from_gguf<R: std::io::Seek + std::io::Read>(
@@ -493,11 +524,15 @@ impl Decoder {
         let base = md("rope.freq_base")
             .and_then(|m| m.to_f32())
             .unwrap_or(10000.0);
+        check_dims(heads, kv_heads, hidden, blocks, context, eps)?;
         let head_dim = hidden / heads;
         let rope_dim = match arch {
             Arch::Qwen2 => head_dim,
             Arch::Llama => md("rope.dimension_count")?.to_u32()? as usize,
         };
+        if rope_dim == 0 || rope_dim > head_dim || rope_dim % 2 == 1 {
+            candle_core::bail!("rope dimension {rope_dim} for heads of {head_dim}");
+        }
         let mut tensor = |name: &str| ct.tensor(reader, name, device);
         let embed = TokenEmbedding::new(tensor("token_embd.weight")?)?;
         if embed.hidden != hidden {

@@ -69,8 +69,13 @@ impl EmbeddedModel {
         }
         let sha256 = file_sha256(path).map_err(|e| err(e.to_string()))?;
         let mut file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
+        let len = file.metadata().map_err(|e| err(e.to_string()))?.len();
+        crate::gguf_check::check_header(&mut file, len)
+            .map_err(|e| err(format!("not a usable GGUF file: {e}")))?;
         let ct = gguf_file::Content::read(&mut file)
             .map_err(|e| err(format!("not a GGUF file: {e}")))?;
+        crate::gguf_check::check_tensors(&ct, len)
+            .map_err(|e| err(format!("not a usable GGUF file: {e}")))?;
         let arch = meta_str(&ct, "general.architecture").unwrap_or_default();
         let tokenizer = match sibling_tokenizer(path) {
             Some(t) => {

@@ -15,6 +15,7 @@ pub mod cache;
 pub mod decoder;
 pub mod embedded;
 pub mod eval;
+mod gguf_check;
 pub mod http;
 pub mod minilm;
 pub mod prior;
