@@ -2,20 +2,9 @@
 
 use crate::exit;
 use anyhow::Result;
-use clap::{Args, ValueEnum};
+use clap::Args;
 use std::time::{Duration, Instant};
-use streams::{Options, Outcome};
-
-/// Which stream algorithm.
-#[derive(Clone, Copy, Debug, ValueEnum)]
-pub enum Algorithm {
-    /// Call every stream up to a complexity level, plan on real facts.
-    Incremental,
-    /// Plan with optimistic stream outputs, then evaluate the streams the plan needs.
-    Focused,
-    /// Focused, with a queue of candidate skeletons sampled between searches.
-    Adaptive,
-}
+use streams::{Algorithm, Options, Outcome};
 
 /// Arguments of `cocotamp example`.
 #[derive(Args)]
@@ -26,7 +15,7 @@ pub struct ExampleArgs {
     #[arg(long, default_value_t = 0)]
     seed: u64,
     /// Stream algorithm.
-    #[arg(long, value_enum, default_value_t = Algorithm::Adaptive)]
+    #[arg(long, default_value_t = Algorithm::Adaptive, value_parser = parse_algorithm)]
     algorithm: Algorithm,
     /// Time limit in seconds.
     #[arg(long, default_value_t = 60.0, value_parser = crate::seconds)]
@@ -87,17 +76,13 @@ pub fn run(args: ExampleArgs) -> Result<u8> {
         ..Options::default()
     };
     let t = Instant::now();
-    let report = match args.algorithm {
-        Algorithm::Incremental => streams::solve_incremental(&mut ex.problem, &ex.map, &options)?,
-        Algorithm::Focused => streams::solve_focused(&mut ex.problem, &ex.map, &options)?,
-        Algorithm::Adaptive => streams::solve_adaptive(&mut ex.problem, &ex.map, &options)?,
-    };
+    let report = args.algorithm.solve(&mut ex.problem, &ex.map, &options)?;
     let elapsed = t.elapsed().as_secs_f64();
     eprint!("{}", report.stats);
     let code = match &report.outcome {
         Outcome::Solved(plan) => {
             print!("{}", plan.display(&ex.problem.objects));
-            eprintln!("solved in {elapsed:.3}s ({:?})", args.algorithm);
+            eprintln!("solved in {elapsed:.3}s ({})", args.algorithm);
             exit::OK
         }
         Outcome::Infeasible => {
@@ -115,4 +100,9 @@ pub fn run(args: ExampleArgs) -> Result<u8> {
         }
     };
     Ok(code)
+}
+
+/// An algorithm's name (`adaptive`, `focused`, `binding` or `incremental`).
+fn parse_algorithm(s: &str) -> Result<Algorithm, String> {
+    s.parse()
 }

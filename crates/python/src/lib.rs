@@ -111,17 +111,8 @@ fn run(
     map: &StreamMap,
     options: &Options,
 ) -> PyResult<streams::Report> {
-    let solver = match algorithm {
-        "adaptive" => streams::solve_adaptive,
-        "focused" | "binding" => streams::solve_focused,
-        "incremental" => streams::solve_incremental,
-        other => {
-            return Err(PyValueError::new_err(format!(
-                "unknown algorithm {other:?}: expected 'adaptive', 'focused', 'binding' or 'incremental'"
-            )))
-        }
-    };
-    let result = py.allow_threads(|| solver(problem, map, options));
+    let algorithm: streams::Algorithm = algorithm.parse().map_err(PyValueError::new_err)?;
+    let result = py.allow_threads(|| algorithm.solve(problem, map, options));
     if value::interrupted() {
         return Err(PyKeyboardInterrupt::new_err("the solve was interrupted"));
     }

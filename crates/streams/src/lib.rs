@@ -43,6 +43,7 @@
 //! ```
 
 mod adaptive;
+mod algorithm;
 mod bindings;
 mod focused;
 mod incremental;
@@ -55,6 +56,7 @@ mod store;
 mod value;
 
 pub use adaptive::solve_adaptive;
+pub use algorithm::Algorithm;
 pub use bindings::{BindingError, StreamMap};
 pub use focused::solve_focused;
 pub use incremental::{solve_incremental, Options};
