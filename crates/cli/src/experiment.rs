@@ -501,10 +501,16 @@ fn calibrated(study: &mut Study, backend: &BackendSpec) -> Result<()> {
     eprintln!("calibrating the co-location model for the embedder (descriptions are cached)");
     let mut model = backend.language_model()?;
     let mut embedder = backend.embedder()?;
+    let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let mut progress = |done: usize, of: usize| {
-        eprint!("\r  described {done}/{of} object types");
+        if terminal {
+            eprint!("\r  described {done}/{of} object types");
+        }
         if done == of {
-            eprintln!();
+            eprintln!(
+                "{}  described {of} object types",
+                if terminal { "\r" } else { "" }
+            );
         }
     };
     let c = cocotamp::calibrate(model.as_mut(), embedder.as_mut(), &mut progress)?;
