@@ -59,7 +59,7 @@ impl GenerateArgs {
 pub struct HouseholdArgs {
     #[command(flatten)]
     generate: GenerateArgs,
-    /// Write the household as JSON here.
+    /// Write the household as JSON here (`-`: standard output, the JSON alone).
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// Draw the household top-down (PNG, or SVG by the extension).
@@ -71,6 +71,15 @@ pub struct HouseholdArgs {
 pub fn run(args: HouseholdArgs) -> Result<u8> {
     let params = args.generate.params();
     let h = args.generate.generate()?;
+    if let Some(path) = args
+        .output
+        .as_deref()
+        .filter(|p| crate::output::is_stdout(p))
+    {
+        // The JSON alone on standard output, for a pipe.
+        crate::output::write(path, h.to_json().as_bytes())?;
+        return Ok(exit::OK);
+    }
     println!(
         "household {} seed {} ({:?} placement): fetch `{}` and put it on `{}`",
         params.layout, params.seed, params.placement, h.target, h.goal_surface
@@ -89,8 +98,7 @@ pub fn run(args: HouseholdArgs) -> Result<u8> {
         println!("drew {}", path.display());
     }
     if let Some(path) = &args.output {
-        std::fs::write(path, h.to_json())
-            .with_context(|| format!("cannot write {}", path.display()))?;
+        crate::output::write(path, h.to_json().as_bytes())?;
         println!("wrote {}", path.display());
     }
     Ok(exit::OK)

@@ -137,7 +137,7 @@ enum LlmCommand {
 /// Arguments of `cocotamp llm export-answers`.
 #[derive(Args)]
 struct ExportArgs {
-    /// Where to write the export (written whole, then renamed).
+    /// Where to write the export (written whole, then renamed; `-`: standard output).
     #[arg(short, long)]
     output: PathBuf,
     /// The cache to export (default: models/answers.sqlite; env COCOTAMP_CACHE).
@@ -321,10 +321,7 @@ fn export_answers(a: ExportArgs) -> Result<u8> {
     let cache = AnswerCache::open(&path)?;
     let mut text = Vec::new();
     let n = cache.export(&mut text, &["embed"])?;
-    let tmp = a.output.with_extension("tsv.partial");
-    std::fs::write(&tmp, &text).with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, &a.output)
-        .with_context(|| format!("cannot write {}", a.output.display()))?;
+    crate::output::write(&a.output, &text)?;
     eprintln!(
         "{}: {n} answer(s) from {}",
         a.output.display(),

@@ -12,6 +12,7 @@ mod experiment;
 mod household;
 mod housekeep;
 mod llm;
+mod output;
 mod plan;
 mod questions;
 mod render;
@@ -61,7 +62,7 @@ pub mod exit {
 #[derive(Parser)]
 #[command(
     name = "cocotamp",
-    version,
+    version = cocotamp::VERSION,
     about = "Task and motion planning under partial observability, guided by common sense from language models"
 )]
 struct Cli {

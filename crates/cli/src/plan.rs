@@ -14,7 +14,7 @@ pub struct PlanArgs {
     domain: PathBuf,
     /// Problem file.
     problem: PathBuf,
-    /// Write the plan here instead of standard output.
+    /// Write the plan here instead of standard output (written whole, then renamed).
     #[arg(short = 'o', long = "output")]
     output: Option<PathBuf>,
     /// A preset name (see `cocotamp presets`) or a JSON search configuration.
@@ -147,9 +147,7 @@ fn report_plan(
     };
     text.push_str(&format!("; cost = {} ({kind})\n", fmt_num(cost)));
     match &args.output {
-        Some(p) => {
-            std::fs::write(p, &text).with_context(|| format!("cannot write {}", p.display()))?
-        }
+        Some(p) => crate::output::write(p, text.as_bytes())?,
         None => print!("{text}"),
     }
     eprintln!(

@@ -29,3 +29,12 @@ pub use play::{household, play, Request};
 pub use pool::{Loader, ModelPool};
 pub use priors::{calibrate, describe, oracle, posterior};
 pub use record::Line;
+
+/// The version and the commit this build comes from (`git describe`; `-dirty` when
+/// the sources differ from it), as `--version` prints it.
+pub const VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (",
+    env!("COCOTAMP_COMMIT"),
+    ")"
+);

@@ -17,7 +17,7 @@ pub const MAX_COUNT: usize = 64;
 #[derive(Debug, thiserror::Error)]
 pub enum HouseholdFileError {
     /// Not JSON of a household's shape.
-    #[error("not a household file: {0}")]
+    #[error("not a household file")]
     Json(#[from] serde_json::Error),
     /// JSON of the right shape with a value the world cannot use.
     #[error("invalid household: {0}")]
