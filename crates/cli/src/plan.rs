@@ -35,6 +35,13 @@ pub struct PlanArgs {
     /// Print statistics as one JSON object on standard error.
     #[arg(long)]
     json_stats: bool,
+    /// Keep searching after the first plan, as Fast Downward's `--alias lama`:
+    /// weighted A* with real costs and weights 5, 3, 2, 1, each bounded by the best
+    /// plan so far, until no cheaper plan exists or --time-limit ends (needs one).
+    /// Each cheaper plan is reported on standard error, and written to -o at once
+    /// (whole, then renamed); the last one is the answer. --search is not used.
+    #[arg(long, requires = "time_limit")]
+    anytime: bool,
 }
 
 /// Arguments of `cocotamp validate`.
@@ -76,7 +83,27 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
         expansions: args.max_expansions,
         memory_bytes: args.memory_limit.map(|m| m << 20),
     };
-    let r = planner::solve(&domain, &problem, &cfg, &budget)?;
+    let r = if args.anytime {
+        let mut on_plan = |a: &planner::AnytimePlan| {
+            eprintln!(
+                "plan {}: cost {} after {:.3}s ({} steps)",
+                a.iteration,
+                fmt_num(a.cost),
+                a.at.as_secs_f64(),
+                a.plan.len()
+            );
+            if let Some(path) = &args.output {
+                if let Err(e) =
+                    crate::output::write(path, plan_text(&domain, &a.plan, a.cost).as_bytes())
+                {
+                    eprintln!("warning: {e:#}");
+                }
+            }
+        };
+        planner::solve_anytime(&domain, &problem, &budget, &mut on_plan)?
+    } else {
+        planner::solve(&domain, &problem, &cfg, &budget)?
+    };
     let (facts, ops, axioms) = r.task_size;
     eprintln!(
         "parsed in {:.3}s; grounded {facts} facts, {ops} operators, {axioms} axioms in {:.3}s",
@@ -124,6 +151,18 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
     Ok(code)
 }
 
+/// A plan in IPC format, with its cost as a comment.
+fn plan_text(domain: &pddl::Domain, plan: &[planner::PlanStep], cost: f64) -> String {
+    let mut text: String = plan.iter().map(|step| format!("{step}\n")).collect();
+    let kind = if domain.has_action_costs() {
+        "general cost"
+    } else {
+        "unit cost"
+    };
+    text.push_str(&format!("; cost = {} ({kind})\n", fmt_num(cost)));
+    text
+}
+
 /// Validates a plan found (unless asked not to), writes it in IPC format and says so.
 fn report_plan(
     args: &PlanArgs,
@@ -139,13 +178,7 @@ fn report_plan(
             bail!("validator cost {vcost} differs from planner cost {cost}");
         }
     }
-    let mut text: String = plan.iter().map(|step| format!("{step}\n")).collect();
-    let kind = if domain.has_action_costs() {
-        "general cost"
-    } else {
-        "unit cost"
-    };
-    text.push_str(&format!("; cost = {} ({kind})\n", fmt_num(cost)));
+    let text = plan_text(domain, plan, cost);
     match &args.output {
         Some(p) => crate::output::write(p, text.as_bytes())?,
         None => print!("{text}"),

@@ -418,9 +418,12 @@ impl<E: Embedder> Embedder for CachedEmbedder<E> {
         texts
             .iter()
             .map(|t| {
-                self.inner.through("embed", t, embedding, |e| {
-                    Ok(e.embed(std::slice::from_ref(t))?.remove(0))
-                })
+                self.inner.through(
+                    "embed",
+                    t,
+                    |v: &Vec<f32>| embedding(v),
+                    |e| Ok(e.embed(std::slice::from_ref(t))?.remove(0)),
+                )
             })
             .collect()
     }
@@ -459,7 +462,7 @@ fn logprobs(v: &[f64], options: usize) -> Result<(), String> {
 }
 
 /// A non-empty vector of finite numbers.
-fn embedding(v: &Vec<f32>) -> Result<(), String> {
+fn embedding(v: &[f32]) -> Result<(), String> {
     if v.is_empty() || v.iter().any(|x| !x.is_finite()) {
         return Err("an embedding must be a non-empty vector of finite numbers".into());
     }

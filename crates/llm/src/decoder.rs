@@ -484,9 +484,13 @@ fn check_dims(
     context: usize,
     eps: f64,
 ) -> Result<()> {
-    let why = if heads == 0 || kv_heads == 0 || heads % kv_heads != 0 {
+    let why = if heads == 0 || kv_heads == 0 || !heads.is_multiple_of(kv_heads) {
         format!("{heads} attention heads and {kv_heads} key-value heads")
-    } else if hidden == 0 || hidden > 1 << 16 || hidden % heads != 0 || (hidden / heads) % 2 == 1 {
+    } else if hidden == 0
+        || hidden > 1 << 16
+        || !hidden.is_multiple_of(heads)
+        || !(hidden / heads).is_multiple_of(2)
+    {
         format!("an embedding of {hidden} over {heads} heads")
     } else if blocks == 0 || blocks > 1024 {
         format!("{blocks} blocks")
@@ -530,7 +534,7 @@ impl Decoder {
             Arch::Qwen2 => head_dim,
             Arch::Llama => md("rope.dimension_count")?.to_u32()? as usize,
         };
-        if rope_dim == 0 || rope_dim > head_dim || rope_dim % 2 == 1 {
+        if rope_dim == 0 || rope_dim > head_dim || !rope_dim.is_multiple_of(2) {
             candle_core::bail!("rope dimension {rope_dim} for heads of {head_dim}");
         }
         let mut tensor = |name: &str| ct.tensor(reader, name, device);

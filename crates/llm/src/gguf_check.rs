@@ -142,7 +142,7 @@ pub fn check_tensors(
         let block = t.ggml_dtype.block_size() as u64;
         let bytes = (elems / block).checked_mul(t.ggml_dtype.type_size() as u64);
         let end = bytes.and_then(|b| ct.tensor_data_offset.checked_add(t.offset)?.checked_add(b));
-        if elems % block != 0 || end.is_none_or(|e| e > len) {
+        if !elems.is_multiple_of(block) || end.is_none_or(|e| e > len) {
             return Err(format!(
                 "tensor `{name}`: its data lies beyond the file's {len} bytes"
             ));

@@ -106,6 +106,16 @@ impl SearchConfig {
 
     /// Builds the engine for `task`.
     pub fn build(&self, task: Arc<Task>) -> Box<dyn SearchEngine> {
+        self.build_bounded(task, None)
+    }
+
+    /// Builds the engine for `task`, pruning paths whose scaled cost reaches `bound`
+    /// (lazy engines; an eager engine ignores the bound).
+    pub fn build_bounded(
+        &self,
+        task: Arc<Task>,
+        bound: Option<crate::task::Cost>,
+    ) -> Box<dyn SearchEngine> {
         let succ = Arc::new(SuccessorGenerator::new(&task));
         let (SearchConfig::Lazy {
             heuristics,
@@ -124,9 +134,10 @@ impl SearchConfig {
             .map(|&k| make(k, &task, *cost_type))
             .collect();
         match self {
-            SearchConfig::Lazy { .. } => Box::new(LazySearch::new(
-                task, succ, hs, *preferred, *weight, *cost_type, 1000,
-            )),
+            SearchConfig::Lazy { .. } => Box::new(
+                LazySearch::new(task, succ, hs, *preferred, *weight, *cost_type, 1000)
+                    .with_bound(bound),
+            ),
             SearchConfig::Eager { .. } => {
                 Box::new(EagerSearch::new(task, succ, hs, *preferred, *weight))
             }

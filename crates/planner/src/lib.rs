@@ -20,6 +20,7 @@
 //! assert_eq!(*cost, 2.0);
 //! ```
 
+pub mod anytime;
 pub mod axioms;
 pub mod config;
 pub mod engines;
@@ -38,6 +39,7 @@ pub mod task;
 mod testing;
 pub mod validate;
 
+pub use anytime::{solve_anytime, AnytimePlan};
 pub use config::{HeuristicKind, SearchConfig, PRESETS};
 pub use error::PlanError;
 pub use hierarchy::Layer;
@@ -190,7 +192,7 @@ fn solve_task(
 }
 
 /// `budget` less the time spent since `t0`.
-fn remaining(budget: &Budget, t0: Instant) -> Budget {
+pub(crate) fn remaining(budget: &Budget, t0: Instant) -> Budget {
     Budget {
         time: budget.time.map(|t| t.saturating_sub(t0.elapsed())),
         ..*budget
@@ -240,7 +242,7 @@ fn search_levels(
     (status, total)
 }
 
-fn to_step(name: &str) -> PlanStep {
+pub(crate) fn to_step(name: &str) -> PlanStep {
     let mut words = name
         .trim_start_matches('(')
         .trim_end_matches(')')

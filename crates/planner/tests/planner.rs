@@ -423,3 +423,39 @@ fn costs_beyond_exact_sums_are_refused_and_large_ones_sum_exactly() {
         }
     }
 }
+
+#[test]
+fn anytime_plans_get_cheaper_validate_and_reach_the_optimum_on_small_tasks() {
+    // (problem, optimal cost from benchmarks/optimal-costs.tsv)
+    for (name, optimum) in [
+        ("blocks/probBLOCKS-8-0", 18.0),
+        ("depot/p01", 10.0),
+        ("elevators-sat08-strips/p01", 52.0),
+    ] {
+        let (d, p) = bench(name);
+        let (_, first) = solved(&d, &p, "lama-first");
+        let mut found = Vec::new();
+        let budget = Budget {
+            expansions: Some(300_000),
+            ..Budget::default()
+        };
+        let r = planner::solve_anytime(&d, &p, &budget, &mut |a| {
+            found.push(a.cost);
+            assert_eq!(
+                planner::validate(&d, &p, &a.plan).unwrap(),
+                a.cost,
+                "{name}"
+            );
+        })
+        .unwrap();
+        let Outcome::Solved { cost, .. } = r.outcome else {
+            panic!("{name}: {:?}", r.outcome)
+        };
+        assert!(found.windows(2).all(|w| w[1] < w[0]), "{name}: {found:?}");
+        assert_eq!(found.last(), Some(&cost));
+        assert!(cost <= first && cost >= optimum, "{name}: {found:?}");
+        if !name.starts_with("elevators") {
+            assert_eq!(cost, optimum, "{name}: {found:?}");
+        }
+    }
+}

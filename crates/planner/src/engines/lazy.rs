@@ -24,6 +24,8 @@ pub struct LazySearch {
     values: Vec<Cost>,
     stats: Stats,
     pending: Option<u32>,
+    /// Paths of this cost or more are pruned (anytime search: the best plan so far).
+    bound: Option<Cost>,
 }
 
 impl LazySearch {
@@ -59,7 +61,15 @@ impl LazySearch {
             values: Vec::new(),
             stats: Stats::default(),
             pending: Some(init),
+            bound: None,
         }
+    }
+
+    /// Prunes every path whose real (scaled) cost reaches `bound`, as Fast
+    /// Downward's `bound=` does: only plans cheaper than it are found.
+    pub fn with_bound(mut self, bound: Option<Cost>) -> Self {
+        self.bound = bound;
+        self
     }
 
     /// Evaluates a newly reached state and queues its successors.
@@ -122,12 +132,19 @@ impl SearchEngine for LazySearch {
             let Some((parent, op)) = self.open.pop() else {
                 return Step::Exhausted;
             };
-            let (id, new) = self.core.reach(parent, op, &mut self.heuristics);
-            if !new {
+            let g = self.space.g(parent) + self.core.task.operators[op as usize].cost;
+            if self.bound.is_some_and(|b| g >= b) {
                 continue;
             }
-            let cost = self.core.task.operators[op as usize].cost;
-            self.space.set(id, parent, op, self.space.g(parent) + cost);
+            let (id, new) = self.core.reach(parent, op, &mut self.heuristics);
+            // Weighted A* reopens a state reached again more cheaply (Fast Downward's
+            // `lazy_wastar`, `reopen_closed=true`); greedy search never does.
+            let cheaper = !new && self.weight.is_some() && g < self.space.g(id);
+            if !new && !cheaper {
+                continue;
+            }
+            self.stats.reopened += u64::from(cheaper);
+            self.space.set(id, parent, op, g);
             return self.expand(id);
         }
     }

@@ -1,0 +1,125 @@
+//! Anytime planning, as Fast Downward's `--alias lama`: a first plan by LAMA's first
+//! iteration (lazy greedy search, unit costs), then lazy weighted A* with real costs
+//! and weights 5, 3, 2 and 1, each bounded by the best plan so far (paths that cost as
+//! much are pruned), the last weight repeated until no cheaper plan exists or the
+//! budget ends. Each cheaper plan is reported as it is found.
+
+use crate::config::{HeuristicKind, SearchConfig};
+use crate::heuristic::CostType;
+use crate::search::{self, Budget, Stats, Status};
+use crate::task::{Cost, Task};
+use crate::{Outcome, PlanError, PlanResult, PlanStep};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+/// A plan found by [`solve_anytime`].
+#[derive(Clone, Debug)]
+pub struct AnytimePlan {
+    /// Its steps.
+    pub plan: Vec<PlanStep>,
+    /// Its cost (task units).
+    pub cost: f64,
+    /// Which iteration found it (0: the first plan; then the weights 5, 3, 2, 1, 1, …).
+    pub iteration: usize,
+    /// Time since solving began.
+    pub at: Duration,
+}
+
+/// The weights after the first iteration (the last one repeats).
+pub const WEIGHTS: [i64; 4] = [5, 3, 2, 1];
+
+/// The configuration of iteration `i`.
+fn iteration(i: usize) -> SearchConfig {
+    let heuristics = vec![HeuristicKind::Ff, HeuristicKind::Lmcount];
+    match i {
+        0 => SearchConfig::Lazy {
+            heuristics,
+            preferred: true,
+            weight: None,
+            cost_type: CostType::One,
+        },
+        i => SearchConfig::Lazy {
+            heuristics,
+            preferred: true,
+            weight: Some(WEIGHTS[(i - 1).min(WEIGHTS.len() - 1)]),
+            cost_type: CostType::Normal,
+        },
+    }
+}
+
+/// Grounds and solves a problem anytime; `on_plan` is told each cheaper plan. The
+/// result's outcome is the cheapest plan found (its search counters summed over the
+/// iterations), or why there is none.
+pub fn solve_anytime(
+    domain: &pddl::Domain,
+    problem: &pddl::Problem,
+    budget: &Budget,
+    on_plan: &mut dyn FnMut(&AnytimePlan),
+) -> Result<PlanResult, PlanError> {
+    let t0 = Instant::now();
+    let task = Arc::new(crate::ground_task(domain, problem)?);
+    let ground_time = t0.elapsed();
+    let t1 = Instant::now();
+    let mut stats = Stats::default();
+    let mut best: Option<(Vec<u32>, Cost)> = None;
+    let mut end = if task.goal_reachable {
+        None
+    } else {
+        Some(Status::Unsolvable)
+    };
+    let mut i = 0;
+    while end.is_none() {
+        let bound = best.as_ref().map(|(_, c)| *c);
+        let mut engine = iteration(i).build_bounded(task.clone(), bound);
+        let status = search::run(engine.as_mut(), &crate::remaining(budget, t0));
+        stats.add(engine.stats());
+        match status {
+            Status::Solved(ops) => {
+                let cost = ops.iter().map(|&o| task.operators[o as usize].cost).sum();
+                on_plan(&AnytimePlan {
+                    plan: steps(&task, &ops),
+                    cost: task.unscale(cost),
+                    iteration: i,
+                    at: t0.elapsed(),
+                });
+                best = Some((ops, cost));
+            }
+            // No (cheaper) plan at this weight: the next one, or done after weight 1
+            // (lazy search does not reopen states, so only the last weight ends it).
+            Status::Unsolvable if best.is_none() || i >= WEIGHTS.len() => end = Some(status),
+            Status::Unsolvable => {}
+            exhausted => end = Some(exhausted),
+        }
+        i += 1;
+    }
+    let mut step_costs = Vec::new();
+    let outcome = match (best, end.expect("the loop ends with a status")) {
+        (Some((ops, _)), _) => {
+            step_costs = ops
+                .iter()
+                .map(|&o| task.unscale(task.operators[o as usize].cost))
+                .collect();
+            Outcome::Solved {
+                plan: steps(&task, &ops),
+                cost: step_costs.iter().sum(),
+            }
+        }
+        (None, Status::BudgetExhausted(e)) => Outcome::BudgetExhausted(e),
+        (None, _) => Outcome::Unsolvable,
+    };
+    Ok(PlanResult {
+        outcome,
+        stats,
+        ground_time,
+        search_time: t1.elapsed(),
+        task_size: (task.num_facts(), task.operators.len(), task.axioms.len()),
+        step_costs,
+        unreachable_goals: task.unreachable_goals.clone(),
+    })
+}
+
+fn steps(task: &Task, ops: &[u32]) -> Vec<PlanStep> {
+    ops.iter()
+        .map(|&o| crate::to_step(&task.operators[o as usize].name))
+        .collect()
+}
