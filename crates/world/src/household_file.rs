@@ -145,7 +145,8 @@ mod tests {
 
     #[test]
     fn hostile_values_are_refused_by_name() {
-        let cases: Vec<(Box<dyn Fn(&mut Household)>, &str)> = vec![
+        type Edit = Box<dyn Fn(&mut Household)>;
+        let cases: Vec<(Edit, &str)> = vec![
             (Box::new(|h| h.rooms.clear()), "rooms: none"),
             (
                 Box::new(|h| h.rooms[0].size = [1e15, 1e15]),
