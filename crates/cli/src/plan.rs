@@ -36,7 +36,7 @@ pub struct PlanArgs {
     #[arg(long)]
     json_stats: bool,
     /// Keep searching after the first plan, as Fast Downward's `--alias lama`:
-    /// weighted A* with real costs and weights 5, 3, 2, 1, each bounded by the best
+    /// weighted A* (costs plus one) with weights 5, 3, 2, 1, each bounded by the best
     /// plan so far, until no cheaper plan exists or --time-limit ends (needs one).
     /// Each cheaper plan is reported on standard error, and written to -o at once
     /// (whole, then renamed); the last one is the answer. --search is not used.

@@ -1,6 +1,6 @@
 //! Anytime planning, as Fast Downward's `--alias lama`: a first plan by LAMA's first
-//! iteration (lazy greedy search, unit costs), then lazy weighted A* with real costs
-//! and weights 5, 3, 2 and 1, each bounded by the best plan so far (paths that cost as
+//! iteration (lazy greedy search, unit costs), then lazy weighted A* with costs plus
+//! one (Fast Downward's `adapt_costs(plusone)`) and weights 5, 3, 2 and 1, each bounded by the best plan so far (paths that cost as
 //! much are pruned), the last weight repeated until no cheaper plan exists or the
 //! budget ends. Each cheaper plan is reported as it is found.
 
@@ -42,7 +42,7 @@ fn iteration(i: usize) -> SearchConfig {
             heuristics,
             preferred: true,
             weight: Some(WEIGHTS[(i - 1).min(WEIGHTS.len() - 1)]),
-            cost_type: CostType::Normal,
+            cost_type: CostType::PlusOne,
         },
     }
 }
