@@ -626,7 +626,7 @@ mod tests {
         .iter()
         .enumerate()
         {
-            let chat = Chat::user(&format!("poisoned {i}"));
+            let chat = Chat::user(format!("poisoned {i}"));
             let request = serde_json::to_string(&(&chat, &c)).unwrap();
             let key = AnswerCache::key("counting", "next_token", &request);
             online
