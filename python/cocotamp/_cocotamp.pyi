@@ -19,6 +19,7 @@ def solve(
     hierarchy: Sequence[Sequence[str]] = (),
     eager: Sequence[str] = (),
     verbose: bool = False,
+    unit_costs: bool = False,
 ) -> Tuple[Optional[List[Tuple[str, Tuple[Any, ...]]]], float, Dict[str, Any]]: ...
 def household_json(layout: str = "6/12", seed: int = 0, setup: str = "paper") -> str: ...
 def episode_json(

@@ -175,3 +175,10 @@ def test_a_durative_action_is_refused_with_its_place():
     problem = PDDLProblem(domain, {}, "(define (stream t))", {}, [], ("done",))
     with pytest.raises(ValueError, match=r"domain.pddl:2.*durative"):
         solve(problem)
+
+
+def test_unit_costs_count_actions_instead_of_their_costs():
+    problem = search_problem()
+    plan, cost, _ = solve(problem, algorithm="focused", unit_costs=True)
+    assert [name for name, _ in plan] == ["move", "detect"]
+    assert cost == 2

@@ -188,6 +188,22 @@ impl Domain {
         self.function("total-cost").is_some()
     }
 
+    /// Drops every action's cost, so that each action costs 1 (PDDLStream's
+    /// `unit_costs=True`): the `(increase (total-cost) …)` effects and the
+    /// `total-cost` function go; other functions stay.
+    pub fn strip_costs(&mut self) {
+        fn strip(e: &mut Effect) {
+            match e {
+                Effect::And(es) => es.iter_mut().for_each(strip),
+                Effect::Forall(_, e) | Effect::When(_, e) => strip(e),
+                Effect::IncreaseCost(_) => *e = Effect::And(Vec::new()),
+                Effect::Add(_) | Effect::Delete(_) => {}
+            }
+        }
+        self.actions.iter_mut().for_each(|a| strip(&mut a.effect));
+        self.functions.retain(|f| f.name != "total-cost");
+    }
+
     /// The names of predicates defined by `:derived` rules.
     pub fn derived_predicates(&self) -> impl Iterator<Item = &str> {
         self.axioms.iter().map(|a| a.head.name.as_str())

@@ -34,7 +34,7 @@ pub type Answer = (Option<Steps>, f64, Py<PyDict>);
 #[pyfunction]
 #[pyo3(signature = (domain, stream, init, goal, constants, stream_map, algorithm="adaptive",
     max_time=60.0, success_cost=f64::INFINITY, max_complexity=20, initial_complexity=0,
-    hierarchy=Vec::new(), eager=Vec::new(), verbose=false))]
+    hierarchy=Vec::new(), eager=Vec::new(), verbose=false, unit_costs=false))]
 #[allow(clippy::too_many_arguments)]
 fn solve(
     py: Python<'_>,
@@ -52,6 +52,7 @@ fn solve(
     hierarchy: Vec<Vec<String>>,
     eager: Vec<String>,
     verbose: bool,
+    unit_costs: bool,
 ) -> PyResult<Answer> {
     let parse_err = |e: pddl::ParseError| PyValueError::new_err(e.to_string());
     // PDDLStream's own files rely on its reader's leniency (undeclared
@@ -63,6 +64,9 @@ fn solve(
     .map_err(parse_err)?;
     let s = pddl::parse_streams_lenient(&pddl::Source::new("stream.pddl", stream), &mut d)
         .map_err(parse_err)?;
+    if unit_costs {
+        d.strip_costs();
+    }
     let map = convert::stream_map(&s, &stream_map, &eager)?;
     let mut problem = StreamProblem::new(d, s);
     convert::constants(&mut problem, &constants)?;

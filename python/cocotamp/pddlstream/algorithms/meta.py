@@ -35,13 +35,10 @@ def solve(problem, algorithm="adaptive", constraints=None, stream_info={}, repla
     same algorithm here) or 'incremental'. `hierarchy` is a list of `ABSTRIPSLayer`s
     (their `pos_pre` predicates are ignored at that level and above). Options
     cocotamp has no use for (`max_memory`, `max_skeletons`, `max_failures`, ...) are
-    accepted and ignored; `unit_costs=True` is refused (write the domain without
-    costs instead)."""
+    accepted and ignored; `unit_costs=True` makes every action cost 1 (the domain's
+    `total-cost` increases are dropped), as in PDDLStream."""
     if algorithm not in ALGORITHMS:
         raise ValueError("unknown algorithm {!r}: expected one of {}".format(algorithm, ALGORITHMS))
-    if unit_costs:
-        raise ValueError("unit_costs=True is not supported by cocotamp yet: plan without costs "
-                         "by leaving them out of the domain")
     domain, constant_map, stream_pddl, stream_map, init, goal = problem
     eager = [name for name, info in stream_info.items()
              if isinstance(info, StreamInfo) and info.eager]
@@ -51,7 +48,7 @@ def solve(problem, algorithm="adaptive", constraints=None, stream_info={}, repla
         dict(constant_map), dict(stream_map), algorithm=algorithm,
         max_time=min(max_time, 1e6), success_cost=success_cost,
         max_complexity=_count(max_complexity, 20), initial_complexity=int(initial_complexity),
-        hierarchy=layers, eager=eager, verbose=verbose)
+        hierarchy=layers, eager=eager, verbose=verbose, unit_costs=bool(unit_costs))
     if verbose:
         sys.stderr.write(stats["summary"])
     if plan is not None:
