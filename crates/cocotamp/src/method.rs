@@ -74,11 +74,55 @@ pub fn methods() -> Vec<Method> {
     ]
 }
 
-/// The method called `s`, or a message listing the names.
+/// The method called `s`, or a message with the closest name and all of them.
 pub fn parse_method(s: &str) -> Result<Method, String> {
     let all = methods();
     all.iter().find(|m| m.name == s).cloned().ok_or_else(|| {
         let names: Vec<&str> = all.iter().map(|m| m.name.as_str()).collect();
-        format!("unknown method `{s}`: expected one of {}", names.join(", "))
+        let hint = closest(s, &names)
+            .map(|n| format!("did you mean `{n}`? "))
+            .unwrap_or_default();
+        format!(
+            "unknown method `{s}`: {hint}expected one of {}",
+            names.join(", ")
+        )
     })
+}
+
+/// The name in `names` within a third of `s`'s length in edits of it, if one is.
+pub fn closest<'a>(s: &str, names: &[&'a str]) -> Option<&'a str> {
+    let best = names.iter().min_by_key(|n| edits(s, n))?;
+    (edits(s, best) <= s.chars().count().div_ceil(3)).then_some(*best)
+}
+
+/// Levenshtein distance.
+fn edits(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let next = (prev + usize::from(ca != cb))
+                .min(row[j] + 1)
+                .min(row[j + 1] + 1);
+            prev = row[j + 1];
+            row[j + 1] = next;
+        }
+    }
+    row[b.len()]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_misspelt_method_gets_the_closest_name() {
+        let err = parse_method("mcqa+comodel").unwrap_err();
+        assert!(err.contains("did you mean `mcqa+co-model`?"), "{err}");
+        let far = parse_method("dijkstra").unwrap_err();
+        assert!(!far.contains("did you mean"), "{far}");
+        assert_eq!(parse_method("oracle").unwrap().name, "oracle");
+    }
 }
