@@ -26,10 +26,11 @@ fn run(method: &str, replans: &str, dir: &Path) -> (bool, Value) {
         .arg(dir.join("answers.sqlite"))
         .output()
         .unwrap();
+    // 0: the episode succeeded; 13: it ran and failed (README, "Exit codes").
     let code = out.status.code();
     assert!(
-        code == Some(0) || code == Some(10),
-        "{method}: {}",
+        code == Some(0) || code == Some(13),
+        "{method}: exit {code:?}: {}",
         String::from_utf8_lossy(&out.stderr)
     );
     let text = std::fs::read_to_string(&record).unwrap();
