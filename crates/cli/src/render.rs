@@ -48,7 +48,7 @@ pub fn run(args: RenderArgs) -> Result<u8> {
         Some(path) => {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("cannot read {}", path.display()))?;
-            Household::from_json(&text).with_context(|| format!("{}", path.display()))?
+            Household::from_json(&text).with_context(|| path.display().to_string())?
         }
         None => args.generate.generate()?,
     };

@@ -90,7 +90,7 @@ pub fn parse_method(s: &str) -> Result<Method, String> {
 }
 
 /// The name in `names` within a third of `s`'s length in edits of it, if one is.
-pub fn closest<'a>(s: &str, names: &[&'a str]) -> Option<&'a str> {
+fn closest<'a>(s: &str, names: &[&'a str]) -> Option<&'a str> {
     let best = names.iter().min_by_key(|n| edits(s, n))?;
     (edits(s, best) <= s.chars().count().div_ceil(3)).then_some(*best)
 }

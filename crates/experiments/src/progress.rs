@@ -99,12 +99,12 @@ impl Progress {
             self.recent.pop_front();
         }
         self.recent.push_back(now);
+        let rate = self.rate(now);
         let line = format!(
-            "[{}/{}] {:.2} episodes/s, ETA {}, {} failed",
+            "[{}/{}] {rate:.2} episodes/s, ETA {}, {} failed",
             self.done,
             self.total,
-            self.rate(now),
-            clock((self.total - self.done) as f64 / self.rate(now).max(1e-9)),
+            clock((self.total - self.done) as f64 / rate.max(1e-9)),
             self.failures
         );
         if self.terminal {

@@ -25,22 +25,10 @@ pub enum Dialect {
     PddlStream,
 }
 
-/// Heads of formula and effect lists that are not predicates.
+/// Heads of formula and effect lists that are not predicates (numeric effects are
+/// skipped whole by [`used_predicates`]).
 const KEYWORDS: &[&str] = &[
-    "and",
-    "or",
-    "not",
-    "imply",
-    "exists",
-    "forall",
-    "when",
-    "increase",
-    "decrease",
-    "assign",
-    "scale-up",
-    "scale-down",
-    "=",
-    "either",
+    "and", "or", "not", "imply", "exists", "forall", "when", "=", "either",
 ];
 
 /// Adds `total-cost` to the functions when `sections` use it without declaring it

@@ -94,8 +94,7 @@ pub fn parse_streams_lenient(src: &Source, domain: &mut Domain) -> Result<Stream
                 let Some(parts) = section.as_list() else {
                     continue;
                 };
-                // The function and predicate declarations name functions and
-                // external predicates, which are not domain predicates.
+                // A function declaration's head names a function, not a predicate.
                 if parts.first().is_some_and(|h| h.is_atom(":function")) {
                     continue;
                 }

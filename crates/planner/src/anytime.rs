@@ -1,14 +1,15 @@
 //! Anytime planning, as Fast Downward's `--alias lama`: a first plan by LAMA's first
 //! iteration (lazy greedy search, unit costs), then lazy weighted A* with costs plus
-//! one (Fast Downward's `adapt_costs(plusone)`) and weights 5, 3, 2 and 1, each bounded by the best plan so far (paths that cost as
-//! much are pruned), the last weight repeated until no cheaper plan exists or the
-//! budget ends. Each cheaper plan is reported as it is found.
+//! one (Fast Downward's `adapt_costs(plusone)`) and weights 5, 3, 2 and 1, each
+//! bounded by the best plan so far (paths that cost as much are pruned), the last
+//! weight repeated until no cheaper plan exists or the budget ends. Each cheaper plan
+//! is reported as it is found.
 
 use crate::config::{HeuristicKind, SearchConfig};
 use crate::heuristic::CostType;
 use crate::search::{self, Budget, Stats, Status};
-use crate::task::{Cost, Task};
-use crate::{Outcome, PlanError, PlanResult, PlanStep};
+use crate::task::Cost;
+use crate::{PlanError, PlanResult, PlanStep};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -77,49 +78,30 @@ pub fn solve_anytime(
             Status::Solved(ops) => {
                 let cost = ops.iter().map(|&o| task.operators[o as usize].cost).sum();
                 on_plan(&AnytimePlan {
-                    plan: steps(&task, &ops),
+                    plan: crate::plan_steps(&task, &ops),
                     cost: task.unscale(cost),
                     iteration: i,
                     at: t0.elapsed(),
                 });
                 best = Some((ops, cost));
             }
-            // No (cheaper) plan at this weight: the next one, or done after weight 1
-            // (lazy search does not reopen states, so only the last weight ends it).
+            // No (cheaper) plan at this weight: the next weight, or done after weight 1
+            // (as Fast Downward's lama, which moves on to the next weight).
             Status::Unsolvable if best.is_none() || i >= WEIGHTS.len() => end = Some(status),
             Status::Unsolvable => {}
             exhausted => end = Some(exhausted),
         }
         i += 1;
     }
-    let mut step_costs = Vec::new();
-    let outcome = match (best, end.expect("the loop ends with a status")) {
-        (Some((ops, _)), _) => {
-            step_costs = ops
-                .iter()
-                .map(|&o| task.unscale(task.operators[o as usize].cost))
-                .collect();
-            Outcome::Solved {
-                plan: steps(&task, &ops),
-                cost: step_costs.iter().sum(),
-            }
-        }
-        (None, Status::BudgetExhausted(e)) => Outcome::BudgetExhausted(e),
-        (None, _) => Outcome::Unsolvable,
+    let status = match (best, end.expect("the loop ends with a status")) {
+        (Some((ops, _)), _) => Status::Solved(ops),
+        (None, end) => end,
     };
-    Ok(PlanResult {
-        outcome,
+    Ok(crate::result_of(
+        &task,
+        status,
         stats,
         ground_time,
-        search_time: t1.elapsed(),
-        task_size: (task.num_facts(), task.operators.len(), task.axioms.len()),
-        step_costs,
-        unreachable_goals: task.unreachable_goals.clone(),
-    })
-}
-
-fn steps(task: &Task, ops: &[u32]) -> Vec<PlanStep> {
-    ops.iter()
-        .map(|&o| crate::to_step(&task.operators[o as usize].name))
-        .collect()
+        t1.elapsed(),
+    ))
 }

@@ -158,37 +158,49 @@ fn solve_task(
     let task = Arc::new(task);
     let ground_time = t0.elapsed();
     let t1 = Instant::now();
-    let task_size = (task.num_facts(), task.operators.len(), task.axioms.len());
     let (status, stats) = search_levels(&task, config, budget, t0, layers);
-    let search_time = t1.elapsed();
+    Ok(result_of(&task, status, stats, ground_time, t1.elapsed()))
+}
+
+/// The result of a search of `task` that ended with `status`.
+pub(crate) fn result_of(
+    task: &Task,
+    status: Status,
+    stats: Stats,
+    ground_time: std::time::Duration,
+    search_time: std::time::Duration,
+) -> PlanResult {
     let mut step_costs = Vec::new();
     let outcome = match status {
         Status::Solved(ops) => {
-            let plan = ops
+            step_costs = ops
                 .iter()
-                .map(|&o| {
-                    let op = &task.operators[o as usize];
-                    step_costs.push(task.unscale(op.cost));
-                    to_step(&op.name)
-                })
+                .map(|&o| task.unscale(task.operators[o as usize].cost))
                 .collect();
             Outcome::Solved {
-                plan,
+                plan: plan_steps(task, &ops),
                 cost: step_costs.iter().sum(),
             }
         }
         Status::Unsolvable => Outcome::Unsolvable,
         Status::BudgetExhausted(e) => Outcome::BudgetExhausted(e),
     };
-    Ok(PlanResult {
+    PlanResult {
         outcome,
         stats,
         ground_time,
         search_time,
-        task_size,
+        task_size: (task.num_facts(), task.operators.len(), task.axioms.len()),
         step_costs,
         unreachable_goals: task.unreachable_goals.clone(),
-    })
+    }
+}
+
+/// The steps of a plan of `task`'s operators.
+pub(crate) fn plan_steps(task: &Task, ops: &[u32]) -> Vec<PlanStep> {
+    ops.iter()
+        .map(|&o| to_step(&task.operators[o as usize].name))
+        .collect()
 }
 
 /// `budget` less the time spent since `t0`.
@@ -242,7 +254,7 @@ fn search_levels(
     (status, total)
 }
 
-pub(crate) fn to_step(name: &str) -> PlanStep {
+fn to_step(name: &str) -> PlanStep {
     let mut words = name
         .trim_start_matches('(')
         .trim_end_matches(')')
