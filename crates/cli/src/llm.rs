@@ -268,14 +268,33 @@ struct PairArgs {
 
 #[derive(Args)]
 struct ServeArgs {
-    /// Address to listen on.
+    /// Address to listen on (an address beyond loopback without --api-key is warned of).
     #[arg(long, default_value = "127.0.0.1:8080")]
     addr: String,
+    /// A GGUF file to serve (default: models/qwen2.5-coder-1.5b-instruct-q4_k_m.gguf).
+    #[arg(long, visible_alias = "llm")]
+    model: Option<PathBuf>,
+    /// CPU threads of the model.
+    #[arg(long, default_value_t = 1)]
+    threads: usize,
     /// Do not load the embedding model.
     #[arg(long)]
     no_embedder: bool,
-    #[command(flatten)]
-    backend: BackendArgs,
+    /// Require `Authorization: Bearer KEY` on every route but /health (env COCOTAMP_API_KEY).
+    #[arg(long, env = "COCOTAMP_API_KEY", hide_env_values = true)]
+    api_key: Option<String>,
+    /// The most prompt tokens a request may send (memory grows with their square).
+    #[arg(long, default_value_t = 4096)]
+    max_prompt_tokens: usize,
+    /// The most bytes a request body may have.
+    #[arg(long, default_value_t = 1 << 20)]
+    max_body_bytes: usize,
+    /// Requests waiting for the model beyond this many are answered 503.
+    #[arg(long, default_value_t = 16)]
+    queue: usize,
+    /// Do not print a line per request on stderr.
+    #[arg(long, short)]
+    quiet: bool,
 }
 
 /// Runs `cocotamp llm`.
@@ -537,16 +556,12 @@ fn similarity(a: PairArgs) -> Result<u8> {
 }
 
 fn serve(a: ServeArgs) -> Result<u8> {
-    if a.backend.spec().is_http() {
-        bail!("serve runs the embedded model; --server does not apply");
-    }
-    let path = a.backend.spec().gguf();
-    let m = EmbeddedModel::load(
-        &path,
-        &LoadOptions {
-            threads: a.backend.threads,
-        },
-    )?;
+    let spec = cocotamp::BackendSpec {
+        model: a.model.clone(),
+        ..cocotamp::BackendSpec::default()
+    };
+    let path = spec.gguf();
+    let m = EmbeddedModel::load(&path, &LoadOptions { threads: a.threads })?;
     let e: Option<Box<dyn Embedder + Send>> = if a.no_embedder {
         None
     } else {
@@ -554,7 +569,22 @@ fn serve(a: ServeArgs) -> Result<u8> {
             &llm::models_dir().join(MINILM_DIR),
         )?))
     };
-    let server = llm::server::Server::bind(&a.addr, m, e)?;
+    let options = llm::server::ServerOptions {
+        api_key: a.api_key.clone().filter(|k| !k.is_empty()),
+        max_body: a.max_body_bytes,
+        max_prompt_tokens: a.max_prompt_tokens.max(1),
+        queue: a.queue.max(1),
+        log: !a.quiet,
+        ..llm::server::ServerOptions::default()
+    };
+    let keyed = options.api_key.is_some();
+    let server = llm::server::Server::bind_with(&a.addr, m, e, options)?;
+    if server.is_public() && !keyed {
+        eprintln!(
+            "warning: serving on {} without --api-key: anyone who can reach this address can use the model",
+            server.addr()
+        );
+    }
     println!(
         "serving {} at http://{}/v1 (Ctrl-C stops)",
         path.display(),

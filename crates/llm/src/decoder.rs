@@ -590,6 +590,11 @@ impl Decoder {
         Ok(m)
     }
 
+    /// The most positions its rotary tables hold (the file's context length).
+    pub fn context(&self) -> usize {
+        self.cos.dims()[0]
+    }
+
     /// The cached keys and values (shared, not copied: later passes replace them
     /// rather than write into them).
     pub fn kv_cache(&self) -> KvCache {

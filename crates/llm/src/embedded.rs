@@ -132,6 +132,11 @@ impl EmbeddedModel {
         &self.name
     }
 
+    /// The context length its file gives, tokens.
+    pub fn context(&self) -> usize {
+        self.weights.context()
+    }
+
     /// The prompt's token ids.
     pub fn encode(&self, text: &str) -> Result<Vec<u32>, LlmError> {
         self.tokenizer
@@ -321,19 +326,38 @@ impl LanguageModel for EmbeddedModel {
     }
 
     fn generate(&mut self, chat: &Chat, params: &Generation) -> Result<String, LlmError> {
+        Ok(self.complete(chat, params)?.text)
+    }
+}
+
+impl EmbeddedModel {
+    /// Generates a continuation of `chat`, saying whether it ended at a stop token.
+    pub fn complete(
+        &mut self,
+        chat: &Chat,
+        params: &Generation,
+    ) -> Result<crate::server::Completion, LlmError> {
         let prompt = self.chat_ids(chat)?;
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(params.seed);
         let mut lp = self.run_prompt(&prompt)?;
         let mut out = Vec::new();
+        let mut stopped = false;
         for k in 0..params.max_tokens {
             let tok = pick(&lp, params.temperature, &mut rng);
             if self.stop.contains(&tok) {
+                stopped = true;
                 break;
             }
             out.push(tok);
-            lp = self.feed(tok, prompt.len() + k)?;
+            if k + 1 < params.max_tokens {
+                lp = self.feed(tok, prompt.len() + k)?;
+            }
         }
-        self.decode(&out)
+        Ok(crate::server::Completion {
+            text: self.decode(&out)?,
+            tokens: out.len(),
+            stopped,
+        })
     }
 }
 
@@ -348,11 +372,17 @@ fn pick(lp: &[f32], temperature: f64, rng: &mut rand_chacha::ChaCha8Rng) -> u32 
         }
         return best as u32;
     }
+    // Relative to the most likely token, so that a tiny temperature cannot underflow
+    // every weight to 0 (the most likely one weighs 1).
+    let top = lp.iter().copied().fold(f32::NEG_INFINITY, f32::max) as f64;
     let w: Vec<f64> = lp
         .iter()
-        .map(|&v| ((v as f64) / temperature).exp())
+        .map(|&v| ((v as f64 - top) / temperature).exp())
         .collect();
     let total: f64 = w.iter().sum();
+    if !(total.is_finite() && total > 0.0) {
+        return pick(lp, 0.0, rng);
+    }
     let mut u = rng.random_range(0.0..total);
     for (i, x) in w.iter().enumerate() {
         if u < *x {
@@ -412,4 +442,22 @@ pub fn file_sha256(path: &Path) -> std::io::Result<String> {
     // Best effort: a read-only models folder just means hashing again next time.
     let _ = std::fs::write(&side, format!("{hash} {stamp}\n"));
     Ok(hash)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_tiny_temperature_samples_the_likeliest_token_without_underflow() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let lp = [-30.0, -20.0, f32::NEG_INFINITY, -25.0];
+        for t in [1e-3, 1e-9, 0.0] {
+            assert_eq!(pick(&lp, t, &mut rng), 1);
+        }
+        let flat = [(0.5f32).ln(), (0.5f32).ln()];
+        let picks: Vec<u32> = (0..64).map(|_| pick(&flat, 1.0, &mut rng)).collect();
+        assert!(picks.contains(&0) && picks.contains(&1));
+        assert_eq!(pick(&[f32::NAN, f32::NAN], 1.0, &mut rng), 0);
+    }
 }
