@@ -100,22 +100,7 @@ fn the_viewer_steps_through_an_episode_in_headless_chromium() {
         eprintln!("skipped: chromedriver is not installed (scripts/install-chromium)");
         return;
     };
-    let profile = dir.path().join("profile");
-    let session = driver.post(
-        "/session",
-        json!({"capabilities": {"alwaysMatch": {"goog:chromeOptions": {
-            "binary": "/usr/bin/chromium",
-            "args": ["--headless", "--no-sandbox", "--disable-gpu", "--window-size=1400,1000",
-                     format!("--user-data-dir={}", profile.display())]}}}}),
-    );
-    let s = format!(
-        "/session/{}",
-        session["sessionId"].as_str().expect("a session")
-    );
-    driver.post(
-        &format!("{s}/url"),
-        json!({"url": format!("file://{}", page.display())}),
-    );
+    let s = open_page(&driver, dir.path(), &page);
     let js = |script: &str| {
         driver.post(
             &format!("{s}/execute/sync"),
@@ -173,5 +158,87 @@ fn the_viewer_steps_through_an_episode_in_headless_chromium() {
     assert_eq!(&bytes[1..4], b"PNG");
     let shot = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("viewer-screenshot.png");
     std::fs::write(&shot, bytes).unwrap();
+    ureq::delete(&format!("{}{s}", driver.base)).call().unwrap();
+}
+
+/// Opens `page` in a new headless Chromium session; returns the session's path.
+fn open_page(driver: &Driver, dir: &std::path::Path, page: &std::path::Path) -> String {
+    let profile = dir.join("profile");
+    let session = driver.post(
+        "/session",
+        json!({"capabilities": {"alwaysMatch": {"goog:chromeOptions": {
+            "binary": "/usr/bin/chromium",
+            "args": ["--headless", "--no-sandbox", "--disable-gpu", "--window-size=1400,1000",
+                     format!("--user-data-dir={}", profile.display())]}}}}),
+    );
+    let s = format!(
+        "/session/{}",
+        session["sessionId"].as_str().expect("a session")
+    );
+    driver.post(
+        &format!("{s}/url"),
+        json!({"url": format!("file://{}", page.display())}),
+    );
+    s
+}
+
+/// A record whose texts are HTML (its method's name, a step's detail, the model's
+/// name) shows them as text: nothing in it runs or becomes an element.
+#[test]
+fn a_hostile_record_shows_its_texts_as_text() {
+    let dir = tempfile::tempdir().unwrap();
+    let record = dir.path().join("episode.jsonl");
+    let page = dir.path().join("episode.html");
+    cocotamp(&[
+        "run",
+        "--layout",
+        "2/4",
+        "--seed",
+        "1",
+        "--method",
+        "baseline",
+        "--record",
+        record.to_str().unwrap(),
+    ]);
+    let attack = |tag: &str| format!("<img src=x onerror=\"document.title='XSS-{tag}'\">");
+    let mut rec: Value =
+        serde_json::from_str(std::fs::read_to_string(&record).unwrap().trim()).unwrap();
+    rec["method"]["name"] = json!(attack("method"));
+    rec["result"]["steps"][0]["detail"] = json!(attack("detail"));
+    rec["llm_model"] = json!(attack("model"));
+    let text = rec.to_string();
+    std::fs::write(&record, text + "\n").unwrap();
+    cocotamp(&[
+        "view",
+        record.to_str().unwrap(),
+        "-o",
+        page.to_str().unwrap(),
+    ]);
+    let Some(driver) = Driver::start() else {
+        eprintln!("skipped: chromedriver is not installed (scripts/install-chromium)");
+        return;
+    };
+    let s = open_page(&driver, dir.path(), &page);
+    let js = |script: &str| {
+        driver.post(
+            &format!("{s}/execute/sync"),
+            json!({"script": script, "args": []}),
+        )
+    };
+    std::thread::sleep(Duration::from_millis(500));
+    let title = js("return document.title");
+    assert!(
+        !title.as_str().unwrap().starts_with("XSS"),
+        "a record's text ran: {title}"
+    );
+    assert_eq!(
+        js("return document.querySelectorAll('img').length"),
+        json!(0)
+    );
+    let shown = js("return document.body.innerText");
+    assert!(
+        shown.as_str().unwrap().contains("<img src=x"),
+        "the method's name is shown as text"
+    );
     ureq::delete(&format!("{}{s}", driver.base)).call().unwrap();
 }
