@@ -238,6 +238,9 @@ pub struct Hooks<'a> {
     pub strength: Strength<'a>,
     /// The LGBU advisor.
     pub advisor: Advisor<'a>,
+    /// Called with each step once it is complete (after the replan it belongs to),
+    /// so that a user watches the episode as it happens.
+    pub on_step: Option<&'a mut dyn FnMut(&StepRecord)>,
 }
 
 fn layout(h: &Household) -> Vec<RoomLayout> {
@@ -320,6 +323,9 @@ struct Run<'a> {
     stream_seed: u64,
     /// Objects whose co-location factor was applied ([`EpisodeParams::colocation_once`]).
     known_objects: std::collections::BTreeSet<String>,
+    on_step: Option<&'a mut dyn FnMut(&StepRecord)>,
+    /// Steps handed to `on_step` so far.
+    reported: usize,
 }
 
 /// Runs one episode in household `h` from `priors`.
@@ -341,7 +347,7 @@ pub fn run_episode_with_world(
 ) -> (EpisodeRecord, Household) {
     let hooks = Hooks {
         strength,
-        advisor: None,
+        ..Hooks::default()
     };
     run_episode_with(h, priors, params, hooks)
 }
@@ -411,6 +417,8 @@ pub fn run_episode_with<'a>(
         motions: bindings::MotionMemo::default(),
         stream_seed: params.seed.wrapping_add(2),
         known_objects: Default::default(),
+        on_step: hooks.on_step,
+        reported: 0,
     };
     run.record.initial_belief = snapshot(&run.belief, params.snapshot_particles);
     run.go();
@@ -432,12 +440,24 @@ impl Run<'_> {
                     break;
                 }
             }
+            self.report_steps();
             if plan_no == self.params.max_replans {
                 self.record.failure =
                     Some(format!("replan cap of {} reached", self.params.max_replans));
             }
         }
+        self.report_steps();
         self.record.execution_time = self.sim.clock();
+    }
+
+    /// Hands the steps logged since the last call to the step hook.
+    fn report_steps(&mut self) {
+        if let Some(f) = self.on_step.as_mut() {
+            for s in &self.record.steps[self.reported..] {
+                f(s);
+            }
+        }
+        self.reported = self.record.steps.len();
     }
 
     fn knowledge(&mut self) -> Knowledge {

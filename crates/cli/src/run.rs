@@ -7,7 +7,7 @@ use agent::executive::EpisodeRecord;
 use anyhow::{Context, Result};
 use clap::Args;
 use cocotamp::{
-    advise, base_params, episode, parse_method, Advice, Line, Method, ModelPool, Settings,
+    advise, base_params, episode_watched, parse_method, Advice, Line, Method, ModelPool, Settings,
 };
 use std::io::Write;
 use std::path::PathBuf;
@@ -79,9 +79,21 @@ pub fn run(args: RunArgs) -> Result<u8> {
         snapshot_particles: args.snapshot_particles,
         base,
     };
-    let played = episode(&h, &args.method, &settings, &advice, model.as_ref());
+    let mut shown = 0;
+    let mut show = |s: &agent::executive::StepRecord| {
+        shown += 1;
+        print_step(shown, s);
+    };
+    let played = episode_watched(
+        &h,
+        &args.method,
+        &settings,
+        &advice,
+        model.as_ref(),
+        Some(&mut show),
+    );
     let (r, end) = (&played.record, &played.end);
-    print_trace(r);
+    print_summary(r);
     if let Some(path) = &args.record {
         let scenario = args.scenario.as_deref();
         let line = Line::new(&h, setup, scenario, &args.method, &advice, &played);
@@ -126,7 +138,6 @@ fn advice_for(args: &RunArgs, h: &Household) -> Result<(Advice, Option<ModelPool
     Ok((advice, Some(ModelPool::one(model))))
 }
 
-/// Prints the episode's steps and a summary line.
 /// The prior, most likely rooms first, each with its surfaces most likely first.
 fn print_prior(h: &Household, p: &agent::executive::Priors) {
     let uniform = agent::executive::Priors::uniform(h);
@@ -156,16 +167,13 @@ fn print_prior(h: &Household, p: &agent::executive::Priors) {
     }
 }
 
-fn print_trace(r: &EpisodeRecord) {
-    for (i, s) in r.steps.iter().enumerate() {
-        println!(
-            "{:3}. {:9} {}  [{:.1} s]",
-            i + 1,
-            s.action,
-            s.detail,
-            s.duration
-        );
-    }
+/// One step, numbered from 1.
+fn print_step(i: usize, s: &agent::executive::StepRecord) {
+    println!("{i:3}. {:9} {}  [{:.1} s]", s.action, s.detail, s.duration);
+}
+
+/// The episode's summary line.
+fn print_summary(r: &EpisodeRecord) {
     println!(
         "{}: {} detects, {} replans, planning {:.2} s, execution {:.0} s (simulated), {:.1} m driven{}",
         if r.success { "success" } else { "failure" },

@@ -68,6 +68,18 @@ pub fn episode(
     advice: &Advice,
     model: Option<&ModelPool>,
 ) -> Played {
+    episode_watched(h, method, settings, advice, model, None)
+}
+
+/// [`episode`], calling `on_step` with each step as soon as its replan is over.
+pub fn episode_watched(
+    h: &Household,
+    method: &Method,
+    settings: &Settings,
+    advice: &Advice,
+    model: Option<&ModelPool>,
+    on_step: Option<&mut dyn FnMut(&agent::executive::StepRecord)>,
+) -> Played {
     let priors = initial_belief(h, method, advice);
     let mut params = EpisodeParams {
         seed: settings.seed,
@@ -91,6 +103,10 @@ pub fn episode(
     let hooks = Hooks {
         strength: method.colocation.then_some(&f as &dyn Fn(&str) -> f64),
         advisor: if method.lgbu { Some(&mut ask) } else { None },
+        on_step: match on_step {
+            Some(f) => Some(f),
+            None => None,
+        },
     };
     let (record, end) = run_episode_with(h, &priors, &params, hooks);
     let lgbu = method.lgbu.then(|| {

@@ -22,7 +22,9 @@ mod record;
 
 pub use advice::{advise, Advice};
 pub use backend::{BackendSpec, Model, PriorReading, DEFAULT_GGUF, MINILM_DIR, SMALL_GGUF};
-pub use episode::{base_params, episode, initial_belief, Played, Settings, RESERVED};
+pub use episode::{
+    base_params, episode, episode_watched, initial_belief, Played, Settings, RESERVED,
+};
 pub use error::Error;
 pub use method::{methods, parse_method, Method, PriorSource};
 pub use play::{household, play, Request};

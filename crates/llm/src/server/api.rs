@@ -134,9 +134,11 @@ pub fn chat_of(messages: Option<&Value>) -> Result<Chat, Reject> {
             "system" | "developer" => {
                 return Err(bad(format!("messages[{i}]: a system message goes first")))
             }
-            "assistant" => return Err(bad(format!(
+            "assistant" => {
+                return Err(bad(format!(
                 "messages[{i}]: an assistant message is taken only last, as the answer's beginning"
-            ))),
+            )))
+            }
             other => return Err(bad(format!("messages[{i}].role: unknown role `{other}`"))),
         }
     }
