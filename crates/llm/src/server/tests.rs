@@ -275,3 +275,38 @@ fn expect_continue_is_answered() {
     let _ = c.read_to_string(&mut out);
     assert!(out.starts_with("HTTP/1.1 200"), "{out}");
 }
+
+#[test]
+fn a_load_of_clients_is_answered_beside_a_slow_one_and_oversize_bodies() {
+    let s = start(ServerOptions {
+        idle_timeout: Duration::from_secs(5),
+        ..quick()
+    });
+    let mut slow = TcpStream::connect(&s.addr).unwrap();
+    slow.write_all(b"POST /v1/chat/completions HTTP/1.1\r\nContent-Length: 500\r\n\r\n{\"mess")
+        .unwrap();
+    let clients: Vec<_> = (0..12)
+        .map(|i| {
+            let addr = s.addr.clone();
+            std::thread::spawn(move || {
+                let mut statuses = Vec::new();
+                for k in 0..4 {
+                    let (st, _) = if (i + k) % 5 == 0 {
+                        raw(&addr, b"POST /v1/chat/completions HTTP/1.1\r\nContent-Length: 5000000\r\n\r\n")
+                    } else {
+                        post(&addr, CHAT, &hi(json!({"logprobs": true, "top_logprobs": 2})), "")
+                    };
+                    statuses.push(((i + k) % 5 == 0, st));
+                }
+                statuses
+            })
+        })
+        .collect();
+    for c in clients {
+        for (oversize, st) in c.join().unwrap() {
+            assert_eq!(st, if oversize { 413 } else { 200 });
+        }
+    }
+    slow.write_all(b"ages\": []}").unwrap();
+    drop(slow);
+}
