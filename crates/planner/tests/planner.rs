@@ -103,6 +103,23 @@ fn sums_every_cost_increase_and_handles_derived_quantified_goals() {
 }
 
 #[test]
+fn a_cost_too_large_to_add_exactly_is_an_input_error() {
+    let (d, p) = parse(
+        SWITCHES,
+        "(define (problem p) (:domain sw) (:objects a - switch)
+        (:init (= (price a) 4611686018427387904)) (:goal (all-on)) (:metric minimize (total-cost)))",
+    );
+    let err = solve(
+        &d,
+        &p,
+        &SearchConfig::preset("default").unwrap(),
+        &Budget::default(),
+    )
+    .unwrap_err();
+    assert!(matches!(err, planner::PlanError::CostTooLarge(..)), "{err}");
+}
+
+#[test]
 fn conditional_universal_effect_is_used_when_cheaper() {
     let (d, p) = parse(SWITCHES, "(define (problem p) (:domain sw) (:objects a b - switch)
         (:init (= (price a) 200) (= (price b) 3)) (:goal (all-on)) (:metric minimize (total-cost)))");
