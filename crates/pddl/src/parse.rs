@@ -106,6 +106,11 @@ impl<'a> Ctx<'a> {
                 format!("expected `({kind} NAME)` after `define`"),
             );
         };
+        if let Some(found) = first.as_list().and_then(|l| l.first()) {
+            if let Some(hint) = wrong_file_hint(kind, found) {
+                return self.err(found.span(), hint);
+            }
+        }
         let header = self.section(first, kind)?;
         if header.len() != 1 {
             return self.err(first.span(), format!("expected `({kind} NAME)`"));
@@ -445,4 +450,22 @@ impl<'a> Ctx<'a> {
             span,
         })
     }
+}
+
+/// What to say when a file of another kind stands where a `kind` file was expected
+/// (files given in the wrong order, or a stream file given as a problem).
+fn wrong_file_hint(kind: &str, found: &SExpr) -> Option<String> {
+    let other = ["domain", "problem", "stream"]
+        .into_iter()
+        .find(|k| *k != kind && found.is_atom(k))?;
+    Some(match (kind, other) {
+        ("problem", "stream") => "expected `problem`, found `stream`: this is a PDDLStream stream file. \
+            `cocotamp plan` takes a domain and a problem; a stream problem also needs its \
+            streams' code: write it in Python (`cocotamp.pddlstream`, README \"Python: PDDLStream scripts\") \
+            or Rust (the `streams` crate), or run a built-in one with `cocotamp example`"
+            .to_string(),
+        _ => format!(
+            "expected `{kind}`, found `{other}`: this is a {other} file (are the files in the right order?)"
+        ),
+    })
 }

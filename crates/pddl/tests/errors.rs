@@ -93,3 +93,21 @@ fn case_and_comments_are_ignored() {
     let d = parse_domain(&Source::new("d.pddl", text)).unwrap();
     assert_eq!(d.actions[0].name, "a");
 }
+
+#[test]
+fn a_file_of_the_wrong_kind_says_what_it_is() {
+    let d = pddl::parse_domain(&pddl::Source::new(
+        "d.pddl",
+        "(define (domain d) (:predicates (p)) (:action a :parameters () :effect (p)))",
+    ))
+    .unwrap();
+    let stream = pddl::Source::new("s.pddl", "(define (stream s) (:stream x :outputs (?y)))");
+    let e = pddl::parse_problem(&stream, &d).unwrap_err().to_string();
+    assert!(
+        e.contains("PDDLStream stream file") && e.contains("cocotamp.pddlstream"),
+        "{e}"
+    );
+    let problem = pddl::Source::new("p.pddl", "(define (problem p) (:domain d) (:goal (p)))");
+    let e = pddl::parse_domain(&problem).unwrap_err().to_string();
+    assert!(e.contains("this is a problem file"), "{e}");
+}
