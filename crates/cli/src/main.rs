@@ -103,6 +103,12 @@ enum Command {
     Ceiling(ceiling::CeilingArgs),
     /// Draw the belief model's figures (co-location factors, particles after a failed detect).
     BeliefPlots(belief_plots::PlotArgs),
+    /// Print a shell completion script, e.g. `cocotamp completions bash >
+    /// ~/.local/share/bash-completion/completions/cocotamp`.
+    Completions {
+        /// The shell.
+        shell: clap_complete::Shell,
+    },
 }
 
 /// A time limit in seconds: a positive, finite number of at most a million (a day is
@@ -176,6 +182,12 @@ fn dispatch(cli: Cli) -> anyhow::Result<u8> {
         Command::Report(args) => experiment::report(args),
         Command::Merge(args) => experiment::merge(args),
         Command::View(args) => view::run(args),
+        Command::Completions { shell } => {
+            use clap::CommandFactory;
+            let mut cmd = Cli::command();
+            clap_complete::generate(shell, &mut cmd, "cocotamp", &mut std::io::stdout());
+            Ok(exit::OK)
+        }
         Command::Presets => {
             for (name, about) in planner::PRESETS {
                 println!("{name:16} {about}");

@@ -94,3 +94,26 @@ fn a_failed_episode_has_its_own_code() {
     ]);
     assert_eq!(code, Some(13), "{err}");
 }
+
+#[test]
+fn completions_load_into_bash() {
+    let script = Command::new(env!("CARGO_BIN_EXE_cocotamp"))
+        .args(["completions", "bash"])
+        .output()
+        .unwrap();
+    assert!(script.status.success());
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("cocotamp.bash");
+    std::fs::write(&file, &script.stdout).unwrap();
+    let out = Command::new("bash")
+        .arg("-c")
+        .arg(format!("source {} && complete -p cocotamp", file.display()))
+        .output()
+        .unwrap();
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("-F _cocotamp cocotamp"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(run(&["completions", "tcsh"]).0, Some(2));
+}
