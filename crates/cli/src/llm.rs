@@ -17,7 +17,7 @@ pub use cocotamp::{DEFAULT_GGUF, MINILM_DIR, SMALL_GGUF};
 /// Which model answers, and through which cache.
 #[derive(Args, Clone, Debug)]
 pub struct BackendArgs {
-    /// A GGUF file to run in-process (default: models/qwen2.5-coder-1.5b-instruct-q4_k_m.gguf;
+    /// A GGUF file to run in-process (default: qwen2.5-coder-1.5b-instruct-q4_k_m.gguf in the models folder, `cocotamp llm where`;
     /// also spelled --llm).
     #[arg(long, visible_alias = "llm", conflicts_with = "server")]
     pub model: Option<PathBuf>,
@@ -40,7 +40,7 @@ pub struct BackendArgs {
     /// CPU threads of the embedded model.
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
-    /// The answer cache (default: models/answers.sqlite; env COCOTAMP_CACHE).
+    /// The answer cache (default: answers.sqlite in the models folder, which `cocotamp llm where` shows; env COCOTAMP_CACHE).
     #[arg(long, env = "COCOTAMP_CACHE")]
     pub cache: Option<PathBuf>,
     /// Only replay cached answers.
@@ -132,6 +132,9 @@ enum LlmCommand {
     /// Add an export's answers to the answer cache (`experiment --offline` does it
     /// for the `answers.tsv` beside its study file and in its folder).
     ImportAnswers(ImportArgs),
+    /// Where the models and the answer cache are, by which rule, and which models are
+    /// installed.
+    Where,
 }
 
 /// Arguments of `cocotamp llm export-answers`.
@@ -140,7 +143,7 @@ struct ExportArgs {
     /// Where to write the export (written whole, then renamed; `-`: standard output).
     #[arg(short, long)]
     output: PathBuf,
-    /// The cache to export (default: models/answers.sqlite; env COCOTAMP_CACHE).
+    /// The cache to export (default: answers.sqlite in the models folder, which `cocotamp llm where` shows; env COCOTAMP_CACHE).
     #[arg(long, env = "COCOTAMP_CACHE")]
     cache: Option<PathBuf>,
 }
@@ -151,7 +154,7 @@ struct ImportArgs {
     /// Exports to import.
     #[arg(required = true)]
     from: Vec<PathBuf>,
-    /// The cache they go into (default: models/answers.sqlite; env COCOTAMP_CACHE).
+    /// The cache they go into (default: answers.sqlite in the models folder, which `cocotamp llm where` shows; env COCOTAMP_CACHE).
     #[arg(long, env = "COCOTAMP_CACHE")]
     cache: Option<PathBuf>,
 }
@@ -162,7 +165,7 @@ struct MergeCachesArgs {
     /// The caches to take answers from.
     #[arg(required = true)]
     from: Vec<PathBuf>,
-    /// The cache they go into (default: models/answers.sqlite; env COCOTAMP_CACHE).
+    /// The cache they go into (default: answers.sqlite in the models folder, which `cocotamp llm where` shows; env COCOTAMP_CACHE).
     #[arg(long, env = "COCOTAMP_CACHE")]
     cache: Option<PathBuf>,
 }
@@ -271,7 +274,7 @@ struct ServeArgs {
     /// Address to listen on (an address beyond loopback without --api-key is warned of).
     #[arg(long, default_value = "127.0.0.1:8080")]
     addr: String,
-    /// A GGUF file to serve (default: models/qwen2.5-coder-1.5b-instruct-q4_k_m.gguf).
+    /// A GGUF file to serve (default: qwen2.5-coder-1.5b-instruct-q4_k_m.gguf in the models folder, `cocotamp llm where`).
     #[arg(long, visible_alias = "llm")]
     model: Option<PathBuf>,
     /// CPU threads of the model.
@@ -317,6 +320,10 @@ pub fn run(args: LlmArgs) -> Result<u8> {
             Ok(exit::OK)
         }
         LlmCommand::Similarity(a) => similarity(a),
+        LlmCommand::Where => {
+            where_are_models();
+            Ok(exit::OK)
+        }
         LlmCommand::Serve(a) => serve(a),
         LlmCommand::Precompute(a) => precompute(a),
         LlmCommand::MergeCaches(a) => merge_caches(a),
@@ -553,6 +560,29 @@ fn similarity(a: PairArgs) -> Result<u8> {
         llm::cosine(&v[0], &v[1])
     );
     Ok(exit::OK)
+}
+
+fn where_are_models() {
+    let (dir, why) = llm::models_location();
+    println!("models: {} ({why})", dir.display());
+    let cache = std::env::var_os("COCOTAMP_CACHE").map_or_else(
+        || (dir.join("answers.sqlite"), "in the models folder"),
+        |c| (PathBuf::from(c), "from $COCOTAMP_CACHE"),
+    );
+    println!("answer cache: {} ({})", cache.0.display(), cache.1);
+    for (what, name) in [
+        ("default model", DEFAULT_GGUF),
+        ("small model", SMALL_GGUF),
+        ("embedder", MINILM_DIR),
+    ] {
+        let p = dir.join(name);
+        let state = if p.exists() {
+            "installed"
+        } else {
+            "missing: scripts/fetch-models"
+        };
+        println!("{what}: {} ({state})", p.display());
+    }
 }
 
 fn serve(a: ServeArgs) -> Result<u8> {

@@ -186,15 +186,39 @@ pub fn cosine(a: &[f32], b: &[f32]) -> f64 {
     }
 }
 
-/// Where models live: `$COCOTAMP_MODELS`, else the `models/` folder of the checkout
-/// this was built from (where `scripts/fetch-models` puts them), else `./models`.
+/// Where models live ([`models_location`]).
 pub fn models_dir() -> std::path::PathBuf {
+    models_location().0
+}
+
+/// Where the models folder is, and by which rule (the first that applies):
+/// `$COCOTAMP_MODELS`; a `models/` folder beside the executable or up to three levels
+/// above it (a checkout's `target/release/cocotamp` finds the checkout's `models/`, a
+/// binary installed as `PREFIX/bin/cocotamp` finds `PREFIX/models`); the checkout the binary
+/// was built from, if its `models/` still exists; else `models/` in the working
+/// directory.
+pub fn models_location() -> (std::path::PathBuf, String) {
     if let Ok(d) = std::env::var("COCOTAMP_MODELS") {
-        return d.into();
+        return (d.into(), "from $COCOTAMP_MODELS".into());
+    }
+    if let Ok(exe) = std::env::current_exe() {
+        if let Some(d) = exe
+            .ancestors()
+            .skip(1)
+            .take(4)
+            .map(|a| a.join("models"))
+            .find(|d| d.is_dir())
+        {
+            return (d, format!("found above the executable ({})", exe.display()));
+        }
     }
     let built = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models");
     if built.is_dir() {
-        return built;
+        let built = built.canonicalize().unwrap_or(built);
+        return (built, "the checkout this binary was built from".into());
     }
-    "models".into()
+    (
+        "models".into(),
+        "none found: models/ in the working directory".into(),
+    )
 }
