@@ -117,3 +117,28 @@ fn completions_load_into_bash() {
     );
     assert_eq!(run(&["completions", "tcsh"]).0, Some(2));
 }
+
+#[test]
+fn llm_where_names_the_models_folder_and_its_rule() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::new(env!("CARGO_BIN_EXE_cocotamp"))
+        .args(["llm", "where"])
+        .env("COCOTAMP_MODELS", dir.path())
+        .env_remove("COCOTAMP_CACHE")
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success());
+    assert!(
+        text.contains(&format!(
+            "models: {} (from $COCOTAMP_MODELS)",
+            dir.path().display()
+        )),
+        "{text}"
+    );
+    assert!(
+        text.contains("answers.sqlite (in the models folder)"),
+        "{text}"
+    );
+    assert!(text.contains("missing: scripts/fetch-models"), "{text}");
+}
