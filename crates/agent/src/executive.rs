@@ -228,7 +228,7 @@ pub struct Advice {
 }
 
 /// A belief advisor: replaces the Bayes update of the room and surface levels (LGBU,
-/// the seed's appendix J). An error ends the episode with that error.
+/// the CoCo-TAMP paper's appendix J). An error ends the episode with that error.
 pub type Advisor<'a> = Option<&'a mut dyn FnMut(&Consultation) -> Result<Advice, String>>;
 
 /// Where the belief's outside help comes from.

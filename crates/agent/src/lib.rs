@@ -1,4 +1,4 @@
-//! The CoCo-TAMP agent (the seed's appendix A): the household domain
+//! The CoCo-TAMP agent (the CoCo-TAMP paper's appendix A): the household domain
 //! and stream files, read by the general planner; the samplers behind the streams over
 //! the world crate ([`samplers`]); the streams bound to them and the planning problem
 //! built from the robot's knowledge and belief ([`bindings`]); and the replanning

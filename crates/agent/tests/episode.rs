@@ -133,7 +133,7 @@ fn streams_that_fail_often_still_let_the_episode_finish() {
     );
 }
 
-/// The seed's appendix K: baseline, co-model and MCQA + co-model on the scripted
+/// The CoCo-TAMP paper's appendix K: baseline, co-model and MCQA + co-model on the scripted
 /// household. The language model's answers are stood in for by what the paper's model
 /// said: the banana is like an apple (co-location strength 0.5), the boxes say nothing
 /// (0), and an apple belongs in the kitchen (3:1). `cocotamp run --scenario appendix-k`

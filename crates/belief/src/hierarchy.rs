@@ -1,5 +1,5 @@
 //! The hierarchical belief of one target: bel(room) · bel(surface | room) · particles
-//! per (room, surface) (the seed's eq. 17–22, with `x_r, x_s` where it prints
+//! per (room, surface) (the CoCo-TAMP paper's eq. 17–22, with `x_r, x_s` where it prints
 //! `x_r, x_r`).
 
 use crate::categorical::{Categorical, CategoricalError};
@@ -180,7 +180,7 @@ impl TargetBelief {
         self.surfaces[r].prob(s) * self.rooms.prob(r)
     }
 
-    /// DetectCost = c_a / p, clipped (the self-loop MDP cost of the seed's appendix A).
+    /// DetectCost = c_a / p, clipped (the self-loop MDP cost of the CoCo-TAMP paper's appendix A).
     pub fn detect_cost(&self, r: usize, s: usize, params: &BeliefParams) -> f64 {
         let p = self.detect_probability(r, s);
         if p <= 0.0 {

@@ -1,4 +1,4 @@
-//! Observation and co-location models (the seed's eq. 25–28, figures 6 and 7).
+//! Observation and co-location models (the CoCo-TAMP paper's eq. 25–28, figures 6 and 7).
 
 use serde::{Deserialize, Serialize};
 

@@ -1,4 +1,4 @@
-//! Occlusion-aware pose particles on one surface (the seed's Algorithm 1).
+//! Occlusion-aware pose particles on one surface (the CoCo-TAMP paper's Algorithm 1).
 //!
 //! Storage is structure-of-arrays. A failed detection jitters every particle
 //! (σ = 0.05, 0.05, 0.001 m by default), gives the particles the camera saw a weight

@@ -1,4 +1,4 @@
-//! `cocotamp belief-plots`: the co-location model (the seed's figures 6 and 7) and the
+//! `cocotamp belief-plots`: the co-location model (the CoCo-TAMP paper's figures 6 and 7) and the
 //! occlusion-aware particle filter after a failed detection (figure 8).
 
 use anyhow::{Context, Result};

@@ -94,7 +94,7 @@ impl BackendArgs {
 pub enum Method {
     /// MCQA for servers and embedded models of 500 MB or more, cloze for smaller ones.
     Auto,
-    /// Letter MCQA (seed appendix B).
+    /// Letter MCQA (the CoCo-TAMP paper's appendix B).
     Mcqa,
     /// Option likelihood in a cloze sentence.
     Cloze,
@@ -113,9 +113,9 @@ enum LlmCommand {
     Mcqa(McqaArgs),
     /// Raw and debiased MCQA accuracy, cloze accuracy and letter bias on Housekeep questions.
     Eval(EvalArgs),
-    /// The three-sentence description of an object class (seed appendix E).
+    /// The three-sentence description of an object class (the CoCo-TAMP paper's appendix E).
     Describe(ObjectArgs),
-    /// Whether a class is spread throughout a house: p(True) (seed appendix G).
+    /// Whether a class is spread throughout a house: p(True) (the CoCo-TAMP paper's appendix G).
     Toggler(ObjectArgs),
     /// Cosine similarity of two classes' description embeddings.
     Similarity(PairArgs),

@@ -18,8 +18,8 @@ use world::Household;
 pub struct RunArgs {
     #[command(flatten)]
     generate: crate::household::GenerateArgs,
-    /// A scripted household instead of a generated one: appendix-k (the seed's
-    /// real-world experiment: fetch the apple hidden behind two boxes on the kitchen
+    /// A scripted household instead of a generated one: appendix-k (the CoCo-TAMP
+    /// paper's real-world experiment: fetch the apple hidden behind two boxes on the kitchen
     /// table to the coffee table).
     #[arg(long, value_parser = clap::builder::PossibleValuesParser::new(world::scenario::SCENARIOS))]
     scenario: Option<String>,

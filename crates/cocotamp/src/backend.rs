@@ -27,7 +27,7 @@ pub type Model = Box<dyn LanguageModel + Send>;
 pub enum PriorReading {
     /// MCQA for servers and embedded models of 500 MB or more, cloze for smaller ones.
     Auto,
-    /// Letter MCQA (seed appendix B).
+    /// Letter MCQA (the CoCo-TAMP paper's appendix B).
     Mcqa,
     /// Option likelihood in a cloze sentence.
     Cloze,

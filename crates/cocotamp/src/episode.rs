@@ -136,7 +136,7 @@ pub fn initial_belief(h: &Household, method: &Method, advice: &Advice) -> Priors
     }
 }
 
-/// LGBU (the seed's appendix J): the model's new beliefs over the rooms and over the
+/// LGBU (the CoCo-TAMP paper's appendix J): the model's new beliefs over the rooms and over the
 /// inspected room's surfaces, from the letter probabilities (floor 0.01).
 fn lgbu(m: &mut dyn LanguageModel, c: &Consultation) -> Result<BeliefAdvice, llm::LlmError> {
     let (room, surface) = (&c.rooms[c.room].0, &c.surfaces[c.surface].0);

@@ -33,7 +33,7 @@ pub struct Method {
     /// Whether co-detections update the belief.
     pub colocation: bool,
     /// Whether the language model updates the room and surface beliefs after each look
-    /// (LGBU, the seed's appendix J) instead of Bayes' rule.
+    /// (LGBU, the CoCo-TAMP paper's appendix J) instead of Bayes' rule.
     #[serde(default)]
     pub lgbu: bool,
 }

@@ -1,4 +1,4 @@
-//! Studies of the CoCo-TAMP agent, as the paper's ablation (the seed's appendix L):
+//! Studies of the CoCo-TAMP agent, as the paper's ablation (the CoCo-TAMP paper's appendix L):
 //! a [`Study`] (layouts × methods × problems, from a TOML file, flags or a preset)
 //! expands into [`Job`]s; a [`ResultsDir`] keeps the study's configuration and an
 //! append-only JSON-lines file of episode records, so an interrupted study resumes with

@@ -1,4 +1,4 @@
-//! The paper's numbers (the seed's appendix L, tables 2 and 4): mean and standard
+//! The paper's numbers (the CoCo-TAMP paper's appendix L, tables 2 and 4): mean and standard
 //! deviation over 50 problems per method and layout, for the tables' "paper" columns.
 
 use crate::study::{LAYOUTS, METHODS};

@@ -391,7 +391,7 @@ fn markdown(t: &Table, layouts: &[String], paper: bool) -> String {
         s,
         "{n} episodes. Every episode counts, failed ones with their time and replans up to the cap.{}",
         if paper {
-            " Paper's numbers (the seed's tables 2 and 4) in brackets."
+            " Paper's numbers (CoCo-TAMP, tables 2 and 4) in brackets."
         } else {
             " Objects placed at random: the paper's tables (commonsense placements) do not apply."
         }

@@ -1,4 +1,4 @@
-//! Common sense from language models (the seed's appendices B, E, G, J).
+//! Common sense from language models (the CoCo-TAMP paper's appendices B, E, G, J).
 //!
 //! One trait, [`LanguageModel`], gives what the priors need from a model: next-token
 //! log-probabilities restricted to candidate tokens (the option letters of a

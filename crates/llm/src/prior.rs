@@ -1,4 +1,4 @@
-//! Priors from a model. MCQA (the seed's appendix B): the probability of each option
+//! Priors from a model. MCQA (the CoCo-TAMP paper's appendix B): the probability of each option
 //! letter at the next token, p(o) ∝ max(p_letter(o), floor). Small models favour a
 //! letter position, so the question can be asked over cyclic rotations of the option
 //! list (r rotations shift it by ⌊k·n/r⌋, k < r, so that every position is visited

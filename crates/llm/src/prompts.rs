@@ -1,4 +1,4 @@
-//! Every prompt, in one place: MCQA over rooms and surfaces (the seed's appendix B),
+//! Every prompt, in one place: MCQA over rooms and surfaces (the CoCo-TAMP paper's appendix B),
 //! cloze sentences, descriptions (appendix E), the correlation toggler (appendix G)
 //! and LGBU (appendix J). Housekeep names are shown with spaces (`bottom cabinet`).
 

@@ -1,4 +1,4 @@
-//! The belief-space search of the seed's appendix A in miniature: an item is in one
+//! The belief-space search of the CoCo-TAMP paper's appendix A in miniature: an item is in one
 //! of three rooms with known probabilities; detecting in room r costs 1 / p(r); the
 //! robot samples a viewpoint per room and moves at cost 1 + distance.
 

@@ -1,10 +1,10 @@
-//! Households generated from the Housekeep data (the seed's appendix I).
+//! Households generated from the Housekeep data (the CoCo-TAMP paper's appendix I).
 //!
 //! A layout names R rooms and S surfaces per room. Generation from (layout, seed) picks
 //! R distinct room types, S distinct receptacle types per room (each with objects that
 //! may be placed on it), then `objects_per_surface` objects per surface sampled from
 //! p(object | room, receptacle) — or uniformly from all object types in the
-//! *randomized* mode of the seed's figure 10. Object types are distinct within a
+//! *randomized* mode of the CoCo-TAMP paper's figure 10. Object types are distinct within a
 //! household, so the target is unambiguous. The target is one placed object and the
 //! goal a different surface, both uniform. The geometry follows the authors' scenes:
 //! 7.5 m × 12 m rooms on a 4 × 2 grid, surfaces 2.8 m × 0.7 m × 0.7 m at y offsets
@@ -101,7 +101,7 @@ pub enum Placement {
     /// From the Housekeep placement probabilities.
     #[default]
     Commonsense,
-    /// Uniformly at random over all object types (the seed's figure 10).
+    /// Uniformly at random over all object types (the CoCo-TAMP paper's figure 10).
     Randomized,
 }
 

@@ -1,5 +1,5 @@
 //! Housekeep placement annotations (Kant et al., ECCV 2022; MIT licence; shipped in
-//! `data/housekeep/`) and the placement values the seed's appendix I derives from them.
+//! `data/housekeep/`) and the placement values the CoCo-TAMP paper's appendix I derives from them.
 //!
 //! For a room type with N receptacles, each of the 10 annotators labels each
 //! (receptacle, object): a correct rank k (1 = most likely) scores N − k + 1; an
@@ -69,7 +69,7 @@ pub fn score(label: i32, n: i32) -> i32 {
 /// objects kept there).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum PlacementValues {
-    /// v = (S − S_min) / (S_max − S_min) (the seed's appendix I read literally).
+    /// v = (S − S_min) / (S_max − S_min) (the CoCo-TAMP paper's appendix I read literally).
     #[default]
     MinMax,
     /// v = max(S, 0) / S_max: objects with a summed score of 0 or less get nothing.
@@ -351,7 +351,7 @@ mod tests {
 
     #[test]
     fn scores_follow_the_seed() {
-        // N = 15 (the seed's example): correct 1 -> 15, 5 -> 11; incorrect 1 (least likely) -> -15.
+        // N = 15 (the CoCo-TAMP paper's example): correct 1 -> 15, 5 -> 11; incorrect 1 (least likely) -> -15.
         assert_eq!(score(1, 15), 15);
         assert_eq!(score(5, 15), 11);
         assert_eq!(score(-1, 15), -15);

@@ -1,4 +1,4 @@
-//! Top-down drawings of a household, as in the seed's figure 2: walls with doorways,
+//! Top-down drawings of a household, as in the CoCo-TAMP paper's figure 2: walls with doorways,
 //! room floors labelled with their type, surfaces (blue) labelled, occluders (yellow),
 //! objects (grey), the target (red), the goal surface (green outline), and optionally
 //! the robot with its camera's field of view and a base path.

@@ -1,5 +1,5 @@
-//! Scripted households. [`appendix_k`] is the real-world experiment of the seed's
-//! appendix K: a living room with a coffee table and a bench, a kitchen with a table;
+//! Scripted households. [`appendix_k`] is the real-world experiment of the CoCo-TAMP
+//! paper's appendix K: a living room with a coffee table and a bench, a kitchen with a table;
 //! the apple on the kitchen table hidden behind a cracker box and a cereal box from
 //! one side, a banana beside it in plain view, a screwdriver on the bench; the
 //! goal is the apple on the coffee table.
@@ -28,7 +28,7 @@ fn standing(name: &str, x: f64, y: f64, top: f64, size: [f64; 3]) -> PlacedObjec
     }
 }
 
-/// The household of the seed's appendix K (walls and surface places as a generated
+/// The household of the CoCo-TAMP paper's appendix K (walls and surface places as a generated
 /// two-room house).
 pub fn appendix_k() -> Household {
     let mut h = Household::sample(Layout::parse("2/4").expect("a layout"), 0)
