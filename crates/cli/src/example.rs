@@ -82,6 +82,7 @@ pub fn run(args: ExampleArgs) -> Result<u8> {
     let code = match &report.outcome {
         Outcome::Solved(plan) => {
             print!("{}", plan.display(&ex.problem.objects));
+            print!("{}", plan.values(&ex.problem.objects));
             eprintln!("solved in {elapsed:.3}s ({})", args.algorithm);
             exit::OK
         }

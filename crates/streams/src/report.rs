@@ -46,6 +46,25 @@ impl Plan {
         s.push_str(&format!("; total cost = {}\n", tidy(self.cost)));
         s
     }
+
+    /// The values of the plan's arguments, one comment line each in order of first
+    /// use (`; v25 = Conf(4)`): what the sampled objects stand for. A constant or
+    /// initial value whose value prints as its own name is left out.
+    pub fn values(&self, objects: &ObjectTable) -> String {
+        let mut seen = std::collections::HashSet::new();
+        let mut s = String::new();
+        for &o in self.steps.iter().flat_map(|st| &st.args) {
+            if !seen.insert(o) {
+                continue;
+            }
+            let obj = objects.get(o);
+            let shown = format!("{:?}", obj.value);
+            if shown.trim_matches('"') != obj.name {
+                s.push_str(&format!("; {} = {}\n", obj.name, shown));
+            }
+        }
+        s
+    }
 }
 
 /// A cost with at most four decimals and no trailing zeros.
@@ -152,5 +171,38 @@ impl fmt::Display for Stats {
             )?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::Value;
+
+    #[test]
+    fn a_plan_shows_what_its_sampled_objects_stand_for() {
+        let mut t = ObjectTable::default();
+        let a = t.named("a", Value::new("a".to_string()));
+        let q = t.intern(Value::new((3i64, 4i64)));
+        let plan = Plan {
+            steps: vec![
+                Step {
+                    action: "move".into(),
+                    args: vec![q, a],
+                    cost: 1.0,
+                },
+                Step {
+                    action: "pick".into(),
+                    args: vec![a, q],
+                    cost: 2.5,
+                },
+            ],
+            cost: 3.5,
+        };
+        assert_eq!(
+            plan.display(&t),
+            "(move v1 a) ; cost 1\n(pick a v1) ; cost 2.5\n; total cost = 3.5\n"
+        );
+        assert_eq!(plan.values(&t), "; v1 = (3, 4)\n");
     }
 }
