@@ -2,11 +2,14 @@
 the imports differ), and the behaviours PDDLStream users rely on."""
 
 import math
+import os
+import re
+import subprocess
 
 import numpy as np
 import pytest
 
-from conftest import example_files
+from conftest import EXAMPLES, example_files
 from cocotamp.pddlstream.algorithms.downward import ABSTRIPSLayer
 from cocotamp.pddlstream.algorithms.meta import solve
 from cocotamp.pddlstream.language.constants import And, PDDLProblem, print_solution
@@ -182,3 +185,53 @@ def test_unit_costs_count_actions_instead_of_their_costs():
     plan, cost, _ = solve(problem, algorithm="focused", unit_costs=True)
     assert [name for name, _ in plan] == ["move", "detect"]
     assert cost == 2
+
+
+def discrete_tamp_problem(a_pose, goal, q0):
+    """The `discrete-tamp` example: a 6 × 3 grid, block A to the goal cell where B
+    stands; the robot drives along the front edge. Poses are ("pose", column, row),
+    configurations ("conf", column), runs ("traj", from, to)."""
+    domain, streams = example_files("discrete-tamp")
+    init = [("pose", ("pose", c, r)) for c in range(6) for r in range(3)]
+    for block, pose in (("a", a_pose), ("b", goal)):
+        init += [("block", block), ("atpose", block, pose)]
+    init += [("conf", q0), ("atconf", q0), ("handempty",)]
+    stream_map = {
+        "inverse-kinematics": from_fn(lambda p: (("conf", p[1]),)),
+        "plan-motion": from_fn(lambda q1, q2: (("traj", q1[1], q2[1]),)),
+        "test-cfree": from_test(lambda p1, p2: p1 != p2),
+        "Distance": lambda q1, q2: 1.0 + abs(q1[1] - q2[1]),
+    }
+    return PDDLProblem(domain, {}, streams, stream_map, init, ("atpose", "a", goal))
+
+
+def rust_example(name, seed):
+    """The Rust example's plan as (action, args) with every argument's value, and its
+    cost, from `cocotamp example` (None when the binary is not built)."""
+    binary = os.path.join(EXAMPLES, "..", "..", "..", "target", "release", "cocotamp")
+    if not os.path.exists(binary):
+        return None
+    out = subprocess.run([binary, "example", name, "--seed", str(seed)], check=True,
+                         capture_output=True, text=True).stdout
+    values, steps, cost = {}, [], None
+    for line in out.splitlines():
+        if m := re.match(r"; (\S+) = (\w+)\(([^)]*)\)$", line):
+            values[m[1]] = (m[2].lower(), *(int(x) for x in m[3].split(", ")))
+        elif m := re.match(r"; total cost = (\S+)", line):
+            cost = float(m[1])
+        elif m := re.match(r"\((\S+) ([^)]*)\)", line):
+            steps.append((m[1], m[2].split()))
+    return [(a, tuple(values.get(x, x) for x in args)) for a, args in steps], cost
+
+
+def test_discrete_tamp_gives_the_rust_examples_plan():
+    # The instance of `cocotamp example discrete-tamp --seed 3`: A on (1, 0), the goal
+    # (with B) on (3, 0), the robot in front of column 3.
+    plan, cost, _ = solve(discrete_tamp_problem(("pose", 1, 0), ("pose", 3, 0), ("conf", 3)))
+    assert plan[-1].name == "place" and plan[-1].args[:2] == ("a", ("pose", 3, 0))
+    rust = rust_example("discrete-tamp", 3)
+    if rust is None:
+        pytest.skip("target/release/cocotamp is not built")
+    steps, rust_cost = rust
+    assert [(a.name, tuple(a.args)) for a in plan] == steps
+    assert cost == rust_cost

@@ -83,7 +83,7 @@ pub fn run(args: ExampleArgs) -> Result<u8> {
         Outcome::Solved(plan) => {
             print!("{}", plan.display(&ex.problem.objects));
             print!("{}", plan.values(&ex.problem.objects));
-            eprintln!("solved in {elapsed:.3}s ({})", args.algorithm);
+            eprintln!("solved in {elapsed:.4}s ({})", args.algorithm);
             exit::OK
         }
         Outcome::Infeasible => {
