@@ -7,9 +7,10 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
+use cocotamp::Record;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
-use world::{Architecture, GenerationParams, Household, Housekeep};
+use world::{Architecture, Household, Housekeep};
 
 const PAGE: &str = include_str!("view.html");
 
@@ -57,7 +58,7 @@ pub fn page(data: &Value) -> String {
 }
 
 /// Record `index` of a JSON-lines file.
-fn pick(path: &Path, index: i64) -> Result<Value> {
+fn pick(path: &Path, index: i64) -> Result<Record> {
     let text =
         std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
     let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
@@ -69,24 +70,33 @@ fn pick(path: &Path, index: i64) -> Result<Value> {
             path.display()
         );
     }
-    serde_json::from_str(lines[i as usize])
-        .with_context(|| format!("{}:{}: not an episode record", path.display(), i + 1))
+    if text.trim_start().starts_with('{')
+        && text.contains("\"rooms\"")
+        && !text.contains("\"result\"")
+    {
+        bail!(
+            "{} is a household file, not episode records: `cocotamp render` draws it, `cocotamp run` plays an episode",
+            path.display()
+        );
+    }
+    Record::parse(lines[i as usize]).with_context(|| format!("{}:{}", path.display(), i + 1))
 }
 
 /// The household a record was played in.
-fn household(record: &Value) -> Result<Household> {
-    if let Some(name) = record.get("scenario").and_then(Value::as_str) {
+fn household(record: &Record) -> Result<Household> {
+    if let Some(name) = &record.scenario {
         return world::scenario::by_name(name).with_context(|| format!("unknown scenario {name}"));
     }
-    let params: GenerationParams = serde_json::from_value(record["household"].clone())
-        .context("the record names no household")?;
-    Ok(Household::generate(&Housekeep::embedded(), &params)?)
+    Ok(Household::generate(
+        &Housekeep::embedded(),
+        &record.household,
+    )?)
 }
 
 /// What the page needs of one record.
-fn episode(record: &Value) -> Result<Value> {
+fn episode(record: &Record) -> Result<Value> {
     let h = household(record)?;
-    let result = &record["result"];
+    let result = &record.result;
     let mut index = serde_json::Map::new();
     for (ri, r) in h.rooms.iter().enumerate() {
         for (si, s) in r.surfaces.iter().enumerate() {
@@ -106,22 +116,18 @@ fn episode(record: &Value) -> Result<Value> {
         .map(|w| json!({"center": w.center, "size": w.size}))
         .collect();
     let start = h.start_config();
-    let method = record["method"]["name"].as_str().unwrap_or("?");
-    let label = match record.get("scenario").and_then(Value::as_str) {
+    let method = &record.method.name;
+    let label = match &record.scenario {
         Some(s) => format!("{method}: scenario {s}"),
         None => format!("{method}: {} seed {}", h.params.layout, h.params.seed),
     };
     let summary = format!(
         "{}: {} detects, {} replans, planning {:.2} s, execution {:.0} s",
-        if result["success"].as_bool() == Some(true) {
-            "success"
-        } else {
-            "failure"
-        },
-        result["detects"],
-        result["replans"],
-        result["planning_time"].as_f64().unwrap_or(0.0),
-        result["execution_time"].as_f64().unwrap_or(0.0),
+        if result.success { "success" } else { "failure" },
+        result.detects,
+        result.replans,
+        result.planning_time,
+        result.execution_time,
     );
     Ok(json!({
         "label": label,
@@ -134,9 +140,9 @@ fn episode(record: &Value) -> Result<Value> {
             "extent": [lo[0], lo[1], hi[0], hi[1]],
             "index": index,
         },
-        "steps": result["steps"],
-        "track": result["track"],
-        "initial_belief": result["initial_belief"],
+        "steps": result.steps,
+        "track": result.track,
+        "initial_belief": result.initial_belief,
         "start": [start.x, start.y, start.theta],
     }))
 }

@@ -35,7 +35,9 @@ impl Drop for Driver {
 
 impl Driver {
     fn start() -> Option<Driver> {
-        let port = 9600 + std::process::id() % 300;
+        static NEXT: std::sync::atomic::AtomicU32 = std::sync::atomic::AtomicU32::new(0);
+        let k = NEXT.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+        let port = 9600 + (std::process::id() * 7 + k) % 300;
         let child = Command::new("chromedriver")
             .arg(format!("--port={port}"))
             .stdout(Stdio::null())

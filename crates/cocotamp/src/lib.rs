@@ -30,7 +30,7 @@ pub use method::{methods, parse_method, Method, PriorSource};
 pub use play::{household, play, Request};
 pub use pool::{Loader, ModelPool};
 pub use priors::{calibrate, describe, oracle, posterior};
-pub use record::Line;
+pub use record::{Line, Record, RecordError, SCHEMA};
 
 /// The version and the commit this build comes from (`git describe`; `-dirty` when
 /// the sources differ from it), as `--version` prints it.

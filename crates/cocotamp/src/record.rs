@@ -4,12 +4,18 @@ use crate::advice::Advice;
 use crate::episode::Played;
 use crate::method::Method;
 use agent::executive::{EpisodeParams, EpisodeRecord};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use world::Household;
+
+/// The record format written now. 1: records before session 21, which have no
+/// `schema` field (they read as 1, with the fields added since at their defaults).
+pub const SCHEMA: u32 = 2;
 
 /// The record written for each episode.
 #[derive(Serialize)]
 pub struct Line<'a> {
+    /// The record format ([`SCHEMA`]).
+    pub schema: u32,
     /// The code version and the commit it was built from.
     pub version: &'a str,
     /// The scripted household played, if not a generated one.
@@ -58,6 +64,7 @@ impl<'a> Line<'a> {
     ) -> Self {
         let lgbu = played.lgbu.as_ref();
         Line {
+            schema: SCHEMA,
             version: concat!(env!("CARGO_PKG_VERSION"), " ", env!("COCOTAMP_COMMIT")),
             scenario,
             setup,
@@ -74,5 +81,122 @@ impl<'a> Line<'a> {
             colocation: advice.colocation.clone(),
             result: &played.record,
         }
+    }
+}
+
+/// An episode record read back: [`Line`]'s fields, owned, and the study's `job` when
+/// it came from a results folder. Older records read too: without `schema` (1), with
+/// the fields added since at their defaults (the behaviour before they existed).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Record {
+    /// The record format.
+    #[serde(default = "first_schema")]
+    pub schema: u32,
+    /// The code version and commit (absent in the oldest records).
+    #[serde(default)]
+    pub version: String,
+    /// The scripted household played, if not a generated one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scenario: Option<String>,
+    /// The setup.
+    #[serde(default, skip_serializing_if = "agent::Setup::is_realistic")]
+    pub setup: agent::Setup,
+    /// How the household was generated.
+    pub household: world::GenerationParams,
+    /// The object to fetch.
+    pub target: String,
+    /// Where it goes.
+    pub goal_surface: String,
+    /// The method.
+    pub method: Method,
+    /// Every parameter of the episode.
+    pub episode: EpisodeParams,
+    /// Seconds asking the model before the episode.
+    #[serde(default)]
+    pub llm_time: f64,
+    /// Seconds LGBU asked the model during the episode.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub lgbu_time: Option<f64>,
+    /// The language model's id.
+    #[serde(default)]
+    pub llm_model: Option<String>,
+    /// The co-location model's embedder and offset.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub colocation: Option<experiments::Colocation>,
+    /// The study's job, for records of a results folder.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub job: Option<experiments::Job>,
+    /// The outcome.
+    pub result: EpisodeRecord,
+}
+
+fn first_schema() -> u32 {
+    1
+}
+
+/// Why a line is not a record this build can read.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    /// Not JSON, or a field of the wrong type.
+    #[error("not an episode record")]
+    Malformed(#[from] serde_json::Error),
+    /// A record format newer than this build's.
+    #[error("record format {0} is newer than this build reads ({SCHEMA}): update cocotamp")]
+    Newer(u32),
+}
+
+impl Record {
+    /// Reads one line of an `episodes.jsonl`.
+    pub fn parse(line: &str) -> Result<Record, RecordError> {
+        let r: Record = serde_json::from_str(line)?;
+        if r.schema > SCHEMA {
+            return Err(RecordError::Newer(r.schema));
+        }
+        Ok(r)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn committed(study: &str) -> String {
+        let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("../../studies")
+            .join(study)
+            .join("episodes.jsonl");
+        std::fs::read_to_string(path).unwrap()
+    }
+
+    #[test]
+    fn every_committed_record_reads_as_schema_one() {
+        let mut n = 0;
+        for study in ["paper-bayes", "paper-lgbu"] {
+            for line in committed(study).lines() {
+                let r = Record::parse(line).unwrap_or_else(|e| panic!("{study}: {e}"));
+                assert_eq!(r.schema, 1);
+                assert!(r.job.is_some() && r.result.replans <= r.episode.max_replans);
+                n += 1;
+            }
+        }
+        assert_eq!(n, 1800);
+    }
+
+    #[test]
+    fn a_record_round_trips_and_a_newer_one_is_refused() {
+        let line = committed("paper-bayes").lines().next().unwrap().to_string();
+        let r = Record::parse(&line).unwrap();
+        let again = Record::parse(&serde_json::to_string(&r).unwrap()).unwrap();
+        assert_eq!(again, r);
+        let mut v: serde_json::Value = serde_json::from_str(&line).unwrap();
+        v["schema"] = serde_json::json!(SCHEMA + 1);
+        assert!(matches!(
+            Record::parse(&v.to_string()),
+            Err(RecordError::Newer(_))
+        ));
+        assert!(matches!(
+            Record::parse("{\"result\": 3}"),
+            Err(RecordError::Malformed(_))
+        ));
     }
 }
