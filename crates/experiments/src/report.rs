@@ -514,7 +514,7 @@ fn difference_cell(t: &Table, label: &str, l: &str, f: Metric, digits: usize) ->
         Some(b) if b == label => "**0** (best)".to_string(),
         Some(b) => match paired(t, label, &b, l, f) {
             (m, _) if m.is_nan() => "–".into(),
-            (m, h) => format!("{:.*} ± {:.*}", digits, m, digits, h),
+            (m, h) => format!("{:.*}{}", digits, m, half_width(h, digits)),
         },
         None => "–".into(),
     }
@@ -537,7 +537,16 @@ fn saving_cell(t: &Table, label: &str, l: &str, paper: bool) -> String {
         .flatten()
         .map(|d| format!(" [{d:.1}]"))
         .unwrap_or_default();
-    format!("{m:.1} ± {h:.1}{theirs}")
+    format!("{m:.1}{}{theirs}", half_width(h, 1))
+}
+
+/// ` ± h`, or ` (one household: no interval)` where there is no spread to estimate.
+fn half_width(h: f64, digits: usize) -> String {
+    if h.is_nan() {
+        " (one household: no interval)".into()
+    } else {
+        format!(" ± {h:.digits$}")
+    }
 }
 
 /// The table of [`saving_cell`]s, where a baseline ran.
