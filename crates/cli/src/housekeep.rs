@@ -22,14 +22,20 @@ pub struct HousekeepArgs {
 pub fn run(args: HousekeepArgs) -> Result<u8> {
     let h = Housekeep::embedded();
     if !h.objects().contains(&args.object.as_str()) {
-        bail!("unknown object `{}`: the Housekeep data has {} object types (e.g. toaster, apple, laptop)", args.object, h.objects().len());
+        bail!(
+            "unknown object `{}`: {}the Housekeep data has {} object types (e.g. toaster, apple, laptop)",
+            args.object,
+            cocotamp::did_you_mean(&args.object, &h.objects()),
+            h.objects().len()
+        );
     }
     match &args.room {
         Some(room) => {
             if !h.rooms().any(|r| r == room) {
                 let rooms: Vec<&str> = h.rooms().collect();
                 bail!(
-                    "unknown room `{room}`: expected one of {}",
+                    "unknown room `{room}`: {}expected one of {}",
+                    cocotamp::did_you_mean(room, &rooms),
                     rooms.join(", ")
                 );
             }

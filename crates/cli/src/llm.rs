@@ -415,7 +415,8 @@ fn mcqa(a: McqaArgs) -> Result<u8> {
         if recs.is_empty() {
             let rooms: Vec<&str> = h.rooms().collect();
             bail!(
-                "unknown room `{room}`: expected one of {} (or give --options)",
+                "unknown room `{room}`: {}expected one of {} (or give --options)",
+                cocotamp::did_you_mean(room, &rooms),
                 rooms.join(", ")
             );
         }

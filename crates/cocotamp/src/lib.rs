@@ -19,6 +19,7 @@ mod play;
 mod pool;
 mod priors;
 mod record;
+mod spelling;
 
 pub use advice::{advise, Advice};
 pub use backend::{BackendSpec, Model, PriorReading, DEFAULT_GGUF, MINILM_DIR, SMALL_GGUF};
@@ -31,6 +32,7 @@ pub use play::{household, play, Request};
 pub use pool::{Loader, ModelPool};
 pub use priors::{calibrate, describe, oracle, posterior};
 pub use record::{Line, Record, RecordError, SCHEMA};
+pub use spelling::did_you_mean;
 
 /// The version and the commit this build comes from (`git describe`; `-dirty` when
 /// the sources differ from it), as `--version` prints it.

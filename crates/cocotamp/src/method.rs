@@ -79,7 +79,7 @@ pub fn parse_method(s: &str) -> Result<Method, String> {
     let all = methods();
     all.iter().find(|m| m.name == s).cloned().ok_or_else(|| {
         let names: Vec<&str> = all.iter().map(|m| m.name.as_str()).collect();
-        let hint = closest(s, &names)
+        let hint = crate::spelling::closest(s, &names)
             .map(|n| format!("did you mean `{n}`? "))
             .unwrap_or_default();
         format!(
@@ -87,30 +87,6 @@ pub fn parse_method(s: &str) -> Result<Method, String> {
             names.join(", ")
         )
     })
-}
-
-/// The name in `names` within a third of `s`'s length in edits of it, if one is.
-fn closest<'a>(s: &str, names: &[&'a str]) -> Option<&'a str> {
-    let best = names.iter().min_by_key(|n| edits(s, n))?;
-    (edits(s, best) <= s.chars().count().div_ceil(3)).then_some(*best)
-}
-
-/// Levenshtein distance.
-fn edits(a: &str, b: &str) -> usize {
-    let b: Vec<char> = b.chars().collect();
-    let mut row: Vec<usize> = (0..=b.len()).collect();
-    for (i, ca) in a.chars().enumerate() {
-        let mut prev = row[0];
-        row[0] = i + 1;
-        for (j, &cb) in b.iter().enumerate() {
-            let next = (prev + usize::from(ca != cb))
-                .min(row[j] + 1)
-                .min(row[j + 1] + 1);
-            prev = row[j + 1];
-            row[j + 1] = next;
-        }
-    }
-    row[b.len()]
 }
 
 #[cfg(test)]
