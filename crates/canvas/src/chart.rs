@@ -264,7 +264,14 @@ impl LineChart {
             .x
             .iter()
             .fold((f64::MAX, f64::MIN), |(a, b), &x| (a.min(x), b.max(x)));
-        let sx = |x: f64| f.x0 + (x - xmin) / (xmax - xmin).max(1e-12) * (f.x1 - f.x0);
+        // One x value (a report of one layout): centre it rather than pin it to the
+        // left edge.
+        let (xmin, xmax) = if xmax - xmin < 1e-12 {
+            (xmin - 1.0, xmax + 1.0)
+        } else {
+            (xmin, xmax)
+        };
+        let sx = |x: f64| f.x0 + (x - xmin) / (xmax - xmin) * (f.x1 - f.x0);
         let tick_labels: Vec<(f64, String)> = if self.x_names.len() == self.x.len() {
             self.x
                 .iter()
@@ -463,5 +470,29 @@ mod tests {
             y_label: "y".into(),
         };
         assert!(line.render(300, 200).to_svg().contains("<line"));
+    }
+
+    #[test]
+    fn a_single_x_value_is_drawn_in_the_middle() {
+        let line = LineChart {
+            title: "t".into(),
+            x_names: vec!["4/8".into()],
+            x: vec![0.0],
+            series: vec![Series {
+                label: "a".into(),
+                values: vec![5.0],
+                errors: None,
+            }],
+            x_label: "x".into(),
+            y_label: "y".into(),
+        };
+        let svg = line.render(400, 200).to_svg();
+        let cx: f64 = svg
+            .split("<circle cx=\"")
+            .nth(1)
+            .and_then(|r| r.split('"').next())
+            .and_then(|v| v.parse().ok())
+            .expect("the point is drawn");
+        assert!(cx > 100.0 && cx < 300.0, "x = {cx}");
     }
 }
