@@ -78,12 +78,12 @@ pub fn run(args: ExampleArgs) -> Result<u8> {
     let t = Instant::now();
     let report = args.algorithm.solve(&mut ex.problem, &ex.map, &options)?;
     let elapsed = t.elapsed().as_secs_f64();
-    eprint!("{}", report.stats);
+    crate::note_inline!("{}", report.stats);
     let code = match &report.outcome {
         Outcome::Solved(plan) => {
             print!("{}", plan.display(&ex.problem.objects));
             print!("{}", plan.values(&ex.problem.objects));
-            eprintln!("solved in {elapsed:.4}s ({})", args.algorithm);
+            crate::note!("solved in {elapsed:.4}s ({})", args.algorithm);
             exit::OK
         }
         Outcome::Infeasible => {

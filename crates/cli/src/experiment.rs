@@ -338,7 +338,7 @@ fn announce(study: &Study, out: &std::path::Path, shard: Shard) {
     } else {
         String::new()
     };
-    eprintln!(
+    crate::note!(
         "study `{}`: {} layout(s) × {} method(s) × {} problem(s) → {}{part}",
         study.name,
         study.layouts.len(),
@@ -451,7 +451,11 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
         jobs,
         &|job| player.play(job),
         &stop,
-        &mut Progress::stderr(),
+        &mut if crate::say::quiet() {
+            Progress::quiet()
+        } else {
+            Progress::stderr()
+        },
     );
     advisor.done.store(true, Ordering::SeqCst);
     if let Some(e) = advisor.failure.lock().expect("not poisoned").take() {
@@ -498,23 +502,23 @@ fn calibrated(study: &mut Study, backend: &BackendSpec) -> Result<()> {
     if study.colocation.is_some() || !built(&study.methods)?.iter().any(|m| m.colocation) {
         return Ok(());
     }
-    eprintln!("calibrating the co-location model for the embedder (descriptions are cached)");
+    crate::note!("calibrating the co-location model for the embedder (descriptions are cached)");
     let mut model = backend.language_model()?;
     let mut embedder = backend.embedder()?;
     let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let mut progress = |done: usize, of: usize| {
         if terminal {
-            eprint!("\r  described {done}/{of} object types");
+            crate::note_inline!("\r  described {done}/{of} object types");
         }
         if done == of {
-            eprintln!(
+            crate::note!(
                 "{}  described {of} object types",
                 if terminal { "\r" } else { "" }
             );
         }
     };
     let c = cocotamp::calibrate(model.as_mut(), embedder.as_mut(), &mut progress)?;
-    eprintln!("  offset {} for {}", c.offset, c.embedder);
+    crate::note!("  offset {} for {}", c.offset, c.embedder);
     study.colocation = Some(c);
     Ok(())
 }
@@ -579,7 +583,7 @@ impl Player<'_> {
 fn conclude(args: &ExperimentArgs, results: &ResultsDir, ran: usize, stopped: bool) -> Result<u8> {
     let total = results.done().len();
     let out = results.path();
-    eprintln!(
+    crate::note!(
         "{ran} episode(s) run; {total} of {} recorded in {}",
         results.study().jobs().len(),
         out.display()
@@ -594,7 +598,7 @@ fn conclude(args: &ExperimentArgs, results: &ResultsDir, ran: usize, stopped: bo
             Some(&mut truth()),
         )?;
         println!("{md}");
-        eprintln!("report: {}", files.markdown.display());
+        crate::note!("report: {}", files.markdown.display());
     }
     Ok(crate::exit::OK)
 }
@@ -632,7 +636,7 @@ pub fn report(args: ReportArgs) -> Result<u8> {
     let out = args.out.unwrap_or_else(|| args.dirs[0].join("report"));
     let (md, files) = experiments::report(&args.dirs, &out, Some(&mut truth()))?;
     println!("{md}");
-    eprintln!(
+    crate::note!(
         "wrote {}, {} and {} plots",
         files.markdown.display(),
         files.csv.display(),
@@ -655,7 +659,7 @@ pub struct MergeArgs {
 /// Runs `cocotamp merge`.
 pub fn merge(args: MergeArgs) -> Result<u8> {
     let s = experiments::merge(&args.out, &args.shards)?;
-    eprintln!("{} record(s) merged into {}", s.records, args.out.display());
+    crate::note!("{} record(s) merged into {}", s.records, args.out.display());
     if !s.missing.is_empty() {
         let first: Vec<String> = s
             .missing
@@ -663,7 +667,7 @@ pub fn merge(args: MergeArgs) -> Result<u8> {
             .take(10)
             .map(|j| format!("{} {} {}", j.layout, j.problem, j.method))
             .collect();
-        eprintln!(
+        crate::note!(
             "{} job(s) missing (run their shards again with --resume): {}{}",
             s.missing.len(),
             first.join(", "),

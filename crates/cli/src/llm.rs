@@ -348,7 +348,7 @@ fn export_answers(a: ExportArgs) -> Result<u8> {
     let mut text = Vec::new();
     let n = cache.export(&mut text, &["embed"])?;
     crate::output::write(&a.output, &text)?;
-    eprintln!(
+    crate::note!(
         "{}: {n} answer(s) from {}",
         a.output.display(),
         path.display()
@@ -361,7 +361,7 @@ pub fn import_answers(cache: &std::path::Path, from: &std::path::Path) -> Result
     let text =
         std::fs::read_to_string(from).with_context(|| format!("cannot read {}", from.display()))?;
     let seen = AnswerCache::open(cache)?.import(&text, &from.display().to_string())?;
-    eprintln!(
+    crate::note!(
         "{}: {} answer(s) added to {}, {} known already{}",
         from.display(),
         seen.added,
@@ -383,7 +383,7 @@ fn merge_caches(a: MergeCachesArgs) -> Result<u8> {
     let cache = AnswerCache::open(&path)?;
     for from in &a.from {
         let seen = cache.absorb(from)?;
-        eprintln!(
+        crate::note!(
             "{}: {} answer(s) added, {} known already",
             from.display(),
             seen.added,
@@ -397,7 +397,7 @@ fn merge_caches(a: MergeCachesArgs) -> Result<u8> {
             );
         }
     }
-    eprintln!("{}: {} answer(s)", path.display(), cache.len()?);
+    crate::note!("{}: {} answer(s)", path.display(), cache.len()?);
     Ok(exit::OK)
 }
 
@@ -482,11 +482,11 @@ fn eval(a: EvalArgs) -> Result<u8> {
         let cloze = !a.no_cloze && !backend.spec().is_http();
         for (kind, qs) in [("surfaces", &surfaces), ("rooms", &rooms)] {
             let mut progress = |i: usize| {
-                eprint!("\r{name} {kind}: {i}/{}", qs.len());
+                crate::note_inline!("\r{name} {kind}: {i}/{}", qs.len());
                 let _ = std::io::stderr().flush();
             };
             let r = llm::eval::evaluate(m.as_mut(), qs, a.rotations, cloze, &mut progress)?;
-            eprintln!();
+            crate::note!();
             println!("{name:40} {kind:8}  {}", eval_line(&r));
         }
     }
@@ -629,14 +629,14 @@ fn serve(a: ServeArgs) -> Result<u8> {
 fn progress(what: &str, done: usize, total: usize) {
     let width = 30;
     let filled = (done * width).checked_div(total).unwrap_or(width);
-    eprint!(
+    crate::note_inline!(
         "\r[{}{}] {done}/{total} {what}   ",
         "#".repeat(filled),
         " ".repeat(width - filled)
     );
     let _ = std::io::stderr().flush();
     if done == total {
-        eprintln!();
+        crate::note!();
     }
 }
 

@@ -17,6 +17,7 @@ mod plan;
 mod questions;
 mod render;
 mod run;
+mod say;
 mod view;
 
 use clap::{Parser, Subcommand};
@@ -66,6 +67,10 @@ pub mod exit {
     about = "Task and motion planning under partial observability, guided by common sense from language models"
 )]
 struct Cli {
+    /// Print only results, warnings and errors: no progress, no statistics, no notes
+    /// of what was written.
+    #[arg(short, long, global = true)]
+    quiet: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -148,6 +153,7 @@ fn main() -> ExitCode {
     no_transparent_huge_pages();
     exit_quietly_on_broken_pipe();
     let cli = Cli::parse();
+    say::set_quiet(cli.quiet);
     // A panic is a bug: it is printed by the hook and ends in the internal code.
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| dispatch(cli))) {
         Ok(Ok(code)) => ExitCode::from(code),

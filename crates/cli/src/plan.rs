@@ -85,7 +85,7 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
     };
     let r = if args.anytime {
         let mut on_plan = |a: &planner::AnytimePlan| {
-            eprintln!(
+            crate::note!(
                 "plan {}: cost {} after {:.3}s ({} steps)",
                 a.iteration,
                 fmt_num(a.cost),
@@ -105,12 +105,12 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
         planner::solve(&domain, &problem, &cfg, &budget)?
     };
     let (facts, ops, axioms) = r.task_size;
-    eprintln!(
+    crate::note!(
         "parsed in {:.3}s; grounded {facts} facts, {ops} operators, {axioms} axioms in {:.3}s",
         parse_time.as_secs_f64(),
         r.ground_time.as_secs_f64()
     );
-    eprintln!(
+    crate::note!(
         "search: {} expanded, {} evaluated, {} generated, {} dead ends in {:.3}s",
         r.stats.expanded,
         r.stats.evaluated,
@@ -138,7 +138,7 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
             exit::BUDGET
         }
     };
-    eprintln!("total time {:.3}s", t0.elapsed().as_secs_f64());
+    crate::note!("total time {:.3}s", t0.elapsed().as_secs_f64());
     if args.json_stats {
         let v = serde_json::json!({
             "parse_s": parse_time.as_secs_f64(), "ground_s": r.ground_time.as_secs_f64(),
@@ -183,7 +183,7 @@ fn report_plan(
         Some(p) => crate::output::write(p, text.as_bytes())?,
         None => print!("{text}"),
     }
-    eprintln!(
+    crate::note!(
         "solution found: {} steps, cost {}{}",
         plan.len(),
         fmt_num(cost),

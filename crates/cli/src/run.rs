@@ -118,7 +118,7 @@ fn advice_for(args: &RunArgs, h: &Household) -> Result<(Advice, Option<ModelPool
     let mut model = args.backend.language_model()?;
     let mut embedder = args.backend.embedder()?;
     let reading = args.backend.spec().resolve(cocotamp::PriorReading::Auto);
-    eprintln!(
+    crate::note!(
         "asking {} for {} (a minute or two on one thread; cached answers replay at once)",
         model.model_id(),
         if args.method.colocation {

@@ -47,7 +47,7 @@ pub fn run(args: ViewArgs) -> Result<u8> {
     let html = page(&json!({ "episodes": episodes }));
     std::fs::write(&args.output, html)
         .with_context(|| format!("cannot write {}", args.output.display()))?;
-    eprintln!("wrote {}", args.output.display());
+    crate::note!("wrote {}", args.output.display());
     Ok(crate::exit::OK)
 }
 

@@ -142,3 +142,30 @@ fn llm_where_names_the_models_folder_and_its_rule() {
     );
     assert!(text.contains("missing: scripts/fetch-models"), "{text}");
 }
+
+#[test]
+fn quiet_keeps_results_and_errors_only() {
+    let (d, p) = (
+        repo("benchmarks/pddl/blocks/domain.pddl"),
+        repo("benchmarks/pddl/blocks/probBLOCKS-4-0.pddl"),
+    );
+    let out = Command::new(env!("CARGO_BIN_EXE_cocotamp"))
+        .args(["plan", &d, &p, "-q"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert!(
+        out.stderr.is_empty(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(String::from_utf8_lossy(&out.stdout).contains("(pick-up"));
+    let noisy = Command::new(env!("CARGO_BIN_EXE_cocotamp"))
+        .args(["plan", &d, &p])
+        .output()
+        .unwrap();
+    assert!(String::from_utf8_lossy(&noisy.stderr).contains("expanded"));
+    let (code, err) = run(&["-q", "plan", &d, "nothere.pddl"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("nothere.pddl"), "{err}");
+}
