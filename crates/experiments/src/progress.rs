@@ -32,6 +32,8 @@ pub struct Progress {
     failures: usize,
     /// Per layout: (episodes left in this run, successes, episodes).
     layouts: BTreeMap<String, (usize, usize, usize)>,
+    /// Times [`Progress::waiting`] was told that nothing had finished.
+    waits: usize,
 }
 
 impl Progress {
@@ -57,6 +59,7 @@ impl Progress {
             done: 0,
             failures: 0,
             layouts: BTreeMap::new(),
+            waits: 0,
         }
     }
 
@@ -126,6 +129,39 @@ impl Progress {
             eprintln!("{line}");
             self.last_line = Some(now);
         }
+    }
+
+    /// Nothing finished for a while: says what is still running, `running` being each
+    /// episode in flight with how long it has run, so that a long episode (one whose
+    /// method asks the language model at every look) is not silence.
+    pub fn waiting(&mut self, running: &[(Job, Duration)]) {
+        self.waits += 1;
+        if !self.enabled || running.is_empty() {
+            return;
+        }
+        let (job, longest) = running.iter().max_by_key(|(_, d)| *d).expect("not empty");
+        let line = format!(
+            "[{}/{}] {} episode(s) running; the longest, {} {} {}, for {}",
+            self.done,
+            self.total,
+            running.len(),
+            job.layout,
+            job.problem,
+            job.method,
+            clock(longest.as_secs_f64())
+        );
+        if self.terminal {
+            let _ = write!(std::io::stderr(), "\r\x1b[K{line}");
+            let _ = std::io::stderr().flush();
+        } else {
+            eprintln!("{line}");
+        }
+        self.last_line = Some(Instant::now());
+    }
+
+    /// How many times nothing had finished for a while.
+    pub fn waits(&self) -> usize {
+        self.waits
     }
 
     /// Episodes per second over the recent window (over the whole run until the

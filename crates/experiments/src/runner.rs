@@ -7,8 +7,10 @@ use crate::store::ResultsDir;
 use crate::study::{Job, Shard};
 use crate::Error;
 use serde_json::Value;
+use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::mpsc;
+use std::sync::{mpsc, Mutex};
+use std::time::{Duration, Instant};
 
 /// Runs the jobs of `shard` not yet in `results` with `jobs` threads; `episode` turns
 /// a job into its record (an object; `job` is added), or says why it could not run.
@@ -35,10 +37,11 @@ pub fn run(
         failure: None,
         not_run: Vec::new(),
     };
+    let running: Mutex<BTreeMap<Job, Instant>> = Mutex::default();
     std::thread::scope(|scope| {
         for _ in 0..jobs.max(1) {
             let tx = tx.clone();
-            let (todo, next) = (&todo, &next);
+            let (todo, next, running) = (&todo, &next, &running);
             scope.spawn(move || loop {
                 if stop.load(Ordering::SeqCst) {
                     return;
@@ -46,17 +49,45 @@ pub fn run(
                 let Some(job) = todo.get(next.fetch_add(1, Ordering::SeqCst)) else {
                     return;
                 };
+                lock(running).insert(job.clone(), Instant::now());
                 if tx.send((job.clone(), attempt(episode, job))).is_err() {
                     return;
                 }
             });
         }
         drop(tx);
-        for (job, outcome) in rx {
-            sink.take(job, outcome);
+        let quiet = HEARTBEAT;
+        loop {
+            match rx.recv_timeout(quiet) {
+                Ok((job, outcome)) => {
+                    lock(&running).remove(&job);
+                    sink.take(job, outcome);
+                }
+                Err(mpsc::RecvTimeoutError::Timeout) => {
+                    let now = Instant::now();
+                    let r: Vec<(Job, Duration)> = lock(&running)
+                        .iter()
+                        .map(|(j, t)| (j.clone(), now - *t))
+                        .collect();
+                    sink.progress.waiting(&r);
+                }
+                Err(mpsc::RecvTimeoutError::Disconnected) => break,
+            }
         }
     });
     sink.finish()
+}
+
+/// How long the runner waits for an episode to finish before it says what is running.
+const HEARTBEAT: Duration = if cfg!(test) {
+    Duration::from_millis(20)
+} else {
+    Duration::from_secs(crate::progress::PLAIN_EVERY)
+};
+
+/// The map, even if a thread panicked while holding it (it holds only start times).
+fn lock<T>(m: &Mutex<T>) -> std::sync::MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(std::sync::PoisonError::into_inner)
 }
 
 /// An episode's record, or `Err((true, why))` if it panicked and `Err((false, why))`
@@ -201,6 +232,27 @@ mod tests {
             sets.push(lines);
         }
         assert_eq!(sets[0], sets[1]);
+    }
+
+    #[test]
+    fn slow_episodes_are_all_recorded_while_the_runner_says_what_runs() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut r = ResultsDir::open(dir.path(), &study(), false).unwrap();
+        let slow = |j: &Job| {
+            std::thread::sleep(HEARTBEAT * 3);
+            episode(j)
+        };
+        let mut progress = Progress::quiet();
+        let n = run(
+            &mut r,
+            Shard::ALL,
+            2,
+            &slow,
+            &AtomicBool::new(false),
+            &mut progress,
+        );
+        assert_eq!(n.unwrap(), 12);
+        assert!(progress.waits() >= 6, "{} heartbeats", progress.waits());
     }
 
     #[test]
