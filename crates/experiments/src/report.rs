@@ -672,14 +672,14 @@ fn plots(t: &Table, layouts: &[String], out: &Path) -> Result<Vec<PathBuf>, Erro
         let absolute = bars(
             t,
             layouts,
-            format!("{y}: mean with 95 % CI"),
+            "mean per layout, with its 95 % CI".to_string(),
             y,
             |label, l| mean_ci(&values(t, label, l, f)),
         );
         let relative = bars(
             t,
             layouts,
-            format!("{y} minus the best method's (paired), 95 % CI"),
+            "minus the best method's, paired over the households, with its 95 % CI".to_string(),
             &format!("{y}, difference"),
             |label, l| match best(t, l, f) {
                 Some(b) => paired(t, label, &b, l, f),
