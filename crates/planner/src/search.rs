@@ -105,10 +105,13 @@ pub fn run(engine: &mut dyn SearchEngine, budget: &Budget) -> Status {
         {
             return Status::BudgetExhausted(Exhausted::Expansions);
         }
+        // The clock every step (an expansion of a large task can take tens of
+        // milliseconds, so a budget checked every 128 steps could be overrun by
+        // seconds); memory, which costs more to measure, every 128.
+        if budget.time.is_some_and(|t| start.elapsed() >= t) {
+            return Status::BudgetExhausted(Exhausted::Time);
+        }
         if steps.is_multiple_of(128) {
-            if budget.time.is_some_and(|t| start.elapsed() >= t) {
-                return Status::BudgetExhausted(Exhausted::Time);
-            }
             if budget
                 .memory_bytes
                 .is_some_and(|m| engine.memory_bytes() >= m)
