@@ -111,13 +111,12 @@ pub fn run(engine: &mut dyn SearchEngine, budget: &Budget) -> Status {
         if budget.time.is_some_and(|t| start.elapsed() >= t) {
             return Status::BudgetExhausted(Exhausted::Time);
         }
-        if steps.is_multiple_of(128) {
-            if budget
+        if steps.is_multiple_of(128)
+            && budget
                 .memory_bytes
                 .is_some_and(|m| engine.memory_bytes() >= m)
-            {
-                return Status::BudgetExhausted(Exhausted::Memory);
-            }
+        {
+            return Status::BudgetExhausted(Exhausted::Memory);
         }
     }
 }
