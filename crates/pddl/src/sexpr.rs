@@ -75,6 +75,11 @@ pub fn read_one(source: &Source) -> Result<SExpr> {
             Span::new(source.text().len(), source.text().len()),
             "expected `(define ...)`, found an empty file",
         )),
+        _ if all[0].as_list().is_none() => Err(ParseError::new(
+            source,
+            all[0].span(),
+            "expected `(define ...)`: this does not look like a PDDL file",
+        )),
         1 => Ok(all.pop().expect("one item")),
         _ => Err(ParseError::new(
             source,
@@ -265,6 +270,16 @@ mod tests {
 
     fn read(text: &str) -> Result<Vec<SExpr>> {
         read_all(&Source::new("t", text))
+    }
+
+    #[test]
+    fn a_file_that_is_not_pddl_says_so_at_its_start() {
+        let src = Source::new("d.pddl", "tree HEAD:psr-small/\n\np01-domain.pddl\n");
+        let e = read_one(&src).unwrap_err().to_string();
+        assert!(
+            e.contains("1:1") && e.contains("does not look like a PDDL file"),
+            "{e}"
+        );
     }
 
     #[test]
