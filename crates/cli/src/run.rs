@@ -45,8 +45,22 @@ pub struct RunArgs {
     /// `--set belief.detect_cost_base=10 --set sim.robot.linear_speed=0.5`.
     #[arg(long = "set", value_name = "PATH=VALUE")]
     set: Vec<String>,
+    /// The co-location model's offset for the embedder (the cosine that maps to no
+    /// co-location), instead of calibrating it on 30 object types' descriptions (a
+    /// study file keeps the one it used under `[colocation]`).
+    #[arg(long, value_parser = offset)]
+    colocation_offset: Option<f64>,
     #[command(flatten)]
     backend: BackendArgs,
+}
+
+/// A cosine offset: a number from -1 to 1.
+fn offset(s: &str) -> Result<f64, String> {
+    s.trim()
+        .parse::<f64>()
+        .ok()
+        .filter(|v| (-1.0..=1.0).contains(v))
+        .ok_or_else(|| format!("`{s}`: an offset is a cosine, a number from -1 to 1"))
 }
 
 /// Runs `cocotamp run`.
@@ -127,13 +141,19 @@ fn advice_for(args: &RunArgs, h: &Household) -> Result<(Advice, Option<ModelPool
             "the prior"
         }
     );
+    let colocation = args
+        .colocation_offset
+        .map(|offset| experiments::Colocation {
+            embedder: embedder.model_id(),
+            offset,
+        });
     let advice = advise(
         h,
         &[&args.method],
         reading,
         model.as_mut(),
         embedder.as_mut(),
-        None,
+        colocation.as_ref(),
     )?;
     Ok((advice, Some(ModelPool::one(model))))
 }

@@ -169,3 +169,10 @@ fn quiet_keeps_results_and_errors_only() {
     assert_eq!(code, Some(2));
     assert!(err.contains("nothere.pddl"), "{err}");
 }
+
+#[test]
+fn a_colocation_offset_outside_the_cosines_is_refused() {
+    let (code, err) = run(&["run", "--layout", "2/4", "--colocation-offset", "2"]);
+    assert_eq!(code, Some(2));
+    assert!(err.contains("a number from -1 to 1"), "{err}");
+}
