@@ -50,6 +50,10 @@ pub struct RunArgs {
     /// study file keeps the one it used under `[colocation]`).
     #[arg(long, value_parser = offset)]
     colocation_offset: Option<f64>,
+    /// Print the episode's record (one JSON line, as `--record` writes it) on standard
+    /// output, and the steps and summary on standard error.
+    #[arg(long)]
+    json: bool,
     #[command(flatten)]
     backend: BackendArgs,
 }
@@ -65,6 +69,9 @@ fn offset(s: &str) -> Result<f64, String> {
 
 /// Runs `cocotamp run`.
 pub fn run(args: RunArgs) -> Result<u8> {
+    if args.json {
+        crate::say::human_to_stderr();
+    }
     let mut overrides = experiments::Overrides::default();
     for a in &args.set {
         overrides.set(a)?;
@@ -75,7 +82,7 @@ pub fn run(args: RunArgs) -> Result<u8> {
         Some(name) => world::scenario::by_name(name).expect("checked by clap"),
         None => args.generate.generate()?,
     };
-    println!(
+    crate::human!(
         "{}: fetch {} to {} with {}",
         match &args.scenario {
             Some(name) => format!("scenario {name}"),
@@ -108,10 +115,13 @@ pub fn run(args: RunArgs) -> Result<u8> {
     );
     let (r, end) = (&played.record, &played.end);
     print_summary(r);
+    let scenario = args.scenario.as_deref();
+    let line = Line::new(&h, setup, scenario, &args.method, &advice, &played);
     if let Some(path) = &args.record {
-        let scenario = args.scenario.as_deref();
-        let line = Line::new(&h, setup, scenario, &args.method, &advice, &played);
         append_line(path, &line)?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string(&line)?);
     }
     if let Some(path) = &args.render {
         draw(end, r, path)?;
@@ -162,12 +172,12 @@ fn advice_for(args: &RunArgs, h: &Household) -> Result<(Advice, Option<ModelPool
 fn print_prior(h: &Household, p: &agent::executive::Priors) {
     let uniform = agent::executive::Priors::uniform(h);
     if *p == uniform {
-        println!("prior: uniform");
+        crate::human!("prior: uniform");
         return;
     }
     let mut rooms: Vec<usize> = (0..h.rooms.len()).collect();
     rooms.sort_by(|&a, &b| p.rooms[b].total_cmp(&p.rooms[a]));
-    println!("prior (normalised: the room, then each surface within it):");
+    crate::human!("prior (normalised: the room, then each surface within it):");
     let total: f64 = p.rooms.iter().sum();
     for ri in rooms {
         let r = &h.rooms[ri];
@@ -178,7 +188,7 @@ fn print_prior(h: &Household, p: &agent::executive::Priors) {
             .iter()
             .map(|&si| format!("{} {:.2}", r.surfaces[si].kind, p.surfaces[ri][si] / within))
             .collect();
-        println!(
+        crate::human!(
             "  {:14} {:.2}: {}",
             r.name,
             p.rooms[ri] / total,
@@ -189,12 +199,12 @@ fn print_prior(h: &Household, p: &agent::executive::Priors) {
 
 /// One step, numbered from 1.
 fn print_step(i: usize, s: &agent::executive::StepRecord) {
-    println!("{i:3}. {:9} {}  [{:.1} s]", s.action, s.detail, s.duration);
+    crate::human!("{i:3}. {:9} {}  [{:.1} s]", s.action, s.detail, s.duration);
 }
 
 /// The episode's summary line.
 fn print_summary(r: &EpisodeRecord) {
-    println!(
+    crate::human!(
         "{}: {} detects, {} replans, planning {:.2} s, execution {:.0} s (simulated), {:.1} m driven{}",
         if r.success { "success" } else { "failure" },
         r.detects,

@@ -5,6 +5,33 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 static QUIET: AtomicBool = AtomicBool::new(false);
 
+/// Whether human-readable results go to standard error (a command whose standard
+/// output carries JSON: `run --json`).
+static HUMAN_TO_STDERR: AtomicBool = AtomicBool::new(false);
+
+/// Sends [`human!`] lines to standard error from now on.
+pub fn human_to_stderr() {
+    HUMAN_TO_STDERR.store(true, Ordering::Relaxed);
+}
+
+/// Whether [`human!`] lines go to standard error.
+pub fn human_on_stderr() -> bool {
+    HUMAN_TO_STDERR.load(Ordering::Relaxed)
+}
+
+/// A human-readable result line: `println!`, or `eprintln!` when standard output
+/// carries JSON.
+#[macro_export]
+macro_rules! human {
+    ($($t:tt)*) => {
+        if $crate::say::human_on_stderr() {
+            eprintln!($($t)*);
+        } else {
+            println!($($t)*);
+        }
+    };
+}
+
 /// Silences [`note!`] lines (and progress) from now on.
 pub fn set_quiet(quiet: bool) {
     QUIET.store(quiet, Ordering::Relaxed);

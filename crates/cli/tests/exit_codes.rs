@@ -176,3 +176,22 @@ fn a_colocation_offset_outside_the_cosines_is_refused() {
     assert_eq!(code, Some(2));
     assert!(err.contains("a number from -1 to 1"), "{err}");
 }
+
+#[test]
+fn run_json_prints_the_record_on_stdout_and_the_trace_on_stderr() {
+    let out = Command::new(env!("CARGO_BIN_EXE_cocotamp"))
+        .args([
+            "run", "--layout", "2/4", "--seed", "1", "--method", "baseline", "--json",
+        ])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let record: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(record["schema"], 2);
+    assert_eq!(record["method"]["name"], "baseline");
+    let trace = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        trace.contains("1. move_base") && trace.contains("success:"),
+        "{trace}"
+    );
+}
