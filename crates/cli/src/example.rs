@@ -34,6 +34,11 @@ pub struct ExampleArgs {
     /// Show the search / sampling interleaving.
     #[arg(long)]
     verbose: bool,
+    /// Print the outcome as one JSON object on standard output (`status`, and for a
+    /// plan its steps with each argument's name and value, and its cost); the
+    /// statistics stay on standard error.
+    #[arg(long)]
+    json: bool,
 }
 
 /// The layers of `--abstract`.
@@ -80,11 +85,28 @@ pub fn run(args: ExampleArgs) -> Result<u8> {
     let elapsed = t.elapsed().as_secs_f64();
     crate::note_inline!("{}", report.stats);
     let code = match &report.outcome {
+        Outcome::Solved(plan) if args.json => {
+            println!("{}", plan_json(plan, &ex.problem.objects));
+            exit::OK
+        }
         Outcome::Solved(plan) => {
             print!("{}", plan.display(&ex.problem.objects));
             print!("{}", plan.values(&ex.problem.objects));
             crate::note!("solved in {elapsed:.4}s ({})", args.algorithm);
             exit::OK
+        }
+        other if args.json => {
+            let status = if *other == Outcome::Infeasible {
+                "infeasible"
+            } else {
+                "budget"
+            };
+            println!("{}", serde_json::json!({ "status": status }));
+            if *other == Outcome::Infeasible {
+                exit::UNSOLVABLE
+            } else {
+                exit::BUDGET
+            }
         }
         Outcome::Infeasible => {
             eprintln!(
@@ -101,6 +123,26 @@ pub fn run(args: ExampleArgs) -> Result<u8> {
         }
     };
     Ok(code)
+}
+
+/// A plan as JSON: each step's action, cost and arguments (name and debug value).
+fn plan_json(plan: &streams::Plan, objects: &streams::ObjectTable) -> serde_json::Value {
+    let steps: Vec<serde_json::Value> = plan
+        .steps
+        .iter()
+        .map(|st| {
+            let args: Vec<serde_json::Value> = st
+                .args
+                .iter()
+                .map(|&o| {
+                    let obj = objects.get(o);
+                    serde_json::json!({"name": obj.name, "value": format!("{:?}", obj.value)})
+                })
+                .collect();
+            serde_json::json!({"action": st.action, "args": args, "cost": st.cost})
+        })
+        .collect();
+    serde_json::json!({"status": "solved", "steps": steps, "cost": plan.cost})
 }
 
 /// An algorithm's name (`adaptive`, `focused`, `binding` or `incremental`).

@@ -66,3 +66,27 @@ fn an_unknown_example_lists_the_known_ones() {
     assert!(err.contains("unknown example `nothing`"), "{err}");
     assert!(err.contains("continuous-tamp"), "{err}");
 }
+
+#[test]
+fn json_gives_each_step_with_its_arguments_values() {
+    let out = cocotamp(&["example", "discrete-tamp", "--seed", "3", "--json"]);
+    assert!(out.status.success());
+    let j: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(j["status"], "solved");
+    let steps = j["steps"].as_array().unwrap();
+    let cost: f64 = steps.iter().map(|s| s["cost"].as_f64().unwrap()).sum();
+    assert_eq!(Some(cost), j["cost"].as_f64());
+    let last = &steps[steps.len() - 1];
+    assert_eq!(last["action"], "place");
+    assert_eq!(last["args"][0]["name"], "a");
+    assert!(last["args"][1]["value"]
+        .as_str()
+        .unwrap()
+        .starts_with("Pose("));
+    let none = cocotamp(&["example", "continuous-tamp-narrow", "--json"]);
+    assert_eq!(none.status.code(), Some(10));
+    assert_eq!(
+        serde_json::from_slice::<serde_json::Value>(&none.stdout).unwrap()["status"],
+        "infeasible"
+    );
+}
