@@ -287,17 +287,14 @@ struct ServeArgs {
     #[arg(long, env = "COCOTAMP_API_KEY", hide_env_values = true)]
     api_key: Option<String>,
     /// The most prompt tokens a request may send (memory grows with their square).
-    #[arg(long, default_value_t = 4096)]
+    #[arg(long, default_value_t = 4096, value_parser = positive)]
     max_prompt_tokens: usize,
     /// The most bytes a request body may have.
-    #[arg(long, default_value_t = 1 << 20)]
+    #[arg(long, default_value_t = 1 << 20, value_parser = positive)]
     max_body_bytes: usize,
     /// Requests waiting for the model beyond this many are answered 503.
-    #[arg(long, default_value_t = 16)]
+    #[arg(long, default_value_t = 16, value_parser = positive)]
     queue: usize,
-    /// Do not print a line per request on stderr.
-    #[arg(long, short)]
-    quiet: bool,
 }
 
 /// Runs `cocotamp llm`.
@@ -563,6 +560,15 @@ fn similarity(a: PairArgs) -> Result<u8> {
     Ok(exit::OK)
 }
 
+/// A count of at least 1.
+fn positive(s: &str) -> Result<usize, String> {
+    s.trim()
+        .parse::<usize>()
+        .ok()
+        .filter(|&n| n >= 1)
+        .ok_or_else(|| format!("`{s}`: a whole number of at least 1"))
+}
+
 fn where_are_models() {
     let (dir, why) = llm::models_location();
     println!("models: {} ({why})", dir.display());
@@ -603,9 +609,10 @@ fn serve(a: ServeArgs) -> Result<u8> {
     let options = llm::server::ServerOptions {
         api_key: a.api_key.clone().filter(|k| !k.is_empty()),
         max_body: a.max_body_bytes,
-        max_prompt_tokens: a.max_prompt_tokens.max(1),
-        queue: a.queue.max(1),
-        log: !a.quiet,
+        max_prompt_tokens: a.max_prompt_tokens,
+        queue: a.queue,
+        // A line per request, unless the global -q.
+        log: !crate::say::quiet(),
         ..llm::server::ServerOptions::default()
     };
     let keyed = options.api_key.is_some();

@@ -202,3 +202,14 @@ fn dispatch(cli: Cli) -> anyhow::Result<u8> {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    /// Clap's own consistency checks (in release builds it does not run them): no two
+    /// arguments of a command share a name or a short flag, the global `-q` included.
+    #[test]
+    fn the_command_line_is_consistent() {
+        use clap::CommandFactory;
+        super::Cli::command().debug_assert();
+    }
+}
