@@ -96,17 +96,12 @@ pub fn run(args: ExampleArgs) -> Result<u8> {
             exit::OK
         }
         other if args.json => {
-            let status = if *other == Outcome::Infeasible {
-                "infeasible"
-            } else {
-                "budget"
+            let (status, code) = match other {
+                Outcome::Infeasible => ("infeasible", exit::UNSOLVABLE),
+                _ => ("budget", exit::BUDGET),
             };
             println!("{}", serde_json::json!({ "status": status }));
-            if *other == Outcome::Infeasible {
-                exit::UNSOLVABLE
-            } else {
-                exit::BUDGET
-            }
+            code
         }
         Outcome::Infeasible => {
             eprintln!(

@@ -121,8 +121,13 @@ fn repo() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
-/// (domain, first problem) of every benchmark domain.
-fn benchmark_pairs() -> Vec<(String, String)> {
+/// (domain, first problem) of every benchmark domain, read once for all cases.
+fn benchmark_pairs() -> &'static [(String, String)] {
+    static PAIRS: std::sync::OnceLock<Vec<(String, String)>> = std::sync::OnceLock::new();
+    PAIRS.get_or_init(read_benchmark_pairs)
+}
+
+fn read_benchmark_pairs() -> Vec<(String, String)> {
     let mut pairs = Vec::new();
     let dir = repo().join("benchmarks/pddl");
     let mut domains: Vec<PathBuf> = std::fs::read_dir(&dir)

@@ -73,11 +73,10 @@ impl Driver {
     }
 }
 
-#[test]
-fn the_viewer_steps_through_an_episode_in_headless_chromium() {
-    let dir = tempfile::tempdir().unwrap();
-    let record = dir.path().join("episode.jsonl");
-    let page = dir.path().join("episode.html");
+/// A baseline episode of a 2/4 house recorded in `dir`: the record's path, and the
+/// path its page is to be written to.
+fn baseline_record(dir: &std::path::Path) -> (std::path::PathBuf, std::path::PathBuf) {
+    let record = dir.join("episode.jsonl");
     cocotamp(&[
         "run",
         "--layout",
@@ -89,6 +88,13 @@ fn the_viewer_steps_through_an_episode_in_headless_chromium() {
         "--record",
         record.to_str().unwrap(),
     ]);
+    (record, dir.join("episode.html"))
+}
+
+#[test]
+fn the_viewer_steps_through_an_episode_in_headless_chromium() {
+    let dir = tempfile::tempdir().unwrap();
+    let (record, page) = baseline_record(dir.path());
     cocotamp(&[
         "view",
         record.to_str().unwrap(),
@@ -189,19 +195,7 @@ fn open_page(driver: &Driver, dir: &std::path::Path, page: &std::path::Path) -> 
 #[test]
 fn a_hostile_record_shows_its_texts_as_text() {
     let dir = tempfile::tempdir().unwrap();
-    let record = dir.path().join("episode.jsonl");
-    let page = dir.path().join("episode.html");
-    cocotamp(&[
-        "run",
-        "--layout",
-        "2/4",
-        "--seed",
-        "1",
-        "--method",
-        "baseline",
-        "--record",
-        record.to_str().unwrap(),
-    ]);
+    let (record, page) = baseline_record(dir.path());
     let attack = |tag: &str| format!("<img src=x onerror=\"document.title='XSS-{tag}'\">");
     let mut rec: Value =
         serde_json::from_str(std::fs::read_to_string(&record).unwrap().trim()).unwrap();

@@ -77,6 +77,23 @@ mod tests {
         asked: usize,
     }
 
+    impl Knowing {
+        /// A model that points at `room` and `surface` (empty: at nothing).
+        fn of(room: &str, surface: &str) -> Knowing {
+            Knowing {
+                room: room.into(),
+                surface: surface.into(),
+                asked: 0,
+            }
+        }
+    }
+
+    /// The advice of `m` (MCQA read by letters, the letter-count embedder) on `h`.
+    fn ask(h: &Household, methods: &[&Method], m: &mut Knowing) -> Advice {
+        let mcqa = llm::prior::PriorMethod::Mcqa;
+        advise(h, methods, mcqa, m, &mut Letters, None).unwrap()
+    }
+
     impl LanguageModel for Knowing {
         fn model_id(&self) -> String {
             "fake:knowing".into()
@@ -153,21 +170,9 @@ mod tests {
     fn mcqa_advice_puts_the_most_mass_where_the_model_points() {
         let h = house();
         let (ri, si) = h.place_of(&h.target).unwrap();
-        let mut m = Knowing {
-            room: h.rooms[ri].name.clone(),
-            surface: h.rooms[ri].surfaces[si].kind.clone(),
-            asked: 0,
-        };
+        let mut m = Knowing::of(&h.rooms[ri].name, &h.rooms[ri].surfaces[si].kind);
         let mcqa = method("mcqa");
-        let a = advise(
-            &h,
-            &[&mcqa],
-            llm::prior::PriorMethod::Mcqa,
-            &mut m,
-            &mut Letters,
-            None,
-        )
-        .unwrap();
+        let a = ask(&h, &[&mcqa], &mut m);
         let p = a.priors.expect("an MCQA prior");
         let best = |v: &[f64]| (0..v.len()).max_by(|&i, &j| v[i].total_cmp(&v[j])).unwrap();
         assert_eq!(best(&p.rooms), ri, "{:?}", p.rooms);
@@ -179,21 +184,9 @@ mod tests {
     #[test]
     fn co_model_advice_has_a_finite_strength_per_object_and_its_calibration() {
         let h = house();
-        let mut m = Knowing {
-            room: String::new(),
-            surface: String::new(),
-            asked: 0,
-        };
+        let mut m = Knowing::of("", "");
         let co = method("co-model");
-        let a = advise(
-            &h,
-            &[&co],
-            llm::prior::PriorMethod::Mcqa,
-            &mut m,
-            &mut Letters,
-            None,
-        )
-        .unwrap();
+        let a = ask(&h, &[&co], &mut m);
         assert!(a.priors.is_none());
         let c = a.colocation.expect("a calibration");
         assert!(c.offset.is_finite());
@@ -214,21 +207,9 @@ mod tests {
     #[test]
     fn methods_without_a_language_model_never_ask_it() {
         let h = house();
-        let mut m = Knowing {
-            room: String::new(),
-            surface: String::new(),
-            asked: 0,
-        };
+        let mut m = Knowing::of("", "");
         let (b, o) = (method("baseline"), method("oracle"));
-        let a = advise(
-            &h,
-            &[&b, &o],
-            llm::prior::PriorMethod::Mcqa,
-            &mut m,
-            &mut Letters,
-            None,
-        )
-        .unwrap();
+        let a = ask(&h, &[&b, &o], &mut m);
         assert_eq!(m.asked, 0);
         assert!(a.priors.is_none() && a.strength.is_empty() && a.model.is_none());
     }

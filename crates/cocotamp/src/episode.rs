@@ -103,6 +103,8 @@ pub fn episode_watched(
     let hooks = Hooks {
         strength: method.colocation.then_some(&f as &dyn Fn(&str) -> f64),
         advisor: if method.lgbu { Some(&mut ask) } else { None },
+        // Rebuilt rather than moved so that the hook's trait object coerces to the
+        // shorter lifetime of the other hooks (`Option` does not coerce).
         on_step: match on_step {
             Some(f) => Some(f),
             None => None,

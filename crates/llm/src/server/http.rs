@@ -76,10 +76,15 @@ pub fn read_request(stream: &mut TcpStream, limits: &ReadLimits) -> Result<Reque
     let start = Instant::now();
     let _ = stream.set_read_timeout(Some(limits.idle));
     let mut buf = Vec::with_capacity(1024);
+    // Where the search for the blank line resumes: only the bytes that arrived since
+    // (and the three before them) are looked at again, so a client sending its head
+    // a byte at a time costs a scan of each byte, not of the whole head each time.
+    let mut searched = 0;
     let head_end = loop {
-        if let Some(i) = find(&buf, b"\r\n\r\n") {
-            break i;
+        if let Some(i) = find(&buf[searched..], b"\r\n\r\n") {
+            break searched + i;
         }
+        searched = buf.len().saturating_sub(3);
         if buf.len() > MAX_HEAD {
             return Err(ReadError::TooLarge(
                 431,
