@@ -60,7 +60,7 @@ pub enum SearchConfig {
 
 /// Named configurations, with a one-line description each.
 pub const PRESETS: &[(&str, &str)] = &[
-    ("default", "LAMA's first iteration: lazy greedy best-first search alternating h_FF and landmark counts, preferred operators from both, unit-cost heuristics (Fast Downward's `--alias lama-first`)"),
+    ("default", "LAMA's first iteration: lazy greedy best-first search alternating h_FF and landmark counts (with reasonable orders), h_FF's preferred operators, unit-cost heuristics (Fast Downward's `--alias lama-first`)"),
     ("lama-first", "the same as `default`"),
     ("ff", "lazy greedy best-first search with h_FF and preferred operators, unit-cost heuristic (Fast Downward's `lazy_greedy([ff()], preferred=[ff()])` with adapt_costs(one))"),
     ("lazy-ff", "lazy greedy best-first search with h_FF and preferred operators, real costs"),

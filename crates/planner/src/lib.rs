@@ -29,6 +29,7 @@ pub mod ground;
 pub mod heuristic;
 pub mod heuristics;
 pub mod hierarchy;
+pub mod mutex;
 pub mod normalize;
 pub mod relaxation;
 pub mod search;

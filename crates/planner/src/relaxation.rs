@@ -178,6 +178,18 @@ impl Relaxation {
         }
     }
 
+    /// The basic fact that complement `f` negates; `None` when `f` is basic.
+    pub fn negated(&self, f: FactId) -> Option<FactId> {
+        (f as usize)
+            .checked_sub(self.n_basic)
+            .map(|k| self.complement_of[k])
+    }
+
+    /// The complement of basic fact `f`, where some condition needs one.
+    pub fn complement_id(&self, f: FactId) -> Option<FactId> {
+        self.comp.get(&f).copied()
+    }
+
     /// Number of facts including complements.
     pub fn num_facts(&self) -> usize {
         self.n_basic + self.complement_of.len()

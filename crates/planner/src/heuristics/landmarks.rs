@@ -34,6 +34,9 @@ pub struct Landmark {
     pub parents: Vec<u32>,
     /// The reverse of `parents`.
     pub children: Vec<u32>,
+    /// Landmarks ordered reasonably before this one: reaching this one before them
+    /// means losing it again (Hoffmann, Porteous and Sebastia).
+    pub reasonable: Vec<u32>,
 }
 
 /// One way to add a fact: an operator (or an axiom, `op = None`) with preconditions.
@@ -74,6 +77,7 @@ impl LandmarkGraph {
                 landmarks[p as usize].children.push(i as u32);
             }
         }
+        super::reasonable::add_reasonable_orders(task, &relaxation, &mut landmarks);
         LandmarkGraph {
             landmarks,
             relaxation,
@@ -409,6 +413,8 @@ impl Heuristic for LandmarkCount {
             {
                 h += self.cost[l];
                 interesting.push(l);
+            } else if lm.reasonable.iter().any(|&p| !reached.bit(p)) {
+                h += self.cost[l];
             }
         }
         if let Some(pref) = preferred {

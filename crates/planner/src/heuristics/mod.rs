@@ -3,6 +3,7 @@
 mod blind;
 mod goal_count;
 mod landmarks;
+mod reasonable;
 mod relaxed;
 
 pub use blind::Blind;

@@ -37,6 +37,10 @@ const BUCKET_LIMIT: Cost = 1 << 22;
 struct Queue {
     buckets: Vec<Vec<FactId>>,
     current: usize,
+    /// One past the highest bucket pushed to since the last clear: clearing and
+    /// popping never scan beyond it (the bucket vector keeps its largest size, which
+    /// h_add's sums can make millions long).
+    top: usize,
     heap: BinaryHeap<Reverse<(Cost, FactId)>>,
     use_buckets: bool,
 }
@@ -45,11 +49,13 @@ impl Queue {
     /// Empties both the buckets and the heap (an exploration that switched to the
     /// heap and stopped early leaves entries in it, which must not reach the next).
     fn clear(&mut self) {
-        let from = self.current.min(self.buckets.len());
-        for b in &mut self.buckets[from..] {
+        let to = self.top.min(self.buckets.len());
+        let from = self.current.min(to);
+        for b in &mut self.buckets[from..to] {
             b.clear();
         }
         self.current = 0;
+        self.top = 0;
         self.heap.clear();
     }
 
@@ -61,6 +67,7 @@ impl Queue {
                 self.buckets.resize_with(c + 1, Vec::new);
             }
             self.buckets[c].push(f);
+            self.top = self.top.max(c + 1);
         } else {
             if self.use_buckets {
                 self.spill();
@@ -72,12 +79,14 @@ impl Queue {
     /// Moves what the buckets hold into the heap, which serves from now on.
     fn spill(&mut self) {
         self.use_buckets = false;
-        let from = self.current.min(self.buckets.len());
-        for (c, b) in self.buckets.iter_mut().enumerate().skip(from) {
+        let to = self.top.min(self.buckets.len());
+        let from = self.current.min(to);
+        for (c, b) in self.buckets[..to].iter_mut().enumerate().skip(from) {
             self.heap
                 .extend(b.drain(..).map(|f| Reverse((c as Cost, f))));
         }
         self.current = 0;
+        self.top = 0;
     }
 
     #[inline]
@@ -85,7 +94,7 @@ impl Queue {
         if !self.use_buckets {
             return self.heap.pop().map(|Reverse(x)| x);
         }
-        while self.current < self.buckets.len() {
+        while self.current < self.top {
             if let Some(f) = self.buckets[self.current].pop() {
                 return Some((self.current as Cost, f));
             }
