@@ -42,7 +42,7 @@ pub struct ExampleArgs {
 }
 
 /// The layers of `--abstract`.
-fn layers(args: &[String]) -> Vec<planner::Layer> {
+pub fn layers(args: &[String]) -> Vec<planner::Layer> {
     args.iter()
         .map(|a| {
             let names: Vec<&str> = a
@@ -82,20 +82,38 @@ pub fn run(args: ExampleArgs) -> Result<u8> {
     };
     let t = Instant::now();
     let report = args.algorithm.solve(&mut ex.problem, &ex.map, &options)?;
-    let elapsed = t.elapsed().as_secs_f64();
+    Ok(print_outcome(
+        &report,
+        &ex.problem.objects,
+        args.json,
+        args.algorithm,
+        t,
+    ))
+}
+
+/// Prints a stream solve's statistics and outcome (the plan with its values, or
+/// JSON) and returns the exit code.
+pub fn print_outcome(
+    report: &streams::Report,
+    objects: &streams::ObjectTable,
+    json: bool,
+    algorithm: Algorithm,
+    started: Instant,
+) -> u8 {
+    let elapsed = started.elapsed().as_secs_f64();
     crate::note_inline!("{}", report.stats);
-    let code = match &report.outcome {
-        Outcome::Solved(plan) if args.json => {
-            println!("{}", plan_json(plan, &ex.problem.objects));
+    match &report.outcome {
+        Outcome::Solved(plan) if json => {
+            println!("{}", plan_json(plan, objects));
             exit::OK
         }
         Outcome::Solved(plan) => {
-            print!("{}", plan.display(&ex.problem.objects));
-            print!("{}", plan.values(&ex.problem.objects));
-            crate::note!("solved in {elapsed:.4}s ({})", args.algorithm);
+            print!("{}", plan.display(objects));
+            print!("{}", plan.values(objects));
+            crate::note!("solved in {elapsed:.4}s ({algorithm})");
             exit::OK
         }
-        other if args.json => {
+        other if json => {
             let (status, code) = match other {
                 Outcome::Infeasible => ("infeasible", exit::UNSOLVABLE),
                 _ => ("budget", exit::BUDGET),
@@ -116,8 +134,7 @@ pub fn run(args: ExampleArgs) -> Result<u8> {
             );
             exit::BUDGET
         }
-    };
-    Ok(code)
+    }
 }
 
 /// A plan as JSON: each step's action, cost and arguments (name and debug value).
@@ -141,6 +158,6 @@ fn plan_json(plan: &streams::Plan, objects: &streams::ObjectTable) -> serde_json
 }
 
 /// An algorithm's name (`adaptive`, `focused`, `binding` or `incremental`).
-fn parse_algorithm(s: &str) -> Result<Algorithm, String> {
+pub fn parse_algorithm(s: &str) -> Result<Algorithm, String> {
     s.parse()
 }

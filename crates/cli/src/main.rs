@@ -18,6 +18,7 @@ mod questions;
 mod render;
 mod run;
 mod say;
+mod solve;
 mod view;
 
 use clap::{Parser, Subcommand};
@@ -85,6 +86,9 @@ enum Command {
     Presets,
     /// Run an example of the stream planner (`cocotamp example list` lists them).
     Example(example::ExampleArgs),
+    /// Solve a stream problem from files: domain, stream file, problem, and a program
+    /// of yours (any language, e.g. Python) that implements the streams.
+    Solve(Box<solve::SolveArgs>),
     /// Generate a household from (layout, seed) and print or save it.
     Household(household::HouseholdArgs),
     /// Draw a household top-down (PNG or SVG).
@@ -179,6 +183,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<u8> {
         Command::BeliefPlots(args) => belief_plots::run(args),
         Command::Ceiling(args) => ceiling::run(args),
         Command::Example(args) => example::run(args),
+        Command::Solve(args) => solve::run(*args),
         Command::Housekeep(args) => housekeep::run(args),
         Command::Household(args) => household::run(args),
         Command::Render(args) => render::run(args),

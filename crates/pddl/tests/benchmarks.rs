@@ -38,10 +38,23 @@ fn every_wide_benchmark_file_parses_or_is_refused_as_not_pddl() {
             .unwrap()
             .map(|f| f.unwrap().path())
             .collect();
-        files.retain(|f| !f.file_name().unwrap().to_str().unwrap().starts_with("domain"));
+        files.retain(|f| {
+            !f.file_name()
+                .unwrap()
+                .to_str()
+                .unwrap()
+                .starts_with("domain")
+        });
         for f in files {
-            let own = dir.join(format!("domain_{}", f.file_name().unwrap().to_str().unwrap()));
-            let domain_file = if own.exists() { own } else { dir.join("domain.pddl") };
+            let own = dir.join(format!(
+                "domain_{}",
+                f.file_name().unwrap().to_str().unwrap()
+            ));
+            let domain_file = if own.exists() {
+                own
+            } else {
+                dir.join("domain.pddl")
+            };
             match pddl::read_domain(&domain_file) {
                 Ok(domain) => {
                     pddl::read_problem(&f, &domain).unwrap_or_else(|e| panic!("{e}"));

@@ -45,6 +45,7 @@
 mod adaptive;
 mod algorithm;
 mod bindings;
+mod external;
 mod focused;
 mod incremental;
 mod preimage;
@@ -58,6 +59,7 @@ mod value;
 pub use adaptive::solve_adaptive;
 pub use algorithm::Algorithm;
 pub use bindings::{BindingError, StreamMap};
+pub use external::{External, JsonValue, SpawnError};
 pub use focused::solve_focused;
 pub use incremental::{solve_incremental, Options};
 pub use problem::{Fact, ProblemError, StreamProblem};

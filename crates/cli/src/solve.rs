@@ -1,0 +1,114 @@
+//! `cocotamp solve`: a stream problem from files, its streams answered by a program of
+//! the user's (any language; `streams::External` has the protocol).
+
+use crate::example::{layers, parse_algorithm, print_outcome};
+use anyhow::{Context, Result};
+use clap::Args;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant};
+use streams::{Algorithm, External, Options, Outcome, StreamProblem};
+
+/// Arguments of `cocotamp solve`.
+#[derive(Args)]
+pub struct SolveArgs {
+    /// Domain file (PDDLStream's dialect).
+    domain: PathBuf,
+    /// Stream file.
+    stream: PathBuf,
+    /// Problem file: objects, initial facts and the goal.
+    problem: PathBuf,
+    /// The program that implements the streams, functions and predicates: one JSON
+    /// request per line on its standard input, one JSON reply per line on its
+    /// standard output (see the README). A `.py` file runs with `python3`.
+    #[arg(long, value_name = "PROGRAM")]
+    streams: PathBuf,
+    /// Arguments passed to the stream program.
+    #[arg(long = "streams-arg", value_name = "ARG", allow_hyphen_values = true)]
+    streams_args: Vec<String>,
+    /// Seconds the stream program may take to answer one call.
+    #[arg(long, default_value_t = 60.0, value_parser = crate::seconds)]
+    stream_timeout: f64,
+    /// Stream algorithm.
+    #[arg(long, default_value_t = Algorithm::Adaptive, value_parser = parse_algorithm)]
+    algorithm: Algorithm,
+    /// Time limit in seconds.
+    #[arg(long, default_value_t = 60.0, value_parser = crate::seconds)]
+    time_limit: f64,
+    /// Adaptive: return the first plan cheaper than this (default: the first plan).
+    #[arg(long)]
+    success_cost: Option<f64>,
+    /// Plan by abstraction levels, as `cocotamp example --abstract`.
+    #[arg(long = "abstract", value_name = "PREDICATES")]
+    layers: Vec<String>,
+    /// Also write the plan (object names, IPC format) to this file.
+    #[arg(long, short = 'o', value_name = "FILE")]
+    plan_file: Option<PathBuf>,
+    /// Print the outcome as one JSON object on standard output.
+    #[arg(long)]
+    json: bool,
+    /// Show the search / sampling interleaving.
+    #[arg(long)]
+    verbose: bool,
+}
+
+/// The command line that runs the stream program.
+fn program(args: &SolveArgs) -> Vec<String> {
+    let path = args.streams.display().to_string();
+    let mut cmd = if args.streams.extension().is_some_and(|e| e == "py") {
+        vec![
+            std::env::var("PYTHON").unwrap_or_else(|_| "python3".into()),
+            path,
+        ]
+    } else if args.streams.components().count() == 1 && !args.streams.starts_with(".") {
+        vec![format!("./{path}")]
+    } else {
+        vec![path]
+    };
+    cmd.extend(args.streams_args.iter().cloned());
+    cmd
+}
+
+fn read(path: &Path) -> Result<pddl::Source> {
+    pddl::Source::from_file(path)
+        .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))
+}
+
+/// The problem from the three files, in PDDLStream's dialect.
+fn problem(args: &SolveArgs) -> Result<StreamProblem> {
+    let mut domain = pddl::parse_domain_with(&read(&args.domain)?, pddl::Dialect::PddlStream)?;
+    let file = pddl::parse_streams_lenient(&read(&args.stream)?, &mut domain)?;
+    let problem = pddl::parse_problem(&read(&args.problem)?, &domain)?;
+    Ok(StreamProblem::from_pddl(domain, file, &problem)?)
+}
+
+/// Runs `cocotamp solve`.
+pub fn run(args: SolveArgs) -> Result<u8> {
+    let mut p = problem(&args)?;
+    let timeout = Duration::from_secs_f64(args.stream_timeout);
+    let external = External::spawn(&program(&args), timeout)?;
+    let map = external.map(&p.streams);
+    let options = Options {
+        time_limit: Duration::from_secs_f64(args.time_limit),
+        verbose: args.verbose,
+        success_cost: args.success_cost.unwrap_or(f64::INFINITY),
+        hierarchy: layers(&args.layers),
+        ..Options::default()
+    };
+    let t = Instant::now();
+    let report = args.algorithm.solve(&mut p, &map, &options)?;
+    if let Some(why) = external.failure() {
+        anyhow::bail!("the stream program stopped: {why}");
+    }
+    if let (Some(path), Outcome::Solved(plan)) = (&args.plan_file, &report.outcome) {
+        let text = format!("{}; cost = {}\n", plan.display(&p.objects), plan.cost);
+        crate::output::write(path, text.as_bytes())
+            .with_context(|| format!("cannot write the plan to {}", path.display()))?;
+    }
+    Ok(print_outcome(
+        &report,
+        &p.objects,
+        args.json,
+        args.algorithm,
+        t,
+    ))
+}

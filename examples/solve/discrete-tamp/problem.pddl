@@ -1,0 +1,28 @@
+; The discrete TAMP example of `cocotamp example discrete-tamp --seed 0`, as files:
+; block a stands on cell c21 (column 2, row 1), block b on c50, which is a's goal;
+; the robot starts in front of column 5 (q5).
+(define (problem discrete-tamp-0)
+  (:domain discrete-tamp)
+  (:objects c00 c01 c02 c10 c11 c12 c20 c21 c22 c30 c31 c32 c40 c41 c42 c50 c51 c52 a b q5)
+  (:init
+    (Pose c00)
+    (Pose c01)
+    (Pose c02)
+    (Pose c10)
+    (Pose c11)
+    (Pose c12)
+    (Pose c20)
+    (Pose c21)
+    (Pose c22)
+    (Pose c30)
+    (Pose c31)
+    (Pose c32)
+    (Pose c40)
+    (Pose c41)
+    (Pose c42)
+    (Pose c50)
+    (Pose c51)
+    (Pose c52)
+    (Block a) (Block b) (AtPose a c21) (AtPose b c50)
+    (Conf q5) (AtConf q5) (HandEmpty))
+  (:goal (AtPose a c50)))
