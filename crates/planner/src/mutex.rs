@@ -12,8 +12,11 @@ use crate::task::{FactId, Task};
 
 /// Bitset words per row times rows above which no mutexes are computed.
 const MAX_MATRIX_WORDS: usize = 2_000_000;
-/// Word operations the fixpoint may spend.
-const MAX_WORK: u64 = 400_000_000;
+/// Word operations the fixpoint may spend (about 0.1 s).
+const MAX_WORK: u64 = 100_000_000;
+/// Passes over the operators the fixpoint is assumed to need when deciding up front
+/// whether it fits in [`MAX_WORK`].
+const EXPECTED_PASSES: u64 = 8;
 
 /// The mutex pairs of a task's basic facts.
 pub struct Mutexes {
@@ -34,7 +37,12 @@ impl Mutexes {
             reach: Vec::new(),
             derived: task.derived.clone(),
         };
-        if n.saturating_mul(words) > MAX_MATRIX_WORDS {
+        let pass: u64 = task
+            .operators
+            .iter()
+            .map(|o| ((o.pre.len() + o.add.len() + o.cond.len() + 1) * words) as u64)
+            .sum();
+        if n.saturating_mul(words) > MAX_MATRIX_WORDS || pass * EXPECTED_PASSES > MAX_WORK {
             return m;
         }
         m.reach = vec![0; n * words];

@@ -14,7 +14,7 @@ use crate::task::{FactId, OpId, Task};
 use rustc_hash::FxHashSet;
 
 /// Interference tests the orderings may spend (deterministic bound).
-const MAX_TESTS: usize = 4_000_000;
+const MAX_TESTS: usize = 1_000_000;
 
 /// What the tests need of the task.
 struct Orders<'a> {
