@@ -13,6 +13,9 @@ use crate::relaxation::Relaxation;
 use crate::task::{FactId, OpId, Task};
 use rustc_hash::FxHashSet;
 
+/// Landmarks with more achievers are given no shared effects (with that many, an
+/// effect common to all is rare, and collecting them is what would cost).
+const MAX_SHARED_ACHIEVERS: usize = 256;
 /// Interference tests the orderings may spend (deterministic bound).
 const MAX_TESTS: usize = 1_000_000;
 
@@ -54,7 +57,7 @@ impl<'a> Orders<'a> {
             shared_dels: Vec::new(),
         };
         for l in landmarks {
-            let (adds, dels) = if l.facts.len() == 1 {
+            let (adds, dels) = if l.facts.len() == 1 && l.achievers.len() <= MAX_SHARED_ACHIEVERS {
                 o.shared_effects(&l.achievers)
             } else {
                 (Vec::new(), Vec::new())
