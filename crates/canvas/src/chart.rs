@@ -27,6 +27,9 @@ pub struct BarChart {
     pub series: Vec<Series>,
     /// Label of the y axis.
     pub y_label: String,
+    /// A value no whisker reaches below (0 for a quantity that cannot be negative,
+    /// such as a time): an interval is cut there and drawn without its lower cap.
+    pub floor: Option<f64>,
 }
 
 /// A line chart over shared x values.
@@ -169,14 +172,14 @@ fn legend(c: &mut Canvas, series: &[Series], x: f64, y: f64) {
     }
 }
 
-fn range(series: &[Series]) -> (f64, f64) {
+fn range(series: &[Series], floor: Option<f64>) -> (f64, f64) {
     let mut lo: f64 = 0.0;
     let mut hi: f64 = 0.0;
     for s in series {
         for (i, v) in s.values.iter().enumerate().filter(|(_, v)| v.is_finite()) {
             let e = s.errors.as_ref().map_or(0.0, |e| e[i]);
             let e = if e.is_finite() { e } else { 0.0 };
-            lo = lo.min(v - e);
+            lo = lo.min(floor.map_or(v - e, |f| (v - e).max(f)));
             hi = hi.max(v + e);
         }
     }
@@ -192,7 +195,7 @@ impl BarChart {
     /// Draws the chart.
     pub fn render(&self, width: u32, height: u32) -> Canvas {
         let mut c = Canvas::new(width, height, Color::WHITE);
-        let (lo, hi) = range(&self.series);
+        let (lo, hi) = range(&self.series, self.floor);
         let right = legend_width(&self.series) + 16.0;
         let f = frame(&mut c, &self.title, &self.y_label, (lo, hi), right);
         let n_cat = self.categories.len().max(1) as f64;
@@ -220,7 +223,8 @@ impl BarChart {
                 );
                 if let Some(e) = s.errors.as_ref().map(|e| e[k]).filter(|e| e.is_finite()) {
                     let cx = x + bar * 0.45;
-                    c.line(cx, f.y(v - e), cx, f.y(v + e), Color::BLACK, 1.5);
+                    let low = self.floor.map_or(v - e, |fl| (v - e).max(fl));
+                    c.line(cx, f.y(low), cx, f.y(v + e), Color::BLACK, 1.5);
                     c.line(
                         cx - 3.0,
                         f.y(v + e),
@@ -229,14 +233,9 @@ impl BarChart {
                         Color::BLACK,
                         1.5,
                     );
-                    c.line(
-                        cx - 3.0,
-                        f.y(v - e),
-                        cx + 3.0,
-                        f.y(v - e),
-                        Color::BLACK,
-                        1.5,
-                    );
+                    if low == v - e {
+                        c.line(cx - 3.0, f.y(low), cx + 3.0, f.y(low), Color::BLACK, 1.5);
+                    }
                 }
             }
             c.text_anchored(
@@ -257,7 +256,7 @@ impl LineChart {
     /// Draws the chart.
     pub fn render(&self, width: u32, height: u32) -> Canvas {
         let mut c = Canvas::new(width, height, Color::WHITE);
-        let (lo, hi) = range(&self.series);
+        let (lo, hi) = range(&self.series, None);
         let right = legend_width(&self.series) + 16.0;
         let f = frame(&mut c, &self.title, &self.y_label, (lo, hi), right);
         let (xmin, xmax) = self
@@ -418,6 +417,7 @@ mod tests {
             categories: vec!["x".into(), "y".into(), "z".into()],
             series: vec![s.clone()],
             y_label: "v".into(),
+            floor: None,
         };
         let svg = bars.render(300, 200).to_svg();
         assert!(!svg.contains("NaN") && !svg.contains("inf"), "{svg}");
@@ -441,7 +441,33 @@ mod tests {
             2,
             "no point for the missing value"
         );
-        assert_eq!(range(&lines.series), (0.0, 3.0 + 0.05 * 3.0));
+        assert_eq!(range(&lines.series, None), (0.0, 3.0 + 0.05 * 3.0));
+    }
+
+    #[test]
+    fn a_floor_cuts_the_whiskers_of_a_quantity_that_cannot_be_negative() {
+        let s = Series {
+            label: "a".into(),
+            values: vec![1.0, 4.0],
+            errors: Some(vec![5.0, 1.0]),
+        };
+        assert_eq!(range(std::slice::from_ref(&s), None).0, -4.0 - 0.05 * 10.0);
+        assert_eq!(
+            range(std::slice::from_ref(&s), Some(0.0)),
+            (0.0, 6.0 + 0.05 * 6.0)
+        );
+        let caps = |floor| {
+            let bars = BarChart {
+                title: "t".into(),
+                categories: vec!["x".into(), "y".into()],
+                series: vec![s.clone()],
+                y_label: "v".into(),
+                floor,
+            };
+            bars.render(300, 200).to_svg().matches("<line").count()
+        };
+        // Without the negative part of the axis and the cut whisker's lower cap.
+        assert!(caps(None) > caps(Some(0.0)));
     }
 
     #[test]
@@ -456,6 +482,7 @@ mod tests {
             categories: vec!["x".into(), "y".into()],
             series: vec![s.clone()],
             y_label: "v".into(),
+            floor: None,
         };
         let png = bars.render(300, 200).to_png();
         // PNG IHDR width and height, big-endian, at bytes 16..24.

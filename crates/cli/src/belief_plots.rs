@@ -110,6 +110,7 @@ fn colocation_chart(strengths: &[f64], which: &str) -> BarChart {
         categories: locations,
         series,
         y_label: "probability".into(),
+        floor: Some(0.0),
     }
 }
 

@@ -672,8 +672,9 @@ fn plots(t: &Table, layouts: &[String], out: &Path) -> Result<Vec<PathBuf>, Erro
         let absolute = bars(
             t,
             layouts,
-            "mean per layout, with its 95 % CI".to_string(),
+            "mean per layout, with its 95 % CI (cut at 0)".to_string(),
             y,
+            Some(0.0),
             |label, l| mean_ci(&values(t, label, l, f)),
         );
         let relative = bars(
@@ -681,6 +682,7 @@ fn plots(t: &Table, layouts: &[String], out: &Path) -> Result<Vec<PathBuf>, Erro
             layouts,
             "minus the best method's, paired over the households, with its 95 % CI".to_string(),
             &format!("{y}, difference"),
+            None,
             |label, l| match best(t, l, f) {
                 Some(b) => paired(t, label, &b, l, f),
                 None => (f64::NAN, f64::NAN),
@@ -721,6 +723,7 @@ fn bars(
     layouts: &[String],
     title: String,
     y: &str,
+    floor: Option<f64>,
     cell: impl Fn(&str, &str) -> (f64, f64),
 ) -> BarChart {
     BarChart {
@@ -734,6 +737,7 @@ fn bars(
             })
             .collect(),
         y_label: y.into(),
+        floor,
     }
 }
 
