@@ -31,9 +31,6 @@ pub struct ExampleArgs {
     /// cost alone, then refines it with the moves.
     #[arg(long = "abstract", value_name = "PREDICATES")]
     layers: Vec<String>,
-    /// Show the search / sampling interleaving.
-    #[arg(long)]
-    verbose: bool,
     /// Print the outcome as one JSON object on standard output (`status`, and for a
     /// plan its steps with each argument's name and value, and its cost); the
     /// statistics stay on standard error.
@@ -75,7 +72,7 @@ pub fn run(args: ExampleArgs) -> Result<u8> {
     let mut ex = (entry.build)(args.seed);
     let options = Options {
         time_limit: Duration::from_secs_f64(args.time_limit),
-        verbose: args.verbose,
+        verbose: crate::say::verbose(),
         success_cost: args.success_cost.unwrap_or(f64::INFINITY),
         hierarchy: layers(&args.layers),
         ..Options::default()

@@ -72,6 +72,11 @@ struct Cli {
     /// of what was written.
     #[arg(short, long, global = true)]
     quiet: bool,
+    /// Print more detail: for `run`, each step's pose, look, objects seen and the
+    /// belief's likeliest surfaces; for `plan`, the search configuration; for `example`
+    /// and `solve`, the searches and the sampling between them.
+    #[arg(short, long, global = true, conflicts_with = "quiet")]
+    verbose: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -158,6 +163,7 @@ fn main() -> ExitCode {
     exit_quietly_on_broken_pipe();
     let cli = Cli::parse();
     say::set_quiet(cli.quiet);
+    say::set_verbose(cli.verbose);
     // A panic is a bug: it is printed by the hook and ends in the internal code.
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| dispatch(cli))) {
         Ok(Ok(code)) => ExitCode::from(code),

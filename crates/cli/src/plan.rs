@@ -73,6 +73,10 @@ fn config(spec: &str) -> Result<SearchConfig> {
 pub fn plan(args: PlanArgs) -> Result<u8> {
     let t0 = Instant::now();
     let cfg = config(&args.search)?;
+    crate::detail!(
+        "search: {}",
+        serde_json::to_string(&cfg).unwrap_or_else(|e| e.to_string())
+    );
     let domain = pddl::read_domain(&args.domain)?;
     let problem = pddl::read_problem(&args.problem, &domain)?;
     let parse_time = t0.elapsed();

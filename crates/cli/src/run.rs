@@ -104,6 +104,9 @@ pub fn run(args: RunArgs) -> Result<u8> {
     let mut show = |s: &agent::executive::StepRecord| {
         shown += 1;
         print_step(shown, s);
+        if crate::say::verbose() {
+            print_step_detail(&h, s);
+        }
     };
     let played = episode_watched(
         &h,
@@ -200,6 +203,43 @@ fn print_prior(h: &Household, p: &agent::executive::Priors) {
 /// One step, numbered from 1.
 fn print_step(i: usize, s: &agent::executive::StepRecord) {
     crate::human!("{i:3}. {:9} {}  [{:.1} s]", s.action, s.detail, s.duration);
+}
+
+/// What `-v` adds to a step: the robot's pose, the look, the objects seen, the
+/// co-location factors applied and the belief's three likeliest surfaces.
+fn print_step_detail(h: &Household, s: &agent::executive::StepRecord) {
+    let [x, y, th] = s.config;
+    crate::detail!("     pose ({x:.2}, {y:.2}, {th:.2} rad)");
+    if let Some((surface, [lx, ly, lz])) = &s.look {
+        crate::detail!("     looked at {surface} around ({lx:.2}, {ly:.2}, {lz:.2})");
+    }
+    if !s.seen.is_empty() {
+        crate::detail!("     saw {}", s.seen.join(", "));
+    }
+    for (class, f) in &s.factors {
+        crate::detail!("     co-location strength of {class}: {f:.3}");
+    }
+    if let Some(b) = &s.belief {
+        let mut all: Vec<(f64, &str)> = Vec::new();
+        for (r, room) in h.rooms.iter().enumerate() {
+            for (k, surface) in room.surfaces.iter().enumerate() {
+                let p = b.rooms.get(r).copied().unwrap_or(0.0)
+                    * b.surfaces
+                        .get(r)
+                        .and_then(|v| v.get(k))
+                        .copied()
+                        .unwrap_or(0.0);
+                all.push((p, surface.name.as_str()));
+            }
+        }
+        all.sort_by(|a, b| b.0.total_cmp(&a.0));
+        let top: Vec<String> = all
+            .iter()
+            .take(3)
+            .map(|(p, n)| format!("{n} {p:.3}"))
+            .collect();
+        crate::detail!("     belief: {}", top.join(", "));
+    }
 }
 
 /// The episode's summary line.

@@ -1,9 +1,10 @@
 //! Informational lines on standard error, which `-q` / `--quiet` silences (errors and
-//! warnings are always printed).
+//! warnings are always printed), and detail lines that `-v` / `--verbose` adds.
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
 static QUIET: AtomicBool = AtomicBool::new(false);
+static VERBOSE: AtomicBool = AtomicBool::new(false);
 
 /// Whether human-readable results go to standard error (a command whose standard
 /// output carries JSON: `run --json`).
@@ -35,6 +36,26 @@ macro_rules! human {
 /// Silences [`note!`] lines (and progress) from now on.
 pub fn set_quiet(quiet: bool) {
     QUIET.store(quiet, Ordering::Relaxed);
+}
+
+/// Turns on [`detail!`] lines (`-v`).
+pub fn set_verbose(verbose: bool) {
+    VERBOSE.store(verbose, Ordering::Relaxed);
+}
+
+/// Whether `-v` was given.
+pub fn verbose() -> bool {
+    VERBOSE.load(Ordering::Relaxed)
+}
+
+/// `eprintln!` when `-v` was given.
+#[macro_export]
+macro_rules! detail {
+    ($($t:tt)*) => {
+        if $crate::say::verbose() {
+            eprintln!($($t)*);
+        }
+    };
 }
 
 /// Whether `-q` was given.

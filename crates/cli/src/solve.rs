@@ -46,9 +46,6 @@ pub struct SolveArgs {
     /// Print the outcome as one JSON object on standard output.
     #[arg(long)]
     json: bool,
-    /// Show the search / sampling interleaving.
-    #[arg(long)]
-    verbose: bool,
 }
 
 /// The command line that runs the stream program.
@@ -89,7 +86,7 @@ pub fn run(args: SolveArgs) -> Result<u8> {
     let map = external.map(&p.streams);
     let options = Options {
         time_limit: Duration::from_secs_f64(args.time_limit),
-        verbose: args.verbose,
+        verbose: crate::say::verbose(),
         success_cost: args.success_cost.unwrap_or(f64::INFINITY),
         hierarchy: layers(&args.layers),
         ..Options::default()

@@ -195,3 +195,29 @@ fn run_json_prints_the_record_on_stdout_and_the_trace_on_stderr() {
         "{trace}"
     );
 }
+
+#[test]
+fn verbose_adds_each_steps_detail_and_conflicts_with_quiet() {
+    let args = [
+        "run",
+        "--layout",
+        "2/4",
+        "--method",
+        "baseline",
+        "--max-replans",
+        "3",
+    ];
+    let (code, plain) = run(&args);
+    assert!(matches!(code, Some(0 | 13)), "{plain}");
+    let (_, verbose) = run(&[&args[..], &["-v"]].concat());
+    for says in ["pose (", "looked at", "belief: "] {
+        assert!(
+            verbose.contains(says) && !plain.contains(says),
+            "{says}: {verbose}"
+        );
+    }
+    let (code, err) = run(&[&args[..], &["-v", "-q"]].concat());
+    assert_eq!(code, Some(2), "{err}");
+    let (code, err) = run(&["example", "search", "--verbose"]);
+    assert_eq!(code, Some(0), "{err}");
+}
