@@ -633,11 +633,24 @@ fn serve(a: ServeArgs) -> Result<u8> {
 }
 
 /// A progress line on stderr.
-fn progress(what: &str, done: usize, total: usize) {
+/// Progress of a long loop on standard error, with the time left at the rate so far:
+/// redrawn in place on a terminal; elsewhere (a log) a plain line at every tenth.
+fn progress(what: &str, done: usize, total: usize, started: std::time::Instant) {
+    use std::io::IsTerminal;
+    let secs = started.elapsed().as_secs_f64();
+    let left = (secs / done.max(1) as f64 * total.saturating_sub(done) as f64).round() as u64;
+    let eta = format!("about {} min {:02} s left", left / 60, left % 60);
+    if !std::io::stderr().is_terminal() {
+        let tenth = |k: usize| (k * 10).checked_div(total).unwrap_or(10);
+        if done == total || (done > 0 && tenth(done) > tenth(done - 1)) {
+            crate::note!("{done}/{total} {what}, {eta}");
+        }
+        return;
+    }
     let width = 30;
     let filled = (done * width).checked_div(total).unwrap_or(width);
     crate::note_inline!(
-        "\r[{}{}] {done}/{total} {what}   ",
+        "\r[{}{}] {done}/{total} {what}, {eta}   ",
         "#".repeat(filled),
         " ".repeat(width - filled)
     );
@@ -671,13 +684,14 @@ fn precompute(a: PrecomputeArgs) -> Result<u8> {
     table["surface_priors"] = surface_priors(m.as_mut(), &h, &objects, &rooms, &params)?;
     let mut descriptions = Vec::new();
     let mut toggler = serde_json::Map::new();
+    let started = std::time::Instant::now();
     for (i, o) in objects.iter().enumerate() {
         descriptions.push(describe(m.as_mut(), o)?);
         toggler.insert(
             o.clone(),
             llm::prior::spread_probability(m.as_mut(), o)?.into(),
         );
-        progress("descriptions and toggler", i + 1, objects.len());
+        progress("descriptions and toggler", i + 1, objects.len(), started);
     }
     let mut e = a.backend.embedder()?;
     let vectors = e.embed(&descriptions)?;
@@ -712,10 +726,11 @@ fn room_priors(
     params: &PriorParams,
 ) -> Result<serde_json::Value> {
     let mut table = serde_json::Map::new();
+    let started = std::time::Instant::now();
     for (i, o) in objects.iter().enumerate() {
         let p = llm::prior::room_prior(m, o, rooms, params)?;
         table.insert(o.clone(), serde_json::json!(p.probs));
-        progress("room priors", i + 1, objects.len());
+        progress("room priors", i + 1, objects.len(), started);
     }
     Ok(table.into())
 }
@@ -733,6 +748,7 @@ fn surface_priors(
         .iter()
         .flat_map(|r| objects.iter().map(move |o| (r, o)))
         .collect();
+    let started = std::time::Instant::now();
     for (i, (r, o)) in pairs.iter().enumerate() {
         let recs: Vec<String> = h.receptacles(r).map(String::from).collect();
         let p = llm::prior::surface_prior(m, o, r, &recs, params)?;
@@ -740,7 +756,7 @@ fn surface_priors(
             .entry(r.to_string())
             .or_insert_with(|| serde_json::json!({"receptacles": recs, "objects": {}}));
         entry["objects"][o.as_str()] = serde_json::json!(p.probs);
-        progress("surface priors", i + 1, pairs.len());
+        progress("surface priors", i + 1, pairs.len(), started);
     }
     Ok(table.into())
 }
