@@ -96,12 +96,24 @@ pub struct ObjectTable {
 }
 
 impl ObjectTable {
-    /// The object holding `value`, created as `v<N>` if new.
+    /// The object holding `value`, created if new: a `String` that is a free PDDL
+    /// name (a lowercase letter, then letters, digits, `-` or `_`) is named by itself,
+    /// so that a stream program's `"q0"` reads `q0`; anything else `v<N>`.
     pub fn intern(&mut self, value: Value) -> ObjectId {
         if let Some(&id) = self.by_value.get(&value) {
             return id;
         }
-        let name = format!("v{}", self.objects.len());
+        let own = value
+            .get::<String>()
+            .filter(|s| is_symbol(s) && !self.by_name.contains_key(s.as_str()))
+            .cloned();
+        let name = own.unwrap_or_else(|| {
+            let mut k = self.objects.len();
+            while self.by_name.contains_key(&format!("v{k}")) {
+                k += 1;
+            }
+            format!("v{k}")
+        });
         self.insert(name, value)
     }
 
@@ -143,6 +155,14 @@ impl ObjectTable {
     }
 }
 
+/// Whether `s` can stand as an object's name in a plan.
+fn is_symbol(s: &str) -> bool {
+    let mut chars = s.chars();
+    s.len() <= 64
+        && chars.next().is_some_and(|c| c.is_ascii_lowercase())
+        && chars.all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '-' || c == '_')
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -157,5 +177,22 @@ mod tests {
         assert_ne!(a, c);
         assert_eq!(t.get(a).value.get::<(i64, i64)>(), Some(&(1, 2)));
         assert_eq!(t.get(c).name, "v1");
+    }
+
+    #[test]
+    fn a_string_that_is_a_free_name_names_its_object() {
+        let mut t = ObjectTable::default();
+        let ids = [
+            t.intern(Value::new("q0".to_string())),
+            t.intern(Value::new("v2".to_string())),
+            t.intern(Value::new(7i64)),
+            t.intern(Value::new("not a name".to_string())),
+            t.named("b", Value::new(8i64)),
+            t.intern(Value::new("b".to_string())),
+        ];
+        let names: Vec<&str> = ids.iter().map(|&o| t.get(o).name.as_str()).collect();
+        // v<N> skips a name a string took; a taken name falls back to v<N>.
+        assert_eq!(names, ["q0", "v2", "v3", "v4", "b", "v5"]);
+        assert_eq!(t.by_name("q0"), Some(ids[0]));
     }
 }
