@@ -118,12 +118,7 @@ impl External {
         if let Some(f) = &p.failure {
             return Err(f.clone());
         }
-        let result = p.exchange(request);
-        if let Err(e) = &result {
-            p.failure = Some(e.clone());
-            let _ = p.child.kill();
-        }
-        let reply = result?;
+        let reply = p.exchange(request).inspect_err(|e| p.fail(e.clone()))?;
         match reply.get("error") {
             Some(e) => Err(format!(
                 "the stream program: {}",
@@ -157,45 +152,35 @@ impl External {
 
     /// A cost function's value; a failed call costs infinity.
     fn function(&self, name: &str, inputs: &[Value]) -> f64 {
-        let request = json!({"function": name, "inputs": to_json(inputs)});
-        match self
-            .call(&request)
-            .map(|r| r.get("value").and_then(Json::as_f64))
-        {
-            Ok(Some(v)) => v,
-            Ok(None) => self.reject(format!(
-                "function `{name}`: the reply has no number `value`"
-            )),
-            Err(_) => f64::INFINITY,
-        }
+        self.value("function", name, inputs, "number", Json::as_f64)
+            .unwrap_or(f64::INFINITY)
     }
 
     /// An external predicate's truth; a failed call is false.
     fn predicate(&self, name: &str, inputs: &[Value]) -> bool {
-        let request = json!({"predicate": name, "inputs": to_json(inputs)});
-        match self
-            .call(&request)
-            .map(|r| r.get("value").and_then(Json::as_bool))
-        {
-            Ok(Some(v)) => v,
-            Ok(None) => {
-                self.reject(format!(
-                    "predicate `{name}`: the reply has no boolean `value`"
-                ));
-                false
-            }
-            Err(_) => false,
-        }
+        self.value("predicate", name, inputs, "boolean", Json::as_bool)
+            .unwrap_or(false)
     }
 
-    /// Records a malformed reply as the program's failure.
-    fn reject(&self, why: String) -> f64 {
-        let mut p = self.lock();
-        if p.failure.is_none() {
-            p.failure = Some(why);
-            let _ = p.child.kill();
+    /// The reply's `value` to a `kind` request; a reply without a `what` value stops
+    /// the program (a malformed reply), a failed call is `None`.
+    fn value<T>(
+        &self,
+        kind: &str,
+        name: &str,
+        inputs: &[Value],
+        what: &str,
+        read: fn(&Json) -> Option<T>,
+    ) -> Option<T> {
+        let reply = self
+            .call(&json!({kind: name, "inputs": to_json(inputs)}))
+            .ok()?;
+        let v = reply.get("value").and_then(read);
+        if v.is_none() {
+            self.lock()
+                .fail(format!("{kind} `{name}`: the reply has no {what} `value`"));
         }
-        f64::INFINITY
+        v
     }
 }
 
@@ -207,6 +192,14 @@ impl Drop for Process {
 }
 
 impl Process {
+    /// Records why the program stopped (the first reason only) and ends it.
+    fn fail(&mut self, why: String) {
+        if self.failure.is_none() {
+            self.failure = Some(why);
+        }
+        let _ = self.child.kill();
+    }
+
     fn exchange(&mut self, request: &Json) -> Result<Json, String> {
         let line = format!("{request}\n");
         if let Err(e) = self
