@@ -14,9 +14,16 @@ pub struct ExampleArgs {
     /// Seed of the example's samplers.
     #[arg(long, default_value_t = 0)]
     seed: u64,
+    #[command(flatten)]
+    planner: PlannerFlags,
+}
+
+/// The stream planner's flags, shared by `example` and `solve`.
+#[derive(Args)]
+pub struct PlannerFlags {
     /// Stream algorithm.
     #[arg(long, default_value_t = Algorithm::Adaptive, value_parser = parse_algorithm)]
-    algorithm: Algorithm,
+    pub algorithm: Algorithm,
     /// Time limit in seconds.
     #[arg(long, default_value_t = 60.0, value_parser = crate::seconds)]
     time_limit: f64,
@@ -35,11 +42,24 @@ pub struct ExampleArgs {
     /// plan its steps with each argument's name and value, and its cost); the
     /// statistics stay on standard error.
     #[arg(long)]
-    json: bool,
+    pub json: bool,
+}
+
+impl PlannerFlags {
+    /// The algorithm's options these flags (and `-v`) give.
+    pub fn options(&self) -> Options {
+        Options {
+            time_limit: Duration::from_secs_f64(self.time_limit),
+            verbose: crate::say::verbose(),
+            success_cost: self.success_cost.unwrap_or(f64::INFINITY),
+            hierarchy: layers(&self.layers),
+            ..Options::default()
+        }
+    }
 }
 
 /// The layers of `--abstract`.
-pub fn layers(args: &[String]) -> Vec<planner::Layer> {
+fn layers(args: &[String]) -> Vec<planner::Layer> {
     args.iter()
         .map(|a| {
             let names: Vec<&str> = a
@@ -70,22 +90,11 @@ pub fn run(args: ExampleArgs) -> Result<u8> {
         return Ok(exit::INPUT);
     };
     let mut ex = (entry.build)(args.seed);
-    let options = Options {
-        time_limit: Duration::from_secs_f64(args.time_limit),
-        verbose: crate::say::verbose(),
-        success_cost: args.success_cost.unwrap_or(f64::INFINITY),
-        hierarchy: layers(&args.layers),
-        ..Options::default()
-    };
-    let t = Instant::now();
-    let report = args.algorithm.solve(&mut ex.problem, &ex.map, &options)?;
-    Ok(print_outcome(
-        &report,
-        &ex.problem.objects,
-        args.json,
-        args.algorithm,
-        t,
-    ))
+    let (flags, t) = (&args.planner, Instant::now());
+    let report = flags
+        .algorithm
+        .solve(&mut ex.problem, &ex.map, &flags.options())?;
+    Ok(print_outcome(&report, &ex.problem.objects, flags, t))
 }
 
 /// Prints a stream solve's statistics and outcome (the plan with its values, or
@@ -93,10 +102,10 @@ pub fn run(args: ExampleArgs) -> Result<u8> {
 pub fn print_outcome(
     report: &streams::Report,
     objects: &streams::ObjectTable,
-    json: bool,
-    algorithm: Algorithm,
+    flags: &PlannerFlags,
     started: Instant,
 ) -> u8 {
+    let (json, algorithm) = (flags.json, flags.algorithm);
     let elapsed = started.elapsed().as_secs_f64();
     crate::note_inline!("{}", report.stats);
     match &report.outcome {
@@ -155,6 +164,6 @@ fn plan_json(plan: &streams::Plan, objects: &streams::ObjectTable) -> serde_json
 }
 
 /// An algorithm's name (`adaptive`, `focused`, `binding` or `incremental`).
-pub fn parse_algorithm(s: &str) -> Result<Algorithm, String> {
+fn parse_algorithm(s: &str) -> Result<Algorithm, String> {
     s.parse()
 }

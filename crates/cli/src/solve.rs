@@ -1,12 +1,12 @@
 //! `cocotamp solve`: a stream problem from files, its streams answered by a program of
 //! the user's (any language; `streams::External` has the protocol).
 
-use crate::example::{layers, parse_algorithm, print_outcome};
+use crate::example::{print_outcome, PlannerFlags};
 use anyhow::{Context, Result};
 use clap::Args;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
-use streams::{Algorithm, External, Options, Outcome, StreamProblem};
+use streams::{External, Outcome, StreamProblem};
 
 /// Arguments of `cocotamp solve`.
 #[derive(Args)]
@@ -28,24 +28,11 @@ pub struct SolveArgs {
     /// Seconds the stream program may take to answer one call.
     #[arg(long, default_value_t = 60.0, value_parser = crate::seconds)]
     stream_timeout: f64,
-    /// Stream algorithm.
-    #[arg(long, default_value_t = Algorithm::Adaptive, value_parser = parse_algorithm)]
-    algorithm: Algorithm,
-    /// Time limit in seconds.
-    #[arg(long, default_value_t = 60.0, value_parser = crate::seconds)]
-    time_limit: f64,
-    /// Adaptive: return the first plan cheaper than this (default: the first plan).
-    #[arg(long)]
-    success_cost: Option<f64>,
-    /// Plan by abstraction levels, as `cocotamp example --abstract`.
-    #[arg(long = "abstract", value_name = "PREDICATES")]
-    layers: Vec<String>,
     /// Also write the plan (object names, IPC format) to this file.
     #[arg(long, short = 'o', value_name = "FILE")]
     plan_file: Option<PathBuf>,
-    /// Print the outcome as one JSON object on standard output.
-    #[arg(long)]
-    json: bool,
+    #[command(flatten)]
+    planner: PlannerFlags,
 }
 
 /// The command line that runs the stream program.
@@ -84,15 +71,11 @@ pub fn run(args: SolveArgs) -> Result<u8> {
     let timeout = Duration::from_secs_f64(args.stream_timeout);
     let external = External::spawn(&program(&args), timeout)?;
     let map = external.map(&p.streams);
-    let options = Options {
-        time_limit: Duration::from_secs_f64(args.time_limit),
-        verbose: crate::say::verbose(),
-        success_cost: args.success_cost.unwrap_or(f64::INFINITY),
-        hierarchy: layers(&args.layers),
-        ..Options::default()
-    };
     let t = Instant::now();
-    let report = args.algorithm.solve(&mut p, &map, &options)?;
+    let report = args
+        .planner
+        .algorithm
+        .solve(&mut p, &map, &args.planner.options())?;
     if let Some(why) = external.failure() {
         anyhow::bail!("the stream program stopped: {why}");
     }
@@ -101,11 +84,5 @@ pub fn run(args: SolveArgs) -> Result<u8> {
         crate::output::write(path, text.as_bytes())
             .with_context(|| format!("cannot write the plan to {}", path.display()))?;
     }
-    Ok(print_outcome(
-        &report,
-        &p.objects,
-        args.json,
-        args.algorithm,
-        t,
-    ))
+    Ok(print_outcome(&report, &p.objects, &args.planner, t))
 }
