@@ -7,6 +7,7 @@
 //! simulator's clock.
 
 use crate::bindings::{self, Knowledge, TargetState, Val};
+use crate::{AdviceError, EpisodeError};
 use belief::{BeliefParams, CoDetection, Observation, Region, RoomLayout, TargetBelief};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -229,7 +230,7 @@ pub struct Advice {
 
 /// A belief advisor: replaces the Bayes update of the room and surface levels (LGBU,
 /// the CoCo-TAMP paper's appendix J). An error ends the episode with that error.
-pub type Advisor<'a> = Option<&'a mut dyn FnMut(&Consultation) -> Result<Advice, String>>;
+pub type Advisor<'a> = Option<&'a mut dyn FnMut(&Consultation) -> Result<Advice, AdviceError>>;
 
 /// Where the belief's outside help comes from.
 #[derive(Default)]
@@ -361,7 +362,7 @@ pub fn run_episode_with<'a>(
 ) -> (EpisodeRecord, Household) {
     if let Err(e) = params.validate() {
         let record = EpisodeRecord {
-            failure: Some(e.to_string()),
+            failure: Some(EpisodeError::from(e).to_string()),
             ..EpisodeRecord::default()
         };
         return (record, h.clone());
@@ -379,7 +380,7 @@ pub fn run_episode_with<'a>(
         Ok(b) => b,
         Err(e) => {
             let record = EpisodeRecord {
-                failure: Some(format!("bad priors: {e}")),
+                failure: Some(EpisodeError::Priors(e).to_string()),
                 ..EpisodeRecord::default()
             };
             return (record, h.clone());
@@ -436,14 +437,14 @@ impl Run<'_> {
                 }
                 Ok(false) => {}
                 Err(why) => {
-                    self.record.failure = Some(why);
+                    self.record.failure = Some(why.to_string());
                     break;
                 }
             }
             self.report_steps();
             if plan_no == self.params.max_replans {
-                self.record.failure =
-                    Some(format!("replan cap of {} reached", self.params.max_replans));
+                let cap = EpisodeError::ReplanCap(self.params.max_replans);
+                self.record.failure = Some(cap.to_string());
             }
         }
         self.report_steps();
@@ -497,21 +498,20 @@ impl Run<'_> {
     }
 
     /// One plan and its execution; true on success.
-    fn plan_and_execute(&mut self) -> Result<bool, String> {
+    fn plan_and_execute(&mut self) -> Result<bool, EpisodeError> {
         let k = Arc::new(self.knowledge());
         let mut problem =
             bindings::problem(self.h, &self.h.target, &self.state, &self.sim.config());
         let map = bindings::stream_map(k);
         let options = Options {
             time_limit: std::time::Duration::from_secs_f64(self.params.plan_time_limit),
-            search: planner::SearchConfig::preset(&self.params.search)
-                .ok_or_else(|| format!("unknown search preset `{}`", self.params.search))?,
+            search: self.params.search_config()?,
             initial_level: bindings::STREAM_DEPTH,
             hierarchy: self.params.hierarchy.clone(),
             ..Options::default()
         };
         let t = cpu_time::ThreadTime::now();
-        let report = solve_focused(&mut problem, &map, &options).map_err(|e| e.to_string())?;
+        let report = solve_focused(&mut problem, &map, &options)?;
         let seconds = t.elapsed().as_secs_f64();
         self.record.planning_time += seconds;
         self.record.plan_times.push(seconds);
@@ -520,7 +520,10 @@ impl Run<'_> {
             self.record.stream_calls.1 += u64::from(*failed);
         }
         let Outcome::Solved(plan) = report.outcome else {
-            return Err(format!("no plan: {:?}; {}", report.outcome, report.stats));
+            return Err(EpisodeError::NoPlan {
+                outcome: format!("{:?}", report.outcome),
+                stats: report.stats.to_string(),
+            });
         };
         if plan.steps.is_empty() {
             return self.confirm();
@@ -551,7 +554,7 @@ impl Run<'_> {
     /// The robot believes the target already stands on the goal surface (it saw it
     /// there): one more look at it confirms, or reveals a false detection, which is
     /// forgotten with the belief it collapsed.
-    fn confirm(&mut self) -> Result<bool, String> {
+    fn confirm(&mut self) -> Result<bool, EpisodeError> {
         let TargetState::Located(pose, surface) = self.state.clone() else {
             return Ok(self.goal_holds());
         };
@@ -604,10 +607,10 @@ impl Run<'_> {
         });
     }
 
-    fn execute(&mut self, action: &str, args: &[Val]) -> Result<Next, String> {
+    fn execute(&mut self, action: &str, args: &[Val]) -> Result<Next, EpisodeError> {
         match action {
             "move_base" => {
-                let path = args[1].as_path().ok_or("a move without a path")?;
+                let path = args[1].as_path().ok_or(EpisodeError::MalformedStep("a move without a path"))?;
                 match self.sim.move_along(&path, &self.params.motion) {
                     Ok(t) => {
                         self.record.base_distance += path.length();
@@ -643,10 +646,10 @@ impl Run<'_> {
                 }
             },
             "place" => {
-                let pose = args[1].as_pose().ok_or("a place without a pose")?;
+                let pose = args[1].as_pose().ok_or(EpisodeError::MalformedStep("a place without a pose"))?;
                 let surface = args[4]
                     .as_name()
-                    .ok_or("a place without a surface")?
+                    .ok_or(EpisodeError::MalformedStep("a place without a surface"))?
                     .to_string();
                 match self.sim.place(&self.h.target, &surface, [pose[0], pose[1]]) {
                     Ok(t) => {
@@ -664,17 +667,17 @@ impl Run<'_> {
                     }
                 }
             }
-            other => Err(format!("unknown action {other}")),
+            other => Err(EpisodeError::UnknownAction(other.to_string())),
         }
     }
 
-    fn detect(&mut self, args: &[Val]) -> Result<Next, String> {
+    fn detect(&mut self, args: &[Val]) -> Result<Next, EpisodeError> {
         let surface = args[1]
             .as_name()
-            .ok_or("a detect without a surface")?
+            .ok_or(EpisodeError::MalformedStep("a detect without a surface"))?
             .to_string();
-        let pb = args[3].as_pose().ok_or("a detect without a pose")?;
-        let &(r, s) = self.index.get(&surface).ok_or("an unknown surface")?;
+        let pb = args[3].as_pose().ok_or(EpisodeError::MalformedStep("a detect without a pose"))?;
+        let &(r, s) = self.index.get(&surface).ok_or(EpisodeError::MalformedStep("an unknown surface"))?;
         let t = self.sim.point_head(pb);
         let det = self.sim.detect(&self.h.target);
         self.record.detects += 1;
@@ -711,8 +714,7 @@ impl Run<'_> {
             .belief
             .update(&obs, &self.params.belief, &mut self.rng, |p| {
                 scene.visible(&cam, p, &support)
-            })
-            .map_err(|e| e.to_string())?;
+            })?;
         if let Some(p) = found {
             self.state = TargetState::Located(p, surface.clone());
         } else {
@@ -844,19 +846,19 @@ impl Run<'_> {
     /// With an advisor (LGBU), replaces the room and surface levels by its answer to
     /// `c`, the consultation on the surface just looked at (its visibility taken
     /// after the look's update).
-    fn advise(&mut self, mut c: Consultation) -> Result<(), String> {
+    fn advise(&mut self, mut c: Consultation) -> Result<(), EpisodeError> {
         let Some(advisor) = self.advisor.as_mut() else {
             return Ok(());
         };
         c.visibility = self.belief.surface_visibility(c.room, c.surface);
-        let advice = advisor(&c)?;
+        let advice = advisor(&c).map_err(EpisodeError::Advisor)?;
         self.belief
             .set_rooms(&advice.rooms, ADVICE_FLOOR)
             .and_then(|_| {
                 self.belief
                     .set_surfaces(c.room, &advice.surfaces, ADVICE_FLOOR)
             })
-            .map_err(|e| format!("the belief advisor's answer: {e}"))
+            .map_err(EpisodeError::Advice)
     }
 
     /// The belief about room `r` and its surface `s`, for the advisor.

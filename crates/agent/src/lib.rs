@@ -5,11 +5,13 @@
 //! executive that runs an episode in the simulator ([`executive`]).
 
 pub mod bindings;
+mod error;
 pub mod executive;
 pub mod params;
 pub mod samplers;
 pub mod setup;
 
+pub use error::{AdviceError, EpisodeError};
 pub use setup::Setup;
 
 /// The household domain (`pddl/domain.pddl`).

@@ -45,16 +45,21 @@ impl Check {
 }
 
 impl EpisodeParams {
-    /// Checks every parameter's range and the search preset's name.
-    pub fn validate(&self) -> Result<(), InvalidParameter> {
-        if planner::SearchConfig::preset(&self.search).is_none() {
+    /// The search preset `search` names (an error naming the presets if none).
+    pub fn search_config(&self) -> Result<planner::SearchConfig, InvalidParameter> {
+        planner::SearchConfig::preset(&self.search).ok_or_else(|| {
             let names: Vec<&str> = planner::PRESETS.iter().map(|(n, _)| *n).collect();
-            return Err(InvalidParameter {
+            InvalidParameter {
                 name: "search".into(),
                 value: format!("{:?}", self.search),
                 expected: format!("one of {}", names.join(", ")),
-            });
-        }
+            }
+        })
+    }
+
+    /// Checks every parameter's range and the search preset's name.
+    pub fn validate(&self) -> Result<(), InvalidParameter> {
+        self.search_config()?;
         let (m, r, b) = (&self.motion, &self.sim.robot, &self.belief);
         let mut c = Check(Ok(()));
         c.count("max_replans", self.max_replans, 0, 100_000)

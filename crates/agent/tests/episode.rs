@@ -268,3 +268,41 @@ fn paper_co_location_counts_each_object_once_in_the_line_of_sight() {
     assert!(n2 > applied.len(), "{n2} vs {}", applied.len());
     assert!(n2 <= seen2);
 }
+
+#[test]
+fn a_failing_belief_advisor_ends_the_episode_with_its_own_error() {
+    use agent::executive::{run_episode_with, Advice, Consultation, Hooks};
+    use agent::AdviceError;
+    // Uniform priors in 4/8: the first look misses with near certainty, so the advisor
+    // is consulted.
+    let h = house("4/8", 3);
+    let params = EpisodeParams::default();
+    let mut asked = 0;
+    let mut broken = |_: &Consultation| -> Result<Advice, AdviceError> {
+        asked += 1;
+        Err("the model server is down".into())
+    };
+    let hooks = Hooks {
+        advisor: Some(&mut broken),
+        ..Hooks::default()
+    };
+    let (r, _) = run_episode_with(&h, &Priors::uniform(&h), &params, hooks);
+    assert_eq!(asked, 1);
+    assert!(!r.success);
+    assert_eq!(r.failure.as_deref(), Some("the model server is down"));
+
+    // An answer of the wrong shape is refused by the belief, and said to be the advice's.
+    let mut wrong = |c: &Consultation| -> Result<Advice, AdviceError> {
+        Ok(Advice {
+            rooms: vec![1.0; c.rooms.len() + 1],
+            surfaces: vec![1.0; c.surfaces.len()],
+        })
+    };
+    let hooks = Hooks {
+        advisor: Some(&mut wrong),
+        ..Hooks::default()
+    };
+    let (r, _) = run_episode_with(&h, &Priors::uniform(&h), &params, hooks);
+    let failure = r.failure.unwrap_or_default();
+    assert!(failure.starts_with("the belief advisor's answer: "), "{failure}");
+}

@@ -5,6 +5,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use planner::{Budget, Outcome, SearchConfig};
 use std::path::PathBuf;
+use std::sync::{mpsc, Arc, Mutex};
 use std::time::{Duration, Instant};
 
 /// Arguments of `cocotamp plan`.
@@ -69,9 +70,94 @@ fn config(spec: &str) -> Result<SearchConfig> {
     )
 }
 
+/// What the planning thread and the [`Watchdog`] share.
+#[derive(Default)]
+struct Progress {
+    /// The planner has returned: the watchdog must not end the process any more.
+    finished: bool,
+    /// The anytime search's best plan so far, in IPC format.
+    best: Option<String>,
+}
+
+/// Holds `--time-limit` over the whole run. The search checks its budget at every
+/// expansion, but parsing, grounding and a heuristic's set-up do not look at the clock,
+/// and on a large task they can take longer than the limit; as Fast Downward's driver
+/// does with its translator, the process is ended when the limit has passed (with a
+/// short grace, so that a search that stops on its own reports normally).
+struct Watchdog {
+    progress: Arc<Mutex<Progress>>,
+    stop: mpsc::Sender<()>,
+}
+
+/// Time the search's own check is given before the watchdog ends the process.
+const GRACE: Duration = Duration::from_millis(250);
+
+impl Watchdog {
+    /// Starts a watchdog for `limit` from now (none without a limit).
+    fn start(limit: Option<f64>, to_stdout: bool, json_stats: bool) -> Watchdog {
+        let progress = Arc::new(Mutex::new(Progress::default()));
+        let (stop, stopped) = mpsc::channel::<()>();
+        if let Some(limit) = limit {
+            let shared = Arc::clone(&progress);
+            let t0 = Instant::now();
+            std::thread::spawn(move || {
+                let wait = Duration::from_secs_f64(limit) + GRACE;
+                if let Err(mpsc::RecvTimeoutError::Timeout) = stopped.recv_timeout(wait) {
+                    let p = shared.lock().unwrap_or_else(|e| e.into_inner());
+                    if !p.finished {
+                        std::process::exit(fire(&p, t0, to_stdout, json_stats).into());
+                    }
+                }
+            });
+        }
+        Watchdog { progress, stop }
+    }
+
+    /// Records the anytime search's latest plan.
+    fn best(&self, text: String) {
+        self.lock().best = Some(text);
+    }
+
+    /// Says the planner has returned: from now on the run reports on its own.
+    fn finish(&self) {
+        self.lock().finished = true;
+        let _ = self.stop.send(());
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, Progress> {
+        self.progress.lock().unwrap_or_else(|e| e.into_inner())
+    }
+}
+
+/// Reports the end of a run stopped by the watchdog; the exit code.
+fn fire(p: &Progress, t0: Instant, to_stdout: bool, json_stats: bool) -> u8 {
+    let (status, code) = match &p.best {
+        Some(text) => {
+            if to_stdout {
+                print!("{text}");
+            }
+            crate::note!("time limit reached; the last plan found is the answer");
+            ("solved", exit::OK)
+        }
+        None => {
+            eprintln!(
+                "no plan: budget exhausted (Time) before the search could check it \
+                 (while parsing, grounding or setting up the heuristic)"
+            );
+            ("budget", exit::BUDGET)
+        }
+    };
+    if json_stats {
+        let v = serde_json::json!({ "status": status, "total_s": t0.elapsed().as_secs_f64() });
+        eprintln!("{v}");
+    }
+    code
+}
+
 /// Runs `cocotamp plan`.
 pub fn plan(args: PlanArgs) -> Result<u8> {
     let t0 = Instant::now();
+    let watchdog = Watchdog::start(args.time_limit, args.output.is_none(), args.json_stats);
     let cfg = config(&args.search)?;
     crate::detail!(
         "search: {}",
@@ -96,18 +182,19 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
                 a.at.as_secs_f64(),
                 a.plan.len()
             );
+            let text = plan_text(&domain, &a.plan, a.cost);
             if let Some(path) = &args.output {
-                if let Err(e) =
-                    crate::output::write(path, plan_text(&domain, &a.plan, a.cost).as_bytes())
-                {
+                if let Err(e) = crate::output::write(path, text.as_bytes()) {
                     eprintln!("warning: {e:#}");
                 }
             }
+            watchdog.best(text);
         };
         planner::solve_anytime(&domain, &problem, &budget, &mut on_plan)?
     } else {
         planner::solve(&domain, &problem, &cfg, &budget)?
     };
+    watchdog.finish();
     let (facts, ops, axioms) = r.task_size;
     crate::note!(
         "parsed in {:.3}s; grounded {facts} facts, {ops} operators, {axioms} axioms in {:.3}s",
@@ -144,8 +231,13 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
     };
     crate::note!("total time {:.3}s", t0.elapsed().as_secs_f64());
     if args.json_stats {
+        let status = match &r.outcome {
+            Outcome::Solved { .. } => "solved",
+            Outcome::Unsolvable => "unsolvable",
+            Outcome::BudgetExhausted(_) => "budget",
+        };
         let v = serde_json::json!({
-            "parse_s": parse_time.as_secs_f64(), "ground_s": r.ground_time.as_secs_f64(),
+            "status": status, "parse_s": parse_time.as_secs_f64(), "ground_s": r.ground_time.as_secs_f64(),
             "search_s": r.search_time.as_secs_f64(), "total_s": t0.elapsed().as_secs_f64(),
             "facts": facts, "operators": ops, "axioms": axioms, "stats": r.stats,
             "cost": match &r.outcome { Outcome::Solved { cost, .. } => Some(*cost), _ => None },

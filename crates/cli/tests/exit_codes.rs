@@ -221,3 +221,17 @@ fn verbose_adds_each_steps_detail_and_conflicts_with_quiet() {
     let (code, err) = run(&["example", "search", "--verbose"]);
     assert_eq!(code, Some(0), "{err}");
 }
+
+#[test]
+fn the_time_limit_holds_while_parsing_and_grounding_too() {
+    // Caldera p16 takes seconds to ground (more than a second even on a fast machine);
+    // the search's own check never runs before the limit, so the watchdog ends it.
+    let dir = repo("benchmarks/pddl-wide/caldera-sat18-adl");
+    let (domain, problem) = (format!("{dir}/domain.pddl"), format!("{dir}/p16.pddl"));
+    let args = ["plan", &domain, &problem, "--time-limit", "0.001", "--json-stats"];
+    let (code, err) = run(&args);
+    assert_eq!(code, Some(11), "{err}");
+    assert!(err.contains("before the search could check it"), "{err}");
+    let stats: serde_json::Value = serde_json::from_str(err.lines().last().unwrap()).unwrap();
+    assert_eq!(stats["status"], "budget");
+}

@@ -5,6 +5,7 @@ use crate::advice::Advice;
 use crate::method::{Method, PriorSource};
 use crate::pool::ModelPool;
 use crate::priors::{oracle, posterior};
+use agent::AdviceError;
 use agent::executive::{
     run_episode_with, Advice as BeliefAdvice, Consultation, EpisodeParams, EpisodeRecord, Hooks,
     Priors,
@@ -90,7 +91,7 @@ pub fn episode_watched(
     params.belief.colocation = method.colocation;
     let f = |c: &str| advice.strength.get(c).copied().unwrap_or(0.0);
     let (mut asked, mut id) = (0.0, String::new());
-    let mut ask = |c: &Consultation| -> Result<BeliefAdvice, String> {
+    let mut ask = |c: &Consultation| -> Result<BeliefAdvice, AdviceError> {
         let pool = model.ok_or("LGBU needs a language model")?;
         let t = Instant::now();
         let answer = pool.with(|m| {
@@ -98,7 +99,7 @@ pub fn episode_watched(
             lgbu(m, c)
         });
         asked += t.elapsed().as_secs_f64();
-        answer?.map_err(|e| e.to_string())
+        Ok(answer??)
     };
     let hooks = Hooks {
         strength: method.colocation.then_some(&f as &dyn Fn(&str) -> f64),

@@ -68,7 +68,7 @@ impl ModelPool {
     }
 
     /// Runs `f` with a copy of the model; an error if no copy could be loaded.
-    pub fn with<R>(&self, f: impl FnOnce(&mut dyn LanguageModel) -> R) -> Result<R, String> {
+    pub fn with<R>(&self, f: impl FnOnce(&mut dyn LanguageModel) -> R) -> Result<R, crate::Error> {
         let mut lent = self.take()?;
         let model = lent.model.as_mut().expect("lent until dropped");
         Ok(f(model.as_mut()))
@@ -80,7 +80,7 @@ impl ModelPool {
         self.state.lock().unwrap_or_else(|e| e.into_inner()).made
     }
 
-    fn take(&self) -> Result<Lent<'_>, String> {
+    fn take(&self) -> Result<Lent<'_>, crate::Error> {
         let mut s = self.state.lock().unwrap_or_else(|e| e.into_inner());
         loop {
             if let Some(m) = s.free.pop() {
@@ -94,7 +94,9 @@ impl ModelPool {
                     Err(e) => {
                         self.state.lock().unwrap_or_else(|e| e.into_inner()).made -= 1;
                         self.freed.notify_one();
-                        Err(format!("loading another copy of the language model: {e:#}"))
+                        Err(crate::Error::Pool(format!(
+                            "loading another copy of the language model: {e:#}"
+                        )))
                     }
                 };
             }
