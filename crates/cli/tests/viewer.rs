@@ -238,3 +238,56 @@ fn a_hostile_record_shows_its_texts_as_text() {
     );
     ureq::delete(&format!("{}{s}", driver.base)).call().unwrap();
 }
+
+/// The map reads without explanation: a legend, every surface named, the target in
+/// its own colour whatever the shade, a hover box naming the surface under the mouse;
+/// and `--compare` puts the two episodes side by side in a 1400-pixel window.
+#[test]
+fn the_map_has_a_legend_labels_a_hover_box_and_compares_side_by_side() {
+    let dir = tempfile::tempdir().unwrap();
+    let (record, page) = baseline_record(dir.path());
+    let record = record.to_str().unwrap();
+    let page_path = page.to_str().unwrap();
+    cocotamp(&["view", record, "--compare", record, "-o", page_path]);
+    let Some(driver) = Driver::start() else {
+        eprintln!("skipped: chromedriver is not installed (scripts/install-chromium)");
+        return;
+    };
+    let s = open_page(&driver, dir.path(), &page);
+    let js = |script: &str| {
+        driver.post(
+            &format!("{s}/execute/sync"),
+            json!({"script": script, "args": []}),
+        )
+    };
+    let legend = js("return document.getElementById('legend').innerText");
+    for item in ["bel(surface)", "goal surface", "target", "occluder", "camera cone"] {
+        assert!(legend.as_str().unwrap().contains(item), "{item}: {legend}");
+    }
+    let surfaces = js("return document.querySelectorAll('#map-0 rect[data-surface]').length");
+    let labels = js("return document.querySelectorAll('#map-0 .surface-label').length");
+    assert_eq!(labels, surfaces);
+    assert!(surfaces.as_u64().unwrap() >= 4);
+    let target = js("return document.querySelector('#map-0 rect[data-target]').getAttribute('fill')");
+    let shades = js("return [...document.querySelectorAll('#map-0 rect[data-surface]')].map(r => r.getAttribute('fill'))");
+    assert!(!shades.as_array().unwrap().contains(&target), "the target's colour is no surface's shade");
+    let shown = js("const r = document.querySelector('#map-0 rect[data-surface]'); \
+         const b = r.getBoundingClientRect(); \
+         r.dispatchEvent(new MouseEvent('mousemove', {clientX: b.x + 2, clientY: b.y + 2, bubbles: true})); \
+         const h = document.getElementById('hover'); \
+         return [r.dataset.surface, h.style.display, h.innerText];");
+    let shown = shown.as_array().unwrap();
+    assert_eq!(shown[1], "block");
+    assert!(shown[2].as_str().unwrap().starts_with(shown[0].as_str().unwrap()));
+    assert!(shown[2].as_str().unwrap().contains("bel(surface)"));
+    let tops = js("return [0, 1].map(i => document.getElementById('panel-' + i).getBoundingClientRect().top)");
+    assert_eq!(tops[0], tops[1], "the compared episodes stand side by side");
+    let png = driver.get(&format!("{s}/screenshot"));
+    use base64::Engine;
+    let bytes = base64::engine::general_purpose::STANDARD
+        .decode(png.as_str().unwrap())
+        .unwrap();
+    let shot = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("viewer-compare.png");
+    std::fs::write(&shot, bytes).unwrap();
+    ureq::delete(&format!("{}{s}", driver.base)).call().unwrap();
+}
