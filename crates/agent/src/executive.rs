@@ -610,7 +610,9 @@ impl Run<'_> {
     fn execute(&mut self, action: &str, args: &[Val]) -> Result<Next, EpisodeError> {
         match action {
             "move_base" => {
-                let path = args[1].as_path().ok_or(EpisodeError::MalformedStep("a move without a path"))?;
+                let path = args[1]
+                    .as_path()
+                    .ok_or(EpisodeError::MalformedStep("a move without a path"))?;
                 match self.sim.move_along(&path, &self.params.motion) {
                     Ok(t) => {
                         self.record.base_distance += path.length();
@@ -646,7 +648,9 @@ impl Run<'_> {
                 }
             },
             "place" => {
-                let pose = args[1].as_pose().ok_or(EpisodeError::MalformedStep("a place without a pose"))?;
+                let pose = args[1]
+                    .as_pose()
+                    .ok_or(EpisodeError::MalformedStep("a place without a pose"))?;
                 let surface = args[4]
                     .as_name()
                     .ok_or(EpisodeError::MalformedStep("a place without a surface"))?
@@ -676,8 +680,13 @@ impl Run<'_> {
             .as_name()
             .ok_or(EpisodeError::MalformedStep("a detect without a surface"))?
             .to_string();
-        let pb = args[3].as_pose().ok_or(EpisodeError::MalformedStep("a detect without a pose"))?;
-        let &(r, s) = self.index.get(&surface).ok_or(EpisodeError::MalformedStep("an unknown surface"))?;
+        let pb = args[3]
+            .as_pose()
+            .ok_or(EpisodeError::MalformedStep("a detect without a pose"))?;
+        let &(r, s) = self
+            .index
+            .get(&surface)
+            .ok_or(EpisodeError::MalformedStep("an unknown surface"))?;
         let t = self.sim.point_head(pb);
         let det = self.sim.detect(&self.h.target);
         self.record.detects += 1;

@@ -304,5 +304,8 @@ fn a_failing_belief_advisor_ends_the_episode_with_its_own_error() {
     };
     let (r, _) = run_episode_with(&h, &Priors::uniform(&h), &params, hooks);
     let failure = r.failure.unwrap_or_default();
-    assert!(failure.starts_with("the belief advisor's answer: "), "{failure}");
+    assert!(
+        failure.starts_with("the belief advisor's answer: "),
+        "{failure}"
+    );
 }

@@ -64,6 +64,10 @@ const MARGIN_L: f64 = 70.0;
 const MARGIN_R: f64 = 20.0;
 const MARGIN_T: f64 = 50.0;
 const MARGIN_B: f64 = 60.0;
+/// Text size of labels, ticks and legends, in pixels.
+const TEXT: f64 = 11.0;
+/// Text size of titles.
+const TITLE: f64 = 13.0;
 
 /// Round tick values covering [lo, hi].
 fn ticks(lo: f64, hi: f64) -> Vec<f64> {
@@ -120,14 +124,14 @@ fn frame(c: &mut Canvas, title: &str, y_label: &str, (lo, hi): (f64, f64), right
         lo,
         hi,
     };
-    c.text_anchored(w / 2.0, 18.0, 8.0, Color::BLACK, title, Anchor::Middle);
+    c.text_anchored(w / 2.0, 20.0, TITLE, Color::BLACK, title, Anchor::Middle);
     for t in ticks(lo, hi) {
         let y = f.y(t);
         c.line(f.x0, y, f.x1, y, Color::rgb(225, 225, 225), 1.0);
         c.text_anchored(
             f.x0 - 6.0,
             y + 4.0,
-            8.0,
+            TEXT,
             Color::BLACK,
             &fmt_tick(t),
             Anchor::End,
@@ -142,7 +146,7 @@ fn frame(c: &mut Canvas, title: &str, y_label: &str, (lo, hi): (f64, f64), right
         Color::BLACK,
         1.0,
     );
-    c.text(8.0, MARGIN_T - 12.0, 8.0, Color::BLACK, y_label);
+    c.text(8.0, MARGIN_T - 12.0, TEXT, Color::BLACK, y_label);
     f
 }
 
@@ -150,10 +154,9 @@ fn frame(c: &mut Canvas, title: &str, y_label: &str, (lo, hi): (f64, f64), right
 fn legend_width(series: &[Series]) -> f64 {
     let widest = series
         .iter()
-        .map(|s| s.label.chars().count())
-        .max()
-        .unwrap_or(0) as f64;
-    widest * 8.0 + 22.0
+        .map(|s| crate::font::text_width(TEXT, &s.label))
+        .fold(0.0, f64::max);
+    widest + 22.0
 }
 
 fn legend(c: &mut Canvas, series: &[Series], x: f64, y: f64) {
@@ -161,14 +164,14 @@ fn legend(c: &mut Canvas, series: &[Series], x: f64, y: f64) {
         x - 4.0,
         y - 12.0,
         legend_width(series),
-        series.len() as f64 * 14.0 + 6.0,
+        series.len() as f64 * 16.0 + 6.0,
         Some(Color::WHITE.alpha(230)),
         Some((Color::GREY, 1.0)),
     );
     for (i, s) in series.iter().enumerate() {
-        let yy = y + i as f64 * 14.0;
+        let yy = y + i as f64 * 16.0;
         c.rect(x, yy - 8.0, 10.0, 10.0, Some(Color::palette(i)), None);
-        c.text(x + 14.0, yy + 1.0, 8.0, Color::BLACK, &s.label);
+        c.text(x + 14.0, yy + 1.0, TEXT, Color::BLACK, &s.label);
     }
 }
 
@@ -209,7 +212,7 @@ impl BarChart {
                 let base = f.y(0.0f64.clamp(lo, hi));
                 if !v.is_finite() {
                     let (cx, grey) = (x + bar * 0.45, Color::GREY);
-                    c.text_anchored(cx, base - 4.0, 8.0, grey, "-", Anchor::Middle);
+                    c.text_anchored(cx, base - 4.0, TEXT, grey, "-", Anchor::Middle);
                     continue;
                 }
                 let (ya, yb) = (base, f.y(v));
@@ -241,7 +244,7 @@ impl BarChart {
             c.text_anchored(
                 gx + group * 0.4,
                 f.y1 + 16.0,
-                8.0,
+                TEXT,
                 Color::BLACK,
                 cat,
                 Anchor::Middle,
@@ -287,7 +290,7 @@ impl LineChart {
             c.text_anchored(
                 sx(t),
                 f.y1 + 16.0,
-                8.0,
+                TEXT,
                 Color::BLACK,
                 &label,
                 Anchor::Middle,
@@ -313,7 +316,7 @@ impl LineChart {
         c.text_anchored(
             (f.x0 + f.x1) / 2.0,
             f.y1 + 36.0,
-            8.0,
+            TEXT,
             Color::BLACK,
             &self.x_label,
             Anchor::Middle,
@@ -330,8 +333,8 @@ impl Heatmap {
         for (i, line) in self.title.lines().enumerate() {
             c.text_anchored(
                 width as f64 / 2.0,
-                14.0 + 11.0 * i as f64,
-                8.0,
+                16.0 + 15.0 * i as f64,
+                TITLE,
                 Color::BLACK,
                 line,
                 Anchor::Middle,
@@ -371,7 +374,7 @@ impl Heatmap {
                 None,
                 Some((Color::rgb(255, 60, 60), 2.0)),
             );
-            c.text(px + 2.0, py - 4.0, 8.0, Color::rgb(200, 0, 0), label);
+            c.text(px + 2.0, py - 4.0, TEXT, Color::rgb(200, 0, 0), label);
         }
         for i in 0..50 {
             let t = i as f64 / 49.0;
@@ -384,8 +387,8 @@ impl Heatmap {
                 None,
             );
         }
-        c.text(width as f64 - 40.0, y0 + 8.0, 8.0, Color::BLACK, "max");
-        c.text(width as f64 - 40.0, y0 + h, 8.0, Color::BLACK, "0");
+        c.text(width as f64 - 40.0, y0 + 8.0, TEXT, Color::BLACK, "max");
+        c.text(width as f64 - 40.0, y0 + h, TEXT, Color::BLACK, "0");
         c
     }
 }

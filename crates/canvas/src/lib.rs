@@ -14,9 +14,11 @@
 //! ```
 
 mod chart;
+mod font;
 mod raster;
 
 pub use chart::{BarChart, Heatmap, LineChart, Series};
+pub use font::text_width;
 
 /// An RGBA colour.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -101,36 +101,16 @@ impl Pixels {
     }
 
     fn text(&mut self, x: f64, y: f64, size: f64, c: Color, text: &str, anchor: Anchor) {
-        let scale = (size / 8.0).max(1.0).round() as i64;
-        let advance = 8 * scale;
-        let width = advance * text.chars().count() as i64;
+        let width = crate::font::text_width(size, text);
         let x0 = match anchor {
-            Anchor::Start => x.round() as i64,
-            Anchor::Middle => x.round() as i64 - width / 2,
-            Anchor::End => x.round() as i64 - width,
+            Anchor::Start => x,
+            Anchor::Middle => x - width / 2.0,
+            Anchor::End => x - width,
         };
-        let top = y.round() as i64 - 7 * scale;
-        for (i, ch) in text.chars().enumerate() {
-            let glyph = font8x8::legacy::BASIC_LEGACY
-                .get(ch as usize)
-                .copied()
-                .unwrap_or([0; 8]);
-            for (row, bits) in glyph.iter().enumerate() {
-                for col in 0..8 {
-                    if bits >> col & 1 == 1 {
-                        for dy in 0..scale {
-                            for dx in 0..scale {
-                                self.blend(
-                                    x0 + i as i64 * advance + col * scale + dx,
-                                    top + row as i64 * scale + dy,
-                                    c,
-                                );
-                            }
-                        }
-                    }
-                }
-            }
-        }
+        crate::font::rasterize(x0, y, size, text, |px, py, cov| {
+            let a = (f32::from(c.a) * cov.clamp(0.0, 1.0)).round() as u8;
+            self.blend(px, py, Color { a, ..c });
+        });
     }
 }
 
@@ -249,19 +229,21 @@ mod tests {
     }
 
     #[test]
-    fn text_is_drawn_in_eight_pixel_cells_placed_by_its_anchor() {
-        for (anchor, x, cells) in [
-            (Anchor::Start, 2.0, 2..18),
-            (Anchor::End, 18.0, 2..18),
-            (Anchor::Middle, 10.0, 2..18),
+    fn text_is_set_above_its_baseline_and_placed_by_its_anchor() {
+        let w = crate::font::text_width(12.0, "HI");
+        let cells = 2..(2 + w.ceil() as usize + 1);
+        for (anchor, x) in [
+            (Anchor::Start, 2.0),
+            (Anchor::End, 2.0 + w),
+            (Anchor::Middle, 2.0 + w / 2.0),
         ] {
-            let mut px = white(20, 10);
-            px.text(x, 8.0, 8.0, Color::BLACK, "HI", anchor);
+            let mut px = white(40, 14);
+            px.text(x, 12.0, 12.0, Color::BLACK, "HI", anchor);
             let p = painted(&px);
             assert!(!p.is_empty());
             assert!(
                 p.iter()
-                    .all(|&(x, y)| cells.contains(&x) && (1..9).contains(&y)),
+                    .all(|&(x, y)| cells.contains(&x) && (1..13).contains(&y)),
                 "{anchor:?}: {p:?}"
             );
         }

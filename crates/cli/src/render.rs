@@ -62,6 +62,7 @@ pub fn run(args: RenderArgs) -> Result<u8> {
     let overlay = Overlay {
         robot: Some((q, q.theta, &model)),
         path: path.as_ref(),
+        detects: &[],
     };
     world::render::render_with(&h, &overlay)
         .save(&args.output)

@@ -282,9 +282,16 @@ pub fn draw(h: &Household, r: &EpisodeRecord, path: &std::path::Path) -> Result<
         .last()
         .copied()
         .unwrap_or_else(|| h.start_config());
+    let detects: Vec<[f64; 2]> = r
+        .steps
+        .iter()
+        .filter(|s| s.action == "detect")
+        .map(|s| [s.config[0], s.config[1]])
+        .collect();
     let overlay = world::render::Overlay {
         robot: Some((end, end.theta, &model)),
         path: Some(&track),
+        detects: &detects,
     };
     world::render::render_with(h, &overlay)
         .save(path)

@@ -228,7 +228,14 @@ fn the_time_limit_holds_while_parsing_and_grounding_too() {
     // the search's own check never runs before the limit, so the watchdog ends it.
     let dir = repo("benchmarks/pddl-wide/caldera-sat18-adl");
     let (domain, problem) = (format!("{dir}/domain.pddl"), format!("{dir}/p16.pddl"));
-    let args = ["plan", &domain, &problem, "--time-limit", "0.001", "--json-stats"];
+    let args = [
+        "plan",
+        &domain,
+        &problem,
+        "--time-limit",
+        "0.001",
+        "--json-stats",
+    ];
     let (code, err) = run(&args);
     assert_eq!(code, Some(11), "{err}");
     assert!(err.contains("before the search could check it"), "{err}");

@@ -261,16 +261,26 @@ fn the_map_has_a_legend_labels_a_hover_box_and_compares_side_by_side() {
         )
     };
     let legend = js("return document.getElementById('legend').innerText");
-    for item in ["bel(surface)", "goal surface", "target", "occluder", "camera cone"] {
+    for item in [
+        "bel(surface)",
+        "goal surface",
+        "target",
+        "occluder",
+        "camera cone",
+    ] {
         assert!(legend.as_str().unwrap().contains(item), "{item}: {legend}");
     }
     let surfaces = js("return document.querySelectorAll('#map-0 rect[data-surface]').length");
     let labels = js("return document.querySelectorAll('#map-0 .surface-label').length");
     assert_eq!(labels, surfaces);
     assert!(surfaces.as_u64().unwrap() >= 4);
-    let target = js("return document.querySelector('#map-0 rect[data-target]').getAttribute('fill')");
+    let target =
+        js("return document.querySelector('#map-0 rect[data-target]').getAttribute('fill')");
     let shades = js("return [...document.querySelectorAll('#map-0 rect[data-surface]')].map(r => r.getAttribute('fill'))");
-    assert!(!shades.as_array().unwrap().contains(&target), "the target's colour is no surface's shade");
+    assert!(
+        !shades.as_array().unwrap().contains(&target),
+        "the target's colour is no surface's shade"
+    );
     let shown = js("const r = document.querySelector('#map-0 rect[data-surface]'); \
          const b = r.getBoundingClientRect(); \
          r.dispatchEvent(new MouseEvent('mousemove', {clientX: b.x + 2, clientY: b.y + 2, bubbles: true})); \
@@ -278,9 +288,14 @@ fn the_map_has_a_legend_labels_a_hover_box_and_compares_side_by_side() {
          return [r.dataset.surface, h.style.display, h.innerText];");
     let shown = shown.as_array().unwrap();
     assert_eq!(shown[1], "block");
-    assert!(shown[2].as_str().unwrap().starts_with(shown[0].as_str().unwrap()));
+    assert!(shown[2]
+        .as_str()
+        .unwrap()
+        .starts_with(shown[0].as_str().unwrap()));
     assert!(shown[2].as_str().unwrap().contains("bel(surface)"));
-    let tops = js("return [0, 1].map(i => document.getElementById('panel-' + i).getBoundingClientRect().top)");
+    let tops = js(
+        "return [0, 1].map(i => document.getElementById('panel-' + i).getBoundingClientRect().top)",
+    );
     assert_eq!(tops[0], tops[1], "the compared episodes stand side by side");
     let png = driver.get(&format!("{s}/screenshot"));
     use base64::Engine;

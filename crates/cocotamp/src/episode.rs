@@ -5,11 +5,11 @@ use crate::advice::Advice;
 use crate::method::{Method, PriorSource};
 use crate::pool::ModelPool;
 use crate::priors::{oracle, posterior};
-use agent::AdviceError;
 use agent::executive::{
     run_episode_with, Advice as BeliefAdvice, Consultation, EpisodeParams, EpisodeRecord, Hooks,
     Priors,
 };
+use agent::AdviceError;
 use llm::LanguageModel;
 use std::time::Instant;
 use world::Household;

@@ -207,7 +207,7 @@ mod tests {
         );
         // The first copy is busy, so the question inside needs a second one.
         let inner = failing.with(|_| failing.with(|_| ()).unwrap_err()).unwrap();
-        assert!(inner.contains("no memory"), "{inner}");
+        assert!(inner.to_string().contains("no memory"), "{inner}");
         assert_eq!(failing.copies(), 1);
     }
 }

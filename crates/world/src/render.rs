@@ -16,11 +16,15 @@ pub struct Overlay<'a> {
     pub robot: Option<(Config, f64, &'a RobotModel)>,
     /// A base path.
     pub path: Option<&'a Path>,
+    /// Where the robot stood at each detect, in order: numbered along the path.
+    pub detects: &'a [[f64; 2]],
 }
 
 /// Pixels per metre.
 const SCALE: f64 = 36.0;
 const MARGIN: f64 = 30.0;
+/// Text size of room and surface names, in pixels.
+const LABEL: f64 = 10.0;
 
 struct View {
     min_x: f64,
@@ -74,10 +78,16 @@ pub fn render_with(h: &Household, overlay: &Overlay) -> Canvas {
     if let Some((q, pan, model)) = overlay.robot {
         draw_robot(&mut c, &v, &q, pan, model);
     }
+    // Names on a light ground, so that no path or robot hides them; the numbers of
+    // the looks over them.
+    for room in &h.rooms {
+        draw_labels(&mut c, &v, h, room);
+    }
+    draw_detects(&mut c, &v, overlay.detects);
     c.text(
         MARGIN,
         ht as f64 - 8.0,
-        8.0,
+        11.0,
         Color::BLACK,
         &format!(
             "{} seed {}: fetch {} (red) to {} (green)",
@@ -87,16 +97,14 @@ pub fn render_with(h: &Household, overlay: &Overlay) -> Canvas {
     c
 }
 
-/// Draws a room's floor and name, and its surfaces with their occluders, objects
-/// (the target in red) and labels (the goal outlined in green).
+/// Draws a room's floor and its surfaces with their occluders and objects (the target
+/// in red; the goal outlined in green).
 fn draw_room(c: &mut Canvas, v: &View, h: &Household, room: &Room) {
     let floor = Aabb {
         center: [room.center[0], room.center[1], 0.0],
         size: [room.size[0], room.size[1], 0.0],
     };
     v.rect(c, &floor, Some(Color::rgb(245, 240, 230)), None);
-    let (lx, ly) = v.px(room.center[0], room.center[1] + room.size[1] / 2.0 - 0.4);
-    c.text_anchored(lx, ly, 8.0, Color::BLACK, &room.name, Anchor::Middle);
     for s in &room.surfaces {
         let goal = s.name == h.goal_surface;
         let stroke = goal.then_some((Color::rgb(0, 170, 60), 4.0));
@@ -116,16 +124,71 @@ fn draw_room(c: &mut Canvas, v: &View, h: &Household, room: &Room) {
             };
             v.rect(c, &big, Some(color), None);
         }
+    }
+}
+
+/// Writes a room's name and its surfaces' names (the goal's marked).
+fn draw_labels(c: &mut Canvas, v: &View, h: &Household, room: &Room) {
+    let (lx, ly) = v.px(room.center[0], room.center[1] + room.size[1] / 2.0 - 0.4);
+    label(c, lx, ly, LABEL + 1.0, Color::BLACK, &room.name);
+    for s in &room.surfaces {
         let (sx, sy) = v.px(
             s.body.center[0],
-            s.body.center[1] - s.body.size[1] / 2.0 - 0.35,
+            s.body.center[1] - s.body.size[1] / 2.0 - 0.4,
         );
-        let label = if goal {
+        let text = if s.name == h.goal_surface {
             format!("{} (goal)", s.kind)
         } else {
             s.kind.clone()
         };
-        c.text_anchored(sx, sy, 8.0, Color::rgb(30, 60, 140), &label, Anchor::Middle);
+        label(c, sx, sy, LABEL, Color::rgb(30, 60, 140), &text);
+    }
+}
+
+/// Text centred at x on a translucent white ground.
+fn label(c: &mut Canvas, x: f64, y: f64, size: f64, color: Color, text: &str) {
+    let w = canvas::text_width(size, text);
+    let ground = Color::WHITE.alpha(200);
+    c.rect(
+        x - w / 2.0 - 2.0,
+        y - size * 0.8,
+        w + 4.0,
+        size + 1.0,
+        Some(ground),
+        None,
+    );
+    c.text_anchored(x, y, size, color, text, Anchor::Middle);
+}
+
+/// Numbers the places the robot looked from (1 = the first detect); looks from one
+/// place share a label ("3,4").
+fn draw_detects(c: &mut Canvas, v: &View, detects: &[[f64; 2]]) {
+    let mut places: Vec<([f64; 2], Vec<usize>)> = Vec::new();
+    for (k, p) in detects.iter().enumerate() {
+        let near = places
+            .iter_mut()
+            .find(|(q, _)| (q[0] - p[0]).hypot(q[1] - p[1]) < 0.4);
+        match near {
+            Some((_, ks)) => ks.push(k + 1),
+            None => places.push((*p, vec![k + 1])),
+        }
+    }
+    let ink = Color::rgb(120, 20, 100);
+    for (p, ks) in &places {
+        let (x, y) = v.px(p[0], p[1]);
+        c.circle(x, y, 4.0, ink);
+        let text: Vec<String> = ks.iter().map(|k| k.to_string()).collect();
+        let text = text.join(",");
+        let w = canvas::text_width(9.0, &text);
+        c.rect(
+            x + 4.0,
+            y - 16.0,
+            w + 4.0,
+            11.0,
+            Some(Color::WHITE.alpha(215)),
+            Some((ink, 1.0)),
+        );
+        c.text(x + 6.0, y - 7.5, 9.0, ink, &text);
     }
 }
 
@@ -192,5 +255,37 @@ mod tests {
             assert_eq!(c.width(), (width * SCALE + 2.0 * MARGIN) as u32);
             assert!(c.to_svg().contains(&h.target));
         }
+    }
+
+    #[test]
+    fn names_are_drawn_over_the_robot_and_looks_are_numbered_by_place() {
+        let h = Household::sample(Layout::parse("2/4").unwrap(), 1).unwrap();
+        let model = RobotModel::default();
+        let goal = h.surface(&h.goal_surface).unwrap();
+        // The robot right on the goal surface's label.
+        let q = Config::new(
+            goal.body.center[0],
+            goal.body.center[1] - goal.body.size[1] / 2.0 - 0.4,
+            0.0,
+        );
+        let looks = [[1.0, 1.0], [1.1, 1.05], [4.0, 2.0]];
+        let overlay = Overlay {
+            robot: Some((q, 0.0, &model)),
+            path: None,
+            detects: &looks,
+        };
+        let svg = render_with(&h, &overlay).to_svg();
+        let robot = svg.find("<circle").expect("the robot");
+        let label = svg.find("(goal)</text>").expect("the goal's label");
+        assert!(label > robot, "the label is drawn after (over) the robot");
+        assert!(
+            svg.contains(">1,2</text>"),
+            "two looks from one place share a label"
+        );
+        assert!(svg.contains(">3</text>"));
+        assert!(
+            svg.find(">3</text>").unwrap() > label,
+            "numbers over the names"
+        );
     }
 }
