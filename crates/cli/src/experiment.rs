@@ -415,6 +415,7 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
     calibrated(&mut study, &backend)?;
     let mut results = ResultsDir::open(&out, &study, args.resume)?;
     let shard = args.shard.unwrap_or(Shard::ALL);
+    results.claim(shard)?;
     let todo = results.pending(shard);
     announce(&study, &out, shard);
     let methods = built(&study.methods)?;

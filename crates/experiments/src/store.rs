@@ -15,6 +15,8 @@ use std::path::{Path, PathBuf};
 
 const STUDY: &str = "study.toml";
 const EPISODES: &str = "episodes.jsonl";
+/// The shard a folder holds (`K/N`), written when it is first run.
+const SHARD: &str = "shard";
 /// The per-episode table a report writes (what a folder keeps when its records are
 /// not kept).
 const EXPORT: &str = "episodes.csv";
@@ -132,6 +134,28 @@ impl ResultsDir {
     /// The jobs already recorded.
     pub fn done(&self) -> std::collections::BTreeSet<Job> {
         self.records.iter().filter_map(job_of).collect()
+    }
+
+    /// Claims the folder for `shard`: a new folder remembers it; a folder made for
+    /// another shard (a resubmitted task with another count, a whole-study run into
+    /// a shard's folder) is refused with the shard it holds, so that no run mixes two
+    /// slicings of one study. Folders from before the shard was kept take any.
+    pub fn claim(&self, shard: crate::Shard) -> Result<(), Error> {
+        let path = self.dir.join(SHARD);
+        let this = format!("{}/{}", shard.index, shard.count);
+        match std::fs::read_to_string(&path) {
+            Ok(held) if held.trim() == this => Ok(()),
+            Ok(held) => Err(Error::Results(format!(
+                "{} holds shard {} of the study; resume it with --shard {}",
+                self.dir.display(),
+                held.trim(),
+                held.trim()
+            ))),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                write_atomic(&path, format!("{this}\n").as_bytes())
+            }
+            Err(e) => Err(Error::io(&path, e)),
+        }
     }
 
     /// The jobs of `shard` not yet recorded, in the study's order.
@@ -457,5 +481,22 @@ mod tests {
         rb.append(record(0)).unwrap();
         let err = merge(&root.path().join("m2"), &[a, b]).err().unwrap();
         assert!(err.to_string().contains("more than once"), "{err}");
+    }
+
+    #[test]
+    fn a_folder_keeps_the_shard_it_was_made_for() {
+        let root = tempfile::tempdir().unwrap();
+        let dir = root.path().join("s");
+        let half = crate::Shard::parse("0/2").unwrap();
+        {
+            let r = ResultsDir::open(&dir, &study(), false).unwrap();
+            r.claim(half).unwrap();
+        }
+        let r = ResultsDir::open(&dir, &study(), true).unwrap();
+        r.claim(half).unwrap();
+        for other in [crate::Shard::ALL, crate::Shard::parse("0/3").unwrap()] {
+            let e = r.claim(other).unwrap_err().to_string();
+            assert!(e.contains("holds shard 0/2") && e.contains("--shard 0/2"), "{e}");
+        }
     }
 }
