@@ -525,6 +525,13 @@ impl Run<'_> {
                 stats: report.stats.to_string(),
             });
         };
+        tracing::debug!(
+            replan = self.record.replans,
+            steps = plan.steps.len(),
+            seconds,
+            actions = %plan.steps.iter().map(|s| s.action.as_str()).collect::<Vec<_>>().join(" "),
+            "planned"
+        );
         if plan.steps.is_empty() {
             return self.confirm();
         }
@@ -724,6 +731,13 @@ impl Run<'_> {
             .update(&obs, &self.params.belief, &mut self.rng, |p| {
                 scene.visible(&cam, p, &support)
             })?;
+        tracing::debug!(
+            surface = %surface,
+            found = found.is_some(),
+            seen = seen.len(),
+            p_detect_before = self.belief.detect_probability(r, s),
+            "detected"
+        );
         if let Some(p) = found {
             self.state = TargetState::Located(p, surface.clone());
         } else {

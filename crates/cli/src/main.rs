@@ -164,6 +164,7 @@ fn main() -> ExitCode {
     let cli = Cli::parse();
     say::set_quiet(cli.quiet);
     say::set_verbose(cli.verbose);
+    say::init_logging(cli.verbose);
     // A panic is a bug: it is printed by the hook and ends in the internal code.
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| dispatch(cli))) {
         Ok(Ok(code)) => ExitCode::from(code),

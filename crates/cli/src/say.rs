@@ -58,6 +58,30 @@ macro_rules! detail {
     };
 }
 
+/// Sends the libraries' `tracing` events to standard error: those `RUST_LOG` selects
+/// (`RUST_LOG=planner=debug,streams=debug`, as `env_logger` and `tracing` users
+/// write it), else with `-v` the informational ones (`info`), else none.
+pub fn init_logging(verbose: bool) {
+    use tracing_subscriber::EnvFilter;
+    let filter = match std::env::var("RUST_LOG") {
+        Ok(spec) if !spec.trim().is_empty() => match EnvFilter::try_new(&spec) {
+            Ok(f) => f,
+            Err(e) => {
+                eprintln!("warning: RUST_LOG={spec:?} is not a filter ({e}); logging off");
+                return;
+            }
+        },
+        _ if verbose => EnvFilter::new("info"),
+        _ => return,
+    };
+    use std::io::IsTerminal;
+    let _ = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .with_ansi(std::io::stderr().is_terminal())
+        .try_init();
+}
+
 /// Whether `-q` was given.
 pub fn quiet() -> bool {
     QUIET.load(Ordering::Relaxed)

@@ -242,3 +242,32 @@ fn the_time_limit_holds_while_parsing_and_grounding_too() {
     let stats: serde_json::Value = serde_json::from_str(err.lines().last().unwrap()).unwrap();
     assert_eq!(stats["status"], "budget");
 }
+
+#[test]
+fn rust_log_shows_the_libraries_events_and_a_bad_filter_is_only_a_warning() {
+    let domain = repo("benchmarks/pddl/gripper/domain.pddl");
+    let problem = repo("benchmarks/pddl/gripper/prob01.pddl");
+    let run_with = |log: &str| {
+        let out = Command::new(env!("CARGO_BIN_EXE_cocotamp"))
+            .args(["plan", &domain, &problem, "-q"])
+            .env("RUST_LOG", log)
+            .output()
+            .unwrap();
+        (
+            out.status.code(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    };
+    let (code, err) = run_with("planner=debug");
+    assert_eq!(code, Some(0), "{err}");
+    assert!(
+        err.contains("planner: grounded facts=") && err.contains("status=\"solved\""),
+        "{err}"
+    );
+    let (code, err) = run_with("planner=[");
+    assert_eq!(code, Some(0), "{err}");
+    assert!(
+        err.contains("warning: RUST_LOG") && !err.contains("grounded"),
+        "{err}"
+    );
+}

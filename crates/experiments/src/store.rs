@@ -99,6 +99,7 @@ impl ResultsDir {
         let episodes = dir.join(EPISODES);
         let (records, good_len) = read_records(&episodes)?;
         check_jobs(&episodes, study, &records)?;
+        tracing::debug!(folder = %dir.display(), records = records.len(), "results folder opened");
         let file = OpenOptions::new()
             .create(true)
             .append(true)
@@ -496,7 +497,10 @@ mod tests {
         r.claim(half).unwrap();
         for other in [crate::Shard::ALL, crate::Shard::parse("0/3").unwrap()] {
             let e = r.claim(other).unwrap_err().to_string();
-            assert!(e.contains("holds shard 0/2") && e.contains("--shard 0/2"), "{e}");
+            assert!(
+                e.contains("holds shard 0/2") && e.contains("--shard 0/2"),
+                "{e}"
+            );
         }
     }
 }

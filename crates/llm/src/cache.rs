@@ -91,6 +91,7 @@ impl AnswerCache {
             .query_row(ANSWER, params![key], |r| r.get(0))
             .optional()
             .map_err(|e| self.err(e))?;
+        tracing::trace!(key, hit = text.is_some(), "answer cache");
         text.map(|t| serde_json::from_str(&t).map_err(|e| self.err(format!("entry {key}: {e}"))))
             .transpose()
     }

@@ -67,6 +67,7 @@ impl EmbeddedModel {
                 fetch: "scripts/fetch-models".into(),
             });
         }
+        tracing::info!(path = %path.display(), "loading the language model");
         let sha256 = file_sha256(path).map_err(|e| err(e.to_string()))?;
         let mut file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
         let len = file.metadata().map_err(|e| err(e.to_string()))?.len();
@@ -286,7 +287,14 @@ impl LanguageModel for EmbeddedModel {
             .map(|c| self.single_token(c))
             .collect::<Result<_, _>>()?;
         let prompt = self.chat_ids(chat)?;
+        let t = std::time::Instant::now();
         let lp = self.run_prompt(&prompt)?;
+        tracing::debug!(
+            prompt_tokens = prompt.len(),
+            options = ids.len(),
+            seconds = t.elapsed().as_secs_f64(),
+            "next-token question answered"
+        );
         Ok(ids.iter().map(|&i| lp[i as usize] as f64).collect())
     }
 

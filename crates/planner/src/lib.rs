@@ -158,9 +158,33 @@ fn solve_task(
 ) -> Result<PlanResult, PlanError> {
     let task = Arc::new(task);
     let ground_time = t0.elapsed();
+    tracing::debug!(
+        facts = task.num_facts(),
+        operators = task.operators.len(),
+        axioms = task.axioms.len(),
+        levels = layers.len() + 1,
+        seconds = ground_time.as_secs_f64(),
+        "grounded"
+    );
     let t1 = Instant::now();
     let (status, stats) = search_levels(&task, config, budget, t0, layers);
+    tracing::debug!(
+        status = ?status_name(&status),
+        expanded = stats.expanded,
+        evaluated = stats.evaluated,
+        seconds = t1.elapsed().as_secs_f64(),
+        "searched"
+    );
     Ok(result_of(&task, status, stats, ground_time, t1.elapsed()))
+}
+
+/// A short name of how a search ended, for logs.
+fn status_name(status: &Status) -> &'static str {
+    match status {
+        Status::Solved(_) => "solved",
+        Status::Unsolvable => "unsolvable",
+        Status::BudgetExhausted(_) => "budget exhausted",
+    }
 }
 
 /// The result of a search of `task` that ended with `status`.

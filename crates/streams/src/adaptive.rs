@@ -64,6 +64,12 @@ pub fn solve_adaptive(
         let extra = a.f.extra(&o);
         let raw = a.f.s.search_raw(start, Some(&extra))?;
         let stream_plan = raw.as_ref().map(|r| a.f.stream_plan(&o, r, a.lean));
+        tracing::debug!(
+            level,
+            stream_calls = ?stream_plan.as_ref().map(Vec::len),
+            queued = a.queue.len(),
+            "adaptive: optimistic plan"
+        );
         if options.verbose {
             a.trace(level, stream_plan.as_ref().map(Vec::len));
         }

@@ -82,6 +82,12 @@ pub fn solve_focused(
         let o = f.explore(level);
         let extra = f.extra(&o);
         let Some(raw) = f.s.search_raw(start, Some(&extra))? else {
+            tracing::debug!(
+                level,
+                optimistic_facts = extra.facts.len(),
+                disabled = f.disabled.len(),
+                "focused: no optimistic plan"
+            );
             if options.verbose {
                 eprintln!(
                     "level {level}: no optimistic plan ({} optimistic facts, {} disabled)",
@@ -119,6 +125,12 @@ pub fn solve_focused(
             lean = true;
             continue;
         }
+        tracing::debug!(
+            level,
+            steps = raw.steps.len(),
+            stream_calls = stream_plan.len(),
+            "focused: optimistic plan"
+        );
         if options.verbose {
             eprintln!(
                 "level {level}: optimistic plan of {} steps needs {} stream call(s)",

@@ -86,6 +86,13 @@ pub fn solve_incremental(
             return Ok(run.report(Outcome::Solved(plan)));
         }
         let pending = run.instances.iter().any(|i| !i.exhausted);
+        tracing::debug!(
+            level,
+            facts = run.facts.len(),
+            calls = called,
+            pending,
+            "incremental: no plan"
+        );
         if options.verbose {
             eprintln!(
                 "level {level}: {} facts, {called} calls, no plan{}",
