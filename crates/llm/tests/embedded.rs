@@ -189,13 +189,15 @@ fn same_as_fresh(reused: &mut EmbeddedModel, fresh: &mut EmbeddedModel, chat: &C
 
 /// LGBU asks about rooms and about surfaces by turns: each prompt starts from the
 /// earlier prompt that shares the most with it (the one of its kind, parked while the
-/// other kind ran), and gets the same bits as from scratch.
+/// other kind ran), and gets the same bits as from scratch. The parking is the same
+/// code for every architecture (prefix reuse itself is checked on both files below),
+/// so the small model runs it: on Qwen it took most of a minute of CI.
 #[test]
 fn alternating_questions_start_from_the_parked_prompt_of_their_kind() {
-    let Some(mut reused) = model(QWEN) else {
+    let Some(mut reused) = model(SMOLLM) else {
         return;
     };
-    let mut fresh = model(QWEN).unwrap();
+    let mut fresh = model(SMOLLM).unwrap();
     let update = |belief: &[(&str, f64)], visibility: f64| {
         llm::prompts::lgbu(&llm::prompts::LgbuObservation {
             object: "toaster".into(),
