@@ -235,3 +235,80 @@ def test_discrete_tamp_gives_the_rust_examples_plan():
     steps, rust_cost = rust
     assert [(a.name, tuple(a.args)) for a in plan] == steps
     assert cost == rust_cost
+
+
+CLEAN_DOMAIN = """
+(define (domain cleaning)
+  (:requirements :strips :quantified-preconditions :disjunctive-preconditions)
+  (:predicates (block ?b) (clean ?b) (wiped ?b ?w) (wipe ?w))
+  (:action clean
+    :parameters (?b ?w)
+    :precondition (and (block ?b) (wiped ?b ?w))
+    :effect (clean ?b)))
+"""
+
+CLEAN_STREAMS = """
+(define (stream cleaning)
+  (:stream sample-wipe
+    :inputs (?b)
+    :domain (block ?b)
+    :outputs (?w)
+    :certified (and (wipe ?w) (wiped ?b ?w))))
+"""
+
+
+def cleaning_problem(goal):
+    from cocotamp.pddlstream.language.constants import Exists  # noqa: F401 (imported as users do)
+    init = [("block", b) for b in ("a", "b", "c")]
+    stream_map = {"sample-wipe": from_fn(lambda b: ("wipe-" + b,))}
+    return PDDLProblem(CLEAN_DOMAIN, {}, CLEAN_STREAMS, stream_map, init, goal)
+
+
+def test_quantified_goals_bind_their_variables_and_plans_hold_stream_values():
+    from cocotamp.pddlstream.language.constants import Exists, ForAll, Imply
+    every = ForAll(["?b"], Imply(("block", "?b"), ("clean", "?b")))
+    plan, _, _ = solve(cleaning_problem(every), algorithm="adaptive", unit_costs=True)
+    assert sorted(args[0] for _, args in plan) == ["a", "b", "c"]
+    assert all(args[1] == "wipe-" + args[0] for _, args in plan)
+    some = Exists(["?b"], And(("block", "?b"), ("clean", "?b")))
+    plan, _, _ = solve(cleaning_problem(some), algorithm="focused", unit_costs=True)
+    assert len(plan) == 1 and plan[0][0] == "clean"
+    with pytest.raises(ValueError, match=r"\?name"):
+        solve(cleaning_problem(Exists(["b"], ("clean", "b"))), algorithm="focused")
+
+
+FLUENT_DOMAIN = """
+(define (domain fluent-push)
+  (:requirements :strips)
+  (:predicates (conf ?q) (at ?q) (free ?q) (motion ?q1 ?q2) (reached ?q))
+  (:action move
+    :parameters (?q1 ?q2)
+    :precondition (and (at ?q1) (motion ?q1 ?q2))
+    :effect (and (at ?q2) (not (at ?q1)) (reached ?q2))))
+"""
+
+FLUENT_STREAMS = """
+(define (stream fluent-push)
+  (:stream plan-motion
+    :inputs (?q1 ?q2)
+    :domain (and (conf ?q1) (conf ?q2))
+    :fluents (at)
+    :certified (motion ?q1 ?q2)))
+"""
+
+
+def test_a_fluent_stream_is_called_with_the_plan_steps_fluent_facts():
+    seen = []
+
+    def motion(q1, q2, fluents=None):
+        seen.append(fluents)
+        # A motion exists only from where the robot is in the state it serves.
+        return ("at", q1) in fluents
+
+    init = [("conf", q) for q in (0, 1, 2)] + [("at", 0)]
+    stream_map = {"plan-motion": from_test(motion)}
+    problem = PDDLProblem(FLUENT_DOMAIN, {}, FLUENT_STREAMS, stream_map, init, ("reached", 2))
+    plan, _, _ = solve(problem, algorithm="focused", unit_costs=True)
+    assert plan is not None and plan[-1].args[1] == 2
+    assert seen and all(isinstance(f, list) for f in seen)
+    assert all(all(fact[0] == "at" for fact in f) for f in seen)

@@ -57,6 +57,7 @@ pub fn stream_map(
         let imp = PyStream {
             f: f.unbind(),
             arity: (s.inputs.len(), s.outputs.len()),
+            fluent: !s.fluents.is_empty(),
         };
         m = m.stream(&s.name, Box::new(imp));
     }
@@ -127,8 +128,18 @@ pub fn init(p: &mut StreamProblem, init: &[Bound<'_, PyTuple>]) -> PyResult<()> 
     Ok(())
 }
 
-/// A goal formula: `(predicate, value, …)` atoms under `and`, `or`, `not`, `imply`.
+/// A goal formula: `(predicate, value, …)` atoms under `and`, `or`, `not`, `imply`,
+/// `exists` and `forall` (`Exists(["?b"], ("On", "?b", region))`: inside, the strings
+/// that name a quantified variable are that variable).
 pub fn formula(p: &mut StreamProblem, f: &Bound<'_, PyAny>) -> PyResult<Formula> {
+    formula_in(p, f, &mut Vec::new())
+}
+
+fn formula_in(
+    p: &mut StreamProblem,
+    f: &Bound<'_, PyAny>,
+    scope: &mut Vec<String>,
+) -> PyResult<Formula> {
     let t = f
         .downcast::<PyTuple>()
         .map_err(|_| PyValueError::new_err(format!("a goal formula must be a tuple, got {f}")))?;
@@ -137,29 +148,42 @@ pub fn formula(p: &mut StreamProblem, f: &Bound<'_, PyAny>) -> PyResult<Formula>
         return Ok(Formula::True);
     };
     let head: String = head.extract()?;
-    let sub = |p: &mut StreamProblem| -> PyResult<Vec<Formula>> {
-        rest.iter().map(|x| formula(p, x)).collect()
+    let mut sub = |p: &mut StreamProblem, scope: &mut Vec<String>| -> PyResult<Vec<Formula>> {
+        rest.iter().map(|x| formula_in(p, x, scope)).collect()
     };
     Ok(match head.to_lowercase().as_str() {
-        "and" => Formula::And(sub(p)?),
-        "or" => Formula::Or(sub(p)?),
-        "not" if rest.len() == 1 => Formula::Not(Box::new(formula(p, &rest[0])?)),
+        "and" => Formula::And(sub(p, scope)?),
+        "or" => Formula::Or(sub(p, scope)?),
+        "not" if rest.len() == 1 => Formula::Not(Box::new(formula_in(p, &rest[0], scope)?)),
         "imply" if rest.len() == 2 => {
-            let mut v = sub(p)?;
+            let mut v = sub(p, scope)?;
             let b = v.pop().expect("two");
             Formula::Imply(Box::new(v.pop().expect("two")), Box::new(b))
         }
-        "exists" | "forall" => {
-            return Err(PyValueError::new_err(format!(
-                "`{head}` goals are not supported by the Python API yet: ground them, or put them in the domain as a derived predicate"
-            )))
+        q @ ("exists" | "forall") if rest.len() == 2 => {
+            let vars = variables(&rest[0], q)?;
+            let depth = scope.len();
+            scope.extend(vars.iter().map(|v| v.name.clone()));
+            let body = formula_in(p, &rest[1], scope);
+            scope.truncate(depth);
+            let body = Box::new(body?);
+            if q == "exists" {
+                Formula::Exists(vars, body)
+            } else {
+                Formula::Forall(vars, body)
+            }
         }
         _ => {
             let args = rest
                 .iter()
-                .map(|a| {
-                    let id = object(p, a);
-                    Term::Const(p.objects.get(id).name.clone())
+                .map(|a| match a.extract::<String>() {
+                    Ok(v) if scope.iter().any(|s| s.eq_ignore_ascii_case(&v)) => {
+                        Term::Var(v.to_lowercase())
+                    }
+                    _ => {
+                        let id = object(p, a);
+                        Term::Const(p.objects.get(id).name.clone())
+                    }
                 })
                 .collect();
             Formula::Atom(Atom {
@@ -169,6 +193,31 @@ pub fn formula(p: &mut StreamProblem, f: &Bound<'_, PyAny>) -> PyResult<Formula>
             })
         }
     })
+}
+
+/// The variables of a quantifier: `["?b", "?p"]`, each `?name`, untyped (`object`).
+fn variables(v: &Bound<'_, PyAny>, q: &str) -> PyResult<Vec<pddl::ast::Typed>> {
+    let names: Vec<String> = v.extract().map_err(|_| {
+        PyValueError::new_err(format!(
+            "`{q}` takes a list of variable names such as [\"?b\"], got {v}"
+        ))
+    })?;
+    names
+        .into_iter()
+        .map(|n| {
+            if n.starts_with('?') && n.len() > 1 {
+                Ok(pddl::ast::Typed {
+                    name: n.to_lowercase(),
+                    types: vec!["object".into()],
+                    span: pddl::Span::default(),
+                })
+            } else {
+                Err(PyValueError::new_err(format!(
+                    "`{q}`: a variable is written `?name`, got {n:?}"
+                )))
+            }
+        })
+        .collect()
 }
 
 /// The plan as `[(action, (value, …))]` of the user's objects.

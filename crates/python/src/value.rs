@@ -115,6 +115,10 @@ pub struct PyStream {
     pub f: Py<PyAny>,
     /// (inputs, outputs), from the stream file.
     pub arity: (usize, usize),
+    /// Whether the stream declares `:fluents`: then, as in PDDLStream, it is called
+    /// with `fluents=[(predicate, value, …), …]`, the fluent facts of the plan step
+    /// it serves.
+    pub fluent: bool,
 }
 
 impl StreamImpl for PyStream {
@@ -122,10 +126,11 @@ impl StreamImpl for PyStream {
         self.arity
     }
 
-    fn start(&self, inputs: &[Value], _fluents: &Fluents) -> Box<dyn Generator> {
+    fn start(&self, inputs: &[Value], fluents: &Fluents) -> Box<dyn Generator> {
         Box::new(PyGenerator {
             f: Python::with_gil(|py| self.f.clone_ref(py)),
             inputs: inputs.to_vec(),
+            fluents: self.fluent.then(|| fluents.to_vec()),
             outputs: self.arity.1,
             it: None,
             done: false,
@@ -136,6 +141,7 @@ impl StreamImpl for PyStream {
 struct PyGenerator {
     f: Py<PyAny>,
     inputs: Vec<Value>,
+    fluents: Option<Vec<(String, Vec<Value>)>>,
     outputs: usize,
     it: Option<Py<PyIterator>>,
     done: bool,
@@ -145,7 +151,15 @@ impl PyGenerator {
     fn step(&mut self, py: Python<'_>) -> PyResult<Outputs> {
         if self.it.is_none() {
             let args: Vec<Py<PyAny>> = self.inputs.iter().map(|v| to_python(py, v)).collect();
-            let r = self.f.call1(py, PyTuple::new(py, args)?)?;
+            let args = PyTuple::new(py, args)?;
+            let r = match &self.fluents {
+                None => self.f.call1(py, args)?,
+                Some(facts) => {
+                    let kwargs = pyo3::types::PyDict::new(py);
+                    kwargs.set_item("fluents", fluent_list(py, facts)?)?;
+                    self.f.call(py, args, Some(&kwargs))?
+                }
+            };
             self.it = Some(r.bind(py).try_iter()?.unbind());
         }
         let it = self.it.as_ref().expect("started").bind(py).clone();
@@ -171,6 +185,23 @@ impl PyGenerator {
         }
         Ok(out)
     }
+}
+
+/// Fluent facts as PDDLStream gives them: a list of `(predicate, value, …)` tuples.
+fn fluent_list<'py>(
+    py: Python<'py>,
+    facts: &[(String, Vec<Value>)],
+) -> PyResult<Bound<'py, pyo3::types::PyList>> {
+    let tuples = facts
+        .iter()
+        .map(|(name, args)| {
+            let mut items: Vec<Py<PyAny>> =
+                vec![name.clone().into_pyobject(py)?.into_any().unbind()];
+            items.extend(args.iter().map(|v| to_python(py, v)));
+            PyTuple::new(py, items)
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    pyo3::types::PyList::new(py, tuples)
 }
 
 impl Generator for PyGenerator {

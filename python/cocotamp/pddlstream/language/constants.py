@@ -38,12 +38,12 @@ def Equal(expression, value):
 
 
 def Exists(parameters, expression):
-    """An existential formula (not yet accepted in goals by cocotamp)."""
+    """An existential formula: `Exists(["?b"], ("On", "?b", region))`."""
     return ("exists", tuple(parameters), expression)
 
 
 def ForAll(parameters, expression):
-    """A universal formula (not yet accepted in goals by cocotamp)."""
+    """A universal formula: `ForAll(["?b"], Imply(("Block", "?b"), ("Clean", "?b")))`."""
     return ("forall", tuple(parameters), expression)
 
 

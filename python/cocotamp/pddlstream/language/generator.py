@@ -12,8 +12,9 @@ class ListGenFn:
         self.fn = fn
         self.name = name
 
-    def __call__(self, *inputs):
-        return iter(self.fn(*inputs))
+    def __call__(self, *inputs, **kwargs):
+        # kwargs: `fluents=[...]` for a stream with `:fluents`, as PDDLStream passes it.
+        return iter(self.fn(*inputs, **kwargs))
 
     def __repr__(self):
         return "{}({!r})".format(self.name, getattr(self.fn, "__name__", self.fn))
@@ -21,47 +22,48 @@ class ListGenFn:
 
 def from_list_gen_fn(list_gen_fn):
     """Each item the generator yields is a list of output tuples."""
-    return ListGenFn(lambda *inputs: (list(batch or []) for batch in list_gen_fn(*inputs)), "from_list_gen_fn")
+    return ListGenFn(lambda *inputs, **kw: (list(batch or []) for batch in list_gen_fn(*inputs, **kw)),
+                     "from_list_gen_fn")
 
 
 def from_gen_fn(gen_fn):
     """Each item the generator yields is one output tuple (or None: nothing this time)."""
-    def batches(*inputs):
-        for outputs in gen_fn(*inputs):
+    def batches(*inputs, **kw):
+        for outputs in gen_fn(*inputs, **kw):
             yield [] if outputs is None else [tuple(outputs)]
     return ListGenFn(batches, "from_gen_fn")
 
 
 def from_gen(gen):
     """Output tuples from a generator that takes no inputs."""
-    return from_gen_fn(lambda *inputs: gen)
+    return from_gen_fn(lambda *inputs, **kw: gen)
 
 
 def from_sampler(sampler, max_attempts=None):
     """A new output tuple from `sampler(*inputs)` at every call, without end."""
-    def batches(*inputs):
+    def batches(*inputs, **kw):
         while True:
-            outputs = sampler(*inputs)
+            outputs = sampler(*inputs, **kw)
             yield [] if outputs is None else [tuple(outputs)]
     return ListGenFn(batches, "from_sampler")
 
 
 def from_list_fn(list_fn):
     """One call: `list_fn(*inputs)` is the list of output tuples (None: none)."""
-    return ListGenFn(lambda *inputs: iter([list(list_fn(*inputs) or [])]), "from_list_fn")
+    return ListGenFn(lambda *inputs, **kw: iter([list(list_fn(*inputs, **kw) or [])]), "from_list_fn")
 
 
 def from_fn(fn):
     """One call: `fn(*inputs)` is the output tuple, or None when there is none."""
-    def batches(*inputs):
-        outputs = fn(*inputs)
+    def batches(*inputs, **kw):
+        outputs = fn(*inputs, **kw)
         return iter([[] if outputs is None else [tuple(outputs)]])
     return ListGenFn(batches, "from_fn")
 
 
 def from_test(test):
     """A stream without outputs that certifies its facts when `test(*inputs)`."""
-    return ListGenFn(lambda *inputs: iter([[()] if test(*inputs) else []]), "from_test")
+    return ListGenFn(lambda *inputs, **kw: iter([[()] if test(*inputs, **kw) else []]), "from_test")
 
 
 def negate_test(test):
