@@ -148,7 +148,7 @@ fn formula_in(
         return Ok(Formula::True);
     };
     let head: String = head.extract()?;
-    let mut sub = |p: &mut StreamProblem, scope: &mut Vec<String>| -> PyResult<Vec<Formula>> {
+    let sub = |p: &mut StreamProblem, scope: &mut Vec<String>| -> PyResult<Vec<Formula>> {
         rest.iter().map(|x| formula_in(p, x, scope)).collect()
     };
     Ok(match head.to_lowercase().as_str() {
