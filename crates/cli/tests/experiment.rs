@@ -198,15 +198,23 @@ fn an_unreachable_server_stops_the_study_with_its_error_and_nothing_half_recorde
 /// Whether the embedded Qwen model (and with `minilm` the embedding model) is
 /// installed; `.ci/run` fetches them.
 fn models_present(minilm: bool) -> bool {
-    let models = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models");
-    let ok = models
-        .join("qwen2.5-coder-1.5b-instruct-q4_k_m.gguf")
-        .exists()
-        && (!minilm || models.join("all-MiniLM-L6-v2").exists());
+    let ok = small_model().exists() && (!minilm || models().join("all-MiniLM-L6-v2").exists());
     if !ok {
         eprintln!("skipping: the embedded models are absent (scripts/fetch-models)");
     }
     ok
+}
+
+fn models() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../models")
+}
+
+/// The small embedded model (SmolLM2-135M): what these tests check (that workers,
+/// jobs and copies of a model do not change a study's episodes) does not depend on
+/// the model, and it answers ten times sooner than the default Qwen, which
+/// `tests/methods.rs` runs end to end.
+fn small_model() -> std::path::PathBuf {
+    models().join("SmolLM2-135M-Instruct.Q4_1.gguf")
 }
 
 /// Runs `experiment ARGS` into `dir/name` with a fresh answer cache of its own, so
@@ -256,7 +264,15 @@ fn two_advice_workers_give_the_same_episodes_as_one() {
             "--problems",
             "3",
         ];
-        let more = ["--jobs", "2", "--llm-workers", workers];
+        let small = small_model();
+        let more = [
+            "--jobs",
+            "2",
+            "--llm-workers",
+            workers,
+            "--llm",
+            small.to_str().unwrap(),
+        ];
         fresh_study(
             dir.path(),
             &format!("w{workers}"),
@@ -280,7 +296,17 @@ fn lgbu_on_two_jobs_with_two_model_copies_gives_the_same_episodes_as_one_job() {
     let dir = tempfile::tempdir().unwrap();
     let study = |jobs: &str| {
         let args = ["--layouts", "2/4", "--methods", "lgbu", "--problems", "2"];
-        let more = ["--max-replans", "1", "--jobs", jobs, "--threads", "1"];
+        let small = small_model();
+        let more = [
+            "--max-replans",
+            "1",
+            "--jobs",
+            jobs,
+            "--threads",
+            "1",
+            "--llm",
+            small.to_str().unwrap(),
+        ];
         fresh_study(
             dir.path(),
             &format!("j{jobs}"),
