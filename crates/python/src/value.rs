@@ -205,11 +205,11 @@ fn fluent_list<'py>(
 }
 
 impl Generator for PyGenerator {
-    fn next(&mut self) -> Result<Outputs, String> {
+    fn next(&mut self) -> Result<Outputs, streams::StreamError> {
         Python::with_gil(|py| {
             self.step(py).map_err(|e| {
                 self.done = true;
-                describe(py, &e)
+                describe(py, &e).into()
             })
         })
     }

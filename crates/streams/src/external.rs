@@ -316,7 +316,7 @@ struct ExternalCall {
 }
 
 impl Generator for ExternalCall {
-    fn next(&mut self) -> Result<Outputs, String> {
+    fn next(&mut self) -> Result<Outputs, crate::StreamError> {
         if self.done {
             return Ok(Vec::new());
         }
@@ -330,7 +330,7 @@ impl Generator for ExternalCall {
             .get("done")
             .and_then(Json::as_bool)
             .unwrap_or(self.outputs == 0);
-        self.tuples(&reply)
+        Ok(self.tuples(&reply)?)
     }
 
     fn exhausted(&self) -> bool {

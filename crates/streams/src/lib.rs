@@ -66,7 +66,7 @@ pub use problem::{Fact, ProblemError, StreamProblem};
 pub use report::{Outcome, Plan, Report, Stats, Step};
 pub use sampler::{
     from_fluent_fn, from_fluent_gen_fn, from_fn, from_gen_fn, from_sampler, from_test, CostFn,
-    Fluents, Generator, Outputs, PredicateFn, StreamImpl,
+    Fluents, Generator, Outputs, PredicateFn, StreamError, StreamImpl,
 };
 pub use value::{Object, ObjectId, ObjectTable, Value, ValueLike};
 

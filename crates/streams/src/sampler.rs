@@ -12,11 +12,15 @@ pub type Outputs = Vec<Vec<Value>>;
 /// The running instance of a stream for one input tuple.
 pub trait Generator: Send {
     /// The next batch of output tuples. `Err` reports a failure (the call counts as
-    /// failed; the planner carries on).
-    fn next(&mut self) -> Result<Outputs, String>;
+    /// failed, its message goes to the statistics' errors; the planner carries on).
+    fn next(&mut self) -> Result<Outputs, StreamError>;
     /// Whether further calls can produce anything.
     fn exhausted(&self) -> bool;
 }
+
+/// Why a stream call failed: the sampler's own error (a `String` converts with `?` or
+/// `.into()`).
+pub type StreamError = Box<dyn std::error::Error + Send + Sync>;
 
 /// The facts of the `:fluents` predicates in the state the stream is evaluated for.
 pub type Fluents = [(String, Vec<Value>)];
@@ -29,10 +33,10 @@ pub trait StreamImpl: Send + Sync {
     fn start(&self, inputs: &[Value], fluents: &Fluents) -> Box<dyn Generator>;
 }
 
-struct Once(Option<Result<Outputs, String>>);
+struct Once(Option<Result<Outputs, StreamError>>);
 
 impl Generator for Once {
-    fn next(&mut self) -> Result<Outputs, String> {
+    fn next(&mut self) -> Result<Outputs, StreamError> {
         self.0.take().unwrap_or(Ok(Vec::new()))
     }
 
@@ -56,7 +60,7 @@ where
             Ok(args) => Ok((self.0)(args, fluents)
                 .map(|o| vec![o.to_vec()])
                 .unwrap_or_default()),
-            Err(_) => Err(format!("expected {I} inputs, got {}", inputs.len())),
+            Err(_) => Err(format!("expected {I} inputs, got {}", inputs.len()).into()),
         };
         Box::new(Once(Some(result)))
     }
@@ -91,7 +95,7 @@ pub fn from_test<const I: usize>(
 struct IterGen<It>(It, bool);
 
 impl<It: Iterator<Item = Outputs> + Send> Generator for IterGen<It> {
-    fn next(&mut self) -> Result<Outputs, String> {
+    fn next(&mut self) -> Result<Outputs, StreamError> {
         match self.0.next() {
             Some(batch) => Ok(batch),
             None => {
@@ -127,7 +131,8 @@ where
             Err(_) => Box::new(Once(Some(Err(format!(
                 "expected {I} inputs, got {}",
                 inputs.len()
-            ))))),
+            )
+            .into())))),
         }
     }
 }
