@@ -24,11 +24,11 @@
 
 use crate::bindings::StreamMap;
 use crate::focused::{real_inputs, Achiever, Focused, Kind, OPT};
-use crate::incremental::Options;
 use crate::problem::StreamProblem;
 use crate::report::{Outcome, Plan, Report};
 use crate::session::{RawPlan, Session};
 use crate::value::ObjectId;
+use crate::Options;
 use crate::SolveError;
 use rustc_hash::FxHashMap;
 use std::cmp::{Ordering, Reverse};
@@ -41,7 +41,7 @@ pub fn solve_adaptive(
     map: &StreamMap,
     options: &Options,
 ) -> Result<Report, SolveError> {
-    let start = Instant::now();
+    let start = options.clock.now();
     let mut a = Adaptive {
         f: Focused::new(Session::new(problem, map, options)?),
         skeletons: Vec::new(),
@@ -53,7 +53,7 @@ pub fn solve_adaptive(
     };
     let mut level = options.initial_level;
     loop {
-        if start.elapsed() >= options.time_limit {
+        if options.out_of_time(start) {
             return Ok(a.finish(Outcome::Timeout));
         }
         if let Some(plan) = a.sample_while(level, options, true) {

@@ -13,17 +13,16 @@
 //! cut off by the limit, the problem is infeasible.
 
 use crate::bindings::StreamMap;
-use crate::incremental::Options;
 use crate::preimage::{Need, Preimage};
 use crate::problem::{Fact, StreamProblem};
 use crate::report::{Outcome, Report};
 use crate::session::{ByArgs, Extra, RawPlan, Session};
 use crate::store::{ground, FactStore};
 use crate::value::ObjectId;
+use crate::Options;
 use crate::SolveError;
 use pddl::ast::{Formula, Term};
 use rustc_hash::{FxHashMap, FxHashSet};
-use std::time::Instant;
 
 /// Optimistic objects have ids from here on.
 pub(crate) const OPT: ObjectId = 1 << 30;
@@ -69,13 +68,13 @@ pub fn solve_focused(
     map: &StreamMap,
     options: &Options,
 ) -> Result<Report, SolveError> {
-    let start = Instant::now();
+    let start = options.clock.now();
     let mut f = Focused::new(Session::new(problem, map, options)?);
     let mut level = options.initial_level;
     // Whether the stream plan takes real facts as witnesses of quantified conditions.
     let mut lean = true;
     loop {
-        if start.elapsed() >= options.time_limit {
+        if options.out_of_time(start) {
             return Ok(f.fail(Outcome::Timeout));
         }
         f.prepare(level);

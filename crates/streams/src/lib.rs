@@ -48,6 +48,7 @@ mod bindings;
 mod external;
 mod focused;
 mod incremental;
+mod options;
 mod preimage;
 mod problem;
 mod report;
@@ -61,7 +62,8 @@ pub use algorithm::Algorithm;
 pub use bindings::{BindingError, StreamMap};
 pub use external::{External, JsonValue, SpawnError};
 pub use focused::solve_focused;
-pub use incremental::{solve_incremental, Options};
+pub use incremental::solve_incremental;
+pub use options::{Clock, Options, WallClock};
 pub use problem::{Fact, ProblemError, StreamProblem};
 pub use report::{Outcome, Plan, Report, Stats, Step};
 pub use sampler::{

@@ -4,18 +4,18 @@
 
 use crate::bindings::StreamMap;
 use crate::focused::OPT;
-use crate::incremental::Options;
 use crate::problem::{Fact, StreamProblem};
 use crate::report::{Outcome, Plan, Report, Stats, Step};
 use crate::store::{ground, FactStore};
 use crate::value::ObjectId;
+use crate::Options;
 use crate::SolveError;
 use pddl::ast::{InitFact, Metric, Problem, Term, Typed};
 use planner::normalize::ValueLookup;
 use planner::Budget;
 use rustc_hash::FxHashMap;
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// Optimistic additions to the classical problem.
 pub(crate) struct Extra<'o> {
@@ -170,7 +170,7 @@ impl<'p> Session<'p> {
 
     /// Instantiates and calls streams until no instance of complexity ≤ `level` is left
     /// uncalled; returns the number of calls.
-    pub fn sample_level(&mut self, level: u32, start: Instant) -> usize {
+    pub fn sample_level(&mut self, level: u32, start: Duration) -> usize {
         let mut calls = 0;
         loop {
             self.instantiate();
@@ -180,7 +180,7 @@ impl<'p> Session<'p> {
                         && self.instances[i].complexity + self.instances[i].calls <= level
                 })
                 .collect();
-            if ready.is_empty() || start.elapsed() >= self.options.time_limit {
+            if ready.is_empty() || self.options.out_of_time(start) {
                 return calls;
             }
             for i in ready {
@@ -582,12 +582,16 @@ impl<'p> Session<'p> {
     /// Searches the classical problem (with `extra` facts); the plan in object names.
     pub fn search_raw(
         &mut self,
-        start: Instant,
+        start: Duration,
         extra: Option<&Extra>,
     ) -> Result<Option<RawPlan>, SolveError> {
         let t = Instant::now();
         let budget = Budget {
-            time: Some(self.options.time_limit.saturating_sub(start.elapsed())),
+            time: Some(
+                self.options
+                    .time_limit
+                    .saturating_sub(self.options.since(start)),
+            ),
             ..Budget::default()
         };
         let real = self.problem.objects.len() as ObjectId;
@@ -630,7 +634,7 @@ impl<'p> Session<'p> {
     }
 
     /// Searches on real facts only.
-    pub fn search(&mut self, start: Instant) -> Result<Option<Plan>, SolveError> {
+    pub fn search(&mut self, start: Duration) -> Result<Option<Plan>, SolveError> {
         Ok(self
             .search_raw(start, None)?
             .and_then(|raw| self.checked_plan(&raw)))

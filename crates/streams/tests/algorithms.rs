@@ -372,3 +372,42 @@ fn a_problem_file_gives_objects_facts_costs_and_goal_for_pure_pddl_use() {
         "{err}"
     );
 }
+
+/// Simulated time: one second per call of the `adjacent` stream.
+#[derive(Debug, Default)]
+struct CallClock(std::sync::atomic::AtomicU64);
+
+impl Clock for CallClock {
+    fn now(&self) -> std::time::Duration {
+        std::time::Duration::from_secs(self.0.load(std::sync::atomic::Ordering::SeqCst))
+    }
+}
+
+#[test]
+fn the_time_limit_is_held_on_the_clock_the_caller_gives() {
+    for (algo, solve) in SOLVERS {
+        let run = |limit: u64| {
+            let clock = std::sync::Arc::new(CallClock::default());
+            let ticks = std::sync::Arc::clone(&clock);
+            let adjacent = from_test::<2>(move |[a, b]| {
+                ticks.0.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                int(b) - int(a) == 1
+            });
+            let options = Options {
+                time_limit: std::time::Duration::from_secs(limit),
+                clock,
+                ..Options::default()
+            };
+            let mut p = problem(TESTS, 4, 3);
+            let map = common(StreamMap::new().stream("adjacent", adjacent), -1);
+            solve(&mut p, &map, &options).unwrap()
+        };
+        // Two simulated seconds are too few for any algorithm, whatever the wall clock
+        // says, and a run stops at the same call every time.
+        let short = run(2);
+        assert_eq!(short.outcome, Outcome::Timeout, "{algo}");
+        let calls = short.stats.calls["adjacent"].0;
+        assert_eq!(run(2).stats.calls["adjacent"].0, calls, "{algo}");
+        assert!(matches!(run(1000).outcome, Outcome::Solved(_)), "{algo}");
+    }
+}
