@@ -5,17 +5,12 @@
 
 use anyhow::{bail, Context, Result};
 use clap::Args;
-use cocotamp::{
-    advise, base_params, episode, parse_method, Advice, Line, Loader, Method, ModelPool, Settings,
-};
-use cocotamp::{BackendSpec, PriorReading};
-use experiments::{Job, Progress, ResultsDir, Shard, Study};
-use llm::LanguageModel;
-use std::collections::BTreeMap;
+use cocotamp::{base_params, methods_named, run_study, setup_of, BackendSpec, Workers};
+use experiments::{Progress, ResultsDir, Shard, Study};
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::{Arc, Condvar, Mutex};
-use world::{GenerationParams, Household, Housekeep, Layout, Placement};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use world::Layout;
 
 /// Arguments of `cocotamp experiment`.
 #[derive(Args)]
@@ -96,14 +91,6 @@ pub struct ExperimentArgs {
     backend: crate::llm::BackendArgs,
 }
 
-/// The methods of these names.
-fn built(names: &[String]) -> Result<Vec<Method>> {
-    names
-        .iter()
-        .map(|n| parse_method(n).map_err(anyhow::Error::msg))
-        .collect()
-}
-
 fn study(args: &ExperimentArgs) -> Result<Study> {
     let mut s = match (&args.study, &args.preset) {
         (Some(path), _) => {
@@ -161,174 +148,8 @@ fn study(args: &ExperimentArgs) -> Result<Study> {
     for l in &s.layouts {
         Layout::parse(l).map_err(anyhow::Error::msg)?;
     }
-    built(&s.methods)?;
+    methods_named(&s.methods)?;
     Ok(s)
-}
-
-/// The study's setup.
-fn setup_of(study: &Study) -> Result<agent::Setup> {
-    agent::Setup::parse(&study.setup).map_err(anyhow::Error::msg)
-}
-
-fn household(study: &Study, layout: &str, problem: u64) -> Result<Household> {
-    let placement = if study.randomized {
-        Placement::Randomized
-    } else {
-        Placement::Commonsense
-    };
-    let layout = Layout::parse(layout).map_err(anyhow::Error::msg)?;
-    let params = setup_of(study)?.generation(layout, problem, placement);
-    Ok(Household::generate(&Housekeep::embedded(), &params)?)
-}
-
-/// The language model's advice per household, asked ahead of the episodes by
-/// `--llm-workers` threads, each with its own copy of the model, household by household
-/// in the order the episodes come (answers are cached): episodes are recorded as the
-/// study goes, and the model does not wait for the planner between households.
-struct Advisor {
-    study: Study,
-    /// The study's methods that need advice (a prior or co-location strengths).
-    needy: Vec<Method>,
-    backend: BackendSpec,
-    /// The households to ask about, in the order of their first episode.
-    queue: Vec<(String, u64)>,
-    /// The next entry of `queue` to take.
-    next: AtomicUsize,
-    state: Mutex<AdviceState>,
-    ready: Condvar,
-    /// Set when the episodes are over, so that workers stop asking ahead.
-    done: AtomicBool,
-    /// The first failure to get advice; it stops the study.
-    failure: Mutex<Option<anyhow::Error>>,
-}
-
-#[derive(Default)]
-struct AdviceState {
-    advice: BTreeMap<(String, u64), Result<Arc<Advice>, String>>,
-    /// Advice workers still running.
-    running: usize,
-}
-
-impl Advisor {
-    fn new(study: &Study, methods: &[Method], backend: &BackendSpec, todo: &[Job]) -> Self {
-        let needy: Vec<Method> = methods
-            .iter()
-            .filter(|m| m.llm_prior() || m.colocation)
-            .cloned()
-            .collect();
-        let mut queue: Vec<(String, u64)> = Vec::new();
-        for j in todo
-            .iter()
-            .filter(|j| needy.iter().any(|m| m.name == j.method))
-        {
-            let key = (j.layout.clone(), j.problem);
-            if !queue.contains(&key) {
-                queue.push(key);
-            }
-        }
-        Advisor {
-            study: study.clone(),
-            needy,
-            backend: backend.clone(),
-            queue,
-            next: AtomicUsize::new(0),
-            state: Mutex::new(AdviceState::default()),
-            ready: Condvar::new(),
-            done: AtomicBool::new(false),
-            failure: Mutex::new(None),
-        }
-    }
-
-    /// Registers `n` workers before they start, so that no episode gives up waiting
-    /// for one that has not begun.
-    fn expect_workers(&self, n: usize) {
-        self.state.lock().expect("not poisoned").running = n;
-    }
-
-    /// One advice worker: asks `model` about the next household in the queue until
-    /// none is left, the study stops, or an answer fails (which stops the study).
-    fn work(&self, model: Result<Box<dyn LanguageModel + Send>>, stop: &AtomicBool) {
-        if let Err(e) = self.ask_all(model, stop) {
-            self.fail(e, stop);
-        }
-        self.state.lock().expect("not poisoned").running -= 1;
-        self.ready.notify_all();
-    }
-
-    fn ask_all(
-        &self,
-        model: Result<Box<dyn LanguageModel + Send>>,
-        stop: &AtomicBool,
-    ) -> Result<()> {
-        let mut model = model?;
-        let mut embedder = self.backend.embedder()?;
-        let needy: Vec<&Method> = self.needy.iter().collect();
-        while !stop.load(Ordering::SeqCst) && !self.done.load(Ordering::SeqCst) {
-            let i = self.next.fetch_add(1, Ordering::SeqCst);
-            let Some((layout, problem)) = self.queue.get(i) else {
-                break;
-            };
-            let asked = household(&self.study, layout, *problem).and_then(|h| {
-                let c = self.study.colocation.as_ref();
-                let reading = self.backend.resolve(PriorReading::Auto);
-                advise(&h, &needy, reading, model.as_mut(), embedder.as_mut(), c)
-                    .with_context(|| format!("asking about {layout} seed {problem}"))
-            });
-            // A failure is recorded before the episodes waiting for it hear of it,
-            // so that the study reports this error rather than an interruption.
-            let failed = asked.is_err();
-            let entry = asked.map(Arc::new).map_err(|e| {
-                let msg = format!("{e:#}");
-                self.fail(e, stop);
-                msg
-            });
-            let key = (layout.clone(), *problem);
-            self.state
-                .lock()
-                .expect("not poisoned")
-                .advice
-                .insert(key, entry);
-            self.ready.notify_all();
-            if failed {
-                break;
-            }
-        }
-        Ok(())
-    }
-
-    /// Records the study's first advice failure and stops the study.
-    fn fail(&self, e: anyhow::Error, stop: &AtomicBool) {
-        self.failure.lock().expect("not poisoned").get_or_insert(e);
-        stop.store(true, Ordering::SeqCst);
-    }
-
-    /// The advice for `job`'s household (empty when its method needs none), waiting
-    /// for a worker to give it, or until the study is stopped.
-    fn get(&self, job: &Job, stop: &AtomicBool) -> Result<Arc<Advice>, String> {
-        if !self.needy.iter().any(|m| m.name == job.method) {
-            return Ok(Arc::new(Advice::default()));
-        }
-        let key = (job.layout.clone(), job.problem);
-        let mut state = self.state.lock().expect("not poisoned");
-        loop {
-            if let Some(a) = state.advice.get(&key) {
-                return a.clone();
-            }
-            if state.running == 0 || stop.load(Ordering::SeqCst) {
-                return Err(format!(
-                    "the language model stopped before {} seed {}",
-                    job.layout, job.problem
-                ));
-            }
-            // Ctrl-C sets `stop` without a notification: look again now and then.
-            let wait = std::time::Duration::from_millis(200);
-            state = self
-                .ready
-                .wait_timeout(state, wait)
-                .expect("not poisoned")
-                .0;
-        }
-    }
 }
 
 /// The study's first line: what it runs and where.
@@ -348,62 +169,11 @@ fn announce(study: &Study, out: &std::path::Path, shard: Shard) {
     );
 }
 
-/// LGBU asks the model during its episodes: up to one copy per episode worker, loaded
-/// as they are needed (the first now, so that a missing model fails here). `None`
-/// when no job to run is an LGBU method's.
-fn lgbu_pool(
-    args: &ExperimentArgs,
-    backend: &BackendSpec,
-    methods: &[Method],
-    todo: &[Job],
-    jobs: usize,
-) -> Result<Option<ModelPool>> {
-    let lgbu = todo
-        .iter()
-        .any(|j| methods.iter().any(|m| m.name == j.method && m.lgbu));
-    if !lgbu {
-        return Ok(None);
-    }
-    let loader = backend.clone();
-    let load: Loader = Box::new(move || loader.language_model());
-    let copies = args.lgbu_copies.unwrap_or(jobs);
-    Ok(Some(ModelPool::new(
-        backend.language_model()?,
-        copies,
-        load,
-    )))
-}
-
-/// Starts up to `wanted` workers asking ahead for the households to come, the first
-/// with the model already loaded (none when there is nothing to ask). Detached: once
-/// the episodes are over (or interrupted) nothing waits for a worker's current
-/// household; its answers so far are in the cache, each stored whole.
-fn start_advisors(
-    advisor: &Arc<Advisor>,
-    mut first: Option<Box<dyn LanguageModel + Send>>,
-    wanted: usize,
-    stop: &Arc<AtomicBool>,
-) {
-    let workers = if first.is_some() {
-        wanted.clamp(1, advisor.queue.len())
-    } else {
-        0
-    };
-    advisor.expect_workers(workers);
-    for _ in 0..workers {
-        let (advisor, stop, model) = (advisor.clone(), stop.clone(), first.take());
-        std::thread::spawn(move || {
-            let m = model.map_or_else(|| Ok(advisor.backend.language_model()?), Ok);
-            advisor.work(m, &stop);
-        });
-    }
-}
-
 /// Runs `cocotamp experiment`.
 pub fn run(args: ExperimentArgs) -> Result<u8> {
     let mut study = study(&args)?;
     // Overrides are checked before anything is written.
-    let base = base_params(setup_of(&study)?, &study.episode)?;
+    base_params(setup_of(&study)?, &study.episode)?;
     let out = match &args.out {
         Some(o) => o.clone(),
         None => PathBuf::from("results").join(folder_name(&study.name)?),
@@ -416,53 +186,28 @@ pub fn run(args: ExperimentArgs) -> Result<u8> {
     let mut results = ResultsDir::open(&out, &study, args.resume)?;
     let shard = args.shard.unwrap_or(Shard::ALL);
     results.claim(shard)?;
-    let todo = results.pending(shard);
     announce(&study, &out, shard);
-    let methods = built(&study.methods)?;
     let jobs = args.jobs.unwrap_or_else(|| {
         std::thread::available_parallelism().map_or(1, std::num::NonZeroUsize::get)
     });
-    let model = lgbu_pool(&args, &backend, &methods, &todo, jobs)?;
-    let advisor = Arc::new(Advisor::new(&study, &methods, &backend, &todo));
-    // The first advice worker's model is loaded here, so that a missing model or an
-    // unreachable server fails the command before any episode starts.
-    let first = if advisor.queue.is_empty() {
-        None
-    } else {
-        Some(backend.language_model()?)
-    };
     let stop = Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     let _ = ctrlc::set_handler(move || {
         eprintln!("\ninterrupted: finishing the episodes in flight (run again with --resume)");
         flag.store(true, Ordering::SeqCst);
     });
-    let player = Player {
-        study: &study,
-        methods: &methods,
-        base,
-        advisor: &advisor,
-        model: model.as_ref(),
-        stop: &stop,
-    };
-    start_advisors(&advisor, first, args.llm_workers, &stop);
-    let ran = experiments::run(
-        &mut results,
-        shard,
+    let workers = Workers {
         jobs,
-        &|job| player.play(job),
-        &stop,
-        &mut if crate::say::quiet() {
-            Progress::quiet()
-        } else {
-            Progress::stderr()
-        },
-    );
-    advisor.done.store(true, Ordering::SeqCst);
-    if let Some(e) = advisor.failure.lock().expect("not poisoned").take() {
-        return Err(e);
-    }
-    conclude(&args, &results, ran?, stop.load(Ordering::SeqCst))
+        advisors: args.llm_workers,
+        lgbu_copies: args.lgbu_copies,
+    };
+    let mut progress = if crate::say::quiet() {
+        Progress::quiet()
+    } else {
+        Progress::stderr()
+    };
+    let ran = run_study(&mut results, shard, &backend, workers, &stop, &mut progress)?;
+    conclude(&args, &results, ran, stop.load(Ordering::SeqCst))
 }
 
 /// A study's name as the folder under `results/` that holds it: one plain path
@@ -500,7 +245,7 @@ const ANSWERS: &str = "answers.tsv";
 /// Fills in the study's co-location calibration for the embedder when a method
 /// needs it and the study file gives none (descriptions are cached: quick again).
 fn calibrated(study: &mut Study, backend: &BackendSpec) -> Result<()> {
-    if study.colocation.is_some() || !built(&study.methods)?.iter().any(|m| m.colocation) {
+    if study.colocation.is_some() || !methods_named(&study.methods)?.iter().any(|m| m.colocation) {
         return Ok(());
     }
     crate::note!("calibrating the co-location model for the embedder (descriptions are cached)");
@@ -524,61 +269,6 @@ fn calibrated(study: &mut Study, backend: &BackendSpec) -> Result<()> {
     Ok(())
 }
 
-/// What plays a study's episodes.
-struct Player<'a> {
-    study: &'a Study,
-    methods: &'a [Method],
-    /// The episode parameters every job starts from.
-    base: agent::executive::EpisodeParams,
-    advisor: &'a Advisor,
-    model: Option<&'a ModelPool>,
-    stop: &'a AtomicBool,
-}
-
-impl Player<'_> {
-    /// Plays `job`: its record, or why it could not run (its advice failed).
-    fn play(&self, job: &Job) -> Result<serde_json::Value, String> {
-        let method = self
-            .methods
-            .iter()
-            .find(|m| m.name == job.method)
-            .expect("checked");
-        let h = match household(self.study, &job.layout, job.problem) {
-            Ok(h) => h,
-            Err(e) => {
-                return Ok(
-                    serde_json::json!({"result": {"success": false, "failure": e.to_string()}}),
-                )
-            }
-        };
-        let a = match self.advisor.get(job, self.stop) {
-            Ok(a) => a,
-            Err(e) => {
-                // Not an episode result: stop; the advice worker reports its error.
-                self.stop.store(true, Ordering::SeqCst);
-                return Err(e);
-            }
-        };
-        let a = a.as_ref();
-        let settings = Settings {
-            seed: job.problem.wrapping_add(self.study.episode_seed),
-            max_replans: self.study.max_replans,
-            snapshot_particles: 0,
-            base: self.base.clone(),
-        };
-        let played = episode(&h, method, &settings, a, self.model);
-        let line = Line::new(
-            &h,
-            setup_of(self.study).map_err(|e| e.to_string())?,
-            None,
-            method,
-            a,
-            &played,
-        );
-        Ok(serde_json::to_value(&line).expect("records serialise"))
-    }
-}
-
 /// Says how many episodes ran, and reports a complete study if asked to; the exit
 /// code.
 fn conclude(args: &ExperimentArgs, results: &ResultsDir, ran: usize, stopped: bool) -> Result<u8> {
@@ -596,7 +286,7 @@ fn conclude(args: &ExperimentArgs, results: &ResultsDir, ran: usize, stopped: bo
         let (md, files) = experiments::report(
             &[out.to_path_buf()],
             &out.join("report"),
-            Some(&mut truth()),
+            Some(&mut cocotamp::true_places()),
         )?;
         println!("{md}");
         crate::note!("report: {}", files.markdown.display());
@@ -615,27 +305,10 @@ pub struct ReportArgs {
     out: Option<PathBuf>,
 }
 
-/// Where each record's target was at the start, from its household regenerated from
-/// the record's generation parameters (none for scripted scenarios).
-fn truth() -> impl FnMut(&serde_json::Value) -> Option<(usize, usize)> {
-    let mut seen: BTreeMap<String, Option<(usize, usize)>> = BTreeMap::new();
-    move |r| {
-        if r.get("scenario").is_some() {
-            return None;
-        }
-        let params = r.get("household")?;
-        *seen.entry(params.to_string()).or_insert_with(|| {
-            let p: GenerationParams = serde_json::from_value(params.clone()).ok()?;
-            let h = Household::generate(&Housekeep::embedded(), &p).ok()?;
-            h.place_of(&h.target)
-        })
-    }
-}
-
 /// Runs `cocotamp report`.
 pub fn report(args: ReportArgs) -> Result<u8> {
     let out = args.out.unwrap_or_else(|| args.dirs[0].join("report"));
-    let (md, files) = experiments::report(&args.dirs, &out, Some(&mut truth()))?;
+    let (md, files) = experiments::report(&args.dirs, &out, Some(&mut cocotamp::true_places()))?;
     println!("{md}");
     crate::note!(
         "wrote {}, {} and {} plots",

@@ -20,6 +20,10 @@ fn run(method: &str, replans: &str, dir: &Path) -> (bool, Value) {
     let record = dir.join(format!("{method}.jsonl"));
     let out = Command::new(env!("CARGO_BIN_EXE_cocotamp"))
         .args(["run", "--layout", "2/4", "--seed", "1", "--method", method])
+        // One object per surface: co-model describes every object type of the
+        // household with the model (most of this test's time), half as many so.
+        // Two threads, CI's cores: the same bits as one (llm's thread test).
+        .args(["--objects-per-surface", "1", "--threads", "2"])
         // The co-location offset MiniLM calibrates to (RESULTS, I.3): the calibration's
         // 30 descriptions would be most of this test's model time, and its code is
         // covered with a fake model by `cocotamp`'s advice tests.

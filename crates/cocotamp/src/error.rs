@@ -27,6 +27,17 @@ pub enum Error {
     /// No copy of the language model could be lent.
     #[error("{0}")]
     Pool(String),
+    /// A name of a method, setup or layout is unknown (the message lists the known).
+    #[error("{0}")]
+    Config(String),
+    /// The language model could not advise about a household.
+    #[error("asking about {household}: {source}")]
+    Advice {
+        /// Its layout and seed.
+        household: String,
+        /// Why.
+        source: Box<Error>,
+    },
     /// The co-location model cannot be calibrated.
     #[error("cannot calibrate the co-location model: {0}")]
     Calibration(String),

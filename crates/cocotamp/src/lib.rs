@@ -20,6 +20,7 @@ mod pool;
 mod priors;
 mod record;
 mod spelling;
+mod study;
 
 pub use advice::{advise, Advice};
 pub use backend::{BackendSpec, Model, PriorReading, DEFAULT_GGUF, MINILM_DIR, SMALL_GGUF};
@@ -33,6 +34,7 @@ pub use pool::{Loader, ModelPool};
 pub use priors::{calibrate, describe, oracle, posterior};
 pub use record::{Line, Record, RecordError, SCHEMA};
 pub use spelling::did_you_mean;
+pub use study::{methods_named, run_study, setup_of, study_household, true_places, Workers};
 
 /// The version and the commit this build comes from (`git describe`; `-dirty` when
 /// the sources differ from it), as `--version` prints it.
