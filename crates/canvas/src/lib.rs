@@ -270,15 +270,18 @@ impl Canvas {
         raster::render(self)
     }
 
-    /// Writes SVG or PNG by the path's extension (`.svg`, otherwise PNG).
+    /// Writes SVG or PNG by the path's extension (`.svg`; `.png` or none: PNG). Any
+    /// other extension (`.jpg`) is refused, so that no file holds another format than
+    /// its name says.
     pub fn save(&self, path: &std::path::Path) -> std::io::Result<()> {
-        if path
-            .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("svg"))
-        {
-            std::fs::write(path, self.to_svg())
-        } else {
-            std::fs::write(path, self.to_png())
+        let ext = path.extension().map(|e| e.to_string_lossy().to_lowercase());
+        match ext.as_deref() {
+            Some("svg") => std::fs::write(path, self.to_svg()),
+            None | Some("png") => std::fs::write(path, self.to_png()),
+            Some(other) => Err(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                format!("cannot draw a .{other} file: the formats are PNG (.png) and SVG (.svg)"),
+            )),
         }
     }
 }

@@ -63,7 +63,7 @@ pub struct HouseholdArgs {
     #[arg(short, long)]
     output: Option<PathBuf>,
     /// Draw the household top-down (PNG, or SVG by the extension).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::image_path)]
     render: Option<PathBuf>,
 }
 

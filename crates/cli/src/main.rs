@@ -125,6 +125,22 @@ enum Command {
     },
 }
 
+/// An image path whose extension names a format we write (`.png`, `.svg`, or none),
+/// checked when the flag is parsed, before anything runs.
+pub fn image_path(s: &str) -> Result<std::path::PathBuf, String> {
+    let p = std::path::PathBuf::from(s);
+    match p
+        .extension()
+        .map(|e| e.to_string_lossy().to_lowercase())
+        .as_deref()
+    {
+        None | Some("png") | Some("svg") => Ok(p),
+        Some(other) => Err(format!(
+            "cannot draw a .{other} file: the formats are PNG (.png) and SVG (.svg)"
+        )),
+    }
+}
+
 /// A time limit in seconds: a positive, finite number of at most a million (a day is
 /// 86 400).
 pub fn seconds(s: &str) -> Result<f64, String> {
@@ -169,6 +185,14 @@ fn main() -> ExitCode {
     match std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| dispatch(cli))) {
         Ok(Ok(code)) => ExitCode::from(code),
         Ok(Err(e)) => {
+            // Standard output closed early (`cocotamp plan … -o - | head`): quietly.
+            let broken_pipe = e.chain().any(|c| {
+                c.downcast_ref::<std::io::Error>()
+                    .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            });
+            if broken_pipe {
+                return ExitCode::SUCCESS;
+            }
             // Every error that reaches here is about what the user gave: a file, a
             // flag, a value, a model or server that cannot answer.
             eprintln!("error: {e:#}");

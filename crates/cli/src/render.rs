@@ -17,7 +17,7 @@ pub struct RenderArgs {
     #[arg(long, conflicts_with_all = ["layout", "seed", "randomized"])]
     household: Option<PathBuf>,
     /// Output image: PNG, or SVG by the extension.
-    #[arg(short, long, default_value = "house.png")]
+    #[arg(short, long, default_value = "house.png", value_parser = crate::image_path)]
     output: PathBuf,
     /// Robot base as X,Y,THETA (metres, radians); default: the household's start.
     #[arg(long, value_parser = parse_config)]

@@ -33,7 +33,7 @@ pub struct RunArgs {
     #[arg(long)]
     record: Option<PathBuf>,
     /// Draw the final state and the robot's path (PNG or SVG).
-    #[arg(long)]
+    #[arg(long, value_parser = crate::image_path)]
     render: Option<PathBuf>,
     /// Replan cap (default: the setup's, 100 realistic, 300 paper).
     #[arg(long)]

@@ -271,3 +271,30 @@ fn rust_log_shows_the_libraries_events_and_a_bad_filter_is_only_a_warning() {
         "{err}"
     );
 }
+
+#[test]
+fn an_image_name_says_its_format_and_a_closed_pipe_ends_quietly() {
+    let dir = tempfile::tempdir().unwrap();
+    let jpg = dir.path().join("house.jpg");
+    let (code, err) = run(&["render", "--layout", "2/4", "-o", jpg.to_str().unwrap()]);
+    assert_eq!(code, Some(2), "{err}");
+    assert!(
+        err.contains(".jpg") && err.contains("PNG (.png) and SVG (.svg)"),
+        "{err}"
+    );
+    assert!(!jpg.exists());
+    // The reader of standard output is gone before the plan is written.
+    let domain = repo("benchmarks/pddl/blocks/domain.pddl");
+    let problem = repo("benchmarks/pddl/blocks/probBLOCKS-15-0.pddl");
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cocotamp"))
+        .args(["plan", &domain, &problem, "-o", "-", "-q"])
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(0), "{err}");
+    assert!(!err.contains("error"), "{err}");
+}
