@@ -83,8 +83,9 @@ pub fn run(args: ExampleArgs) -> Result<u8> {
     let Some(entry) = stream_examples::find(&args.name) else {
         let names: Vec<&str> = stream_examples::EXAMPLES.iter().map(|e| e.name).collect();
         eprintln!(
-            "error: unknown example `{}`: expected one of {} (or `list`)",
+            "error: unknown example `{}`: {}expected one of {} (or `list`)",
             args.name,
+            cocotamp::did_you_mean(&args.name, &names),
             names.join(", ")
         );
         return Ok(exit::INPUT);
