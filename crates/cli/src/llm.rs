@@ -632,7 +632,6 @@ fn serve(a: ServeArgs) -> Result<u8> {
     Ok(exit::OK)
 }
 
-/// A progress line on stderr.
 /// Progress of a long loop on standard error, with the time left at the rate so far:
 /// redrawn in place on a terminal; elsewhere (a log) a plain line at every tenth.
 fn progress(what: &str, done: usize, total: usize, started: std::time::Instant) {
@@ -674,41 +673,25 @@ fn precompute(a: PrecomputeArgs) -> Result<u8> {
     };
     let params = a.prior.params(&a.backend);
     let mut m = a.backend.language_model()?;
-    let mut table = serde_json::json!({
-        "model": m.model_id(),
-        "params": params,
-        "objects": objects,
-        "rooms": rooms,
-    });
-    table["room_priors"] = room_priors(m.as_mut(), &objects, &rooms, &params)?;
-    table["surface_priors"] = surface_priors(m.as_mut(), &h, &objects, &rooms, &params)?;
-    let mut descriptions = Vec::new();
-    let mut toggler = serde_json::Map::new();
-    let started = std::time::Instant::now();
-    for (i, o) in objects.iter().enumerate() {
-        descriptions.push(describe(m.as_mut(), o)?);
-        toggler.insert(
-            o.clone(),
-            llm::prior::spread_probability(m.as_mut(), o)?.into(),
-        );
-        progress("descriptions and toggler", i + 1, objects.len(), started);
-    }
     let mut e = a.backend.embedder()?;
-    let vectors = e.embed(&descriptions)?;
-    let similarity: Vec<Vec<f64>> = vectors
-        .iter()
-        .map(|x| vectors.iter().map(|y| llm::cosine(x, y)).collect())
-        .collect();
-    table["embedder"] = e.model_id().into();
-    table["descriptions"] = serde_json::json!(descriptions);
-    table["toggler"] = toggler.into();
-    table["similarity"] = serde_json::json!(similarity);
-    // Written whole or not at all: a partial file, renamed when complete.
-    let tmp = a.output.with_extension("json.partial");
-    std::fs::write(&tmp, serde_json::to_string_pretty(&table)?)
-        .with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, &a.output)
-        .with_context(|| format!("cannot write {}", a.output.display()))?;
+    // Each part's progress, timed from its first answer.
+    let mut part = (String::new(), std::time::Instant::now());
+    let mut shown = |what: &str, done: usize, total: usize| {
+        if part.0 != what {
+            part = (what.to_string(), std::time::Instant::now());
+        }
+        progress(what, done, total, part.1);
+    };
+    let table = cocotamp::precompute(
+        m.as_mut(),
+        e.as_mut(),
+        &h,
+        &objects,
+        &rooms,
+        &params,
+        &mut shown,
+    )?;
+    crate::output::write(&a.output, serde_json::to_string_pretty(&table)?.as_bytes())?;
     println!(
         "wrote {} ({} objects, {} rooms)",
         a.output.display(),
@@ -716,47 +699,4 @@ fn precompute(a: PrecomputeArgs) -> Result<u8> {
         rooms.len()
     );
     Ok(exit::OK)
-}
-
-/// Each object's prior over `rooms`.
-fn room_priors(
-    m: &mut dyn LanguageModel,
-    objects: &[String],
-    rooms: &[String],
-    params: &PriorParams,
-) -> Result<serde_json::Value> {
-    let mut table = serde_json::Map::new();
-    let started = std::time::Instant::now();
-    for (i, o) in objects.iter().enumerate() {
-        let p = llm::prior::room_prior(m, o, rooms, params)?;
-        table.insert(o.clone(), serde_json::json!(p.probs));
-        progress("room priors", i + 1, objects.len(), started);
-    }
-    Ok(table.into())
-}
-
-/// Per room, its receptacles and each object's prior over them.
-fn surface_priors(
-    m: &mut dyn LanguageModel,
-    h: &Housekeep,
-    objects: &[String],
-    rooms: &[String],
-    params: &PriorParams,
-) -> Result<serde_json::Value> {
-    let mut table = serde_json::Map::new();
-    let pairs: Vec<(&String, &String)> = rooms
-        .iter()
-        .flat_map(|r| objects.iter().map(move |o| (r, o)))
-        .collect();
-    let started = std::time::Instant::now();
-    for (i, (r, o)) in pairs.iter().enumerate() {
-        let recs: Vec<String> = h.receptacles(r).map(String::from).collect();
-        let p = llm::prior::surface_prior(m, o, r, &recs, params)?;
-        let entry = table
-            .entry(r.to_string())
-            .or_insert_with(|| serde_json::json!({"receptacles": recs, "objects": {}}));
-        entry["objects"][o.as_str()] = serde_json::json!(p.probs);
-        progress("surface priors", i + 1, pairs.len(), started);
-    }
-    Ok(table.into())
 }
