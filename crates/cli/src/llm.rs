@@ -422,11 +422,18 @@ fn mcqa(a: McqaArgs) -> Result<u8> {
         h.rooms().map(String::from).collect()
     };
     let params = a.prior.params(&a.backend);
-    let mut m = a.backend.language_model()?;
+    crate::note!(
+        "asking {} about {} ({} options, each rotation of them)",
+        a.backend.describe(),
+        a.object,
+        options.len()
+    );
+    let mut m = crate::watch::Watched::new(a.backend.language_model()?);
     let prior = match &a.room {
-        Some(room) => llm::prior::surface_prior(m.as_mut(), &a.object, room, &options, &params)?,
-        None => llm::prior::room_prior(m.as_mut(), &a.object, &options, &params)?,
+        Some(room) => llm::prior::surface_prior(&mut m, &a.object, room, &options, &params)?,
+        None => llm::prior::room_prior(&mut m, &a.object, &options, &params)?,
     };
+    drop(m);
     let place = a
         .room
         .as_deref()

@@ -20,6 +20,7 @@ mod run;
 mod say;
 mod solve;
 mod view;
+mod watch;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

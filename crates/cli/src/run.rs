@@ -142,18 +142,18 @@ fn advice_for(args: &RunArgs, h: &Household) -> Result<(Advice, Option<ModelPool
     if !args.method.needs_llm() {
         return Ok((Advice::default(), None));
     }
-    let mut model = args.backend.language_model()?;
-    let mut embedder = args.backend.embedder()?;
-    let reading = args.backend.spec().resolve(cocotamp::PriorReading::Auto);
     crate::note!(
-        "asking {} for {} (a minute or two on one thread; cached answers replay at once)",
-        model.model_id(),
+        "asking {} for {} (minutes on one thread; cached answers replay at once)",
+        args.backend.describe(),
         if args.method.colocation {
             "the prior and the co-location strengths"
         } else {
             "the prior"
         }
     );
+    let mut model = crate::watch::Watched::new(args.backend.language_model()?);
+    let mut embedder = args.backend.embedder()?;
+    let reading = args.backend.spec().resolve(cocotamp::PriorReading::Auto);
     let colocation = args
         .colocation_offset
         .map(|offset| experiments::Colocation {
@@ -164,11 +164,11 @@ fn advice_for(args: &RunArgs, h: &Household) -> Result<(Advice, Option<ModelPool
         h,
         &[&args.method],
         reading,
-        model.as_mut(),
+        &mut model,
         embedder.as_mut(),
         colocation.as_ref(),
     )?;
-    Ok((advice, Some(ModelPool::one(model))))
+    Ok((advice, Some(ModelPool::one(model.into_inner()))))
 }
 
 /// The prior, most likely rooms first, each with its surfaces most likely first.
