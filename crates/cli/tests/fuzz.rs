@@ -6,6 +6,12 @@
 //! their validation, household files, study records through `report`, and GGUF
 //! headers through the model loader. `FUZZ_CASES` sets the cases per target (default
 //! 256; CI runs the default).
+//!
+//! The corpus is kept: `tests/fuzz-corpus/<target>/` holds the inputs that broke a
+//! reader before (issue 30's reproducers: deep nesting, invalid UTF-8, huge counts
+//! and numbers, …), replayed first by every run; and a case proptest finds failing is
+//! saved, with its seed, to `tests/fuzz.proptest-regressions`, replayed before new
+//! cases from then on (commit the file with the fix).
 
 use proptest::prelude::*;
 use std::path::{Path, PathBuf};
@@ -110,9 +116,15 @@ fn config() -> ProptestConfig {
         .ok()
         .and_then(|c| c.parse().ok())
         .unwrap_or(256);
+    let kept = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/fuzz.proptest-regressions"
+    );
     ProptestConfig {
         cases,
-        failure_persistence: None,
+        failure_persistence: Some(Box::new(
+            proptest::test_runner::FileFailurePersistence::Direct(kept),
+        )),
         ..ProptestConfig::default()
     }
 }
@@ -298,4 +310,61 @@ fn record() -> PathBuf {
         dir.join("results/episodes.jsonl")
     })
     .clone()
+}
+
+/// Every input of the kept corpus, by target: answered with a value or an error.
+#[test]
+fn the_kept_corpus_is_answered_without_a_panic() {
+    let corpus = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fuzz-corpus");
+    let blocks = repo().join("benchmarks/pddl/blocks");
+    let domain = std::fs::read_to_string(blocks.join("domain.pddl")).unwrap();
+    let problem = std::fs::read_to_string(blocks.join("probBLOCKS-4-0.pddl")).unwrap();
+    let mut seen = 0;
+    for target in ["domain", "problem", "stream", "plan", "household", "gguf"] {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(corpus.join(target))
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        files.sort();
+        assert!(!files.is_empty(), "{target}: an empty corpus");
+        for f in files {
+            let bytes = std::fs::read(&f).unwrap();
+            let input = text(&bytes);
+            match target {
+                "domain" => {
+                    parse_pair(&input, &problem, pddl::Dialect::Strict);
+                    parse_pair(&input, &problem, pddl::Dialect::PddlStream);
+                }
+                "problem" => parse_pair(&domain, &input, pddl::Dialect::Strict),
+                "stream" => {
+                    let src = pddl::Source::new("domain.pddl", domain.clone());
+                    let mut d = pddl::parse_domain_with(&src, pddl::Dialect::PddlStream).unwrap();
+                    let _ =
+                        pddl::parse_streams_lenient(&pddl::Source::new("s.pddl", input), &mut d);
+                }
+                "plan" => {
+                    let d =
+                        pddl::parse_domain(&pddl::Source::new("d.pddl", domain.clone())).unwrap();
+                    let p = pddl::parse_problem(&pddl::Source::new("p.pddl", problem.clone()), &d)
+                        .unwrap();
+                    if let Ok(steps) = planner::parse_plan(&input) {
+                        let _ = planner::validate(&d, &p, &steps);
+                    }
+                }
+                "household" => assert!(
+                    world::household_file::read(&input).is_err(),
+                    "{f:?} is accepted"
+                ),
+                _ => {
+                    let r = llm::embedded::EmbeddedModel::load(
+                        &f,
+                        &llm::embedded::LoadOptions::default(),
+                    );
+                    assert!(r.is_err(), "{f:?} loads");
+                }
+            }
+            seen += 1;
+        }
+    }
+    assert!(seen >= 20, "{seen} inputs");
 }

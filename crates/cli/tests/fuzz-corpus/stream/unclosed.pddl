@@ -1,0 +1,1 @@
+(define (stream s) (:stream sample :inputs (?a) :domain (conf ?a) :outputs (?b)
