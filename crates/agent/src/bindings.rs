@@ -100,6 +100,9 @@ fn v(val: &Value) -> Option<&Val> {
 pub struct Knowledge {
     /// The geometry (objects where the robot believes them).
     pub scene: HouseScene,
+    /// What views are chosen around, when it is less than `scene`: the occluders and
+    /// objects the robot has seen so far ([`crate::executive::EpisodeParams::discover_obstacles`]).
+    pub view_scene: Option<HouseScene>,
     /// The robot.
     pub model: RobotModel,
     /// Motion planner parameters.
@@ -284,7 +287,7 @@ const VIS_ATTEMPTS: usize = 10;
 /// Draw `attempt` of `inverse-visibility` for `target` on `support`.
 fn view(k: &Knowledge, target: [f64; 3], support: &str, attempt: u64) -> Option<(Config, Head)> {
     samplers::inverse_visibility(
-        &k.scene,
+        k.view_scene.as_ref().unwrap_or(&k.scene),
         &k.model,
         target,
         support,
@@ -413,6 +416,7 @@ mod tests {
             .collect();
         Knowledge {
             scene,
+            view_scene: None,
             model: RobotModel::default(),
             motion: MotionParams::default(),
             candidates,

@@ -81,6 +81,14 @@ pub struct EpisodeParams {
     /// seen anywhere counts at every look.
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub colocation_once: bool,
+    /// The robot starts knowing the walls and surfaces only, as the authors' robot
+    /// (`task.known`): an occluder or object becomes known when a look's rays toward
+    /// the inspected surface's particles in view meet it first, and views are chosen
+    /// around the known ones only (a view blocked by one not yet seen is wasted).
+    /// Otherwise every object but the target is known from the start. What a look
+    /// sees is the world's either way.
+    #[serde(default)]
+    pub discover_obstacles: bool,
     /// Added to each surface's detect cost per metre between the robot and the
     /// surface, so that among equally likely surfaces the nearest is looked at
     /// first (0: none).
@@ -113,6 +121,7 @@ impl Default for EpisodeParams {
             snapshot_particles: 0,
             hierarchy: Vec::new(),
             colocation_once: false,
+            discover_obstacles: false,
             detect_tie_break: 0.0,
         }
     }
@@ -267,6 +276,20 @@ fn layout(h: &Household) -> Vec<RoomLayout> {
         .collect()
 }
 
+/// Per body of `scene`, whether the robot knows it from the start: all of them, or
+/// with `discover` the walls and surfaces only.
+fn initially_known(scene: &HouseScene, discover: bool) -> Vec<bool> {
+    (0..scene.scene.len())
+        .map(|id| {
+            !discover
+                || matches!(
+                    scene.body(id),
+                    world::scene::Body::Wall | world::scene::Body::Surface(_)
+                )
+        })
+        .collect()
+}
+
 /// The household as the robot knows it: everything but the target.
 fn known(h: &Household) -> Household {
     let mut k = h.clone();
@@ -324,6 +347,9 @@ struct Run<'a> {
     stream_seed: u64,
     /// Objects whose co-location factor was applied ([`EpisodeParams::colocation_once`]).
     known_objects: std::collections::BTreeSet<String>,
+    /// Per body of `knowledge_scene`, whether the robot has seen it
+    /// ([`EpisodeParams::discover_obstacles`]).
+    discovered: Vec<bool>,
     on_step: Option<&'a mut dyn FnMut(&StepRecord)>,
     /// Steps handed to `on_step` so far.
     reported: usize,
@@ -418,9 +444,11 @@ pub fn run_episode_with<'a>(
         motions: bindings::MotionMemo::default(),
         stream_seed: params.seed.wrapping_add(2),
         known_objects: Default::default(),
+        discovered: Vec::new(),
         on_step: hooks.on_step,
         reported: 0,
     };
+    run.discovered = initially_known(&run.knowledge_scene, params.discover_obstacles);
     run.record.initial_belief = snapshot(&run.belief, params.snapshot_particles);
     run.go();
     (run.record, run.sim.household().clone())
@@ -464,6 +492,7 @@ impl Run<'_> {
     fn knowledge(&mut self) -> Knowledge {
         let mut k = Knowledge {
             scene: self.knowledge_scene.clone(),
+            view_scene: self.view_scene(),
             model: self.params.sim.robot.clone(),
             motion: self.params.motion.clone(),
             candidates: BTreeMap::new(),
@@ -484,6 +513,42 @@ impl Run<'_> {
         }
         k.candidates = self.candidates.clone();
         k
+    }
+
+    /// The scene views are chosen in: the known bodies only, when some are unknown.
+    fn view_scene(&self) -> Option<HouseScene> {
+        if self.discovered.iter().all(|&d| d) {
+            return None;
+        }
+        let mut v = self.knowledge_scene.clone();
+        for (id, &known) in self.discovered.iter().enumerate() {
+            if !known {
+                v.scene.set_active(id, false);
+            }
+        }
+        Some(v)
+    }
+
+    /// The bodies that rays from the camera toward the particles in view of surface
+    /// `s` of room `r` meet first (`support` aside).
+    fn first_hits(
+        &self,
+        r: usize,
+        s: usize,
+        cam: &geom::Camera,
+        support: &[geom::BodyId],
+    ) -> std::collections::BTreeSet<geom::BodyId> {
+        let p = self.belief.particles(r, s);
+        let scene = &self.knowledge_scene.scene;
+        (0..p.len())
+            .filter_map(|i| {
+                let (x, y, z, _) = p.get(i);
+                cam.in_view([x, y, z])
+                    .then(|| scene.first_hit(cam.position, [x, y, z], support))
+                    .flatten()
+                    .map(|(id, _)| id)
+            })
+            .collect()
     }
 
     /// [`EpisodeParams::detect_tie_break`] times the distance from the robot to
@@ -710,6 +775,11 @@ impl Run<'_> {
             .into_iter()
             .collect::<Vec<_>>();
         let co_seen = self.co_located(r, s, &seen, &cam, &support);
+        if self.params.discover_obstacles {
+            for id in self.first_hits(r, s, &cam, &support) {
+                self.discovered[id] = true;
+            }
+        }
         let obs = Observation {
             room: r,
             surface: s,
@@ -828,23 +898,14 @@ impl Run<'_> {
         if !self.params.colocation_once || self.strength.is_none() {
             return seen.to_vec();
         }
-        let p = self.belief.particles(r, s);
-        let mut hit = std::collections::BTreeSet::new();
-        for i in 0..p.len() {
-            let (x, y, z, _) = p.get(i);
-            if !cam.in_view([x, y, z]) {
-                continue;
-            }
-            let first = self
-                .knowledge_scene
-                .scene
-                .first_hit(cam.position, [x, y, z], support);
-            if let Some((id, _)) = first {
-                if let world::scene::Body::Object(name) = self.knowledge_scene.body(id) {
-                    hit.insert(name.as_str());
-                }
-            }
-        }
+        let hit: std::collections::BTreeSet<&str> = self
+            .first_hits(r, s, cam, support)
+            .into_iter()
+            .filter_map(|id| match self.knowledge_scene.body(id) {
+                world::scene::Body::Object(name) => Some(name.as_str()),
+                _ => None,
+            })
+            .collect();
         seen.iter()
             .filter(|n| hit.contains(**n) && !self.known_objects.contains(**n))
             .copied()
@@ -940,6 +1001,23 @@ mod tests {
         let others: Vec<String> = all.into_iter().filter(|n| *n != h.target).collect();
         assert_eq!(kept, others);
         assert!(!kept.is_empty());
+    }
+
+    #[test]
+    fn a_discovering_robot_knows_only_walls_and_surfaces_at_the_start() {
+        let h = house();
+        let scene = HouseScene::new(&known(&h));
+        let all = initially_known(&scene, false);
+        assert!(all.iter().all(|&k| k));
+        let some = initially_known(&scene, true);
+        for (id, &k) in some.iter().enumerate() {
+            let basic = matches!(
+                scene.body(id),
+                world::scene::Body::Wall | world::scene::Body::Surface(_)
+            );
+            assert_eq!(k, basic, "body {id}");
+        }
+        assert!(some.iter().any(|&k| !k), "objects are unknown");
     }
 
     #[test]

@@ -309,3 +309,30 @@ fn a_failing_belief_advisor_ends_the_episode_with_its_own_error() {
         "{failure}"
     );
 }
+
+/// A robot that learns the occluders by seeing them (the authors' `task.known`) still
+/// finds the target; it may waste looks on views an occluder it has not seen blocks,
+/// so over these households it needs no fewer looks than the robot that knew every
+/// occluder from the start.
+#[test]
+fn a_robot_that_discovers_the_occluders_wastes_looks_but_still_finds_the_target() {
+    let mut wasted = 0;
+    for seed in 0..6 {
+        let h = paper_house("4/8", seed);
+        let knowing = agent::Setup::Paper.episode();
+        let learning = EpisodeParams {
+            discover_obstacles: true,
+            ..knowing.clone()
+        };
+        let a = run_episode(&h, &Priors::uniform(&h), &knowing, None);
+        let b = run_episode(&h, &Priors::uniform(&h), &learning, None);
+        assert!(
+            a.success && b.success,
+            "seed {seed}: {:?} {:?}",
+            a.failure,
+            b.failure
+        );
+        wasted += b.detects as i64 - a.detects as i64;
+    }
+    assert!(wasted >= 0, "discovering saved looks overall: {wasted}");
+}
