@@ -428,7 +428,7 @@ fn mcqa(a: McqaArgs) -> Result<u8> {
         a.object,
         options.len()
     );
-    let mut m = crate::watch::Watched::new(a.backend.language_model()?);
+    let mut m = crate::watch::Watched::load(|| a.backend.language_model())?;
     let prior = match &a.room {
         Some(room) => llm::prior::surface_prior(&mut m, &a.object, room, &options, &params)?,
         None => llm::prior::room_prior(&mut m, &a.object, &options, &params)?,

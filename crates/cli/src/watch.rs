@@ -43,6 +43,14 @@ pub struct Watched {
 }
 
 impl Watched {
+    /// Loads the model with `load` and watches it, saying how long the load took.
+    pub fn load(load: impl FnOnce() -> anyhow::Result<cocotamp::Model>) -> anyhow::Result<Watched> {
+        let t = Instant::now();
+        let m = load()?;
+        crate::note!("  the model: loaded in {:.1} s", t.elapsed().as_secs_f64());
+        Ok(Watched::new(m))
+    }
+
     /// Watches `inner` from now (silently under `-q`).
     pub fn new(inner: cocotamp::Model) -> Watched {
         let counts = Arc::new(Counts::default());
