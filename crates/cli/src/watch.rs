@@ -12,6 +12,8 @@ use std::time::{Duration, Instant};
 
 #[derive(Default)]
 struct Counts {
+    /// The model is still being loaded.
+    loading: AtomicBool,
     described: AtomicUsize,
     asked: AtomicUsize,
     done: AtomicBool,
@@ -22,6 +24,12 @@ const QUIET_AT_MOST: Duration = Duration::from_secs(2);
 
 impl Counts {
     fn line(&self, since: Instant) -> String {
+        if self.loading.load(Ordering::Relaxed) {
+            return format!(
+                "  the model: loading, {:.0} s",
+                since.elapsed().as_secs_f64()
+            );
+        }
         format!(
             "  the model: {} description(s), {} question(s), {:.0} s",
             self.described.load(Ordering::Relaxed),
@@ -43,16 +51,30 @@ pub struct Watched {
 }
 
 impl Watched {
-    /// Loads the model with `load` and watches it, saying how long the load took.
+    /// Loads the model with `load` and watches it (the load too), saying how long the
+    /// load took.
     pub fn load(load: impl FnOnce() -> anyhow::Result<cocotamp::Model>) -> anyhow::Result<Watched> {
-        let t = Instant::now();
-        let m = load()?;
-        crate::note!("  the model: loaded in {:.1} s", t.elapsed().as_secs_f64());
-        Ok(Watched::new(m))
+        let mut w = Watched::start(None);
+        w.counts.loading.store(true, Ordering::Relaxed);
+        let m = match load() {
+            Ok(m) => m,
+            Err(e) => {
+                w.stop();
+                return Err(e);
+            }
+        };
+        w.counts.loading.store(false, Ordering::Relaxed);
+        if !w.terminal {
+            crate::note!(
+                "  the model: loaded in {:.1} s",
+                w.since.elapsed().as_secs_f64()
+            );
+        }
+        w.inner = Some(m);
+        Ok(w)
     }
 
-    /// Watches `inner` from now (silently under `-q`).
-    pub fn new(inner: cocotamp::Model) -> Watched {
+    fn start(inner: Option<cocotamp::Model>) -> Watched {
         let counts = Arc::new(Counts::default());
         let since = Instant::now();
         let terminal = std::io::stderr().is_terminal() && !crate::say::quiet();
@@ -67,7 +89,7 @@ impl Watched {
             })
         });
         Watched {
-            inner: Some(inner),
+            inner,
             counts,
             since,
             terminal,
@@ -169,7 +191,7 @@ mod tests {
 
     #[test]
     fn a_watched_model_answers_as_its_model_and_counts_each_answer() {
-        let mut w = Watched::new(Box::new(Echo));
+        let mut w = Watched::load(|| Ok(Box::new(Echo))).unwrap();
         let chat = Chat {
             system: None,
             user: "hello".into(),
