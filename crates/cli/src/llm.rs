@@ -473,7 +473,7 @@ fn installed_ggufs() -> Vec<PathBuf> {
 
 fn eval(a: EvalArgs) -> Result<u8> {
     let h = Housekeep::embedded();
-    let (surfaces, rooms) = crate::questions::build(&h, a.questions, a.seed);
+    let (surfaces, rooms) = cocotamp::eval_questions(&h, a.questions, a.seed);
     let backends = eval_backends(&a)?;
     println!(
         "{} surface and {} room questions (seed {}), 4 options each; chance 25 %",

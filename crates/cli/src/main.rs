@@ -14,7 +14,6 @@ mod housekeep;
 mod llm;
 mod output;
 mod plan;
-mod questions;
 mod render;
 mod run;
 mod say;
