@@ -10,7 +10,6 @@ use clap::Args;
 use cocotamp::Record;
 use serde_json::{json, Value};
 use std::path::{Path, PathBuf};
-use world::{Architecture, Household, Housekeep};
 
 const PAGE: &str = include_str!("view.html");
 
@@ -36,9 +35,9 @@ pub struct ViewArgs {
 
 /// Runs `cocotamp view`.
 pub fn run(args: ViewArgs) -> Result<u8> {
-    let mut episodes = vec![episode(&pick(&args.record, args.episode)?)?];
+    let mut episodes = vec![cocotamp::replay_view(&pick(&args.record, args.episode)?)?];
     if let Some(other) = &args.compare {
-        let second = episode(&pick(other, args.compare_episode)?)?;
+        let second = cocotamp::replay_view(&pick(other, args.compare_episode)?)?;
         if second["house"]["rooms"] != episodes[0]["house"]["rooms"] {
             bail!("the two records are of different households");
         }
@@ -80,69 +79,4 @@ fn pick(path: &Path, index: i64) -> Result<Record> {
         );
     }
     Record::parse(lines[i as usize]).with_context(|| format!("{}:{}", path.display(), i + 1))
-}
-
-/// The household a record was played in.
-fn household(record: &Record) -> Result<Household> {
-    if let Some(name) = &record.scenario {
-        return world::scenario::by_name(name).with_context(|| format!("unknown scenario {name}"));
-    }
-    Ok(Household::generate(
-        &Housekeep::embedded(),
-        &record.household,
-    )?)
-}
-
-/// What the page needs of one record.
-fn episode(record: &Record) -> Result<Value> {
-    let h = household(record)?;
-    let result = &record.result;
-    let mut index = serde_json::Map::new();
-    for (ri, r) in h.rooms.iter().enumerate() {
-        for (si, s) in r.surfaces.iter().enumerate() {
-            index.insert(s.name.clone(), json!([ri, si]));
-        }
-    }
-    let (mut lo, mut hi) = ([f64::MAX; 2], [f64::MIN; 2]);
-    for r in &h.rooms {
-        for k in 0..2 {
-            lo[k] = lo[k].min(r.center[k] - r.size[k] / 2.0);
-            hi[k] = hi[k].max(r.center[k] + r.size[k] / 2.0);
-        }
-    }
-    let walls: Vec<Value> = Architecture::of(&h)
-        .walls
-        .iter()
-        .map(|w| json!({"center": w.center, "size": w.size}))
-        .collect();
-    let start = h.start_config();
-    let method = &record.method.name;
-    let label = match &record.scenario {
-        Some(s) => format!("{method}: scenario {s}"),
-        None => format!("{method}: {} seed {}", h.params.layout, h.params.seed),
-    };
-    let summary = format!(
-        "{}: {} detects, {} replans, planning {:.2} s, execution {:.0} s",
-        if result.success { "success" } else { "failure" },
-        result.detects,
-        result.replans,
-        result.planning_time,
-        result.execution_time,
-    );
-    Ok(json!({
-        "label": label,
-        "summary": summary,
-        "target": h.target,
-        "goal_surface": h.goal_surface,
-        "house": {
-            "rooms": serde_json::to_value(&h.rooms)?,
-            "walls": walls,
-            "extent": [lo[0], lo[1], hi[0], hi[1]],
-            "index": index,
-        },
-        "steps": result.steps,
-        "track": result.track,
-        "initial_belief": result.initial_belief,
-        "start": [start.x, start.y, start.theta],
-    }))
 }

@@ -21,6 +21,7 @@ mod precompute;
 mod priors;
 mod questions;
 mod record;
+mod replay;
 mod spelling;
 mod study;
 
@@ -37,6 +38,7 @@ pub use precompute::precompute;
 pub use priors::{calibrate, describe, oracle, posterior};
 pub use questions::build as eval_questions;
 pub use record::{Line, Record, RecordError, SCHEMA};
+pub use replay::replay_view;
 pub use spelling::did_you_mean;
 pub use study::{methods_named, run_study, setup_of, study_household, true_places, Workers};
 
