@@ -7,7 +7,7 @@
 use crate::exit;
 use anyhow::Result;
 use clap::Args;
-use world::{Household, Housekeep, Layout, Placement, PlacementValues};
+use world::{Housekeep, Layout, Placement, PlacementValues};
 
 /// Arguments of `cocotamp ceiling`.
 #[derive(Args)]
@@ -28,13 +28,6 @@ pub struct CeilingArgs {
     /// The first household's seed.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-}
-
-/// Mean ranks of one layout and reading.
-struct Row {
-    posterior: f64,
-    oracle: f64,
-    uniform: f64,
 }
 
 /// Runs `cocotamp ceiling`.
@@ -59,7 +52,7 @@ pub fn run(args: CeilingArgs) -> Result<u8> {
     for v in &values {
         let data = Housekeep::embedded_with(*v);
         for l in &layouts {
-            let r = row(&args, &data, *l, *v)?;
+            let r = cocotamp::ceiling(args.setup, &data, *l, *v, args.seed, args.problems)?;
             println!(
                 "| {l} | {v} | {:.2} | {:.2} | {:.2} |",
                 r.posterior, r.oracle, r.uniform
@@ -67,36 +60,4 @@ pub fn run(args: CeilingArgs) -> Result<u8> {
         }
     }
     Ok(exit::OK)
-}
-
-fn row(args: &CeilingArgs, data: &Housekeep, l: Layout, v: PlacementValues) -> Result<Row> {
-    let (mut p, mut o, mut u) = (0.0, 0.0, 0.0);
-    for k in 0..args.problems {
-        let params = world::GenerationParams {
-            values: v,
-            ..args
-                .setup
-                .generation(l, args.seed + k, Placement::Commonsense)
-        };
-        let h = Household::generate(data, &params)?;
-        p += rank(&h, &cocotamp::posterior(&h))?;
-        o += rank(&h, &cocotamp::oracle(&h))?;
-        u += rank(&h, &agent::executive::Priors::uniform(&h))?;
-    }
-    let n = args.problems.max(1) as f64;
-    Ok(Row {
-        posterior: p / n,
-        oracle: o / n,
-        uniform: u / n,
-    })
-}
-
-/// The rank of `h`'s target's surface under `priors`.
-fn rank(h: &Household, priors: &agent::executive::Priors) -> Result<f64> {
-    let at = h
-        .place_of(&h.target)
-        .ok_or_else(|| anyhow::anyhow!("the target is on no surface"))?;
-    experiments::belief_rank(&priors.rooms, &priors.surfaces, at)
-        .map(|(_, _, r)| r)
-        .ok_or_else(|| anyhow::anyhow!("a prior without weight"))
 }

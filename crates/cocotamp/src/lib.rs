@@ -12,6 +12,7 @@
 
 mod advice;
 mod backend;
+mod ceiling;
 mod episode;
 mod error;
 mod method;
@@ -27,6 +28,7 @@ mod study;
 
 pub use advice::{advise, Advice};
 pub use backend::{BackendSpec, Model, PriorReading, DEFAULT_GGUF, MINILM_DIR, SMALL_GGUF};
+pub use ceiling::{ceiling, Ceiling};
 pub use episode::{
     base_params, episode, episode_watched, initial_belief, Played, Settings, RESERVED,
 };
