@@ -324,6 +324,7 @@ fn the_kept_corpus_is_answered_without_a_panic() {
         let mut files: Vec<PathBuf> = std::fs::read_dir(corpus.join(target))
             .unwrap()
             .map(|e| e.unwrap().path())
+            .filter(|p| target != "gguf" || p.extension().is_some_and(|e| e == "gguf"))
             .collect();
         files.sort();
         assert!(!files.is_empty(), "{target}: an empty corpus");
@@ -356,8 +357,12 @@ fn the_kept_corpus_is_answered_without_a_panic() {
                     "{f:?} is accepted"
                 ),
                 _ => {
+                    // A copy, so that nothing the loader writes lands in the tree.
+                    let dir = tempfile::tempdir().unwrap();
+                    let copy = dir.path().join("model.gguf");
+                    std::fs::write(&copy, &bytes).unwrap();
                     let r = llm::embedded::EmbeddedModel::load(
-                        &f,
+                        &copy,
                         &llm::embedded::LoadOptions::default(),
                     );
                     assert!(r.is_err(), "{f:?} loads");

@@ -68,7 +68,6 @@ impl EmbeddedModel {
             });
         }
         tracing::info!(path = %path.display(), "loading the language model");
-        let sha256 = file_sha256(path).map_err(|e| err(e.to_string()))?;
         let mut file = std::fs::File::open(path).map_err(|e| err(e.to_string()))?;
         let len = file.metadata().map_err(|e| err(e.to_string()))?.len();
         crate::gguf_check::check_header(&mut file, len)
@@ -77,6 +76,8 @@ impl EmbeddedModel {
             .map_err(|e| err(format!("not a GGUF file: {e}")))?;
         crate::gguf_check::check_tensors(&ct, len)
             .map_err(|e| err(format!("not a usable GGUF file: {e}")))?;
+        // Hashed (and the hash remembered beside it) only once it is a usable file.
+        let sha256 = file_sha256(path).map_err(|e| err(e.to_string()))?;
         let arch = meta_str(&ct, "general.architecture").unwrap_or_default();
         let tokenizer = match sibling_tokenizer(path) {
             Some(t) => {
