@@ -15,6 +15,7 @@ mod backend;
 mod ceiling;
 mod episode;
 mod error;
+pub mod figures;
 mod method;
 mod play;
 mod pool;
