@@ -139,6 +139,12 @@ impl Progress {
         if !self.enabled || running.is_empty() {
             return;
         }
+        let quiet_enough = self
+            .last_line
+            .is_none_or(|t| t.elapsed() >= Duration::from_secs(PLAIN_EVERY));
+        if !self.terminal && !quiet_enough {
+            return;
+        }
         let (job, longest) = running.iter().max_by_key(|(_, d)| *d).expect("not empty");
         let line = format!(
             "[{}/{}] {} episode(s) running; the longest, {} {} {}, for {}",

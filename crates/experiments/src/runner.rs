@@ -78,11 +78,13 @@ pub fn run(
     sink.finish()
 }
 
-/// How long the runner waits for an episode to finish before it says what is running.
+/// How long the runner waits for an episode to finish before it says what is running
+/// (a terminal's line then counts the seconds; a log gets a line every
+/// [`crate::progress::PLAIN_EVERY`] seconds).
 const HEARTBEAT: Duration = if cfg!(test) {
     Duration::from_millis(20)
 } else {
-    Duration::from_secs(crate::progress::PLAIN_EVERY)
+    Duration::from_secs(1)
 };
 
 /// The map, even if a thread panicked while holding it (it holds only start times).
