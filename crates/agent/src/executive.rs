@@ -774,9 +774,21 @@ impl Run<'_> {
             .surface(&surface)
             .into_iter()
             .collect::<Vec<_>>();
-        let co_seen = self.co_located(r, s, &seen, &cam, &support);
+        // What the rays toward the surface's particles in view meet first: needed
+        // for co-location once per object, and to discover obstacles.
+        let once = self.params.colocation_once && self.strength.is_some();
+        let hits = if once || self.params.discover_obstacles {
+            self.first_hits(r, s, &cam, &support)
+        } else {
+            Default::default()
+        };
+        let co_seen = if once {
+            self.co_located(&seen, &hits)
+        } else {
+            seen.clone()
+        };
         if self.params.discover_obstacles {
-            for id in self.first_hits(r, s, &cam, &support) {
+            for &id in &hits {
                 self.discovered[id] = true;
             }
         }
@@ -883,25 +895,17 @@ fn sample(p: &belief::Particles, n: usize) -> Vec<[f32; 3]> {
 const ADVICE_FLOOR: f64 = 0.01;
 
 impl Run<'_> {
-    /// The objects of `seen` whose co-location counts for a look at surface `s` of
-    /// room `r`: all of them, or with [`EpisodeParams::colocation_once`] those not
-    /// counted before that a ray from the camera toward one of the surface's
-    /// particles in view meets first.
+    /// With [`EpisodeParams::colocation_once`], the objects of `seen` whose
+    /// co-location counts for a look: those not counted before that a ray from the
+    /// camera toward one of the surface's particles in view meets first (`hits`).
     fn co_located<'s>(
         &self,
-        r: usize,
-        s: usize,
         seen: &[&'s str],
-        cam: &geom::Camera,
-        support: &[geom::BodyId],
+        hits: &std::collections::BTreeSet<geom::BodyId>,
     ) -> Vec<&'s str> {
-        if !self.params.colocation_once || self.strength.is_none() {
-            return seen.to_vec();
-        }
-        let hit: std::collections::BTreeSet<&str> = self
-            .first_hits(r, s, cam, support)
-            .into_iter()
-            .filter_map(|id| match self.knowledge_scene.body(id) {
+        let hit: std::collections::BTreeSet<&str> = hits
+            .iter()
+            .filter_map(|&id| match self.knowledge_scene.body(id) {
                 world::scene::Body::Object(name) => Some(name.as_str()),
                 _ => None,
             })
