@@ -274,15 +274,33 @@ impl Canvas {
     /// other extension (`.jpg`) is refused, so that no file holds another format than
     /// its name says.
     pub fn save(&self, path: &std::path::Path) -> std::io::Result<()> {
-        let ext = path.extension().map(|e| e.to_string_lossy().to_lowercase());
-        match ext.as_deref() {
-            Some("svg") => std::fs::write(path, self.to_svg()),
-            None | Some("png") => std::fs::write(path, self.to_png()),
-            Some(other) => Err(std::io::Error::new(
-                std::io::ErrorKind::InvalidInput,
-                format!("cannot draw a .{other} file: the formats are PNG (.png) and SVG (.svg)"),
-            )),
+        match format_of(path) {
+            Ok(Format::Svg) => std::fs::write(path, self.to_svg()),
+            Ok(Format::Png) => std::fs::write(path, self.to_png()),
+            Err(e) => Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, e)),
         }
+    }
+}
+
+/// An image format a [`Canvas`] is written in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// PNG (8-bit RGB).
+    Png,
+    /// SVG.
+    Svg,
+}
+
+/// The format `path`'s extension names (`.svg`; `.png` or none: PNG), or why no
+/// format fits it.
+pub fn format_of(path: &std::path::Path) -> Result<Format, String> {
+    let ext = path.extension().map(|e| e.to_string_lossy().to_lowercase());
+    match ext.as_deref() {
+        Some("svg") => Ok(Format::Svg),
+        None | Some("png") => Ok(Format::Png),
+        Some(other) => Err(format!(
+            "cannot draw a .{other} file: the formats are PNG (.png) and SVG (.svg)"
+        )),
     }
 }
 

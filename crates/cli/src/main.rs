@@ -129,16 +129,7 @@ enum Command {
 /// checked when the flag is parsed, before anything runs.
 pub fn image_path(s: &str) -> Result<std::path::PathBuf, String> {
     let p = std::path::PathBuf::from(s);
-    match p
-        .extension()
-        .map(|e| e.to_string_lossy().to_lowercase())
-        .as_deref()
-    {
-        None | Some("png") | Some("svg") => Ok(p),
-        Some(other) => Err(format!(
-            "cannot draw a .{other} file: the formats are PNG (.png) and SVG (.svg)"
-        )),
-    }
+    canvas::format_of(&p).map(|_| p)
 }
 
 /// A time limit in seconds: a positive, finite number of at most a million (a day is
