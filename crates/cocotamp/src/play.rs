@@ -29,7 +29,17 @@ pub struct Request {
 
 /// The household of `setup`, `layout` and `seed` (commonsense placements).
 pub fn household(setup: Setup, layout: Layout, seed: u64) -> Result<Household, Error> {
-    let params = setup.generation(layout, seed, Placement::Commonsense);
+    generate(setup, layout, seed, Placement::Commonsense)
+}
+
+/// The household of `setup`, `layout` and `seed` with `placement`.
+pub(crate) fn generate(
+    setup: Setup,
+    layout: Layout,
+    seed: u64,
+    placement: Placement,
+) -> Result<Household, Error> {
+    let params = setup.generation(layout, seed, placement);
     Household::generate(&Housekeep::embedded(), &params)
         .map_err(|e| Error::Household(e.to_string()))
 }

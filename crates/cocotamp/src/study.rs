@@ -46,9 +46,7 @@ pub fn study_household(study: &Study, layout: &str, problem: u64) -> Result<Hous
         Placement::Commonsense
     };
     let layout = Layout::parse(layout).map_err(Error::Config)?;
-    let params = setup_of(study)?.generation(layout, problem, placement);
-    Household::generate(&Housekeep::embedded(), &params)
-        .map_err(|e| Error::Household(e.to_string()))
+    crate::play::generate(setup_of(study)?, layout, problem, placement)
 }
 
 /// Plays the jobs of `shard` that `results` lacks, recording each as it ends; the
