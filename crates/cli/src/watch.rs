@@ -54,7 +54,7 @@ impl Watched {
     /// Loads the model with `load` and watches it (the load too), saying how long the
     /// load took.
     pub fn load(load: impl FnOnce() -> anyhow::Result<cocotamp::Model>) -> anyhow::Result<Watched> {
-        let mut w = Watched::start(None);
+        let mut w = Watched::start();
         w.counts.loading.store(true, Ordering::Relaxed);
         let m = match load() {
             Ok(m) => m,
@@ -74,7 +74,8 @@ impl Watched {
         Ok(w)
     }
 
-    fn start(inner: Option<cocotamp::Model>) -> Watched {
+    /// Starts watching before there is a model to watch (its load is watched too).
+    fn start() -> Watched {
         let counts = Arc::new(Counts::default());
         let since = Instant::now();
         let terminal = std::io::stderr().is_terminal() && !crate::say::quiet();
@@ -89,7 +90,7 @@ impl Watched {
             })
         });
         Watched {
-            inner,
+            inner: None,
             counts,
             since,
             terminal,
