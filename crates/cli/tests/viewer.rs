@@ -65,6 +65,27 @@ impl Driver {
         r.body_mut().read_json::<Value>().unwrap()["value"].clone()
     }
 
+    /// Runs `script` in session `s`'s page; its value.
+    fn js(&self, s: &str, script: &str) -> Value {
+        self.post(
+            &format!("{s}/execute/sync"),
+            json!({"script": script, "args": []}),
+        )
+    }
+
+    /// A screenshot of session `s`'s window, saved as `name` in the test's temporary
+    /// folder; its PNG bytes.
+    fn screenshot(&self, s: &str, name: &str) -> Vec<u8> {
+        use base64::Engine;
+        let png = self.get(&format!("{s}/screenshot"));
+        let bytes = base64::engine::general_purpose::STANDARD
+            .decode(png.as_str().unwrap())
+            .unwrap();
+        let shot = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+        std::fs::write(&shot, &bytes).unwrap();
+        bytes
+    }
+
     fn get(&self, path: &str) -> Value {
         let mut r = ureq::get(&format!("{}{path}", self.base))
             .call()
@@ -109,12 +130,7 @@ fn the_viewer_steps_through_an_episode_in_headless_chromium() {
         return;
     };
     let s = open_page(&driver, dir.path(), &page);
-    let js = |script: &str| {
-        driver.post(
-            &format!("{s}/execute/sync"),
-            json!({"script": script, "args": []}),
-        )
-    };
+    let js = |script: &str| driver.js(&s, script);
     let next = driver.post(
         &format!("{s}/element"),
         json!({"using": "css selector", "value": "#next"}),
@@ -158,14 +174,8 @@ fn the_viewer_steps_through_an_episode_in_headless_chromium() {
     assert_eq!(cone, json!(true), "the camera cone of the detect is drawn");
     let dots = js("return document.querySelectorAll('#map-0 circle').length");
     assert!(dots.as_u64().unwrap() > 40, "particles drawn: {dots}");
-    let png = driver.get(&format!("{s}/screenshot"));
-    use base64::Engine;
-    let bytes = base64::engine::general_purpose::STANDARD
-        .decode(png.as_str().unwrap())
-        .unwrap();
+    let bytes = driver.screenshot(&s, "viewer-screenshot.png");
     assert_eq!(&bytes[1..4], b"PNG");
-    let shot = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("viewer-screenshot.png");
-    std::fs::write(&shot, bytes).unwrap();
     ureq::delete(&format!("{}{s}", driver.base)).call().unwrap();
 }
 
@@ -215,12 +225,7 @@ fn a_hostile_record_shows_its_texts_as_text() {
         return;
     };
     let s = open_page(&driver, dir.path(), &page);
-    let js = |script: &str| {
-        driver.post(
-            &format!("{s}/execute/sync"),
-            json!({"script": script, "args": []}),
-        )
-    };
+    let js = |script: &str| driver.js(&s, script);
     std::thread::sleep(Duration::from_millis(500));
     let title = js("return document.title");
     assert!(
@@ -254,12 +259,7 @@ fn the_map_has_a_legend_labels_a_hover_box_and_compares_side_by_side() {
         return;
     };
     let s = open_page(&driver, dir.path(), &page);
-    let js = |script: &str| {
-        driver.post(
-            &format!("{s}/execute/sync"),
-            json!({"script": script, "args": []}),
-        )
-    };
+    let js = |script: &str| driver.js(&s, script);
     let legend = js("return document.getElementById('legend').innerText");
     for item in [
         "bel(surface)",
@@ -297,12 +297,6 @@ fn the_map_has_a_legend_labels_a_hover_box_and_compares_side_by_side() {
         "return [0, 1].map(i => document.getElementById('panel-' + i).getBoundingClientRect().top)",
     );
     assert_eq!(tops[0], tops[1], "the compared episodes stand side by side");
-    let png = driver.get(&format!("{s}/screenshot"));
-    use base64::Engine;
-    let bytes = base64::engine::general_purpose::STANDARD
-        .decode(png.as_str().unwrap())
-        .unwrap();
-    let shot = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("viewer-compare.png");
-    std::fs::write(&shot, bytes).unwrap();
+    driver.screenshot(&s, "viewer-compare.png");
     ureq::delete(&format!("{}{s}", driver.base)).call().unwrap();
 }
