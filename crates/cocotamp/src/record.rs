@@ -183,6 +183,20 @@ mod tests {
     }
 
     #[test]
+    fn the_study_reads_the_same_outcome_as_the_application() {
+        for line in committed("paper-lgbu").lines().take(50) {
+            let r = Record::parse(line).unwrap();
+            let s = experiments::Summary::of(&serde_json::from_str(line).unwrap()).unwrap();
+            assert_eq!(s.job, r.job);
+            assert_eq!(s.result.success, r.result.success);
+            assert_eq!(s.result.replans, Some(r.result.replans as f64));
+            assert_eq!(s.result.planning_time, Some(r.result.planning_time));
+            let b = s.result.initial_belief.unwrap();
+            assert_eq!(b.rooms.len(), r.household.layout.rooms);
+        }
+    }
+
+    #[test]
     fn a_record_round_trips_and_a_newer_one_is_refused() {
         let line = committed("paper-bayes").lines().next().unwrap().to_string();
         let r = Record::parse(&line).unwrap();

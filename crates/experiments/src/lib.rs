@@ -10,7 +10,8 @@
 //!
 //! The crate knows nothing about robots or language models: an episode is a closure
 //! from a [`Job`] to a JSON record with a `result` object (`success`, `replans`,
-//! `planning_time`, `execution_time`).
+//! `planning_time`, `execution_time`), which studies and reports read typed as a
+//! [`Summary`].
 
 mod overrides;
 mod paper;
@@ -20,6 +21,7 @@ mod runner;
 pub mod stats;
 mod store;
 mod study;
+mod summary;
 
 pub use overrides::Overrides;
 pub use progress::Progress;
@@ -27,6 +29,7 @@ pub use report::{belief_rank, report, ReportFiles};
 pub use runner::run;
 pub use store::{merge, MergeSummary, ResultsDir};
 pub use study::{Colocation, Job, Shard, Study};
+pub use summary::{ExportedScore, InitialBelief, Outcome, Summary};
 
 /// What can go wrong in a study.
 #[derive(Debug, thiserror::Error)]

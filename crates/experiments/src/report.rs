@@ -5,7 +5,8 @@
 //! t-based 95 % confidence interval; success rates; planning and execution time apart.
 
 use crate::stats::{mean, mean_ci, std};
-use crate::store::{job_of, read};
+use crate::store::read;
+use crate::summary::Summary;
 use crate::{paper, Error};
 use canvas::{BarChart, LineChart, Series};
 use serde_json::Value;
@@ -184,21 +185,22 @@ fn load(dirs: &[PathBuf], mut truth: Option<Truth>) -> Result<(Table, bool), Err
         for m in &study.methods {
             table.row(label(m));
         }
-        for r in records {
-            let job = job_of(r).ok_or_else(|| {
-                Error::Results(format!("{}: a record without its job", dir.display()))
-            })?;
+        for (k, r) in records.iter().enumerate() {
+            let bad =
+                |why: String| Error::Results(format!("{}: record {}: {why}", dir.display(), k + 1));
+            let summary = Summary::of(r).map_err(|e| bad(e.to_string()))?;
+            let job = summary.job.clone().ok_or_else(|| bad("no job".into()))?;
             table
                 .row(label(&job.method))
                 .entry(job.layout.clone())
                 .or_default()
                 .insert(job.problem, {
-                    let mut e = episode(r);
-                    e.prior = exported_prior(r).or_else(|| {
+                    let mut e = episode(&summary);
+                    e.prior = exported_prior(&summary).or_else(|| {
                         truth
                             .as_mut()
                             .and_then(|t| t(r))
-                            .and_then(|at| prior_score(r, at))
+                            .and_then(|at| prior_score(&summary, at))
                     });
                     e
                 });
@@ -230,51 +232,37 @@ fn folder_name(d: &Path) -> String {
     )
 }
 
-fn episode(r: &Value) -> Episode {
-    let num = |k: &str| r.pointer(&format!("/result/{k}")).and_then(Value::as_f64);
+fn episode(s: &Summary) -> Episode {
+    let r = &s.result;
     Episode {
-        success: r
-            .pointer("/result/success")
-            .and_then(Value::as_bool)
-            .unwrap_or(false),
-        replans: num("replans").unwrap_or(f64::NAN),
-        planning: num("planning_time").unwrap_or(f64::NAN),
-        execution: num("execution_time").unwrap_or(f64::NAN),
-        distance: num("base_distance").unwrap_or(f64::NAN),
+        success: r.success,
+        replans: r.replans.unwrap_or(f64::NAN),
+        planning: r.planning_time.unwrap_or(f64::NAN),
+        execution: r.execution_time.unwrap_or(f64::NAN),
+        distance: r.base_distance.unwrap_or(f64::NAN),
         prior: None,
     }
 }
 
 /// A score read back from a report's `episodes.csv` (`/prior_score`).
-fn exported_prior(r: &Value) -> Option<PriorScore> {
-    let p = r.get("prior_score")?;
-    let num = |k: &str| p.get(k).and_then(Value::as_f64);
-    Some(PriorScore {
-        room: num("room")?,
-        surface: num("surface")?,
-        rank: num("rank")?,
-        surfaces: usize::try_from(p.get("surfaces")?.as_u64()?).ok()?,
+fn exported_prior(s: &Summary) -> Option<PriorScore> {
+    s.prior_score.map(|p| PriorScore {
+        room: p.room,
+        surface: p.surface,
+        rank: p.rank,
+        surfaces: p.surfaces,
     })
 }
 
-/// Scores the record's `/result/initial_belief` at the target's true place `at`.
-fn prior_score(r: &Value, at: (usize, usize)) -> Option<PriorScore> {
-    let numbers =
-        |v: &Value| -> Option<Vec<f64>> { v.as_array()?.iter().map(Value::as_f64).collect() };
-    let b = r.pointer("/result/initial_belief")?;
-    let rooms = numbers(b.get("rooms")?)?;
-    let surfaces: Vec<Vec<f64>> = b
-        .get("surfaces")?
-        .as_array()?
-        .iter()
-        .map(numbers)
-        .collect::<Option<_>>()?;
-    let (room, surface, rank) = belief_rank(&rooms, &surfaces, at)?;
+/// Scores the record's initial belief at the target's true place `at`.
+fn prior_score(s: &Summary, at: (usize, usize)) -> Option<PriorScore> {
+    let b = s.result.initial_belief.as_ref()?;
+    let (room, surface, rank) = belief_rank(&b.rooms, &b.surfaces, at)?;
     Some(PriorScore {
         room,
         surface,
         rank,
-        surfaces: surfaces.iter().map(Vec::len).sum(),
+        surfaces: b.surfaces.iter().map(Vec::len).sum(),
     })
 }
 

@@ -143,10 +143,7 @@ impl Sink<'_> {
                 serde_json::to_value(&job).expect("serialises"),
             );
         }
-        let success = record
-            .pointer("/result/success")
-            .and_then(Value::as_bool)
-            .unwrap_or(false);
+        let success = crate::Summary::of(&record).is_ok_and(|s| s.result.success);
         match self.results.append(record) {
             Ok(()) => {
                 self.written += 1;
