@@ -764,6 +764,27 @@ mod tests {
     }
 
     #[test]
+    fn a_record_with_a_malformed_outcome_is_refused_with_its_place() {
+        let dir = tempfile::tempdir().unwrap();
+        let study = Study {
+            layouts: vec!["6/12".into()],
+            methods: vec!["baseline".into()],
+            problems: 1,
+            ..Study::paper()
+        };
+        let mut bad = one_episode("baseline");
+        bad["result"]["replans"] = json!("three");
+        ResultsDir::open(dir.path(), &study, false)
+            .unwrap()
+            .append(bad)
+            .unwrap();
+        let e = report(&[dir.path().to_path_buf()], &dir.path().join("r"), None)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("record 1") && e.contains("invalid type"), "{e}");
+    }
+
+    #[test]
     fn randomized_studies_are_not_set_beside_the_papers_commonsense_tables() {
         let dir = tempfile::tempdir().unwrap();
         let study = Study {
