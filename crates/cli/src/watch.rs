@@ -2,11 +2,12 @@
 //! on standard error as they come, so that a minute of descriptions never looks like
 //! a hang. On a terminal one line is redrawn every second with the time so far;
 //! elsewhere (a log) a plain line follows each description, and a question when the
-//! last line is two seconds old.
+//! last line is two seconds old, and while the model loads or thinks a line comes at
+//! least every five seconds.
 
 use llm::{Chat, Generation, LanguageModel, LlmError};
 use std::io::{IsTerminal, Write};
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -17,12 +18,30 @@ struct Counts {
     described: AtomicUsize,
     asked: AtomicUsize,
     done: AtomicBool,
+    /// When a log last got a line, in milliseconds since the watch began.
+    said_ms: AtomicU64,
 }
 
 /// The longest a log goes without a line while the model answers.
 const QUIET_AT_MOST: Duration = Duration::from_secs(2);
 
+/// The longest a log goes without a line while the model loads or thinks.
+const HEARTBEAT: Duration = Duration::from_secs(5);
+
 impl Counts {
+    /// Notes in a log that it got a line now.
+    fn said(&self, since: Instant) {
+        let ms = u64::try_from(since.elapsed().as_millis()).unwrap_or(u64::MAX);
+        self.said_ms.store(ms, Ordering::Relaxed);
+    }
+
+    /// How long a log has gone without a line.
+    fn quiet_for(&self, since: Instant) -> Duration {
+        since
+            .elapsed()
+            .saturating_sub(Duration::from_millis(self.said_ms.load(Ordering::Relaxed)))
+    }
+
     fn line(&self, since: Instant) -> String {
         if self.loading.load(Ordering::Relaxed) {
             return format!(
@@ -46,8 +65,30 @@ pub struct Watched {
     since: Instant,
     terminal: bool,
     ticker: Option<std::thread::JoinHandle<()>>,
-    /// When the last plain line was written.
-    said: Instant,
+}
+
+/// The ticker: on a terminal, redraws the line every second; in a log, writes it
+/// (with `say`) when the log has been quiet for `heartbeat`.
+fn tick(
+    counts: &Counts,
+    since: Instant,
+    terminal: bool,
+    heartbeat: Duration,
+    say: &mut dyn FnMut(&str),
+) {
+    while !counts.done.load(Ordering::Relaxed) {
+        if terminal {
+            eprint!("\r{}   ", counts.line(since));
+            let _ = std::io::stderr().flush();
+            std::thread::sleep(Duration::from_millis(1000));
+            continue;
+        }
+        if counts.quiet_for(since) >= heartbeat {
+            say(&counts.line(since));
+            counts.said(since);
+        }
+        std::thread::sleep(Duration::from_millis(20).min(heartbeat));
+    }
 }
 
 impl Watched {
@@ -69,6 +110,7 @@ impl Watched {
                 "  the model: loaded in {:.1} s",
                 w.since.elapsed().as_secs_f64()
             );
+            w.counts.said(w.since);
         }
         w.inner = Some(m);
         Ok(w)
@@ -79,14 +121,11 @@ impl Watched {
         let counts = Arc::new(Counts::default());
         let since = Instant::now();
         let terminal = std::io::stderr().is_terminal() && !crate::say::quiet();
-        let ticker = terminal.then(|| {
+        let ticker = (!crate::say::quiet()).then(|| {
             let counts = Arc::clone(&counts);
             std::thread::spawn(move || {
-                while !counts.done.load(Ordering::Relaxed) {
-                    eprint!("\r{}   ", counts.line(since));
-                    let _ = std::io::stderr().flush();
-                    std::thread::sleep(Duration::from_millis(1000));
-                }
+                let mut say = |line: &str| crate::note!("{line}");
+                tick(&counts, since, terminal, HEARTBEAT, &mut say);
             })
         });
         Watched {
@@ -95,7 +134,6 @@ impl Watched {
             since,
             terminal,
             ticker,
-            said: since,
         }
     }
 
@@ -118,7 +156,9 @@ impl Watched {
         self.counts.done.store(true, Ordering::Relaxed);
         if let Some(t) = self.ticker.take() {
             let _ = t.join();
-            eprintln!("\r{}   ", self.counts.line(self.since));
+            if self.terminal {
+                eprintln!("\r{}   ", self.counts.line(self.since));
+            }
         }
     }
 
@@ -129,9 +169,10 @@ impl Watched {
             &self.counts.asked
         };
         count.fetch_add(1, Ordering::Relaxed);
-        if !self.terminal && (described || self.said.elapsed() >= QUIET_AT_MOST) {
+        let quiet = self.counts.quiet_for(self.since);
+        if !self.terminal && (described || quiet >= QUIET_AT_MOST) {
             crate::note!("{}", self.counts.line(self.since));
-            self.said = Instant::now();
+            self.counts.said(self.since);
         }
     }
 }
@@ -188,6 +229,27 @@ mod tests {
         fn generate(&mut self, chat: &Chat, _: &Generation) -> Result<String, LlmError> {
             Ok(chat.user.clone())
         }
+    }
+
+    #[test]
+    fn a_log_hears_from_a_loading_model_every_heartbeat() {
+        let counts = Arc::new(Counts::default());
+        counts.loading.store(true, Ordering::Relaxed);
+        let since = Instant::now();
+        let ticker = {
+            let counts = Arc::clone(&counts);
+            std::thread::spawn(move || {
+                let mut lines = Vec::new();
+                let mut say = |l: &str| lines.push(l.to_string());
+                tick(&counts, since, false, Duration::from_millis(40), &mut say);
+                lines
+            })
+        };
+        std::thread::sleep(Duration::from_millis(300));
+        counts.done.store(true, Ordering::Relaxed);
+        let lines = ticker.join().unwrap();
+        assert!((3..=9).contains(&lines.len()), "{lines:?}");
+        assert!(lines.iter().all(|l| l.contains("loading")), "{lines:?}");
     }
 
     #[test]
