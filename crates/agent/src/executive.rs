@@ -551,6 +551,24 @@ impl Run<'_> {
             .collect()
     }
 
+    /// What the detector reports of a look at surface `s` of room `r`, the head
+    /// already pointed: by the camera, or along rays toward the surface's particles.
+    fn look(&mut self, r: usize, s: usize, surface: &str) -> world::Detection {
+        match self.params.sim.detector {
+            world::Detector::Camera => self.sim.detect(&self.h.target),
+            world::Detector::ParticleRays => {
+                let p = self.belief.particles(r, s);
+                let points: Vec<[f64; 3]> = (0..p.len())
+                    .map(|i| {
+                        let (x, y, z, _) = p.get(i);
+                        [x, y, z]
+                    })
+                    .collect();
+                self.sim.detect_along(&self.h.target, &points, surface)
+            }
+        }
+    }
+
     /// [`EpisodeParams::detect_tie_break`] times the distance from the robot to
     /// surface `s` of room `r`.
     fn tie_break(&self, r: usize, s: usize) -> f64 {
@@ -760,7 +778,7 @@ impl Run<'_> {
             .get(&surface)
             .ok_or(EpisodeError::MalformedStep("an unknown surface"))?;
         let t = self.sim.point_head(pb);
-        let det = self.sim.detect(&self.h.target);
+        let det = self.look(r, s, &surface);
         self.record.detects += 1;
         let found = det
             .objects

@@ -336,3 +336,16 @@ fn a_robot_that_discovers_the_occluders_wastes_looks_but_still_finds_the_target(
     }
     assert!(wasted >= 0, "discovering saved looks overall: {wasted}");
 }
+
+#[test]
+fn a_detector_that_sees_along_the_particles_rays_finds_the_target_deterministically() {
+    for seed in 0..4 {
+        let h = paper_house("4/8", seed);
+        let mut rays = agent::Setup::Paper.episode();
+        rays.sim.detector = world::Detector::ParticleRays;
+        let b = run_episode(&h, &Priors::uniform(&h), &rays, None);
+        assert!(b.success, "seed {seed}: {:?}", b.failure);
+        let again = run_episode(&h, &Priors::uniform(&h), &rays, None);
+        assert_eq!(without_wall_clock(again), without_wall_clock(b));
+    }
+}

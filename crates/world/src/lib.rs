@@ -20,4 +20,4 @@ pub use housekeep::{Housekeep, PlacementValues};
 pub use motion::{MotionError, MotionParams, Path};
 pub use robot::{Config, RobotModel};
 pub use scene::HouseScene;
-pub use sim::{Detection, SimError, SimParams, Simulator};
+pub use sim::{Detection, Detector, SimError, SimParams, Simulator};

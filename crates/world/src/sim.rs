@@ -25,6 +25,9 @@ pub struct SimParams {
     pub p_fp: f64,
     /// Seed of the detector's noise.
     pub seed: u64,
+    /// What the detector sees (absent in records before session 24: the camera).
+    #[serde(default)]
+    pub detector: Detector,
 }
 
 impl Default for SimParams {
@@ -34,8 +37,23 @@ impl Default for SimParams {
             p_fn: 0.01,
             p_fp: 0.01,
             seed: 0,
+            detector: Detector::Camera,
         }
     }
+}
+
+/// What a detect reports.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Detector {
+    /// Every object whose centre the camera sees ([`Simulator::detect`]).
+    #[default]
+    Camera,
+    /// The objects that rays from the camera toward the points the agent asks about
+    /// meet first ([`Simulator::detect_along`]): the authors' simulated detector, which
+    /// casts a ray toward each of the inspected surface's pose particles, so that an
+    /// object where the belief has no particle left goes unseen.
+    ParticleRays,
 }
 
 /// A command that cannot be carried out; the state is unchanged.
@@ -263,6 +281,42 @@ impl Simulator {
         Detection { objects, duration }
     }
 
+    /// A detection by rays (see [`Detector::ParticleRays`]): the objects that rays
+    /// from the camera toward `points` (those in view and range) meet first, `support`
+    /// (the inspected surface) aside, with the same error rates as [`Simulator::detect`].
+    pub fn detect_along(&mut self, query: &str, points: &[[f64; 3]], support: &str) -> Detection {
+        let cam = self.camera();
+        let ignore: Vec<_> = self.scene.surface(support).into_iter().collect();
+        let hit: std::collections::BTreeSet<_> = points
+            .iter()
+            .filter(|p| cam.in_view(**p))
+            .filter_map(|p| self.scene.scene.first_hit(cam.position, *p, &ignore))
+            .map(|(id, _)| id)
+            .collect();
+        let mut objects = Vec::new();
+        let mut query_seen = false;
+        let all = self.household.rooms.iter().flat_map(|r| &r.surfaces);
+        for o in all.flat_map(|s| &s.objects) {
+            let met = self
+                .scene
+                .object(&o.name)
+                .is_some_and(|id| hit.contains(&id));
+            if !met || Some(o.name.as_str()) == self.held.as_deref() {
+                continue;
+            }
+            if self.rng.random::<f64>() >= self.params.p_fn {
+                query_seen |= o.name == query;
+                objects.push((o.name.clone(), o.pose.center));
+            }
+        }
+        if !query_seen && self.rng.random::<f64>() < self.params.p_fp {
+            objects.push((query.to_string(), self.look_at));
+        }
+        let duration = self.params.robot.detect_time;
+        self.clock += duration;
+        Detection { objects, duration }
+    }
+
     /// Picks `object` from the top.
     pub fn pick(&mut self, object: &str) -> Result<f64, SimError> {
         if let Some(h) = &self.held {
@@ -406,6 +460,28 @@ mod tests {
         assert!(t > 0.0);
         assert_eq!(s.config(), goal);
         o.name
+    }
+
+    #[test]
+    fn a_detection_by_rays_sees_only_what_its_rays_meet() {
+        let mut s = sim(0.0, 0.0, 0);
+        let obj = go_to_first_object(&mut s);
+        let surf = s.household().surface_of(&obj).unwrap();
+        let (support, c) = (surf.name.clone(), surf.objects[0].pose.center);
+        s.point_head(c);
+        // A ray toward a point behind the object meets it; no rays, nothing seen.
+        let q = s.config();
+        let (dx, dy) = (c[0] - q.x, c[1] - q.y);
+        let n = dx.hypot(dy);
+        let behind = [c[0] + 0.02 * dx / n, c[1] + 0.02 * dy / n, c[2]];
+        let seen = s.detect_along(&obj, &[behind], &support);
+        assert!(seen.objects.iter().any(|(o, _)| *o == obj), "{seen:?}");
+        assert!(s.detect_along(&obj, &[], &support).objects.is_empty());
+        // A point far out of view casts no ray.
+        let away = [q.x - 10.0 * dx / n, q.y - 10.0 * dy / n, c[2]];
+        assert!(s.detect_along(&obj, &[away], &support).objects.is_empty());
+        // The camera detector sees it as well.
+        assert!(s.detect(&obj).objects.iter().any(|(o, _)| *o == obj));
     }
 
     #[test]
