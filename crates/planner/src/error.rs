@@ -19,6 +19,10 @@ pub enum PlanError {
     /// A cost is beyond what plan costs can sum exactly.
     #[error("action `{0}` costs {1}, more than the largest supported action cost {max}", max = crate::task::MAX_ACTION_COST)]
     CostTooLarge(String, f64),
+    /// The time limit ran out while grounding (only where grounding was given one:
+    /// [`crate::solve`] and its kin turn it into an exhausted time budget).
+    #[error("the time limit ran out while grounding")]
+    OutOfTime,
     /// Reading or parsing the input failed.
     #[error(transparent)]
     Pddl(#[from] pddl::Error),

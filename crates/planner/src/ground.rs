@@ -8,6 +8,8 @@ use crate::error::PlanError;
 use crate::normalize::{cond_vars, extend_vars, Arg, Cond, CostExpr, Lit, NormTask, ObjId, PredId};
 use crate::task::{self, Cost, FactId, Task};
 use rustc_hash::{FxHashMap, FxHashSet};
+use std::cell::Cell;
+use std::time::Instant;
 
 const UNBOUND: ObjId = ObjId::MAX;
 
@@ -83,6 +85,34 @@ struct Grounder<'a> {
     rules: Vec<Rule>,
     /// Every firing: rule index and the binding (one entry per variable).
     firings: Vec<(u32, Box<[ObjId]>)>,
+    /// When grounding must give up.
+    deadline: Deadline,
+}
+
+/// A time limit that is cheap to check often: it reads the clock every 1024th check.
+#[derive(Default)]
+struct Deadline {
+    at: Option<Instant>,
+    checks: Cell<u32>,
+    passed: Cell<bool>,
+}
+
+impl Deadline {
+    /// Whether the limit has passed (as of the last look at the clock).
+    fn passed(&self) -> bool {
+        if self.passed.get() {
+            return true;
+        }
+        let Some(at) = self.at else {
+            return false;
+        };
+        let n = self.checks.get().wrapping_add(1);
+        self.checks.set(n);
+        if n.is_multiple_of(1024) && Instant::now() >= at {
+            self.passed.set(true);
+        }
+        self.passed.get()
+    }
 }
 
 /// Answers the value of a function (index into [`NormTask::functions`]) at objects
@@ -98,9 +128,26 @@ pub fn ground(task: &NormTask) -> Result<Task, PlanError> {
 /// only the costs of grounded actions are asked for, so a caller with many values
 /// (the stream planner) need not list them all.
 pub fn ground_with<'a>(task: &'a NormTask, more: &'a MoreValues<'a>) -> Result<Task, PlanError> {
+    ground_until(task, more, None)
+}
+
+/// [`ground_with`] that gives up at `deadline` with [`PlanError::OutOfTime`].
+pub fn ground_until<'a>(
+    task: &'a NormTask,
+    more: &'a MoreValues<'a>,
+    deadline: Option<Instant>,
+) -> Result<Task, PlanError> {
     let mut g = Grounder::new(task, more);
+    g.deadline.at = deadline;
     g.fixpoint();
-    g.build()
+    if g.deadline.passed() {
+        return Err(PlanError::OutOfTime);
+    }
+    let task = g.build()?;
+    if g.deadline.passed() {
+        return Err(PlanError::OutOfTime);
+    }
+    Ok(task)
 }
 
 impl<'a> Grounder<'a> {
@@ -141,6 +188,7 @@ impl<'a> Grounder<'a> {
             static_preds: fluent.iter().map(|f| !f).collect(),
             rules: Vec::new(),
             firings: Vec::new(),
+            deadline: Deadline::default(),
         };
         g.make_rules();
         for (p, args) in &task.init {
@@ -241,6 +289,9 @@ impl<'a> Grounder<'a> {
             }
             let mut out: Vec<(u32, Box<[ObjId]>)> = Vec::new();
             for ri in 0..self.rules.len() {
+                if self.deadline.passed() {
+                    return;
+                }
                 let rule = &self.rules[ri];
                 if rule.body.is_empty() {
                     if first {
@@ -274,6 +325,9 @@ impl<'a> Grounder<'a> {
                     });
                 }
             }
+            if self.deadline.passed() {
+                return;
+            }
             first = false;
             old = cur;
             for (ri, binding) in out {
@@ -303,6 +357,9 @@ impl<'a> Grounder<'a> {
         done[at] = true;
         let bound_pos = args.iter().position(|a| resolve(*a, binding) != UNBOUND);
         let mut visit = |fact: u32, binding: &mut [ObjId], done: &mut [bool]| {
+            if self.deadline.passed() {
+                return;
+            }
             let tuple = rel.get(fact);
             let mut newly: [u16; 8] = [0; 8];
             let mut n_new = 0;
@@ -381,6 +438,9 @@ impl<'a> Grounder<'a> {
             return;
         };
         for &o in &self.task.types[rule.var_types[v as usize] as usize] {
+            if self.deadline.passed() {
+                break;
+            }
             binding[v as usize] = o;
             self.finish(rule, binding, emit);
         }
@@ -555,6 +615,9 @@ impl Builder<'_, '_> {
         let mut by_key: FxHashMap<(usize, usize, Box<[ObjId]>), usize> = FxHashMap::default();
         let mut integral = true;
         for (ri, binding) in &self.g.firings {
+            if self.g.deadline.passed() {
+                break;
+            }
             let rule = &self.g.rules[*ri as usize];
             let Head::Action { action, clause } = rule.head else {
                 continue;
@@ -614,6 +677,9 @@ impl Builder<'_, '_> {
     ) {
         let t = self.g.task;
         for (ri, binding) in &self.g.firings {
+            if self.g.deadline.passed() {
+                break;
+            }
             let rule = &self.g.rules[*ri as usize];
             let Head::Effect {
                 action,
@@ -661,6 +727,9 @@ impl Builder<'_, '_> {
         let t = self.g.task;
         let mut out = Vec::new();
         for (ri, binding) in &self.g.firings {
+            if self.g.deadline.passed() {
+                break;
+            }
             let Head::Axiom { rule } = self.g.rules[*ri as usize].head else {
                 continue;
             };

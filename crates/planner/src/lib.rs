@@ -89,8 +89,35 @@ pub struct PlanResult {
 
 /// Grounds a parsed domain and problem.
 pub fn ground_task(domain: &pddl::Domain, problem: &pddl::Problem) -> Result<Task, PlanError> {
+    ground_task_until(domain, problem, None)
+}
+
+/// [`ground_task`] that gives up at `deadline` with [`PlanError::OutOfTime`].
+pub fn ground_task_until(
+    domain: &pddl::Domain,
+    problem: &pddl::Problem,
+    deadline: Option<Instant>,
+) -> Result<Task, PlanError> {
     let norm = normalize::normalize(domain, problem)?;
-    ground::ground(&norm)
+    ground::ground_until(&norm, &|_, _| None, deadline)
+}
+
+/// When a run that began at `t0` must end.
+fn deadline(budget: &Budget, t0: Instant) -> Option<Instant> {
+    budget.time.and_then(|t| t0.checked_add(t))
+}
+
+/// The result of a run (begun at `t0`) whose time ran out while grounding.
+fn out_of_time(t0: Instant) -> PlanResult {
+    PlanResult {
+        outcome: Outcome::BudgetExhausted(Exhausted::Time),
+        stats: Stats::default(),
+        ground_time: t0.elapsed(),
+        search_time: std::time::Duration::ZERO,
+        task_size: (0, 0, 0),
+        step_costs: Vec::new(),
+        unreachable_goals: Vec::new(),
+    }
 }
 
 /// Grounds and solves a problem.
@@ -101,8 +128,10 @@ pub fn solve(
     budget: &Budget,
 ) -> Result<PlanResult, PlanError> {
     let t0 = Instant::now();
-    let task = ground_task(domain, problem)?;
-    solve_task(task, t0, config, budget, &[])
+    match ground_task_until(domain, problem, deadline(budget, t0)) {
+        Err(PlanError::OutOfTime) => Ok(out_of_time(t0)),
+        task => solve_task(task?, t0, config, budget, &[]),
+    }
 }
 
 /// [`solve`] for a problem given as interned [`normalize::Facts`] and a goal.
@@ -127,8 +156,9 @@ pub fn solve_facts_layered(
 ) -> Result<PlanResult, PlanError> {
     let t0 = Instant::now();
     let (norm, ids) = normalize::normalize_facts_indexed(domain, facts, goal)?;
+    let until = deadline(budget, t0);
     let task = match facts.lookup {
-        None => ground::ground(&norm)?,
+        None => ground::ground_until(&norm, &|_, _| None, until),
         Some(lookup) => {
             // Object id → index into the facts' objects, to ask the caller.
             let mut index = vec![u32::MAX; norm.objects.len()];
@@ -142,10 +172,13 @@ pub fn solve_facts_layered(
                     .collect::<Option<_>>()?;
                 (lookup.0)(&norm.functions[f as usize], &args)
             };
-            ground::ground_with(&norm, &more)?
+            ground::ground_until(&norm, &more, until)
         }
     };
-    solve_task(task, t0, config, budget, layers)
+    match task {
+        Err(PlanError::OutOfTime) => Ok(out_of_time(t0)),
+        task => solve_task(task?, t0, config, budget, layers),
+    }
 }
 
 /// Searches a grounded task (grounding began at `t0`) by the levels of `layers`.

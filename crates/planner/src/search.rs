@@ -11,10 +11,11 @@ use std::time::{Duration, Instant};
 /// Limits on one search.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Budget {
-    /// Wall-clock limit, from the start of the search call ([`crate::solve`] counts
-    /// grounding too). Checked at every expansion; grounding and a heuristic's set-up
-    /// do not look at the clock, so a caller that must hold the limit over them as well
-    /// runs the planner under a watchdog, as `cocotamp plan` does.
+    /// Wall-clock limit, from the start of the search call ([`crate::solve`] and
+    /// [`crate::solve_facts`] count grounding too, and grounding gives up when it
+    /// passes). Checked at every expansion; parsing and a heuristic's set-up do not
+    /// look at the clock, so a caller that must hold the limit over them as well runs
+    /// the planner under a watchdog, as `cocotamp plan` does.
     pub time: Option<Duration>,
     /// Limit on expanded states.
     pub expansions: Option<u64>,

@@ -476,3 +476,39 @@ fn anytime_plans_get_cheaper_validate_and_reach_the_optimum_on_small_tasks() {
         }
     }
 }
+
+#[test]
+fn the_time_limit_holds_over_grounding_that_would_not_end() {
+    // 40^6 groundings of `big`: hours of grounding and more memory than any machine.
+    let objects: Vec<String> = (0..40).map(|i| format!("o{i}")).collect();
+    let init: String = objects.iter().map(|o| format!("(p {o}) ")).collect();
+    let (d, p) = parse(
+        "(define (domain g) (:predicates (p ?x) (q ?a ?b ?c ?d ?e ?f))
+          (:action big :parameters (?a ?b ?c ?d ?e ?f)
+            :precondition (and (p ?a) (p ?b) (p ?c) (p ?d) (p ?e) (p ?f))
+            :effect (q ?a ?b ?c ?d ?e ?f)))",
+        &format!(
+            "(define (problem g1) (:domain g) (:objects {}) (:init {init})
+              (:goal (q o0 o1 o2 o3 o4 o5)))",
+            objects.join(" ")
+        ),
+    );
+    let budget = Budget {
+        time: Some(Duration::from_millis(300)),
+        ..Budget::default()
+    };
+    let r = solve(
+        &d,
+        &p,
+        &SearchConfig::preset("lama-first").unwrap(),
+        &budget,
+    )
+    .unwrap();
+    assert_eq!(
+        r.outcome,
+        Outcome::BudgetExhausted(planner::Exhausted::Time),
+        "{:?}",
+        r.ground_time
+    );
+    assert_eq!(r.task_size, (0, 0, 0));
+}
