@@ -60,31 +60,6 @@ pub fn stratify(
     Ok((axioms, starts))
 }
 
-/// Which derived facts depend positively on themselves, through the ground axioms
-/// (Fast Downward's cycles of non-default dependencies): their negations have no
-/// exact rules by syntactic negation.
-pub(crate) fn recursive_facts(task: &Task) -> Vec<bool> {
-    let n = task.num_facts();
-    let mut edges: Vec<Vec<(u32, bool)>> = vec![Vec::new(); n];
-    let mut own = vec![false; n];
-    for a in &task.axioms {
-        for &b in a.body.iter().filter(|&&b| task.derived[b as usize]) {
-            edges[b as usize].push((a.head, false));
-            own[a.head as usize] |= b == a.head;
-        }
-    }
-    let comp = tarjan(&edges);
-    let mut size = vec![0u32; n];
-    for (f, &c) in comp.iter().enumerate() {
-        if task.derived[f] {
-            size[c as usize] += 1;
-        }
-    }
-    (0..n)
-        .map(|f| task.derived[f] && (own[f] || size[comp[f] as usize] > 1))
-        .collect()
-}
-
 /// Strongly connected components (iterative Tarjan); returns a component id per node.
 fn tarjan(edges: &[Vec<(u32, bool)>]) -> Vec<u32> {
     let n = edges.len();

@@ -5,10 +5,9 @@
 //! true in a state exactly when `f` is false. For a basic fact, `¬f` is added by the
 //! operators that delete `f`. For a derived fact, `¬f` holds when every rule for `f`
 //! has a false body literal, so its rules are the products of the negated body literals
-//! (as Fast Downward's negated axioms); when that product is too large or the ground
-//! fact `f` depends on itself (a cycle of ground axioms, as Fast Downward's
-//! `approximate_negative_cycles`), `¬f` is treated as always reachable, which keeps
-//! the relaxation an over-approximation (no false dead ends).
+//! (as Fast Downward's negated axioms); when that product is too large or `f` is
+//! defined recursively, `¬f` is treated as always reachable, which keeps the relaxation
+//! an over-approximation (no false dead ends).
 
 use crate::state::Bits;
 use crate::task::{FactId, OpId, Task};
@@ -60,9 +59,9 @@ impl Relaxation {
             r.complement(f, &mut queue);
         }
         r.positive_unary(task, &mut queue);
-        let recursive = crate::axioms::recursive_facts(task);
+        let layer = derived_layers(task);
         while let Some(f) = queue.pop() {
-            r.complement_rules(task, f, &recursive, &mut queue);
+            r.complement_rules(task, f, &layer, &mut queue);
         }
         r.goal = task.goal.clone();
         r.goal
@@ -126,13 +125,7 @@ impl Relaxation {
     }
 
     /// The rules that add the complement of `f`.
-    fn complement_rules(
-        &mut self,
-        task: &Task,
-        f: FactId,
-        recursive: &[bool],
-        queue: &mut Vec<FactId>,
-    ) {
+    fn complement_rules(&mut self, task: &Task, f: FactId, layer: &[u32], queue: &mut Vec<FactId>) {
         let c = self.comp[&f];
         if !task.derived[f as usize] {
             for (i, op) in task.operators.iter().enumerate() {
@@ -151,10 +144,15 @@ impl Relaxation {
             return;
         }
         let rules: Vec<&crate::task::Axiom> = task.axioms.iter().filter(|a| a.head == f).collect();
+        let recursive = rules.iter().any(|a| {
+            a.body
+                .iter()
+                .any(|&b| task.derived[b as usize] && layer[b as usize] == layer[f as usize])
+        });
         let size = rules.iter().try_fold(1usize, |acc, a| {
             acc.checked_mul(a.body.len() + a.body_neg.len())
         });
-        if recursive[f as usize] || size.is_none_or(|s| s > MAX_NEGATED_RULES) {
+        if recursive || size.is_none_or(|s| s > MAX_NEGATED_RULES) {
             self.push(Vec::new(), c, None);
             return;
         }
@@ -234,6 +232,17 @@ impl Relaxation {
     }
 }
 
+/// The axiom layer of every derived fact (0 for basic facts).
+fn derived_layers(task: &Task) -> Vec<u32> {
+    let mut layer = vec![0u32; task.num_facts()];
+    for (k, w) in task.axiom_layers.windows(2).enumerate() {
+        for a in &task.axioms[w[0]..w[1]] {
+            layer[a.head as usize] = k as u32;
+        }
+    }
+    layer
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -296,37 +305,6 @@ mod tests {
                 "(not (d)) -> (g)",
             ]
         );
-    }
-
-    #[test]
-    fn a_derived_fact_of_its_body_facts_stratum_is_negated_exactly_unless_in_a_cycle() {
-        // p <- q <- e: one stratum, no cycle.
-        let t = TaskBuilder::new(&["(e)", "(g)"], &["(p)", "(q)"])
-            .axiom("(p)", &["(q)"], &[])
-            .axiom("(q)", &["(e)"], &[])
-            .op("(go)", 1, &[], &["(g)"], &[])
-            .not_pre(&["(p)"])
-            .build();
-        let r = Relaxation::new(&t);
-        let all = rules(&t, &r);
-        assert!(
-            all.contains(&"(not (q)) -> (not (p))".to_string()),
-            "{all:?}"
-        );
-        assert!(
-            all.contains(&"(not (e)) -> (not (q))".to_string()),
-            "{all:?}"
-        );
-        // p <- q <- p, q <- e: a cycle through two facts.
-        let t = TaskBuilder::new(&["(e)", "(g)"], &["(p)", "(q)"])
-            .axiom("(p)", &["(q)"], &[])
-            .axiom("(q)", &["(p)"], &[])
-            .axiom("(q)", &["(e)"], &[])
-            .op("(go)", 1, &[], &["(g)"], &[])
-            .not_pre(&["(p)"])
-            .build();
-        let r = Relaxation::new(&t);
-        assert!(rules(&t, &r).contains(&" -> (not (p))".to_string()));
     }
 
     #[test]
