@@ -196,19 +196,27 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
     };
     watchdog.finish();
     let (facts, ops, axioms) = r.task_size;
-    crate::note!(
-        "parsed in {:.3}s; grounded {facts} facts, {ops} operators, {axioms} axioms in {:.3}s",
-        parse_time.as_secs_f64(),
-        r.ground_time.as_secs_f64()
-    );
-    crate::note!(
-        "search: {} expanded, {} evaluated, {} generated, {} dead ends in {:.3}s",
-        r.stats.expanded,
-        r.stats.evaluated,
-        r.stats.generated,
-        r.stats.dead_ends,
-        r.search_time.as_secs_f64()
-    );
+    if r.grounded {
+        crate::note!(
+            "parsed in {:.3}s; grounded {facts} facts, {ops} operators, {axioms} axioms in {:.3}s",
+            parse_time.as_secs_f64(),
+            r.ground_time.as_secs_f64()
+        );
+        crate::note!(
+            "search: {} expanded, {} evaluated, {} generated, {} dead ends in {:.3}s",
+            r.stats.expanded,
+            r.stats.evaluated,
+            r.stats.generated,
+            r.stats.dead_ends,
+            r.search_time.as_secs_f64()
+        );
+    } else {
+        crate::note!(
+            "parsed in {:.3}s; grounding stopped at the time limit after {:.3}s",
+            parse_time.as_secs_f64(),
+            r.ground_time.as_secs_f64()
+        );
+    }
     let code = match &r.outcome {
         Outcome::Solved { plan, cost } => {
             report_plan(&args, &domain, &problem, plan, *cost)?;
@@ -223,6 +231,10 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
                 );
             }
             exit::UNSOLVABLE
+        }
+        Outcome::BudgetExhausted(e) if !r.grounded => {
+            eprintln!("no plan: budget exhausted ({e:?}) before the search could check it (while grounding)");
+            exit::BUDGET
         }
         Outcome::BudgetExhausted(e) => {
             eprintln!("no plan: budget exhausted ({e:?})");
@@ -239,7 +251,8 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
         let v = serde_json::json!({
             "status": status, "parse_s": parse_time.as_secs_f64(), "ground_s": r.ground_time.as_secs_f64(),
             "search_s": r.search_time.as_secs_f64(), "total_s": t0.elapsed().as_secs_f64(),
-            "facts": facts, "operators": ops, "axioms": axioms, "stats": r.stats,
+            "facts": r.grounded.then_some(facts), "operators": r.grounded.then_some(ops),
+            "axioms": r.grounded.then_some(axioms), "stats": r.stats,
             "cost": match &r.outcome { Outcome::Solved { cost, .. } => Some(*cost), _ => None },
         });
         eprintln!("{v}");

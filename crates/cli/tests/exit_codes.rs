@@ -224,8 +224,8 @@ fn verbose_adds_each_steps_detail_and_conflicts_with_quiet() {
 
 #[test]
 fn the_time_limit_holds_while_parsing_and_grounding_too() {
-    // Caldera p16 takes seconds to ground (more than a second even on a fast machine);
-    // the search's own check never runs before the limit, so the watchdog ends it.
+    // Caldera p16 takes seconds to ground (more than a second even on a fast machine):
+    // grounding gives up at the limit (or the watchdog ends the run, if it is first).
     let dir = repo("benchmarks/pddl-wide/caldera-sat18-adl");
     let (domain, problem) = (format!("{dir}/domain.pddl"), format!("{dir}/p16.pddl"));
     let args = [
@@ -239,8 +239,35 @@ fn the_time_limit_holds_while_parsing_and_grounding_too() {
     let (code, err) = run(&args);
     assert_eq!(code, Some(11), "{err}");
     assert!(err.contains("before the search could check it"), "{err}");
+    assert!(!err.contains("grounded 0 facts"), "{err}");
     let stats: serde_json::Value = serde_json::from_str(err.lines().last().unwrap()).unwrap();
     assert_eq!(stats["status"], "budget");
+    assert!(stats["facts"].is_null(), "{stats}");
+    // A 20 MB problem takes longer to parse than the limit and the watchdog's grace.
+    let dir = tempfile::tempdir().unwrap();
+    let n = 1_000_000;
+    let objects: String = (0..n).map(|i| format!("o{i} ")).collect();
+    let init: String = (0..n).map(|i| format!("(p o{i}) ")).collect();
+    let (domain, problem) = (dir.path().join("d.pddl"), dir.path().join("p.pddl"));
+    std::fs::write(&domain, "(define (domain d) (:predicates (p ?x) (q ?x)) (:action a :parameters (?x) :precondition (p ?x) :effect (q ?x)))").unwrap();
+    std::fs::write(
+        &problem,
+        format!(
+            "(define (problem b) (:domain d) (:objects {objects}) (:init {init}) (:goal (q o0)))"
+        ),
+    )
+    .unwrap();
+    let (domain, problem) = (domain.display().to_string(), problem.display().to_string());
+    let (code, err) = run(&[
+        "plan",
+        &domain,
+        &problem,
+        "--time-limit",
+        "0.001",
+        "--json-stats",
+    ]);
+    assert_eq!(code, Some(11), "{err}");
+    assert!(err.contains("before the search could check it"), "{err}");
 }
 
 #[test]

@@ -78,8 +78,11 @@ pub struct PlanResult {
     pub ground_time: Duration,
     /// Time searching.
     pub search_time: Duration,
-    /// Size of the grounded task: facts, operators, axioms.
+    /// Size of the grounded task: facts, operators, axioms (zeros where grounding
+    /// did not finish).
     pub task_size: (usize, usize, usize),
+    /// Whether grounding finished (not when the time limit ran out during it).
+    pub grounded: bool,
     /// Per-step costs of the plan (task units).
     pub step_costs: Vec<f64>,
     /// Goal literals proven unreachable by relaxed reachability (empty unless the
@@ -115,6 +118,7 @@ fn out_of_time(t0: Instant) -> PlanResult {
         ground_time: t0.elapsed(),
         search_time: std::time::Duration::ZERO,
         task_size: (0, 0, 0),
+        grounded: false,
         step_costs: Vec::new(),
         unreachable_goals: Vec::new(),
     }
@@ -249,6 +253,7 @@ pub(crate) fn result_of(
         ground_time,
         search_time,
         task_size: (task.num_facts(), task.operators.len(), task.axioms.len()),
+        grounded: true,
         step_costs,
         unreachable_goals: task.unreachable_goals.clone(),
     }
