@@ -131,6 +131,10 @@ impl Watchdog {
 
 /// Reports the end of a run stopped by the watchdog; the exit code.
 fn fire(p: &Progress, t0: Instant, to_stdout: bool, json_stats: bool) -> u8 {
+    if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
+        // Clears the progress line.
+        eprint!("\r\x1b[2K");
+    }
     let (status, code) = match &p.best {
         Some(text) => {
             if to_stdout {
@@ -154,6 +158,72 @@ fn fire(p: &Progress, t0: Instant, to_stdout: bool, json_stats: bool) -> u8 {
     code
 }
 
+/// Says what the planner is doing while it works, so that a long run is never
+/// silent: on a terminal a line redrawn every second, in a log a line every
+/// [`LOG_EVERY`] (none with -q).
+struct Ticker {
+    stop: Option<(mpsc::Sender<()>, std::thread::JoinHandle<()>)>,
+}
+
+/// How often a log hears from a running `plan`.
+const LOG_EVERY: Duration = Duration::from_secs(10);
+
+impl Ticker {
+    fn start(watch: Arc<planner::Watch>, t0: Instant) -> Ticker {
+        use std::io::IsTerminal;
+        if crate::say::quiet() {
+            return Ticker { stop: None };
+        }
+        let terminal = std::io::stderr().is_terminal();
+        let every = if terminal {
+            Duration::from_secs(1)
+        } else {
+            LOG_EVERY
+        };
+        let (stop, stopped) = mpsc::channel::<()>();
+        let thread = std::thread::spawn(move || {
+            while let Err(mpsc::RecvTimeoutError::Timeout) = stopped.recv_timeout(every) {
+                let line = ticker_line(&watch.seen(), t0.elapsed());
+                match terminal {
+                    true => eprint!("\r{line}   "),
+                    false => eprintln!("{line}"),
+                }
+            }
+            if terminal {
+                eprint!("\r\x1b[2K");
+            }
+        });
+        Ticker {
+            stop: Some((stop, thread)),
+        }
+    }
+
+    /// Stops the line (a terminal's is cleared) before the run reports.
+    fn stop(self) {}
+}
+
+impl Drop for Ticker {
+    /// Also on the error path: the line never runs into an error message.
+    fn drop(&mut self) {
+        if let Some((stop, thread)) = self.stop.take() {
+            let _ = stop.send(());
+            let _ = thread.join();
+        }
+    }
+}
+
+/// The progress line: the phase, and the search's counters once it searches.
+fn ticker_line(seen: &planner::Seen, elapsed: Duration) -> String {
+    let secs = elapsed.as_secs();
+    match seen.grounded {
+        None => format!("planning: parsing and grounding, {secs} s"),
+        Some((facts, ops, _)) => format!(
+            "planning: searching {facts} facts and {ops} operators: {} expanded, {} evaluated, {secs} s",
+            seen.expanded, seen.evaluated
+        ),
+    }
+}
+
 /// Runs `cocotamp plan`.
 pub fn plan(args: PlanArgs) -> Result<u8> {
     let t0 = Instant::now();
@@ -166,13 +236,16 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
     let domain = pddl::read_domain(&args.domain)?;
     let problem = pddl::read_problem(&args.problem, &domain)?;
     let parse_time = t0.elapsed();
+    let watch = Arc::new(planner::Watch::default());
     let budget = Budget {
         time: args
             .time_limit
             .map(|s| Duration::from_secs_f64(s).saturating_sub(parse_time)),
         expansions: args.max_expansions,
         memory_bytes: args.memory_limit.map(|m| m << 20),
+        watch: Some(Arc::clone(&watch)),
     };
+    let ticker = Ticker::start(watch, t0);
     let r = if args.anytime {
         let mut on_plan = |a: &planner::AnytimePlan| {
             crate::note!(
@@ -195,6 +268,7 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
         planner::solve(&domain, &problem, &cfg, &budget)?
     };
     watchdog.finish();
+    ticker.stop();
     let (facts, ops, axioms) = r.task_size;
     if r.grounded {
         crate::note!(
@@ -331,5 +405,28 @@ pub fn validate(args: ValidateArgs) -> Result<u8> {
             println!("plan invalid: {e}");
             Ok(exit::INVALID_PLAN)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_progress_line_names_the_phase_and_the_counters() {
+        let mut seen = planner::Seen::default();
+        let t = Duration::from_secs(12);
+        assert_eq!(
+            ticker_line(&seen, t),
+            "planning: parsing and grounding, 12 s"
+        );
+        seen.grounded = Some((10, 4, 0));
+        seen.expanded = 300;
+        seen.evaluated = 310;
+        let line = ticker_line(&seen, t);
+        assert!(
+            line.contains("10 facts and 4 operators") && line.contains("300 expanded"),
+            "{line}"
+        );
     }
 }

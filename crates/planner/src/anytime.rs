@@ -58,8 +58,14 @@ pub fn solve_anytime(
     on_plan: &mut dyn FnMut(&AnytimePlan),
 ) -> Result<PlanResult, PlanError> {
     let t0 = Instant::now();
-    let task = Arc::new(crate::ground_task(domain, problem)?);
+    let task = match crate::ground_for(domain, problem, budget, t0)? {
+        Ok(task) => Arc::new(task),
+        Err(out_of_time) => return Ok(out_of_time),
+    };
     let ground_time = t0.elapsed();
+    if let Some(w) = &budget.watch {
+        w.set_grounded(task.num_facts(), task.operators.len(), task.axioms.len());
+    }
     let t1 = Instant::now();
     let mut stats = Stats::default();
     let mut best: Option<(Vec<u32>, Cost)> = None;

@@ -44,7 +44,7 @@ pub use anytime::{solve_anytime, AnytimePlan};
 pub use config::{HeuristicKind, SearchConfig, PRESETS};
 pub use error::PlanError;
 pub use hierarchy::Layer;
-pub use search::{Budget, Exhausted, Stats, Status};
+pub use search::{Budget, Exhausted, Seen, Stats, Status, Watch};
 pub use task::Task;
 pub use validate::{parse_plan, validate, validate_steps, PlanStep, ValidationError};
 
@@ -105,6 +105,21 @@ pub fn ground_task_until(
     ground::ground_until(&norm, &|_, _| None, deadline)
 }
 
+/// Grounds for a run begun at `t0` under `budget`: the task, or the result of a run
+/// whose time ran out while grounding.
+pub(crate) fn ground_for(
+    domain: &pddl::Domain,
+    problem: &pddl::Problem,
+    budget: &Budget,
+    t0: Instant,
+) -> Result<Result<Task, PlanResult>, PlanError> {
+    match ground_task_until(domain, problem, deadline(budget, t0)) {
+        Err(PlanError::OutOfTime) => Ok(Err(out_of_time(t0))),
+        Err(e) => Err(e),
+        Ok(task) => Ok(Ok(task)),
+    }
+}
+
 /// When a run that began at `t0` must end.
 fn deadline(budget: &Budget, t0: Instant) -> Option<Instant> {
     budget.time.and_then(|t| t0.checked_add(t))
@@ -132,9 +147,9 @@ pub fn solve(
     budget: &Budget,
 ) -> Result<PlanResult, PlanError> {
     let t0 = Instant::now();
-    match ground_task_until(domain, problem, deadline(budget, t0)) {
-        Err(PlanError::OutOfTime) => Ok(out_of_time(t0)),
-        task => solve_task(task?, t0, config, budget, &[]),
+    match ground_for(domain, problem, budget, t0)? {
+        Ok(task) => solve_task(task, t0, config, budget, &[]),
+        Err(out_of_time) => Ok(out_of_time),
     }
 }
 
@@ -195,6 +210,9 @@ fn solve_task(
 ) -> Result<PlanResult, PlanError> {
     let task = Arc::new(task);
     let ground_time = t0.elapsed();
+    if let Some(w) = &budget.watch {
+        w.set_grounded(task.num_facts(), task.operators.len(), task.axioms.len());
+    }
     tracing::debug!(
         facts = task.num_facts(),
         operators = task.operators.len(),
@@ -270,7 +288,7 @@ pub(crate) fn plan_steps(task: &Task, ops: &[u32]) -> Vec<PlanStep> {
 pub(crate) fn remaining(budget: &Budget, t0: Instant) -> Budget {
     Budget {
         time: budget.time.map(|t| t.saturating_sub(t0.elapsed())),
-        ..*budget
+        ..budget.clone()
     }
 }
 

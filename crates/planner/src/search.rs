@@ -6,10 +6,12 @@ use crate::state::StateId;
 use crate::task::{Cost, OpId};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 /// Limits on one search.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Debug, Default)]
 pub struct Budget {
     /// Wall-clock limit, from the start of the search call ([`crate::solve`] and
     /// [`crate::solve_facts`] count grounding too, and grounding gives up when it
@@ -21,6 +23,63 @@ pub struct Budget {
     pub expansions: Option<u64>,
     /// Limit on the engine's own memory (states, open lists), in bytes.
     pub memory_bytes: Option<usize>,
+    /// Where the run publishes its progress for another thread to show.
+    pub watch: Option<Arc<Watch>>,
+}
+
+/// A run's progress, published as it goes (for a caller on another thread to show,
+/// as Fast Downward prints its periodic lines): the grounded task's size once
+/// grounding is done, then the search's counters every 128 steps.
+#[derive(Debug, Default)]
+pub struct Watch {
+    grounded: AtomicBool,
+    facts: AtomicUsize,
+    operators: AtomicUsize,
+    axioms: AtomicUsize,
+    expanded: AtomicU64,
+    evaluated: AtomicU64,
+}
+
+/// What a [`Watch`] says now.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Seen {
+    /// The grounded task's facts, operators and axioms, once grounding is done.
+    pub grounded: Option<(usize, usize, usize)>,
+    /// States expanded so far (by the current search level).
+    pub expanded: u64,
+    /// States evaluated so far (by the current search level).
+    pub evaluated: u64,
+}
+
+impl Watch {
+    /// What the run has published so far.
+    pub fn seen(&self) -> Seen {
+        let grounded = self.grounded.load(Ordering::Acquire).then(|| {
+            (
+                self.facts.load(Ordering::Relaxed),
+                self.operators.load(Ordering::Relaxed),
+                self.axioms.load(Ordering::Relaxed),
+            )
+        });
+        Seen {
+            grounded,
+            expanded: self.expanded.load(Ordering::Relaxed),
+            evaluated: self.evaluated.load(Ordering::Relaxed),
+        }
+    }
+
+    /// Publishes the grounded task's size.
+    pub(crate) fn set_grounded(&self, facts: usize, operators: usize, axioms: usize) {
+        self.facts.store(facts, Ordering::Relaxed);
+        self.operators.store(operators, Ordering::Relaxed);
+        self.axioms.store(axioms, Ordering::Relaxed);
+        self.grounded.store(true, Ordering::Release);
+    }
+
+    fn set_stats(&self, stats: &Stats) {
+        self.expanded.store(stats.expanded, Ordering::Relaxed);
+        self.evaluated.store(stats.evaluated, Ordering::Relaxed);
+    }
 }
 
 /// Which budget ran out.
@@ -115,10 +174,15 @@ pub fn run(engine: &mut dyn SearchEngine, budget: &Budget) -> Status {
         if budget.time.is_some_and(|t| start.elapsed() >= t) {
             return Status::BudgetExhausted(Exhausted::Time);
         }
-        if steps.is_multiple_of(128)
-            && budget
-                .memory_bytes
-                .is_some_and(|m| engine.memory_bytes() >= m)
+        if !steps.is_multiple_of(128) {
+            continue;
+        }
+        if let Some(w) = &budget.watch {
+            w.set_stats(engine.stats());
+        }
+        if budget
+            .memory_bytes
+            .is_some_and(|m| engine.memory_bytes() >= m)
         {
             return Status::BudgetExhausted(Exhausted::Memory);
         }

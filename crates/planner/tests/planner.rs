@@ -512,3 +512,28 @@ fn the_time_limit_holds_over_grounding_that_would_not_end() {
     );
     assert_eq!(r.task_size, (0, 0, 0));
 }
+
+#[test]
+fn a_watch_sees_the_grounded_task_and_the_search_counters() {
+    let (d, p) = bench("logistics00/probLOGISTICS-4-0");
+    let watch = std::sync::Arc::new(planner::Watch::default());
+    assert_eq!(watch.seen(), planner::Seen::default());
+    let budget = Budget {
+        watch: Some(watch.clone()),
+        ..Budget::default()
+    };
+    let r = solve(
+        &d,
+        &p,
+        &SearchConfig::preset("astar-blind").unwrap(),
+        &budget,
+    )
+    .unwrap();
+    let seen = watch.seen();
+    assert_eq!(seen.grounded, Some(r.task_size));
+    assert!(r.stats.expanded >= 128, "{:?}", r.stats);
+    assert!(
+        seen.expanded > 0 && seen.expanded <= r.stats.expanded,
+        "{seen:?}"
+    );
+}
