@@ -128,7 +128,7 @@ pub fn episode_watched(
 }
 
 /// The room and surface priors `method` starts from in `h`; `advice` holds the
-/// language model's priors its `prior` needs (computed by [`advise`]).
+/// language model's priors its `prior` needs (computed by [`crate::advise`]).
 pub fn initial_belief(h: &Household, method: &Method, advice: &Advice) -> Priors {
     match method.prior {
         PriorSource::Uniform => Priors::uniform(h),

@@ -4,7 +4,7 @@
 //! append-only JSON-lines file of episode records, so an interrupted study resumes with
 //! only the missing episodes and a record is never half-read; [`run`] runs the jobs on
 //! worker threads with a progress line; shards of a study run anywhere and
-//! [`merge`] combines them, checking for duplicates and gaps; [`report`] makes the
+//! [`merge`] combines them, checking for duplicates and gaps; [`report()`] makes the
 //! tables (mean ± std, paired differences with t-based 95 % intervals, the paper's
 //! numbers beside ours) and the plots.
 //!

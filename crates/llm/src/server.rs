@@ -6,7 +6,7 @@
 //! Built to stay up whatever a client sends. Every connection has its own thread,
 //! bounded in number, with deadlines on its reads, so a slow or silent client holds
 //! only itself; bodies, prompts, new tokens, `top_logprobs` and `logit_bias` are
-//! bounded and out-of-range values are a 400 naming the field ([`api`]); the model
+//! bounded and out-of-range values are a 400 naming the field (the `api` module); the model
 //! answers one request at a time from a bounded queue (503 when it is full); a
 //! failure inside the model is a short 500 and the server goes on (the model's
 //! prompt cache is dropped). An optional API key is checked on every route but
