@@ -60,6 +60,45 @@ pub fn stratify(
     Ok((axioms, starts))
 }
 
+/// The axioms whose heads something needs (as Fast Downward's translator keeps only
+/// the necessary axiom literals): a derived fact is needed when a goal, an
+/// operator's precondition or an effect's condition mentions it, or the body of an
+/// axiom of a needed fact does. The others' facts are then never derived, which no
+/// condition reads.
+pub(crate) fn relevant(
+    axioms: Vec<Axiom>,
+    derived: &[bool],
+    conditions: impl IntoIterator<Item = FactId>,
+) -> Vec<Axiom> {
+    let mut needed = vec![false; derived.len()];
+    let mut stack: Vec<FactId> = Vec::new();
+    let need = |f: FactId, needed: &mut Vec<bool>, stack: &mut Vec<FactId>| {
+        if derived[f as usize] && !needed[f as usize] {
+            needed[f as usize] = true;
+            stack.push(f);
+        }
+    };
+    for f in conditions {
+        need(f, &mut needed, &mut stack);
+    }
+    let mut by_head: Vec<Vec<u32>> = vec![Vec::new(); derived.len()];
+    for (i, a) in axioms.iter().enumerate() {
+        by_head[a.head as usize].push(i as u32);
+    }
+    while let Some(f) = stack.pop() {
+        for &i in &by_head[f as usize] {
+            let a = &axioms[i as usize];
+            for &b in a.body.iter().chain(&a.body_neg) {
+                need(b, &mut needed, &mut stack);
+            }
+        }
+    }
+    axioms
+        .into_iter()
+        .filter(|a| needed[a.head as usize])
+        .collect()
+}
+
 /// Strongly connected components (iterative Tarjan); returns a component id per node.
 fn tarjan(edges: &[Vec<(u32, bool)>]) -> Vec<u32> {
     let n = edges.len();
@@ -219,6 +258,21 @@ impl AxiomEvaluator {
 mod tests {
     use super::*;
     use crate::testing::{id_in, state, TaskBuilder};
+
+    #[test]
+    fn only_the_axioms_something_needs_are_kept() {
+        // Facts 0, 1 basic; 2 <- 3, 3 <- 0 (needed through 2); 4 <- 1 (needed by no one).
+        let derived = [false, false, true, true, true];
+        let ax = |head, body: &[FactId], body_neg: &[FactId]| Axiom {
+            head,
+            body: body.to_vec(),
+            body_neg: body_neg.to_vec(),
+        };
+        let axioms = vec![ax(2, &[], &[3]), ax(3, &[0], &[]), ax(4, &[1], &[])];
+        let kept = relevant(axioms.clone(), &derived, [0, 2]);
+        assert_eq!(kept, axioms[..2].to_vec());
+        assert!(relevant(axioms, &derived, [0, 1]).is_empty());
+    }
 
     /// Reachability along edges as recursive axioms, and a negated derived fact above.
     fn chain() -> Task {

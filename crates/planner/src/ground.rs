@@ -536,8 +536,6 @@ impl Builder<'_, '_> {
 
     fn finish(self) -> Result<Task, PlanError> {
         let (ops, costs_integral) = self.operators()?;
-        let axioms = self.axioms();
-        let (axioms, axiom_layers) = crate::axioms::stratify(axioms, &self.facts, &self.derived)?;
         let t = self.g.task;
         let init = t
             .init
@@ -579,6 +577,15 @@ impl Builder<'_, '_> {
                 (None, true) => {}
             }
         }
+        let conditions = ops.iter().flat_map(|(op, _)| {
+            let effects = op.cond.iter().flat_map(|c| c.pre.iter().chain(&c.pre_neg));
+            op.pre.iter().chain(&op.pre_neg).chain(effects).copied()
+        });
+        let conditions: Vec<FactId> = conditions
+            .chain(goal.iter().chain(&goal_neg).copied())
+            .collect();
+        let axioms = crate::axioms::relevant(self.axioms(), &self.derived, conditions);
+        let (axioms, axiom_layers) = crate::axioms::stratify(axioms, &self.facts, &self.derived)?;
         let goal_reachable = unreachable_goals.is_empty();
         let scale: Cost = if costs_integral { 1 } else { 1000 };
         let operators = ops
