@@ -10,12 +10,12 @@ static VERBOSE: AtomicBool = AtomicBool::new(false);
 /// output carries JSON: `run --json`).
 static HUMAN_TO_STDERR: AtomicBool = AtomicBool::new(false);
 
-/// Sends [`human!`] lines to standard error from now on.
+/// Sends [`human!`](crate::human)(crate::human) lines to standard error from now on.
 pub fn human_to_stderr() {
     HUMAN_TO_STDERR.store(true, Ordering::Relaxed);
 }
 
-/// Whether [`human!`] lines go to standard error.
+/// Whether [`human!`](crate::human)(crate::human) lines go to standard error.
 pub fn human_on_stderr() -> bool {
     HUMAN_TO_STDERR.load(Ordering::Relaxed)
 }
@@ -33,12 +33,12 @@ macro_rules! human {
     };
 }
 
-/// Silences [`note!`] lines (and progress) from now on.
+/// Silences [`note!`](crate::note) lines (and progress) from now on.
 pub fn set_quiet(quiet: bool) {
     QUIET.store(quiet, Ordering::Relaxed);
 }
 
-/// Turns on [`detail!`] lines (`-v`).
+/// Turns on [`detail!`](crate::detail) lines (`-v`).
 pub fn set_verbose(verbose: bool) {
     VERBOSE.store(verbose, Ordering::Relaxed);
 }
