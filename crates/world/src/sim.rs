@@ -255,30 +255,9 @@ impl Simulator {
     /// the one a false positive reports.
     pub fn detect(&mut self, query: &str) -> Detection {
         let cam = self.camera();
-        let mut objects = Vec::new();
-        let mut query_seen = false;
-        for room in &self.household.rooms {
-            for s in &room.surfaces {
-                let support = self.scene.surface(&s.name);
-                for o in &s.objects {
-                    if Some(o.name.as_str()) == self.held.as_deref()
-                        || !self.scene.sees_object(&cam, &o.name, support)
-                    {
-                        continue;
-                    }
-                    if self.rng.random::<f64>() >= self.params.p_fn {
-                        query_seen |= o.name == query;
-                        objects.push((o.name.clone(), o.pose.center));
-                    }
-                }
-            }
-        }
-        if !query_seen && self.rng.random::<f64>() < self.params.p_fp {
-            objects.push((query.to_string(), self.look_at));
-        }
-        let duration = self.params.robot.detect_time;
-        self.clock += duration;
-        Detection { objects, duration }
+        self.report(query, |scene, surface, object| {
+            scene.sees_object(&cam, object, scene.surface(surface))
+        })
     }
 
     /// A detection by rays (see [`Detector::ParticleRays`]): the objects that rays
@@ -293,20 +272,28 @@ impl Simulator {
             .filter_map(|p| self.scene.scene.first_hit(cam.position, *p, &ignore))
             .map(|(id, _)| id)
             .collect();
+        self.report(query, |scene, _, object| {
+            scene.object(object).is_some_and(|id| hit.contains(&id))
+        })
+    }
+
+    /// What a detect reports: each object (but the held one) that `seen` says the
+    /// camera sees (given the scene, its surface and its name), unless the detector
+    /// misses it, and `query` hallucinated where it was not seen; the detect's time.
+    fn report(&mut self, query: &str, seen: impl Fn(&HouseScene, &str, &str) -> bool) -> Detection {
         let mut objects = Vec::new();
         let mut query_seen = false;
-        let all = self.household.rooms.iter().flat_map(|r| &r.surfaces);
-        for o in all.flat_map(|s| &s.objects) {
-            let met = self
-                .scene
-                .object(&o.name)
-                .is_some_and(|id| hit.contains(&id));
-            if !met || Some(o.name.as_str()) == self.held.as_deref() {
-                continue;
-            }
-            if self.rng.random::<f64>() >= self.params.p_fn {
-                query_seen |= o.name == query;
-                objects.push((o.name.clone(), o.pose.center));
+        for s in self.household.rooms.iter().flat_map(|r| &r.surfaces) {
+            for o in &s.objects {
+                if Some(o.name.as_str()) == self.held.as_deref()
+                    || !seen(&self.scene, &s.name, &o.name)
+                {
+                    continue;
+                }
+                if self.rng.random::<f64>() >= self.params.p_fn {
+                    query_seen |= o.name == query;
+                    objects.push((o.name.clone(), o.pose.center));
+                }
             }
         }
         if !query_seen && self.rng.random::<f64>() < self.params.p_fp {
