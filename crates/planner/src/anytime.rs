@@ -64,7 +64,7 @@ pub fn solve_anytime(
     };
     let ground_time = t0.elapsed();
     if let Some(w) = &budget.watch {
-        w.set_grounded(task.num_facts(), task.operators.len(), task.axioms.len());
+        w.set_grounded(&task);
     }
     let t1 = Instant::now();
     let mut stats = Stats::default();

@@ -113,7 +113,16 @@ pub(crate) fn ground_for(
     budget: &Budget,
     t0: Instant,
 ) -> Result<Result<Task, PlanResult>, PlanError> {
-    match ground_task_until(domain, problem, deadline(budget, t0)) {
+    within_time(ground_task_until(domain, problem, deadline(budget, t0)), t0)
+}
+
+/// A grounding's task, or, where its time ran out, the result of a run begun at `t0`
+/// that ended so.
+fn within_time(
+    grounded: Result<Task, PlanError>,
+    t0: Instant,
+) -> Result<Result<Task, PlanResult>, PlanError> {
+    match grounded {
         Err(PlanError::OutOfTime) => Ok(Err(out_of_time(t0))),
         Err(e) => Err(e),
         Ok(task) => Ok(Ok(task)),
@@ -131,7 +140,7 @@ fn out_of_time(t0: Instant) -> PlanResult {
         outcome: Outcome::BudgetExhausted(Exhausted::Time),
         stats: Stats::default(),
         ground_time: t0.elapsed(),
-        search_time: std::time::Duration::ZERO,
+        search_time: Duration::ZERO,
         task_size: (0, 0, 0),
         grounded: false,
         step_costs: Vec::new(),
@@ -194,9 +203,9 @@ pub fn solve_facts_layered(
             ground::ground_until(&norm, &more, until)
         }
     };
-    match task {
-        Err(PlanError::OutOfTime) => Ok(out_of_time(t0)),
-        task => solve_task(task?, t0, config, budget, layers),
+    match within_time(task, t0)? {
+        Ok(task) => solve_task(task, t0, config, budget, layers),
+        Err(out_of_time) => Ok(out_of_time),
     }
 }
 
@@ -211,7 +220,7 @@ fn solve_task(
     let task = Arc::new(task);
     let ground_time = t0.elapsed();
     if let Some(w) = &budget.watch {
-        w.set_grounded(task.num_facts(), task.operators.len(), task.axioms.len());
+        w.set_grounded(&task);
     }
     tracing::debug!(
         facts = task.num_facts(),

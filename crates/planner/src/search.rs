@@ -69,10 +69,11 @@ impl Watch {
     }
 
     /// Publishes the grounded task's size.
-    pub(crate) fn set_grounded(&self, facts: usize, operators: usize, axioms: usize) {
-        self.facts.store(facts, Ordering::Relaxed);
-        self.operators.store(operators, Ordering::Relaxed);
-        self.axioms.store(axioms, Ordering::Relaxed);
+    pub(crate) fn set_grounded(&self, task: &crate::task::Task) {
+        self.facts.store(task.num_facts(), Ordering::Relaxed);
+        self.operators
+            .store(task.operators.len(), Ordering::Relaxed);
+        self.axioms.store(task.axioms.len(), Ordering::Relaxed);
         self.grounded.store(true, Ordering::Release);
     }
 

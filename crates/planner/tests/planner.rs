@@ -12,6 +12,16 @@ fn bench(rel: &str) -> (pddl::Domain, pddl::Problem) {
     (d, p)
 }
 
+/// `solve` with a preset.
+fn with_preset(
+    d: &pddl::Domain,
+    p: &pddl::Problem,
+    preset: &str,
+    budget: &Budget,
+) -> planner::PlanResult {
+    solve(d, p, &SearchConfig::preset(preset).unwrap(), budget).unwrap()
+}
+
 fn solved(d: &pddl::Domain, p: &pddl::Problem, preset: &str) -> (Vec<planner::PlanStep>, f64) {
     let budget = Budget {
         time: Some(Duration::from_secs(120)),
@@ -155,13 +165,7 @@ fn reports_budget_exhaustion_as_a_status() {
         expansions: Some(5),
         ..Budget::default()
     };
-    let r = solve(
-        &d,
-        &p,
-        &SearchConfig::preset("astar-blind").unwrap(),
-        &budget,
-    )
-    .unwrap();
+    let r = with_preset(&d, &p, "astar-blind", &budget);
     assert_eq!(
         r.outcome,
         Outcome::BudgetExhausted(planner::Exhausted::Expansions)
@@ -497,13 +501,7 @@ fn the_time_limit_holds_over_grounding_that_would_not_end() {
         time: Some(Duration::from_millis(300)),
         ..Budget::default()
     };
-    let r = solve(
-        &d,
-        &p,
-        &SearchConfig::preset("lama-first").unwrap(),
-        &budget,
-    )
-    .unwrap();
+    let r = with_preset(&d, &p, "lama-first", &budget);
     assert_eq!(
         r.outcome,
         Outcome::BudgetExhausted(planner::Exhausted::Time),
@@ -522,13 +520,7 @@ fn a_watch_sees_the_grounded_task_and_the_search_counters() {
         watch: Some(watch.clone()),
         ..Budget::default()
     };
-    let r = solve(
-        &d,
-        &p,
-        &SearchConfig::preset("astar-blind").unwrap(),
-        &budget,
-    )
-    .unwrap();
+    let r = with_preset(&d, &p, "astar-blind", &budget);
     let seen = watch.seen();
     assert_eq!(seen.grounded, Some(r.task_size));
     assert!(r.stats.expanded >= 128, "{:?}", r.stats);
