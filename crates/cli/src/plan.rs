@@ -197,13 +197,11 @@ impl Ticker {
             stop: Some((stop, thread)),
         }
     }
-
-    /// Stops the line (a terminal's is cleared) before the run reports.
-    fn stop(self) {}
 }
 
 impl Drop for Ticker {
-    /// Also on the error path: the line never runs into an error message.
+    /// Stops the line (a terminal's is cleared), also on the error path, so that it
+    /// never runs into what the run reports.
     fn drop(&mut self) {
         if let Some((stop, thread)) = self.stop.take() {
             let _ = stop.send(());
@@ -222,6 +220,32 @@ fn ticker_line(seen: &planner::Seen, elapsed: Duration) -> String {
             seen.expanded, seen.evaluated
         ),
     }
+}
+
+/// Notes how long parsing, grounding and the search took, and their sizes.
+fn note_phases(r: &planner::PlanResult, parse_time: Duration) {
+    let (facts, ops, axioms) = r.task_size;
+    if !r.grounded {
+        crate::note!(
+            "parsed in {:.3}s; grounding stopped at the time limit after {:.3}s",
+            parse_time.as_secs_f64(),
+            r.ground_time.as_secs_f64()
+        );
+        return;
+    }
+    crate::note!(
+        "parsed in {:.3}s; grounded {facts} facts, {ops} operators, {axioms} axioms in {:.3}s",
+        parse_time.as_secs_f64(),
+        r.ground_time.as_secs_f64()
+    );
+    crate::note!(
+        "search: {} expanded, {} evaluated, {} generated, {} dead ends in {:.3}s",
+        r.stats.expanded,
+        r.stats.evaluated,
+        r.stats.generated,
+        r.stats.dead_ends,
+        r.search_time.as_secs_f64()
+    );
 }
 
 /// Runs `cocotamp plan`.
@@ -268,29 +292,9 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
         planner::solve(&domain, &problem, &cfg, &budget)?
     };
     watchdog.finish();
-    ticker.stop();
+    drop(ticker);
     let (facts, ops, axioms) = r.task_size;
-    if r.grounded {
-        crate::note!(
-            "parsed in {:.3}s; grounded {facts} facts, {ops} operators, {axioms} axioms in {:.3}s",
-            parse_time.as_secs_f64(),
-            r.ground_time.as_secs_f64()
-        );
-        crate::note!(
-            "search: {} expanded, {} evaluated, {} generated, {} dead ends in {:.3}s",
-            r.stats.expanded,
-            r.stats.evaluated,
-            r.stats.generated,
-            r.stats.dead_ends,
-            r.search_time.as_secs_f64()
-        );
-    } else {
-        crate::note!(
-            "parsed in {:.3}s; grounding stopped at the time limit after {:.3}s",
-            parse_time.as_secs_f64(),
-            r.ground_time.as_secs_f64()
-        );
-    }
+    note_phases(&r, parse_time);
     let code = match &r.outcome {
         Outcome::Solved { plan, cost } => {
             report_plan(&args, &domain, &problem, plan, *cost)?;

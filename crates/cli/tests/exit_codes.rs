@@ -226,17 +226,18 @@ fn verbose_adds_each_steps_detail_and_conflicts_with_quiet() {
 fn the_time_limit_holds_while_parsing_and_grounding_too() {
     // Caldera p16 takes seconds to ground (more than a second even on a fast machine):
     // grounding gives up at the limit (or the watchdog ends the run, if it is first).
+    let at_once = |domain: &str, problem: &str| {
+        run(&[
+            "plan",
+            domain,
+            problem,
+            "--time-limit",
+            "0.001",
+            "--json-stats",
+        ])
+    };
     let dir = repo("benchmarks/pddl-wide/caldera-sat18-adl");
-    let (domain, problem) = (format!("{dir}/domain.pddl"), format!("{dir}/p16.pddl"));
-    let args = [
-        "plan",
-        &domain,
-        &problem,
-        "--time-limit",
-        "0.001",
-        "--json-stats",
-    ];
-    let (code, err) = run(&args);
+    let (code, err) = at_once(&format!("{dir}/domain.pddl"), &format!("{dir}/p16.pddl"));
     assert_eq!(code, Some(11), "{err}");
     assert!(err.contains("before the search could check it"), "{err}");
     assert!(!err.contains("grounded 0 facts"), "{err}");
@@ -257,15 +258,10 @@ fn the_time_limit_holds_while_parsing_and_grounding_too() {
         ),
     )
     .unwrap();
-    let (domain, problem) = (domain.display().to_string(), problem.display().to_string());
-    let (code, err) = run(&[
-        "plan",
-        &domain,
-        &problem,
-        "--time-limit",
-        "0.001",
-        "--json-stats",
-    ]);
+    let (code, err) = at_once(
+        &domain.display().to_string(),
+        &problem.display().to_string(),
+    );
     assert_eq!(code, Some(11), "{err}");
     assert!(err.contains("before the search could check it"), "{err}");
 }
