@@ -29,7 +29,7 @@ pub use report::{belief_rank, report, ReportFiles};
 pub use runner::run;
 pub use store::{merge, MergeSummary, ResultsDir};
 pub use study::{Colocation, Job, Shard, Study};
-pub use summary::{ExportedScore, InitialBelief, Outcome, Summary};
+pub use summary::{InitialBelief, Outcome, PriorScore, Summary};
 
 /// What can go wrong in a study.
 #[derive(Debug, thiserror::Error)]

@@ -6,7 +6,7 @@
 
 use crate::stats::{mean, mean_ci, std};
 use crate::store::read;
-use crate::summary::Summary;
+use crate::summary::{PriorScore, Summary};
 use crate::{paper, Error};
 use canvas::{BarChart, LineChart, Series};
 use serde_json::Value;
@@ -38,20 +38,6 @@ struct Episode {
     distance: f64,
     /// How the initial belief scored the target's true place, where known.
     prior: Option<PriorScore>,
-}
-
-/// What an episode's initial belief said about where its target really was.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct PriorScore {
-    /// Belief in the target's room.
-    room: f64,
-    /// Belief in its surface, given the room.
-    surface: f64,
-    /// Rank of its surface among all surfaces by bel(room) · bel(surface | room), ties
-    /// sharing the mean of their ranks (a uniform belief ranks it (N + 1) / 2).
-    rank: f64,
-    /// Surfaces in the house.
-    surfaces: usize,
 }
 
 /// Where a record's target was at the start: its room's index and its surface's index
@@ -196,7 +182,7 @@ fn load(dirs: &[PathBuf], mut truth: Option<Truth>) -> Result<(Table, bool), Err
                 .or_default()
                 .insert(job.problem, {
                     let mut e = episode(&summary);
-                    e.prior = exported_prior(&summary).or_else(|| {
+                    e.prior = summary.prior_score.or_else(|| {
                         truth
                             .as_mut()
                             .and_then(|t| t(r))
@@ -242,16 +228,6 @@ fn episode(s: &Summary) -> Episode {
         distance: r.base_distance.unwrap_or(f64::NAN),
         prior: None,
     }
-}
-
-/// A score read back from a report's `episodes.csv` (`/prior_score`).
-fn exported_prior(s: &Summary) -> Option<PriorScore> {
-    s.prior_score.map(|p| PriorScore {
-        room: p.room,
-        surface: p.surface,
-        rank: p.rank,
-        surfaces: p.surfaces,
-    })
 }
 
 /// Scores the record's initial belief at the target's true place `at`.

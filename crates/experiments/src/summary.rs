@@ -19,7 +19,7 @@ pub struct Summary {
     pub result: Outcome,
     /// A prior's score read back from a report's `episodes.csv`, where it had one.
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub prior_score: Option<ExportedScore>,
+    pub prior_score: Option<PriorScore>,
 }
 
 /// An episode's outcome, as far as studies and reports need it.
@@ -54,14 +54,16 @@ pub struct InitialBelief {
     pub surfaces: Vec<Vec<f64>>,
 }
 
-/// A prior's score as a report's `episodes.csv` keeps it.
+/// What an episode's initial belief said about where its target really was (a
+/// report's `episodes.csv` keeps it, so a report of a report reads it back).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ExportedScore {
+pub struct PriorScore {
     /// Belief in the target's room.
     pub room: f64,
     /// Belief in its surface, given the room.
     pub surface: f64,
-    /// Rank of its surface among all.
+    /// Rank of its surface among all surfaces by bel(room) · bel(surface | room), ties
+    /// sharing the mean of their ranks (a uniform belief ranks it (N + 1) / 2).
     pub rank: f64,
     /// Surfaces in the house.
     pub surfaces: usize,
