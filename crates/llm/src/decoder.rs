@@ -21,7 +21,6 @@
 //! `quantized_llama`; the tests `tiled_qwen2_matches_candle_bit_for_bit` and
 //! `llama_decoder_matches_candle_bit_for_bit` check the log-probabilities against them.
 
-use crate::vnni;
 use candle_core::quantized::k_quants::{
     BlockQ2K, BlockQ3K, BlockQ4K, BlockQ4_0, BlockQ4_1, BlockQ5K, BlockQ5_0, BlockQ5_1, BlockQ6K,
     BlockQ8K, BlockQ8_0, GgmlType,
@@ -30,6 +29,7 @@ use candle_core::quantized::{gguf_file, GgmlDType, QMatMul, QStorage, QTensor};
 use candle_core::{CpuStorage, DType, Device, IndexOp, Layout, Module, Result, Shape, Tensor};
 use candle_transformers::quantized_nn::RmsNorm;
 use candle_transformers::utils::repeat_kv;
+use quant_kernels as kernels;
 use rayon::prelude::*;
 use std::borrow::Cow;
 use std::collections::HashMap;
@@ -61,7 +61,7 @@ impl TiledMatMul {
         TiledMatMul { weight }
     }
 
-    fn tiled<T: GgmlType>(
+    fn tiled<T: kernels::PlainBlock>(
         &self,
         (m, k, n): (usize, usize, usize),
         lhs: &[f32],
@@ -75,7 +75,7 @@ impl TiledMatMul {
         }
         let rows = match kernel {
             Kernel::Rows(rows) => rows,
-            Kernel::Whole(product) => return Ok(whole(weights, blocks, &quant, n, product)),
+            Kernel::Whole(product) => return Ok(product(weights, blocks, &quant)),
         };
         // Column-major tiles (one weight row's outputs for every token together), so
         // that the parallel loop owns disjoint slices; transposed at the end.
@@ -83,24 +83,6 @@ impl TiledMatMul {
         by_rows(weights, blocks, &quant, &mut by_col, rows);
         Ok(transposed(&by_col, m, n))
     }
-}
-
-/// The row-major product of `n` weight rows and the tokens by a whole-product kernel,
-/// which writes every element.
-#[allow(unsafe_code)]
-fn whole<T: GgmlType>(
-    weights: &[T],
-    blocks: usize,
-    quant: &[T::VecDotType],
-    n: usize,
-    product: WholeKernel<T>,
-) -> Vec<f32> {
-    let len = quant.len() / blocks * n;
-    let mut dst: Vec<f32> = Vec::with_capacity(len);
-    product(weights, blocks, quant, &mut dst.spare_capacity_mut()[..len]);
-    // SAFETY: a whole-product kernel writes every element of its output.
-    unsafe { dst.set_len(len) };
-    dst
 }
 
 /// The row-major `m × n` transpose of `by_col` (`n × m`), a tile of [`TILE_ROWS`]
@@ -152,15 +134,11 @@ enum Kernel<T: GgmlType> {
     Whole(WholeKernel<T>),
 }
 
-/// A kernel of a whole product: the weights, their blocks per row, every token's
-/// quantized activations, and the row-major output (`[t · n + r]`), every element of
-/// which it writes.
-type WholeKernel<T> =
-    fn(&[T], usize, &[<T as GgmlType>::VecDotType], &mut [std::mem::MaybeUninit<f32>]);
+/// A kernel of a whole product: the weights, their blocks per row and every token's
+/// quantized activations to the row-major output (`[t · n + r]`).
+type WholeKernel<T> = fn(&[T], usize, &[<T as GgmlType>::VecDotType]) -> Vec<f32>;
 
-/// Consecutive weight rows (of the given number of blocks each) times the quantized
-/// activations of several tokens: row `r`'s products go to `out[r · stride ..]`.
-type RowKernel<T> = fn(&[T], usize, &[&[<T as GgmlType>::VecDotType]], &mut [f32], usize);
+use kernels::RowKernel;
 
 /// candle's `vec_dot`, row by row and token by token.
 fn candle_row<T: GgmlType>(
@@ -177,7 +155,7 @@ fn candle_row<T: GgmlType>(
     }
 }
 
-/// Tokens from which unpacking a weight row once for all of them ([`crate::vnni`])
+/// Tokens from which unpacking a weight row once for all of them (`quant_kernels`)
 /// pays: fewer (generation's one) are dotted straight from the packed blocks.
 const VNNI_MIN_TOKENS: usize = 4;
 
@@ -193,22 +171,22 @@ fn k_kernels<T: GgmlType<VecDotType = BlockQ8K>>(
     [packed, rows]: [RowKernel<T>; 2],
     whole: WholeKernel<T>,
 ) -> (Quantizer<T>, Kernel<T>) {
-    if !vnni::available() {
+    if !kernels::vnni_available() {
         (BlockQ8K::from_float, Kernel::Rows(candle_row::<T>))
     } else if m < VNNI_MIN_TOKENS {
-        (vnni::q8k::from_float, Kernel::Rows(packed))
-    } else if vnni::amx::available() {
-        (vnni::q8k::from_float, Kernel::Whole(whole))
+        (kernels::q8k_quantize, Kernel::Rows(packed))
+    } else if kernels::amx_available() {
+        (kernels::q8k_quantize, Kernel::Whole(whole))
     } else {
-        (vnni::q8k::from_float, Kernel::Rows(rows))
+        (kernels::q8k_quantize, Kernel::Rows(rows))
     }
 }
 
-/// The Q4_1 kernels: [`vnni::q4_1`] where the CPU has AVX-512 VNNI (the same bits as
+/// The Q4_1 kernels: `quant_kernels`' Q4_1 kernel where the CPU has AVX-512 VNNI (the same bits as
 /// candle's scalar kernel, tested), else candle's.
 fn q4_1_kernels() -> (Quantizer<BlockQ4_1>, Kernel<BlockQ4_1>) {
-    if vnni::available() {
-        (vnni::q4_1::quantize, Kernel::Whole(vnni::q4_1::product))
+    if kernels::vnni_available() {
+        (kernels::q8_1_quantize, Kernel::Whole(kernels::q4_1_product))
     } else {
         candle_kernels()
     }
@@ -220,26 +198,19 @@ fn candle_kernels<T: GgmlType>() -> (Quantizer<T>, Kernel<T>) {
 }
 
 /// The weight's blocks as a typed slice.
-#[allow(unsafe_code)]
-fn typed_blocks<T: GgmlType>(weight: &QTensor, count: usize) -> Result<&[T]> {
+fn typed_blocks<T: kernels::PlainBlock>(weight: &QTensor, count: usize) -> Result<&[T]> {
     let data = match weight.data()? {
         std::borrow::Cow::Borrowed(d) => d,
         std::borrow::Cow::Owned(_) => candle_core::bail!("quantized weight is not on the CPU"),
     };
-    let ptr = data.as_ptr();
-    if data.len() != count * std::mem::size_of::<T>()
-        || !(ptr as usize).is_multiple_of(std::mem::align_of::<T>())
-    {
-        candle_core::bail!(
+    match kernels::blocks_of::<T>(data, count) {
+        Some(blocks) => Ok(blocks),
+        None => candle_core::bail!(
             "quantized weight of {} bytes is not {count} {:?} blocks",
             data.len(),
             T::DTYPE
-        );
+        ),
     }
-    // SAFETY: the bytes are candle's own `Vec<T>` storage of this weight (a CPU
-    // `QStorage` borrows it), checked above for length and alignment; every bit
-    // pattern is a valid block (plain integers and half floats).
-    Ok(unsafe { std::slice::from_raw_parts(ptr as *const T, count) })
 }
 
 impl candle_core::CustomOp1 for TiledMatMul {
@@ -272,8 +243,8 @@ impl candle_core::CustomOp1 for TiledMatMul {
                 lhs,
                 k_kernels(
                     m,
-                    [vnni::packed_rows::<vnni::Q4K>, vnni::dot_rows::<vnni::Q4K>],
-                    vnni::amx::q4k_product,
+                    [kernels::q4k_packed_rows, kernels::q4k_rows],
+                    kernels::q4k_amx_product,
                 ),
             ),
             GgmlDType::Q5K => self.tiled::<BlockQ5K>(mkn, lhs, candle_kernels()),
@@ -282,8 +253,8 @@ impl candle_core::CustomOp1 for TiledMatMul {
                 lhs,
                 k_kernels(
                     m,
-                    [vnni::packed_rows::<vnni::Q6K>, vnni::dot_rows::<vnni::Q6K>],
-                    vnni::amx::q6k_product,
+                    [kernels::q6k_packed_rows, kernels::q6k_rows],
+                    kernels::q6k_amx_product,
                 ),
             ),
             GgmlDType::Q8K => self.tiled::<BlockQ8K>(mkn, lhs, candle_kernels()),

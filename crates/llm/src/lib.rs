@@ -24,7 +24,6 @@ pub mod reuse;
 pub mod server;
 mod template;
 mod tokenizer;
-mod vnni;
 
 use serde::{Deserialize, Serialize};
 

@@ -1,30 +1,171 @@
-//! candle's K-quant dot products with AVX-512 VNNI, bit for bit.
+//! candle's quantized dot products with AVX-512 VNNI and AMX, bit for bit.
 //!
 //! candle's AVX2 kernels (`k_quants::avx::vec_dot_q4k_q8k`, `vec_dot_q6k_q8k`) unpack
 //! a weight block's packed values and scales again for every token. The kernels here
 //! unpack weight rows once for a tile of tokens and then dot four rows at a time with
-//! each token, with `vpdpbusd` ([`q4k`]) or `vpdpwssd` ([`q6k`]); the activations are
-//! quantized to Q8_K first by [`q8k`], candle's scalar quantization vectorized. Their
+//! each token, with `vpdpbusd` (`q4k`) or `vpdpwssd` (`q6k`); the activations are
+//! quantized to Q8_K first by `q8k`, candle's scalar quantization vectorized. Their
 //! integer lane sums are exact and group the same products into the same eight lanes
 //! as candle's, and the
 //! floating-point part — the block scales' products, one `fma` per block into the
 //! lanes, the same horizontal sums — is candle's, operation for operation, so every
-//! output equals candle's to the bit (tested on random and extreme blocks, and on the
-//! whole model by `tiled_qwen2_matches_candle_bit_for_bit`).
+//! output equals candle's to the bit (tested on random and extreme blocks here, and on
+//! the whole model by `llm`'s `tiled_qwen2_matches_candle_bit_for_bit`).
 //!
 //! They are used where the CPU has AVX-512 VNNI and `COCOTAMP_KERNELS` is not `candle`
 //! (`COCOTAMP_KERNELS=candle` runs candle's kernels, for comparisons: the bits are the
-//! same either way). Where the CPU also has AMX-INT8, [`amx`] computes the same lane
+//! same either way). Where the CPU also has AMX-INT8, `amx` computes the same lane
 //! sums on tiles instead, 16 rows × 16 tokens at a time (`COCOTAMP_KERNELS=vnni` keeps
 //! to the kernels here).
+//!
+//! This crate holds all of the workspace's `unsafe` code (intrinsics, AMX tiles,
+//! candle's blocks read as their layouts). Its interface is safe: the functions below
+//! check the CPU and every shape (block counts, output sizes) and panic on a mismatch
+//! rather than read or write out of bounds, so `llm` itself forbids `unsafe`.
 
-pub(crate) mod amx;
-pub(crate) mod q4_1;
-pub(crate) mod q4k;
-pub(crate) mod q6k;
-pub(crate) mod q8k;
+use candle_core::quantized::k_quants::{
+    BlockQ2K, BlockQ3K, BlockQ4K, BlockQ4_0, BlockQ4_1, BlockQ5K, BlockQ5_0, BlockQ5_1, BlockQ6K,
+    BlockQ8K, BlockQ8_0, BlockQ8_1, GgmlType,
+};
 
-use candle_core::quantized::k_quants::BlockQ8K;
+mod amx;
+mod q4_1;
+mod q4k;
+mod q6k;
+mod q8k;
+
+/// A row kernel: consecutive weight rows (of `blocks` blocks each) times the quantized
+/// activations of several tokens, row `r`'s products going to `out[r · stride ..]`.
+pub type RowKernel<T> = fn(&[T], usize, &[&[<T as GgmlType>::VecDotType]], &mut [f32], usize);
+
+/// Whether the VNNI kernels can run here: the CPU has AVX-512 VNNI and
+/// `COCOTAMP_KERNELS` does not ask for candle's.
+pub fn vnni_available() -> bool {
+    available()
+}
+
+/// Whether the AMX whole-product kernels can run here (AMX-INT8, the tile data granted
+/// by Linux, and `COCOTAMP_KERNELS` unset, `amx` or `auto`).
+pub fn amx_available() -> bool {
+    amx::available()
+}
+
+/// Quantizes one token's activations to Q8_K, as candle's `BlockQ8K::from_float`, bit
+/// for bit (vectorized where [`vnni_available`]).
+pub fn q8k_quantize(xs: &[f32], ys: &mut [BlockQ8K]) {
+    q8k::from_float(xs, ys);
+}
+
+/// Quantizes one token's activations to Q8_1 for [`q4_1_product`], as candle does.
+pub fn q8_1_quantize(xs: &[f32], ys: &mut [BlockQ8_1]) {
+    q4_1::quantize(xs, ys);
+}
+
+/// `out[r · stride + i]` = row `r` of the Q4_K weights `w` dotted with token `xs[i]`,
+/// each row unpacked once for all the tokens. Panics where [`vnni_available`] is false
+/// or the shapes disagree.
+pub fn q4k_rows(w: &[BlockQ4K], blocks: usize, xs: &[&[BlockQ8K]], out: &mut [f32], stride: usize) {
+    dot_rows::<Q4K>(w, blocks, xs, out, stride);
+}
+
+/// As [`q4k_rows`], straight from the packed blocks (for one or a few tokens).
+pub fn q4k_packed_rows(
+    w: &[BlockQ4K],
+    blocks: usize,
+    xs: &[&[BlockQ8K]],
+    out: &mut [f32],
+    stride: usize,
+) {
+    packed_rows::<Q4K>(w, blocks, xs, out, stride);
+}
+
+/// As [`q4k_rows`], for Q6_K weights.
+pub fn q6k_rows(w: &[BlockQ6K], blocks: usize, xs: &[&[BlockQ8K]], out: &mut [f32], stride: usize) {
+    dot_rows::<Q6K>(w, blocks, xs, out, stride);
+}
+
+/// As [`q4k_packed_rows`], for Q6_K weights.
+pub fn q6k_packed_rows(
+    w: &[BlockQ6K],
+    blocks: usize,
+    xs: &[&[BlockQ8K]],
+    out: &mut [f32],
+    stride: usize,
+) {
+    packed_rows::<Q6K>(w, blocks, xs, out, stride);
+}
+
+/// The row-major product (`[t · n + r]`) of the `n` Q4_K weight rows of `w` (`blocks`
+/// blocks each) and every token of `quant`, on AMX tiles. Panics where
+/// [`amx_available`] is false or the shapes disagree.
+pub fn q4k_amx_product(w: &[BlockQ4K], blocks: usize, quant: &[BlockQ8K]) -> Vec<f32> {
+    whole(w, blocks, quant, amx::q4k_product)
+}
+
+/// As [`q4k_amx_product`], for Q6_K weights.
+pub fn q6k_amx_product(w: &[BlockQ6K], blocks: usize, quant: &[BlockQ8K]) -> Vec<f32> {
+    whole(w, blocks, quant, amx::q6k_product)
+}
+
+/// As [`q4k_amx_product`], for Q4_1 weights and Q8_1 activations, with VNNI. Panics
+/// where [`vnni_available`] is false or the shapes disagree.
+pub fn q4_1_product(w: &[BlockQ4_1], blocks: usize, quant: &[BlockQ8_1]) -> Vec<f32> {
+    whole(w, blocks, quant, q4_1::product)
+}
+
+/// A whole-product kernel: weights, blocks per row, tokens, and the row-major output,
+/// every element of which it writes.
+type WholeKernel<T, Y> = fn(&[T], usize, &[Y], &mut [std::mem::MaybeUninit<f32>]);
+
+/// A product of this crate's whole-product kernels, each of which checks its shapes and
+/// writes every element of its output.
+#[allow(unsafe_code)]
+fn whole<T, Y>(w: &[T], blocks: usize, quant: &[Y], product: WholeKernel<T, Y>) -> Vec<f32> {
+    assert!(
+        blocks > 0 && w.len().is_multiple_of(blocks) && quant.len().is_multiple_of(blocks),
+        "weights and tokens are not whole rows of {blocks} blocks"
+    );
+    let len = quant.len() / blocks * (w.len() / blocks);
+    let mut dst: Vec<f32> = Vec::with_capacity(len);
+    product(w, blocks, quant, &mut dst.spare_capacity_mut()[..len]);
+    // SAFETY: `product` is one of this crate's whole-product kernels, which write every
+    // element of an output of this size (or panic first).
+    unsafe { dst.set_len(len) };
+    dst
+}
+
+/// candle's block types, whose every bit pattern is a valid block (plain integers and
+/// half floats, `#[repr(C)]`): the only types [`blocks_of`] reads.
+pub trait PlainBlock: GgmlType + sealed::Sealed {}
+
+mod sealed {
+    /// Only this crate names candle's block types as plain.
+    pub trait Sealed {}
+}
+
+macro_rules! plain_blocks {
+    ($($t:ty),*) => {$(
+        impl sealed::Sealed for $t {}
+        impl PlainBlock for $t {}
+    )*};
+}
+
+plain_blocks!(
+    BlockQ2K, BlockQ3K, BlockQ4K, BlockQ4_0, BlockQ4_1, BlockQ5K, BlockQ5_0, BlockQ5_1, BlockQ6K,
+    BlockQ8K, BlockQ8_0
+);
+
+/// `bytes` as `count` blocks of `T`, if they are exactly that many and aligned for
+/// `T` (a GGUF weight's storage as candle holds it).
+#[allow(unsafe_code)]
+pub fn blocks_of<T: PlainBlock>(bytes: &[u8], count: usize) -> Option<&[T]> {
+    let ptr = bytes.as_ptr();
+    let fits = count.checked_mul(std::mem::size_of::<T>()) == Some(bytes.len())
+        && (ptr as usize).is_multiple_of(std::mem::align_of::<T>());
+    // SAFETY: the bytes are exactly `count` blocks long and aligned for `T`, and every
+    // bit pattern is a valid `T` (`PlainBlock`, sealed to candle's block types).
+    fits.then(|| unsafe { std::slice::from_raw_parts(ptr.cast::<T>(), count) })
+}
 
 /// Values per block.
 const QK_K: usize = 256;
@@ -222,21 +363,21 @@ pub(crate) fn packed_rows<D: Unpacked>(
     }
 }
 
-/// Q4_K blocks unpacked for the kernels ([`q4k`]): `dot_rows::<Q4K>` and
+/// Q4_K blocks unpacked for the kernels (`q4k`): `dot_rows::<Q4K>` and
 /// `packed_rows::<Q4K>` are its row kernels.
 pub(crate) type Q4K = q4k::Decoded;
 
-/// Q6_K blocks unpacked for the kernels ([`q6k`]), likewise.
+/// Q6_K blocks unpacked for the kernels (`q6k`), likewise.
 pub(crate) type Q6K = q6k::Decoded;
 
 /// Blocks ahead of the one being read whose bytes are asked for early: the weights
 /// stream from memory once per product, and waiting for them was a fifth of the AMX
 /// kernels' unpacking and a third of a generated token's time.
-pub(super) const PREFETCH: usize = 8;
+pub(crate) const PREFETCH: usize = 8;
 
 /// Asks for block `i` of `blocks` (if there is one) to be brought into the cache.
 #[allow(unsafe_code)]
-pub(super) fn prefetch<T>(blocks: &[T], i: usize) {
+pub(crate) fn prefetch<T>(blocks: &[T], i: usize) {
     #[cfg(target_arch = "x86_64")]
     if let Some(x) = blocks.get(i) {
         use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
