@@ -407,6 +407,33 @@ fn hsum_float_8(x: std::arch::x86_64::__m256) -> f32 {
 #[cfg(test)]
 mod tests {
     #[test]
+    fn blocks_are_read_only_whole_and_aligned() {
+        use candle_core::quantized::k_quants::{BlockQ4K, GgmlType};
+        let size = std::mem::size_of::<BlockQ4K>();
+        let mut b = vec![BlockQ4K::zeros(); 3];
+        BlockQ4K::from_float(&uniform(3, 1.0, 7), &mut b);
+        // SAFETY (of the test's own view): plain blocks seen as their bytes.
+        #[allow(unsafe_code)]
+        let bytes: &[u8] = unsafe { std::slice::from_raw_parts(b.as_ptr().cast(), 3 * size) };
+        let read = super::blocks_of::<BlockQ4K>(bytes, 3).expect("three whole blocks");
+        assert_eq!(read.as_ptr().cast::<u8>(), bytes.as_ptr());
+        assert!(
+            super::blocks_of::<BlockQ4K>(bytes, 2).is_none(),
+            "a block too many"
+        );
+        assert!(super::blocks_of::<BlockQ4K>(&bytes[..3 * size - 1], 3).is_none());
+        assert!(
+            super::blocks_of::<BlockQ4K>(bytes, usize::MAX).is_none(),
+            "overflow"
+        );
+        let misaligned = &bytes[1..1 + 2 * size];
+        assert!(
+            super::blocks_of::<BlockQ4K>(misaligned, 2).is_none(),
+            "misaligned"
+        );
+    }
+
+    #[test]
     fn kernel_choices_are_read_and_others_refused() {
         use super::{parse_kernels, Kernels};
         assert_eq!(parse_kernels(""), Some(Kernels::Fastest));
