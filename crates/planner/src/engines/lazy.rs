@@ -95,6 +95,11 @@ impl LazySearch {
                 progress = true;
             }
         }
+        if self.stats.expanded == 1 {
+            tracing::debug!(values = ?values, "initial heuristic values");
+        } else if progress {
+            tracing::trace!(best = ?self.best, expanded = self.stats.expanded, "new best heuristic values");
+        }
         if progress && self.use_preferred {
             self.open.boost_preferred(self.boost);
         }

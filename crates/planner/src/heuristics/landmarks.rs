@@ -307,6 +307,16 @@ impl LandmarkCount {
     /// them: `lmcount(pref=false)`).
     pub fn new(task: Arc<Task>, cost_type: CostType, preferred: bool) -> Self {
         let graph = LandmarkGraph::generate(&task);
+        let ls = &graph.landmarks;
+        tracing::debug!(
+            landmarks = ls.len(),
+            disjunctive = ls.iter().filter(|l| l.facts.len() > 1).count(),
+            orderings = ls
+                .iter()
+                .map(|l| l.parents.len() + l.reasonable.len())
+                .sum::<usize>(),
+            "landmark graph"
+        );
         let cost = graph
             .landmarks
             .iter()
