@@ -24,7 +24,6 @@ mod priors;
 mod questions;
 mod record;
 mod replay;
-mod spelling;
 mod study;
 
 pub use advice::{advise, Advice};
@@ -35,6 +34,7 @@ pub use episode::{
 };
 pub use error::Error;
 pub use method::{methods, parse_method, Method, PriorSource};
+pub use pddl::spelling::did_you_mean;
 pub use play::{household, play, Request};
 pub use pool::{Loader, ModelPool};
 pub use precompute::precompute;
@@ -42,7 +42,6 @@ pub use priors::{calibrate, describe, oracle, posterior};
 pub use questions::build as eval_questions;
 pub use record::{Line, Record, RecordError, SCHEMA};
 pub use replay::replay_view;
-pub use spelling::did_you_mean;
 pub use study::{methods_named, run_study, setup_of, study_household, true_places, Workers};
 
 /// The version and the commit this build comes from (`git describe`; `-dirty` when

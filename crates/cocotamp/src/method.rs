@@ -79,7 +79,7 @@ pub fn parse_method(s: &str) -> Result<Method, String> {
     let all = methods();
     all.iter().find(|m| m.name == s).cloned().ok_or_else(|| {
         let names: Vec<&str> = all.iter().map(|m| m.name.as_str()).collect();
-        let hint = crate::spelling::closest(s, &names)
+        let hint = pddl::spelling::closest(s, &names)
             .map(|n| format!("did you mean `{n}`? "))
             .unwrap_or_default();
         format!(

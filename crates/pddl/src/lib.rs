@@ -27,6 +27,7 @@ mod parse;
 mod problem;
 pub mod sexpr;
 pub mod source;
+pub mod spelling;
 mod stream;
 
 pub use ast::*;

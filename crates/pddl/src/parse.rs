@@ -9,6 +9,14 @@ use crate::sexpr::SExpr;
 use crate::source::{Source, Span};
 use std::collections::{HashMap, HashSet};
 
+/// ``(did you mean `NAME`?)`` for the declared name nearest to `s`, or nothing.
+fn suggestion<'a>(s: &str, names: impl IntoIterator<Item = &'a String>) -> String {
+    let mut names: Vec<&str> = names.into_iter().map(String::as_str).collect();
+    names.sort_unstable();
+    crate::spelling::closest(s, &names)
+        .map_or_else(String::new, |n| format!(" (did you mean `{n}`?)"))
+}
+
 /// The vocabulary that names in formulas are checked against.
 #[derive(Default, Debug, Clone)]
 pub(crate) struct Vocabulary {
@@ -178,7 +186,10 @@ impl<'a> Ctx<'a> {
                 if !self.vocab.types.contains(t) {
                     return self.err(
                         n.span(),
-                        format!("unknown type `{t}`: declare it in `:types`"),
+                        format!(
+                            "unknown type `{t}`{}: declare it in `:types`",
+                            suggestion(t, &self.vocab.types)
+                        ),
                     );
                 }
                 Ok(t.to_string())
@@ -195,7 +206,8 @@ impl<'a> Ctx<'a> {
             Ok(Term::Var(a.to_string()))
         } else {
             if !self.vocab.constants.contains(a) {
-                return self.err(e.span(), format!("unknown constant or object `{a}`"));
+                let hint = suggestion(a, &self.vocab.constants);
+                return self.err(e.span(), format!("unknown constant or object `{a}`{hint}"));
             }
             Ok(Term::Const(a.to_string()))
         }
@@ -211,7 +223,10 @@ impl<'a> Ctx<'a> {
         let Some(&arity) = self.vocab.predicates.get(pred) else {
             return self.err(
                 head.span(),
-                format!("unknown predicate `{pred}`: declare it in `:predicates`"),
+                format!(
+                    "unknown predicate `{pred}`{}: declare it in `:predicates`",
+                    suggestion(pred, self.vocab.predicates.keys())
+                ),
             );
         };
         if arity != items.len() - 1 {
@@ -428,7 +443,10 @@ impl<'a> Ctx<'a> {
         let Some(&arity) = self.vocab.functions.get(name) else {
             return self.err(
                 h.span(),
-                format!("unknown function `{name}`: declare it in `:functions`"),
+                format!(
+                    "unknown function `{name}`{}: declare it in `:functions`",
+                    suggestion(name, self.vocab.functions.keys())
+                ),
             );
         };
         if arity != items.len() - 1 {

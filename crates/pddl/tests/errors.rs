@@ -66,7 +66,9 @@ fn unsupported_requirement_is_named() {
 #[test]
 fn unknown_type_and_unclosed_list() {
     let e = domain_err(&DOMAIN.replace("(?x - block)", "(?x - blok)"));
-    assert!(e.message.contains("unknown type `blok`"));
+    assert!(e
+        .message
+        .contains("unknown type `blok` (did you mean `block`?)"));
     let e = domain_err(&DOMAIN[..DOMAIN.len() - 1]);
     assert_eq!(at(&e), (1, 1));
     assert!(e.message.contains("expected `)`"));
@@ -79,6 +81,18 @@ fn problem_errors_name_unknown_objects_and_missing_goal() {
     let e = p("(define (problem p) (:domain d) (:objects a - block)\n (:init (clear b)) (:goal (clear a)))");
     assert_eq!(at(&e), (2, 16));
     assert!(e.message.contains("unknown constant or object `b`"));
+    let e = p("(define (problem p) (:domain d) (:objects table - block)\n (:init (clear tabel)) (:goal (clear table)))");
+    assert!(
+        e.message.contains("`tabel` (did you mean `table`?)"),
+        "{}",
+        e.message
+    );
+    let e = p("(define (problem p) (:domain d) (:objects zebra - block)\n (:init (clear a)) (:goal (clear zebra)))");
+    assert!(
+        !e.message.contains("did you mean"),
+        "nothing near `a`: {}",
+        e.message
+    );
     let e = p("(define (problem p) (:domain d) (:objects a - block) (:init))");
     assert!(e.message.contains("expected a `(:goal ...)` section"));
     let e = p("(define (problem p) (:domain other) (:goal (and)))");

@@ -1,4 +1,5 @@
-//! "Did you mean …?" for names a user types: methods, rooms, objects.
+//! "Did you mean …?" for names a user types: PDDL objects, predicates and types, and
+//! the application's methods and rooms.
 
 /// ``did you mean `NAME`? `` for the name in `names` closest to `s`, or nothing when
 /// none is near (within a third of `s`'s length in edits).
@@ -7,7 +8,8 @@ pub fn did_you_mean(s: &str, names: &[&str]) -> String {
 }
 
 /// The name in `names` within a third of `s`'s length in edits of it, if one is.
-pub(crate) fn closest<'a>(s: &str, names: &[&'a str]) -> Option<&'a str> {
+/// Of names equally near, the first in `names`.
+pub fn closest<'a>(s: &str, names: &[&'a str]) -> Option<&'a str> {
     let best = names.iter().min_by_key(|n| edits(s, n))?;
     (edits(s, best) <= s.chars().count().div_ceil(3)).then_some(*best)
 }
