@@ -577,6 +577,9 @@ impl Builder<'_, '_> {
                 (None, true) => {}
             }
         }
+        let mut axioms = self.axioms();
+        let goals = goal.iter().chain(&goal_neg).copied();
+        let ops = crate::relevance::prune(ops, &mut axioms, goals, self.facts.len());
         let conditions = ops.iter().flat_map(|(op, _)| {
             let effects = op.cond.iter().flat_map(|c| c.pre.iter().chain(&c.pre_neg));
             op.pre.iter().chain(&op.pre_neg).chain(effects).copied()
@@ -584,7 +587,7 @@ impl Builder<'_, '_> {
         let conditions: Vec<FactId> = conditions
             .chain(goal.iter().chain(&goal_neg).copied())
             .collect();
-        let axioms = crate::axioms::relevant(self.axioms(), &self.derived, conditions);
+        let axioms = crate::axioms::relevant(axioms, &self.derived, conditions);
         let (axioms, axiom_layers) = crate::axioms::stratify(axioms, &self.facts, &self.derived)?;
         let goal_reachable = unreachable_goals.is_empty();
         let scale: Cost = if costs_integral { 1 } else { 1000 };

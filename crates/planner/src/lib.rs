@@ -32,6 +32,7 @@ pub mod hierarchy;
 pub mod mutex;
 pub mod normalize;
 pub mod relaxation;
+mod relevance;
 pub mod search;
 pub mod state;
 pub mod successor;
