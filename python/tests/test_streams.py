@@ -312,3 +312,56 @@ def test_a_fluent_stream_is_called_with_the_plan_steps_fluent_facts():
     assert plan is not None and plan[-1].args[1] == 2
     assert seen and all(isinstance(f, list) for f in seen)
     assert all(all(fact[0] == "at" for fact in f) for f in seen)
+
+
+OPT_DOMAIN = """(define (domain opt1d)
+  (:requirements :strips)
+  (:predicates (Block ?b) (Region ?r) (Placeable ?b ?r) (Pose ?b ?p) (Contained ?b ?p ?r)
+               (AtPose ?b ?p) (In ?b ?r))
+  (:action place :parameters (?b ?p ?r)
+    :precondition (and (Placeable ?b ?r) (Contained ?b ?p ?r))
+    :effect (and (AtPose ?b ?p) (In ?b ?r))))"""
+
+OPT_STREAMS = """(define (stream opt1d)
+  (:optimizer solver
+    (:variables (?p)
+      :inputs (?b ?r)
+      :domain (Placeable ?b ?r)
+      :graph (and (Contained ?b ?p ?r) (Pose ?b ?p)))
+    (:constraint (Contained ?b ?p ?r)
+      :necessary (and (Placeable ?b ?r) (Pose ?b ?p)))
+    (:objective Distance)))"""
+
+
+def test_an_optimizers_components_call_its_procedure_as_pddlstream_does():
+    from cocotamp.pddlstream.language.generator import from_list_fn
+    from cocotamp.pddlstream.language.optimizer import OptimizerOutput
+
+    regions = {"left": (0.0, 2.0), "right": (5.0, 7.0)}
+    calls = []
+
+    def solver(outputs, facts, hint=None):
+        calls.append((list(outputs), [tuple(f) for f in facts]))
+        values = {}
+        for name, b, p, r in (f for f in facts if f[0].lower() == "contained"):
+            lo, hi = regions[r]
+            values[p] = (lo + hi) / 2
+        return OptimizerOutput(assignments=[tuple(values[o] for o in outputs)])
+
+    init = [("block", "b1"), ("region", "left"), ("region", "right"),
+            ("placeable", "b1", "left"), ("placeable", "b1", "right")]
+    problem = PDDLProblem(OPT_DOMAIN, {}, OPT_STREAMS, {"solver": from_list_fn(solver)},
+                          init, ("in", "b1", "right"))
+    plan, _, _ = solve(problem, algorithm="adaptive")
+    assert [(a.name, a.args) for a in plan] == [("place", ("b1", 6.0, "right"))]
+    outputs, facts = next(c for c in calls
+                          if c[0] and any(len(f) == 4 and f[3] == "right" for f in c[1]))
+    assert outputs == ["?p"], "the procedure gets the output variables' names"
+    assert sorted(f[0].lower() for f in facts) == ["contained", "pose"]
+    assert ("b1", "?p", "right") in [f[1:] for f in facts], "inputs bound, outputs named"
+
+
+def test_an_optimizer_without_its_procedure_is_named():
+    problem = PDDLProblem(OPT_DOMAIN, {}, OPT_STREAMS, {}, [("block", "b1")], ("in", "b1", "right"))
+    with pytest.raises(ValueError, match="optimizer `solver` has no entry in stream_map"):
+        solve(problem)

@@ -23,6 +23,7 @@ pub mod ast;
 pub mod dialect;
 mod domain;
 pub mod error;
+mod optimizer;
 mod parse;
 mod problem;
 pub mod sexpr;

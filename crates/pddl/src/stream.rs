@@ -1,6 +1,7 @@
 //! Parsing of PDDLStream stream files, `(define (stream NAME) ...)`, checked against a
 //! domain: `:stream` (inputs, domain, fluents, outputs, certified), `:function`,
-//! `:predicate` and `:rule`. The rules PDDLStream applies are errors here, each at its
+//! `:predicate`, `:rule` and `:optimizer` (each of its components a stream, as
+//! PDDLStream reads them). The rules PDDLStream applies are errors here, each at its
 //! place: inputs and outputs are distinct `?`-variables, every domain parameter is an
 //! input, every certified parameter is an input or an output, constants are domain
 //! constants, and every predicate and function is declared with the arity used. The
@@ -31,6 +32,10 @@ pub struct StreamDecl {
     pub certified: Vec<Atom>,
     /// Where the stream's name was written.
     pub span: Span,
+    /// The optimizer this stream is a component of (a `:variables` or `:constraint`
+    /// block of `(:optimizer NAME ...)`): its procedure is NAME's, called with the
+    /// outputs' names and the certified facts, as PDDLStream does.
+    pub optimizer: Option<String>,
 }
 
 impl StreamDecl {
@@ -121,7 +126,7 @@ pub fn parse_streams(src: &Source, domain: &Domain) -> Result<StreamFile> {
     for e in sections {
         let list = ctx.list(
             e,
-            "`(:stream ...)`, `(:function ...)`, `(:predicate ...)` or `(:rule ...)`",
+            "`(:stream ...)`, `(:function ...)`, `(:predicate ...)`, `(:rule ...)` or `(:optimizer ...)`",
         )?;
         let head = list.first().map(|h| (h.as_atom(), h.span()));
         match head {
@@ -133,15 +138,17 @@ pub fn parse_streams(src: &Source, domain: &Domain) -> Result<StreamFile> {
             Some((Some(":rule"), _)) => file.rules.push(stream(&ctx, e, list, true)?),
             Some((Some(":function"), _)) => file.functions.push(function(&ctx, e, list)?),
             Some((Some(":predicate"), _)) => file.predicates.push(predicate(&ctx, e, list)?),
-            Some((Some(":optimizer"), span)) => return ctx.err(
-                span,
-                "`:optimizer` is not supported (it needs a commercial solver in PDDLStream too)",
-            ),
+            Some((Some(":optimizer"), _)) => {
+                for s in crate::optimizer::optimizer(&ctx, e, list)? {
+                    unique(&ctx, &mut names, &s.name, s.span)?;
+                    file.streams.push(s);
+                }
+            }
             Some((_, span)) => {
                 return ctx.err(
                     span,
                     format!(
-                        "expected `:stream`, `:function`, `:predicate` or `:rule`, found {}",
+                        "expected `:stream`, `:function`, `:predicate`, `:rule` or `:optimizer`, found {}",
                         describe(&list[0])
                     ),
                 )
@@ -160,7 +167,7 @@ fn unique(ctx: &Ctx, names: &mut Vec<(String, Span)>, name: &str, span: Span) ->
     Ok(())
 }
 
-fn variables(ctx: &Ctx, e: &SExpr, what: &str, taken: &[String]) -> Result<Vec<String>> {
+pub(crate) fn variables(ctx: &Ctx, e: &SExpr, what: &str, taken: &[String]) -> Result<Vec<String>> {
     let items = ctx.list(e, &format!("a list of {what} `(?a ?b)`"))?;
     let mut out: Vec<String> = Vec::new();
     for v in items {
@@ -183,7 +190,7 @@ fn variables(ctx: &Ctx, e: &SExpr, what: &str, taken: &[String]) -> Result<Vec<S
 }
 
 /// A conjunction of atoms over `scope` (`(and a b)`, a single atom, or `()`).
-fn conjunction(ctx: &Ctx, e: &SExpr, scope: &[String], what: &str) -> Result<Vec<Atom>> {
+pub(crate) fn conjunction(ctx: &Ctx, e: &SExpr, scope: &[String], what: &str) -> Result<Vec<Atom>> {
     let items = ctx.list(e, &format!("the {what}: a conjunction of atoms"))?;
     let atoms: &[SExpr] = match items.first() {
         None => &[],
@@ -208,6 +215,30 @@ fn conjunction(ctx: &Ctx, e: &SExpr, scope: &[String], what: &str) -> Result<Vec
 }
 
 fn keyed<'e>(ctx: &Ctx, list: &'e [SExpr]) -> Result<Vec<(&'e str, Span, &'e SExpr)>> {
+    let canonical = |key: &str| match key {
+        ":inputs" | ":inp" => Some(":inputs"),
+        ":domain" | ":dom" => Some(":domain"),
+        ":outputs" | ":out" => Some(":outputs"),
+        ":certified" | ":cert" => Some(":certified"),
+        ":fluents" => Some(":fluents"),
+        _ => None,
+    };
+    keyed_by(
+        ctx,
+        list,
+        canonical,
+        "`:inputs`, `:domain`, `:fluents`, `:outputs` or `:certified`",
+    )
+}
+
+/// `list`'s `key value` pairs, each key as `canonical` names it (`expected` lists
+/// the keys allowed), none twice.
+pub(crate) fn keyed_by<'e>(
+    ctx: &Ctx,
+    list: &'e [SExpr],
+    canonical: impl Fn(&str) -> Option<&'static str>,
+    expected: &str,
+) -> Result<Vec<(&'e str, Span, &'e SExpr)>> {
     let mut out = Vec::new();
     let mut rest = list.iter();
     while let Some(k) = rest.next() {
@@ -215,18 +246,8 @@ fn keyed<'e>(ctx: &Ctx, list: &'e [SExpr]) -> Result<Vec<(&'e str, Span, &'e SEx
         let Some(v) = rest.next() else {
             return ctx.err(k.span(), format!("expected a value after `{key}`"));
         };
-        let canonical = match key {
-            ":inputs" | ":inp" => ":inputs",
-            ":domain" | ":dom" => ":domain",
-            ":outputs" | ":out" => ":outputs",
-            ":certified" | ":cert" => ":certified",
-            ":fluents" => ":fluents",
-            _ => {
-                return ctx.err(
-                    k.span(),
-                    format!("expected `:inputs`, `:domain`, `:fluents`, `:outputs` or `:certified`, found `{key}`"),
-                )
-            }
+        let Some(canonical) = canonical(key) else {
+            return ctx.err(k.span(), format!("expected {expected}, found `{key}`"));
         };
         if out.iter().any(|(c, _, _)| *c == canonical) {
             return ctx.err(k.span(), format!("`{canonical}` is given twice"));
@@ -309,6 +330,7 @@ fn stream(ctx: &Ctx, whole: &SExpr, list: &[SExpr], rule: bool) -> Result<Stream
         outputs,
         certified,
         span: name_span,
+        optimizer: None,
     })
 }
 

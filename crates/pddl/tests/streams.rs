@@ -144,3 +144,56 @@ fn names_fluents_and_rules_are_checked_where_they_are() {
         e.message
     );
 }
+
+#[test]
+fn an_optimizers_variables_and_constraints_are_its_component_streams() {
+    let f = parse(
+        "(define (stream tamp)
+          (:optimizer planner
+            (:variables (?t)
+              :inputs (?q1 ?q2)
+              :domain (and (BConf ?q1) (BConf ?q2))
+              :graph (BaseMotion ?q1 ?t ?q2))
+            (:constraint (Collides ?t)
+              :necessary (BTraj ?t))
+            (:objective Distance)))",
+    )
+    .unwrap();
+    let names: Vec<&str> = f.streams.iter().map(|s| s.name.as_str()).collect();
+    assert_eq!(names, ["planner-t", "planner-collides"]);
+    let (v, c) = (&f.streams[0], &f.streams[1]);
+    assert_eq!(
+        (v.inputs.len(), v.outputs.as_slice()),
+        (2, &["?t".to_string()][..])
+    );
+    assert_eq!(v.certified[0].predicate, "basemotion");
+    assert_eq!(v.optimizer.as_deref(), Some("planner"));
+    assert!(c.is_test() && c.inputs == ["?t"] && c.certified[0].predicate == "collides");
+    assert_eq!(c.domain[0].predicate, "btraj");
+    assert_eq!(c.optimizer.as_deref(), Some("planner"));
+}
+
+#[test]
+fn an_optimizers_mistakes_are_located() {
+    let e = err("(:optimizer planner (:bogus (?t)))");
+    assert_eq!(
+        (e.location.line, e.location.column),
+        (2, 21),
+        "{}",
+        e.message
+    );
+    assert!(e.message.contains("`(:variables ...)`"), "{}", e.message);
+    let e = err("(:optimizer planner (:variables (?t) :graph (Nope ?t)))");
+    assert!(
+        e.message.contains("unknown predicate `nope`"),
+        "{}",
+        e.message
+    );
+    let e = err("(:optimizer planner (:variables (?t) :range (BTraj ?t)))");
+    assert!(
+        e.message
+            .contains("expected `:inputs`, `:domain` or `:graph`"),
+        "{}",
+        e.message
+    );
+}

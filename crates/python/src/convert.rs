@@ -53,7 +53,10 @@ pub fn stream_map(
 ) -> PyResult<StreamMap> {
     let mut m = StreamMap::new();
     for s in &file.streams {
-        let f = entry(map, &s.name)?.ok_or_else(|| missing("stream", &s.name))?;
+        let f = match &s.optimizer {
+            None => entry(map, &s.name)?.ok_or_else(|| missing("stream", &s.name))?,
+            Some(o) => component(s, entry(map, o)?.ok_or_else(|| missing("optimizer", o))?)?,
+        };
         let imp = PyStream {
             f: f.unbind(),
             arity: (s.inputs.len(), s.outputs.len()),
@@ -75,6 +78,31 @@ pub fn stream_map(
         m = m.eager(e);
     }
     Ok(m)
+}
+
+/// The list generator function of optimizer component `s` over its optimizer's
+/// `procedure` (`cocotamp.pddlstream.language.optimizer.component`).
+fn component<'py>(
+    s: &pddl::StreamDecl,
+    procedure: Bound<'py, PyAny>,
+) -> PyResult<Bound<'py, PyAny>> {
+    let py = procedure.py();
+    let term = |t: &Term| match t {
+        Term::Var(v) | Term::Const(v) => v.clone(),
+    };
+    let facts: Vec<Bound<'py, PyTuple>> = s
+        .certified
+        .iter()
+        .map(|a| {
+            let items: Vec<String> = std::iter::once(a.predicate.clone())
+                .chain(a.args.iter().map(term))
+                .collect();
+            PyTuple::new(py, items)
+        })
+        .collect::<PyResult<_>>()?;
+    py.import("cocotamp.pddlstream.language.optimizer")?
+        .getattr("component")?
+        .call1((procedure, s.inputs.clone(), s.outputs.clone(), facts))
 }
 
 /// Gives the domain's constants their values (`constant_map`: name → value).
