@@ -3,7 +3,7 @@
 //! language model is asked once per household, ahead of its episodes, by one or more
 //! advice workers (answers are cached).
 
-use anyhow::{bail, Context, Result};
+use anyhow::{bail, Result};
 use clap::Args;
 use cocotamp::{base_params, methods_named, run_study, setup_of, BackendSpec, Workers};
 use experiments::{Progress, ResultsDir, Shard, Study};
@@ -94,8 +94,7 @@ pub struct ExperimentArgs {
 fn study(args: &ExperimentArgs) -> Result<Study> {
     let mut s = match (&args.study, &args.preset) {
         (Some(path), _) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("cannot read {}", path.display()))?;
+            let text = crate::output::read(path)?;
             Study::from_toml(&text, &path.display().to_string())?
         }
         (None, Some(p)) => Study::preset(p)?,

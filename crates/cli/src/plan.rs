@@ -257,6 +257,7 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
         "search: {}",
         serde_json::to_string(&cfg).unwrap_or_else(|e| e.to_string())
     );
+    crate::output::one_stdin(&[&args.domain, &args.problem])?;
     let domain = pddl::read_domain(&args.domain)?;
     let problem = pddl::read_problem(&args.problem, &domain)?;
     let parse_time = t0.elapsed();
@@ -389,10 +390,10 @@ fn fmt_num(x: f64) -> String {
 
 /// Runs `cocotamp validate`.
 pub fn validate(args: ValidateArgs) -> Result<u8> {
+    crate::output::one_stdin(&[&args.domain, &args.problem, &args.plan])?;
     let domain = pddl::read_domain(&args.domain)?;
     let problem = pddl::read_problem(&args.problem, &domain)?;
-    let text = std::fs::read_to_string(&args.plan)
-        .with_context(|| format!("cannot read {}", args.plan.display()))?;
+    let text = crate::output::read(&args.plan)?;
     let steps = match planner::parse_plan(&text) {
         Ok(s) => s,
         Err(e) => {

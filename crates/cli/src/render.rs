@@ -46,8 +46,7 @@ fn parse_config(s: &str) -> Result<Config, String> {
 pub fn run(args: RenderArgs) -> Result<u8> {
     let h = match &args.household {
         Some(path) => {
-            let text = std::fs::read_to_string(path)
-                .with_context(|| format!("cannot read {}", path.display()))?;
+            let text = crate::output::read(path)?;
             Household::from_json(&text).with_context(|| path.display().to_string())?
         }
         None => args.generate.generate()?,

@@ -58,8 +58,7 @@ pub fn page(data: &Value) -> String {
 
 /// Record `index` of a JSON-lines file.
 fn pick(path: &Path, index: i64) -> Result<Record> {
-    let text =
-        std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = crate::output::read(path)?;
     let lines: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
     let n = lines.len() as i64;
     let i = if index < 0 { n + index } else { index };

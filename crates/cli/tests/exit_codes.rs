@@ -38,6 +38,7 @@ fn user_mistakes_exit_with_the_input_code_and_say_what_is_wrong() {
         (vec!["experiment", "--preset", "papr", "--out", "x"], "papr"),
         (vec!["experiment", "--setup", "papr", "--out", "x"], "papr"),
         (vec!["report", "nothere"], "nothere"),
+        (vec!["plan", "-", "-"], "only one input can be `-`"),
         (
             vec!["view", records.path().to_str().unwrap(), "-o", "v.html"],
             "record",
@@ -320,4 +321,22 @@ fn an_image_name_says_its_format_and_a_closed_pipe_ends_quietly() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(0), "{err}");
     assert!(!err.contains("error"), "{err}");
+}
+
+#[test]
+fn a_dash_reads_a_file_from_standard_input() {
+    use std::io::Write;
+    let domain = repo("benchmarks/pddl/gripper/domain.pddl");
+    let problem = std::fs::read(repo("benchmarks/pddl/gripper/prob01.pddl")).unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_cocotamp"))
+        .args(["plan", &domain, "-", "-o", "-", "-q"])
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    child.stdin.take().unwrap().write_all(&problem).unwrap();
+    let out = child.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(0));
+    let plan = String::from_utf8(out.stdout).unwrap();
+    assert!(plan.lines().any(|l| l.starts_with("(pick")), "{plan}");
 }

@@ -66,10 +66,17 @@ impl Source {
         }
     }
 
-    /// Reads a file; the path becomes the source's name.
+    /// Reads a file; the path becomes the source's name. `-` reads standard input
+    /// (named `<stdin>`), as command-line tools do.
     pub fn from_file(path: impl AsRef<Path>) -> std::io::Result<Self> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path)?;
+        let bytes = if path.as_os_str() == "-" {
+            let mut b = Vec::new();
+            std::io::Read::read_to_end(&mut std::io::stdin().lock(), &mut b)?;
+            b
+        } else {
+            std::fs::read(path)?
+        };
         let text = String::from_utf8(bytes).map_err(|e| {
             let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
             let line = good.iter().filter(|&&b| b == b'\n').count() + 1;
@@ -83,7 +90,12 @@ impl Source {
                 ),
             )
         })?;
-        Ok(Source::new(path.display().to_string(), text))
+        let name = if path.as_os_str() == "-" {
+            "<stdin>".to_string()
+        } else {
+            path.display().to_string()
+        };
+        Ok(Source::new(name, text))
     }
 
     /// The source's name.
