@@ -33,4 +33,4 @@ pub use hierarchy::{
     AppliedFactor, BeliefParams, CoDetection, Observation, RoomLayout, TargetBelief,
 };
 pub use models::{colocation_factor, DetectionModel, SimilarityMap};
-pub use particles::{ParticleParams, Particles, Region};
+pub use particles::{ParticleParams, ParticleUpdate, Particles, Region};

@@ -54,6 +54,24 @@ pub struct ParticleParams {
     pub sigma: [f64; 3],
     /// Weight given to a particle the camera saw without detecting the object.
     pub seen_weight: f64,
+    /// How a failed detection updates the particles.
+    #[serde(default)]
+    pub update: ParticleUpdate,
+}
+
+/// How a failed detection updates the particles.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ParticleUpdate {
+    /// Jitter (kept on the surface), weigh what the camera saw down, resample; the
+    /// surface's visibility is the share of its reference points ever seen.
+    #[default]
+    Resample,
+    /// The authors' simulation (`CoDetect.failed_update`): the particles the camera
+    /// saw, judged where they were, are removed and the others jittered (not kept on
+    /// the surface), never resampled; the visibility is the removed share of the
+    /// initial particles (their `calculate_vis` count).
+    Remove,
 }
 
 impl Default for ParticleParams {
@@ -62,6 +80,7 @@ impl Default for ParticleParams {
             count: 9000,
             sigma: [0.05, 0.05, 0.001],
             seen_weight: 1e-6,
+            update: ParticleUpdate::Resample,
         }
     }
 }
@@ -79,6 +98,9 @@ pub struct Particles {
     ref_seen: Vec<bool>,
     seen_count: usize,
     collapsed: bool,
+    /// Particles removed by [`ParticleUpdate::Remove`] updates, if any ran.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    removed: Option<usize>,
 }
 
 impl Particles {
@@ -102,6 +124,7 @@ impl Particles {
             x,
             y,
             collapsed: false,
+            removed: None,
         }
     }
 
@@ -110,7 +133,8 @@ impl Particles {
         self.x.len()
     }
 
-    /// Whether there are no particles (never, once built).
+    /// Whether there are no particles (only after [`ParticleUpdate::Remove`] updates
+    /// removed them all).
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
     }
@@ -122,12 +146,15 @@ impl Particles {
 
     /// The fraction of the surface seen so far (v_s).
     pub fn visibility(&self) -> f64 {
-        self.seen_count as f64 / self.ref_seen.len() as f64
+        let (seen, total) = self.seen_counts();
+        seen as f64 / total as f64
     }
 
-    /// Number of reference points seen, and their total (to pool v_r over a room).
+    /// Number of reference points seen, and their total (to pool v_r over a room);
+    /// after [`ParticleUpdate::Remove`] updates, the particles removed and the initial
+    /// count.
     pub fn seen_counts(&self) -> (usize, usize) {
-        (self.seen_count, self.ref_seen.len())
+        (self.removed.unwrap_or(self.seen_count), self.ref_seen.len())
     }
 
     /// Whether a detection collapsed the particles onto a pose.
@@ -163,6 +190,9 @@ impl Particles {
         if self.collapsed {
             return 0.0;
         }
+        if params.update == ParticleUpdate::Remove {
+            return self.remove_seen(params, rng, visible);
+        }
         let n = self.len();
         let normal = |s: f64| Normal::new(0.0, s.max(1e-12)).expect("finite sigma");
         let (nx, ny, nz) = (
@@ -184,6 +214,36 @@ impl Particles {
             }
         }
         self.resample(rng);
+        seen_mass
+    }
+
+    /// [`ParticleUpdate::Remove`]: the particles `visible` sees where they are go, the
+    /// others are jittered; returns the mass seen.
+    fn remove_seen(
+        &mut self,
+        params: &ParticleParams,
+        rng: &mut ChaCha8Rng,
+        mut visible: impl FnMut([f64; 3]) -> bool,
+    ) -> f64 {
+        let [nx, ny, nz] = params
+            .sigma
+            .map(|s| Normal::new(0.0, s.max(1e-12)).expect("finite sigma"));
+        let (mut seen_mass, mut kept) = (0.0, 0);
+        for i in 0..self.len() {
+            if visible([self.x[i], self.y[i], self.z[i]]) {
+                seen_mass += self.w[i];
+                continue;
+            }
+            self.x[kept] = self.x[i] + nx.sample(rng);
+            self.y[kept] = self.y[i] + ny.sample(rng);
+            self.z[kept] = self.z[i] + nz.sample(rng);
+            kept += 1;
+        }
+        *self.removed.get_or_insert(0) += self.len() - kept;
+        for v in [&mut self.x, &mut self.y, &mut self.z, &mut self.w] {
+            v.truncate(kept);
+        }
+        self.w.fill(1.0 / kept.max(1) as f64);
         seen_mass
     }
 
@@ -220,6 +280,11 @@ impl Particles {
 
     /// A successful detection: every particle at the observed pose.
     pub fn collapse(&mut self, pose: [f64; 3]) {
+        if self.is_empty() {
+            for v in [&mut self.x, &mut self.y, &mut self.z, &mut self.w] {
+                v.push(0.0);
+            }
+        }
         self.x.fill(pose[0]);
         self.y.fill(pose[1]);
         self.z.fill(pose[2]);
@@ -270,6 +335,38 @@ mod tests {
 
     fn surface() -> Region {
         Region::inset([0.0, 0.0], [0.7, 2.8], 0.735, 0.035)
+    }
+
+    #[test]
+    fn the_authors_update_removes_what_was_seen_and_counts_it_as_visibility() {
+        let mut r = ChaCha8Rng::seed_from_u64(5);
+        let mut p = Particles::uniform(surface(), 1000, &mut r);
+        let params = ParticleParams {
+            update: ParticleUpdate::Remove,
+            ..Default::default()
+        };
+        let near = |q: [f64; 3]| q[1] < 1.4;
+        let seen = p.failed_detection(&params, &mut r, near);
+        let kept = p.len();
+        assert!((400..600).contains(&kept), "about half seen: {kept} kept");
+        assert!((seen - (1000 - kept) as f64 / 1000.0).abs() < 1e-9);
+        assert!(
+            (p.visibility() - seen).abs() < 1e-9,
+            "v_s: the removed share"
+        );
+        assert!((0..kept).all(|i| p.get(i).3 == 1.0 / kept as f64));
+        let drifted = (0..kept).filter(|&i| p.get(i).1 < 1.4).count();
+        assert!(
+            drifted > 0,
+            "survivors are jittered after the test, into the seen half too"
+        );
+        p.failed_detection(&params, &mut r, |_| true);
+        assert!(
+            p.is_empty() && p.visibility() == 1.0,
+            "a look that sees all removes all"
+        );
+        p.collapse([0.3, 1.0, 0.735]);
+        assert_eq!(p.len(), 1, "a detection still gives the pose");
     }
 
     #[test]
