@@ -60,8 +60,9 @@ impl Relaxation {
         }
         r.positive_unary(task, &mut queue);
         let layer = derived_layers(task);
+        let deleters = deleters(task);
         while let Some(f) = queue.pop() {
-            r.complement_rules(task, f, &layer, &mut queue);
+            r.complement_rules(task, f, &layer, &deleters, &mut queue);
         }
         r.goal = task.goal.clone();
         r.goal
@@ -124,11 +125,20 @@ impl Relaxation {
         }
     }
 
-    /// The rules that add the complement of `f`.
-    fn complement_rules(&mut self, task: &Task, f: FactId, layer: &[u32], queue: &mut Vec<FactId>) {
+    /// The rules that add the complement of `f` (`deleters[f]`: the operators that
+    /// delete `f`, unconditionally or not, in order).
+    fn complement_rules(
+        &mut self,
+        task: &Task,
+        f: FactId,
+        layer: &[u32],
+        deleters: &[Vec<u32>],
+        queue: &mut Vec<FactId>,
+    ) {
         let c = self.comp[&f];
         if !task.derived[f as usize] {
-            for (i, op) in task.operators.iter().enumerate() {
+            for &i in &deleters[f as usize] {
+                let op = &task.operators[i as usize];
                 if op.del.contains(&f) {
                     let pre = self.with_complements(&op.pre, &op.pre_neg, queue);
                     self.push(pre, c, Some(i as OpId));
@@ -230,6 +240,23 @@ impl Relaxation {
             Some(k) => format!("(not {})", task.facts[self.complement_of[k] as usize]).into(),
         }
     }
+}
+
+/// Per basic fact, the operators that delete it (unconditionally or by a conditional
+/// effect), each once, in increasing order: so that the rules of a complement need
+/// not scan every operator.
+fn deleters(task: &Task) -> Vec<Vec<u32>> {
+    let mut by_fact: Vec<Vec<u32>> = vec![Vec::new(); task.num_facts()];
+    for (i, op) in task.operators.iter().enumerate() {
+        let conditional = op.cond.iter().filter(|c| !c.add).map(|c| c.fact);
+        for f in op.del.iter().copied().chain(conditional) {
+            let list = &mut by_fact[f as usize];
+            if list.last() != Some(&(i as u32)) {
+                list.push(i as u32);
+            }
+        }
+    }
+    by_fact
 }
 
 /// The axiom layer of every derived fact (0 for basic facts).
