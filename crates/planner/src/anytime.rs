@@ -7,7 +7,7 @@
 
 use crate::config::{HeuristicKind, SearchConfig};
 use crate::heuristic::CostType;
-use crate::search::{self, Budget, Stats, Status};
+use crate::search::{self, Budget, Exhausted, Stats, Status};
 use crate::task::Cost;
 use crate::{PlanError, PlanResult, PlanStep};
 use std::sync::Arc;
@@ -77,8 +77,13 @@ pub fn solve_anytime(
     let mut i = 0;
     while end.is_none() {
         let bound = best.as_ref().map(|(_, c)| *c);
-        let mut engine = iteration(i).build_bounded(task.clone(), bound);
-        let status = search::run(engine.as_mut(), &crate::remaining(budget, t0));
+        let left = crate::remaining(budget, t0);
+        let until = left.time.and_then(|t| Instant::now().checked_add(t));
+        let Some(mut engine) = iteration(i).build_until(task.clone(), bound, until) else {
+            end = Some(Status::BudgetExhausted(Exhausted::Time));
+            break;
+        };
+        let status = search::run(engine.as_mut(), &left);
         stats.add(engine.stats());
         match status {
             Status::Solved(ops) => {

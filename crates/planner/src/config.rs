@@ -116,6 +116,18 @@ impl SearchConfig {
         task: Arc<Task>,
         bound: Option<crate::task::Cost>,
     ) -> Box<dyn SearchEngine> {
+        self.build_until(task, bound, None)
+            .expect("no deadline to pass")
+    }
+
+    /// [`SearchConfig::build_bounded`], giving up (`None`) when `until` passes while
+    /// a heuristic is set up (the landmarks are found).
+    pub fn build_until(
+        &self,
+        task: Arc<Task>,
+        bound: Option<crate::task::Cost>,
+        until: Option<std::time::Instant>,
+    ) -> Option<Box<dyn SearchEngine>> {
         let succ = Arc::new(SuccessorGenerator::new(&task));
         let (SearchConfig::Lazy {
             heuristics,
@@ -131,9 +143,9 @@ impl SearchConfig {
         }) = self;
         let hs = heuristics
             .iter()
-            .map(|&k| make(k, &task, *cost_type))
-            .collect();
-        match self {
+            .map(|&k| make(k, &task, *cost_type, until))
+            .collect::<Option<_>>()?;
+        Some(match self {
             SearchConfig::Lazy { .. } => Box::new(
                 LazySearch::new(task, succ, hs, *preferred, *weight, *cost_type, 1000)
                     .with_bound(bound),
@@ -141,21 +153,28 @@ impl SearchConfig {
             SearchConfig::Eager { .. } => {
                 Box::new(EagerSearch::new(task, succ, hs, *preferred, *weight))
             }
-        }
+        })
     }
 }
 
-fn make(kind: HeuristicKind, task: &Arc<Task>, cost_type: CostType) -> Box<dyn Heuristic> {
+/// Heuristic `kind` of `task`; `None` when `until` passed while it was set up.
+fn make(
+    kind: HeuristicKind,
+    task: &Arc<Task>,
+    cost_type: CostType,
+    until: Option<std::time::Instant>,
+) -> Option<Box<dyn Heuristic>> {
     let t = task.clone();
-    match kind {
+    let landmarks = |pref| LandmarkCount::new_until(t.clone(), cost_type, pref, until);
+    Some(match kind {
         HeuristicKind::Blind => Box::new(Blind::new(t, cost_type)),
         HeuristicKind::GoalCount => Box::new(GoalCount::new(t)),
         HeuristicKind::Hmax => Box::new(Relaxed::new(t, RelaxedKind::Max, cost_type)),
         HeuristicKind::Add => Box::new(Relaxed::new(t, RelaxedKind::Add, cost_type)),
         HeuristicKind::Ff => Box::new(Relaxed::new(t, RelaxedKind::Ff, cost_type)),
-        HeuristicKind::Lmcount => Box::new(LandmarkCount::new(t, cost_type, false)),
-        HeuristicKind::LmcountPref => Box::new(LandmarkCount::new(t, cost_type, true)),
-    }
+        HeuristicKind::Lmcount => Box::new(landmarks(false)?),
+        HeuristicKind::LmcountPref => Box::new(landmarks(true)?),
+    })
 }
 
 #[cfg(test)]
@@ -163,6 +182,19 @@ mod tests {
     use super::*;
     use crate::search::{run, Budget, Exhausted, Status};
     use crate::testing::{names, TaskBuilder};
+
+    #[test]
+    fn a_deadline_that_passes_while_the_landmarks_are_found_gives_no_engine() {
+        let passed = Some(std::time::Instant::now());
+        let lama = SearchConfig::preset("lama-first").unwrap();
+        assert!(lama.build_until(shortcut(), None, passed).is_none());
+        assert!(lama.build_until(shortcut(), None, None).is_some());
+        let ff = SearchConfig::preset("ff").unwrap();
+        assert!(
+            ff.build_until(shortcut(), None, passed).is_some(),
+            "h_FF has no slow set-up"
+        );
+    }
 
     /// A dear direct step (cost 10) or two cheap ones through `m` (cost 1 each).
     fn shortcut() -> Arc<Task> {

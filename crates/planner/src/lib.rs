@@ -307,7 +307,10 @@ fn search_once(task: Task, config: &SearchConfig, budget: &Budget) -> (Status, S
     if !task.goal_reachable {
         return (Status::Unsolvable, Stats::default());
     }
-    let mut engine = config.build(Arc::new(task));
+    let until = budget.time.and_then(|t| Instant::now().checked_add(t));
+    let Some(mut engine) = config.build_until(Arc::new(task), None, until) else {
+        return (Status::BudgetExhausted(Exhausted::Time), Stats::default());
+    };
     let status = search::run(engine.as_mut(), budget);
     (status, engine.stats().clone())
 }

@@ -17,6 +17,7 @@ use crate::successor::applicable;
 use crate::task::{Cost, FactId, OpId, Task};
 use rustc_hash::FxHashMap;
 use std::sync::Arc;
+use std::time::Instant;
 
 const MAX_LANDMARKS: usize = 20_000;
 const MAX_DISJUNCTION: usize = 4;
@@ -68,9 +69,14 @@ struct Generator {
 impl LandmarkGraph {
     /// Finds the landmarks of `task`.
     pub fn generate(task: &Task) -> Self {
+        Self::generate_until(task, None).expect("no deadline to pass")
+    }
+
+    /// [`LandmarkGraph::generate`], giving up (`None`) once `until` has passed.
+    pub fn generate_until(task: &Task, until: Option<Instant>) -> Option<Self> {
         let relaxation = Relaxation::new(task);
         let mut g = Generator::new(task, &relaxation);
-        g.run();
+        g.run(until)?;
         let mut landmarks = g.graph;
         for i in 0..landmarks.len() {
             for p in landmarks[i].parents.clone() {
@@ -78,10 +84,10 @@ impl LandmarkGraph {
             }
         }
         super::reasonable::add_reasonable_orders(task, &relaxation, &mut landmarks);
-        LandmarkGraph {
+        Some(LandmarkGraph {
             landmarks,
             relaxation,
-        }
+        })
     }
 }
 
@@ -197,7 +203,8 @@ impl Generator {
         reached
     }
 
-    fn run(&mut self) {
+    /// Backchains from the goals; `None` once `until` has passed.
+    fn run(&mut self, until: Option<Instant>) -> Option<()> {
         let mut queue: Vec<u32> = Vec::new();
         for g in self.goal.clone() {
             let (id, new) = self.add(vec![g], true);
@@ -207,6 +214,9 @@ impl Generator {
         }
         let mut head = 0;
         while head < queue.len() && self.graph.len() < MAX_LANDMARKS {
+            if until.is_some_and(|t| Instant::now() >= t) {
+                return None;
+            }
             let l = queue[head];
             head += 1;
             let facts = self.graph[l as usize].facts.clone();
@@ -245,6 +255,7 @@ impl Generator {
                 }
             }
         }
+        Some(())
     }
 
     fn order(&mut self, before: u32, after: u32) {
@@ -306,7 +317,17 @@ impl LandmarkCount {
     /// the landmarks to achieve next are preferred operators (LAMA itself does not use
     /// them: `lmcount(pref=false)`).
     pub fn new(task: Arc<Task>, cost_type: CostType, preferred: bool) -> Self {
-        let graph = LandmarkGraph::generate(&task);
+        Self::new_until(task, cost_type, preferred, None).expect("no deadline to pass")
+    }
+
+    /// [`LandmarkCount::new`], giving up (`None`) once `until` has passed.
+    pub fn new_until(
+        task: Arc<Task>,
+        cost_type: CostType,
+        preferred: bool,
+        until: Option<Instant>,
+    ) -> Option<Self> {
+        let graph = LandmarkGraph::generate_until(&task, until)?;
         let ls = &graph.landmarks;
         tracing::debug!(
             landmarks = ls.len(),
@@ -331,7 +352,7 @@ impl LandmarkCount {
             })
             .collect();
         let words = graph.landmarks.len().div_ceil(64).max(1);
-        LandmarkCount {
+        Some(LandmarkCount {
             task,
             graph,
             cost,
@@ -340,7 +361,7 @@ impl LandmarkCount {
             has_reached: Vec::new(),
             pending: None,
             preferred,
-        }
+        })
     }
 
     /// The landmark graph.
