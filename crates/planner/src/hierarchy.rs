@@ -112,19 +112,8 @@ pub fn original_ops(n: usize, subgoals: &[u32], plan: &[u32]) -> Vec<u32> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::task::Operator;
 
-    fn op(name: &str, pre: &[u32], add: &[u32], del: &[u32]) -> Operator {
-        Operator {
-            name: name.into(),
-            cost: 1,
-            pre: pre.to_vec(),
-            pre_neg: Vec::new(),
-            add: add.to_vec(),
-            del: del.to_vec(),
-            cond: Vec::new(),
-        }
-    }
+    use crate::testing::operator as op;
 
     /// Facts: 0 (at a), 1 (at b), 2 (seen x).
     fn task() -> Task {

@@ -113,16 +113,7 @@ mod tests {
     use crate::task::CondEffect;
 
     fn op(name: &str, pre: &[FactId], add: &[FactId], del: &[FactId]) -> (Operator, ()) {
-        let op = Operator {
-            name: name.into(),
-            cost: 1,
-            pre: pre.to_vec(),
-            pre_neg: Vec::new(),
-            add: add.to_vec(),
-            del: del.to_vec(),
-            cond: Vec::new(),
-        };
-        (op, ())
+        (crate::testing::operator(name, pre, add, del), ())
     }
 
     #[test]

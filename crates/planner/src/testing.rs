@@ -6,6 +6,19 @@ use crate::axioms::stratify;
 use crate::state::{words_for, Bits};
 use crate::task::{Axiom, CondEffect, Cost, FactId, Operator, Task};
 
+/// A unit-cost operator over fact ids, without negative or conditional parts.
+pub(crate) fn operator(name: &str, pre: &[FactId], add: &[FactId], del: &[FactId]) -> Operator {
+    Operator {
+        name: name.into(),
+        cost: 1,
+        pre: pre.to_vec(),
+        pre_neg: Vec::new(),
+        add: add.to_vec(),
+        del: del.to_vec(),
+        cond: Vec::new(),
+    }
+}
+
 /// Builds a [`Task`] over named facts; operators, axioms, the initial state and the
 /// goal refer to facts by name.
 pub(crate) struct TaskBuilder {
