@@ -5,12 +5,11 @@
 
 use anyhow::{bail, Result};
 use clap::Args;
-use cocotamp::{base_params, methods_named, run_study, setup_of, BackendSpec, Workers};
-use experiments::{Progress, ResultsDir, Shard, Study};
+use cocotamp::{run_study, BackendSpec, Workers};
+use experiments::{Progress, ResultsDir, Shard, Study, StudyChanges};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
-use world::Layout;
 
 /// Arguments of `cocotamp experiment`.
 #[derive(Args)]
@@ -91,8 +90,10 @@ pub struct ExperimentArgs {
     backend: crate::llm::BackendArgs,
 }
 
+/// The study the arguments name: the study file's, the preset's or the paper's,
+/// with the flags given.
 fn study(args: &ExperimentArgs) -> Result<Study> {
-    let mut s = match (&args.study, &args.preset) {
+    let s = match (&args.study, &args.preset) {
         (Some(path), _) => {
             let text = crate::output::read(path)?;
             Study::from_toml(&text, &path.display().to_string())?
@@ -100,54 +101,25 @@ fn study(args: &ExperimentArgs) -> Result<Study> {
         (None, Some(p)) => Study::preset(p)?,
         (None, None) => Study::paper(),
     };
-    let flags = args.layouts.is_some()
-        || args.methods.is_some()
-        || args.problems.is_some()
-        || args.seed.is_some()
-        || args.episode_seed.is_some()
-        || args.randomized
-        || args.setup.is_some()
-        || !args.set.is_empty();
-    if args.study.is_none() && args.preset.is_none() && flags {
-        s.name = "custom".into();
+    let chosen = args.backend.model.is_some() || args.backend.server.is_some();
+    let mut changes = StudyChanges {
+        name: args.name.clone(),
+        layouts: args.layouts.clone(),
+        methods: args.methods.clone(),
+        problems: args.problems,
+        seed: args.seed,
+        episode_seed: args.episode_seed,
+        randomized: args.randomized,
+        max_replans: args.max_replans,
+        setup: args.setup.map(|s| s.name().to_string()),
+        set: args.set.clone(),
+        llm: chosen.then(|| args.backend.describe()),
+    };
+    if args.study.is_none() && args.preset.is_none() && changes.change_the_jobs() {
+        changes.name.get_or_insert_with(|| "custom".into());
     }
-    if let Some(n) = &args.name {
-        s.name = n.clone();
-    }
-    for a in &args.set {
-        s.episode.set(a)?;
-    }
-    if let Some(l) = &args.layouts {
-        s.layouts = l.clone();
-    }
-    if let Some(m) = &args.methods {
-        s.methods = m.clone();
-    }
-    if let Some(n) = args.problems {
-        s.problems = n;
-    }
-    if let Some(b) = args.seed {
-        s.seed = b;
-    }
-    if let Some(e) = args.episode_seed {
-        s.episode_seed = e;
-    }
-    s.randomized |= args.randomized;
-    if let Some(r) = args.max_replans {
-        s.max_replans = r;
-    }
-    if let Some(setup) = args.setup {
-        s.setup = setup.name().into();
-    }
-    setup_of(&s)?;
-    // The flags choose the model only when given; otherwise the study file's `llm`.
-    if args.backend.model.is_some() || args.backend.server.is_some() || s.llm.is_empty() {
-        s.llm = args.backend.describe();
-    }
-    for l in &s.layouts {
-        Layout::parse(l).map_err(anyhow::Error::msg)?;
-    }
-    methods_named(&s.methods)?;
+    let s = changes.apply(s, &args.backend.describe())?;
+    cocotamp::check_study(&s)?;
     Ok(s)
 }
 
@@ -171,8 +143,6 @@ fn announce(study: &Study, out: &std::path::Path, shard: Shard) {
 /// Runs `cocotamp experiment`.
 pub fn run(args: ExperimentArgs) -> Result<u8> {
     let mut study = study(&args)?;
-    // Overrides are checked before anything is written.
-    base_params(setup_of(&study)?, &study.episode)?;
     let out = match &args.out {
         Some(o) => o.clone(),
         None => PathBuf::from("results").join(folder_name(&study.name)?),
@@ -222,34 +192,20 @@ fn folder_name(name: &str) -> Result<&str> {
 }
 
 /// Offline, the answers exported beside the study file and in the results folder
-/// (`answers.tsv`) are added to the cache first, so that a fresh clone replays a
-/// committed study.
+/// are added to the cache first ([`cocotamp::answer_files`]).
 fn import_exports(args: &ExperimentArgs, out: &std::path::Path) -> Result<()> {
-    let beside = args
-        .study
-        .as_ref()
-        .and_then(|s| s.parent())
-        .map(|d| d.join(ANSWERS));
-    for f in beside.into_iter().chain([out.join(ANSWERS)]) {
-        if f.is_file() {
-            crate::llm::import_answers(&args.backend.spec().cache_path(), &f)?;
-        }
+    for f in cocotamp::answer_files(args.study.as_deref(), out) {
+        crate::llm::import_answers(&args.backend.spec().cache_path(), &f)?;
     }
     Ok(())
 }
 
-/// The file name of a study's exported answers.
-const ANSWERS: &str = "answers.tsv";
-
-/// Fills in the study's co-location calibration for the embedder when a method
-/// needs it and the study file gives none (descriptions are cached: quick again).
+/// Fills in the study's co-location calibration where it needs one, saying so.
 fn calibrated(study: &mut Study, backend: &BackendSpec) -> Result<()> {
-    if study.colocation.is_some() || !methods_named(&study.methods)?.iter().any(|m| m.colocation) {
+    if !cocotamp::needs_calibration(study)? {
         return Ok(());
     }
     crate::note!("calibrating the co-location model for the embedder (descriptions are cached)");
-    let mut model = backend.language_model()?;
-    let mut embedder = backend.embedder()?;
     let terminal = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let mut progress = |done: usize, of: usize| {
         if terminal {
@@ -262,9 +218,11 @@ fn calibrated(study: &mut Study, backend: &BackendSpec) -> Result<()> {
             );
         }
     };
-    let c = cocotamp::calibrate(model.as_mut(), embedder.as_mut(), &mut progress)?;
-    crate::note!("  offset {} for {}", c.offset, c.embedder);
-    study.colocation = Some(c);
+    if cocotamp::calibrate_study(study, backend, &mut progress)? {
+        if let Some(c) = &study.colocation {
+            crate::note!("  offset {} for {}", c.offset, c.embedder);
+        }
+    }
     Ok(())
 }
 

@@ -2,10 +2,9 @@
 //! evaluation on Housekeep questions, and an OpenAI-compatible server.
 
 use crate::exit;
-use anyhow::{bail, Context, Result};
+use anyhow::{Context, Result};
 use clap::{Args, Subcommand};
 use llm::cache::AnswerCache;
-use llm::embedded::{EmbeddedModel, LoadOptions};
 use llm::prior::{PriorMethod, PriorParams};
 use llm::{Embedder, LanguageModel};
 use std::io::Write;
@@ -405,22 +404,7 @@ pub fn describe(m: &mut dyn LanguageModel, object: &str) -> Result<String> {
 
 fn mcqa(a: McqaArgs) -> Result<u8> {
     let h = Housekeep::embedded();
-    let options = if !a.options.is_empty() {
-        a.options.clone()
-    } else if let Some(room) = &a.room {
-        let recs: Vec<String> = h.receptacles(room).map(String::from).collect();
-        if recs.is_empty() {
-            let rooms: Vec<&str> = h.rooms().collect();
-            bail!(
-                "unknown room `{room}`: {}expected one of {} (or give --options)",
-                cocotamp::did_you_mean(room, &rooms),
-                rooms.join(", ")
-            );
-        }
-        recs
-    } else {
-        h.rooms().map(String::from).collect()
-    };
+    let options = cocotamp::prior_options(&h, a.room.as_deref(), &a.options)?;
     let params = a.prior.params(&a.backend);
     crate::note!(
         "asking {} about {} ({} options, each rotation of them)",
@@ -428,7 +412,7 @@ fn mcqa(a: McqaArgs) -> Result<u8> {
         a.object,
         options.len()
     );
-    let mut m = crate::watch::Watched::load(|| a.backend.language_model())?;
+    let mut m = crate::say::watched_model(|| a.backend.language_model())?;
     let prior = match &a.room {
         Some(room) => llm::prior::surface_prior(&mut m, &a.object, room, &options, &params)?,
         None => llm::prior::room_prior(&mut m, &a.object, &options, &params)?,
@@ -463,18 +447,10 @@ fn bar(p: f64) -> String {
     "#".repeat((p * 40.0).round() as usize)
 }
 
-fn installed_ggufs() -> Vec<PathBuf> {
-    [DEFAULT_GGUF, SMALL_GGUF]
-        .iter()
-        .map(|f| llm::models_dir().join(f))
-        .filter(|p| p.exists())
-        .collect()
-}
-
 fn eval(a: EvalArgs) -> Result<u8> {
     let h = Housekeep::embedded();
     let (surfaces, rooms) = cocotamp::eval_questions(&h, a.questions, a.seed);
-    let backends = eval_backends(&a)?;
+    let backends = a.backend.spec().eval_targets(&a.ggufs)?;
     println!(
         "{} surface and {} room questions (seed {}), 4 options each; chance 25 %",
         surfaces.len(),
@@ -483,7 +459,7 @@ fn eval(a: EvalArgs) -> Result<u8> {
     );
     for (name, backend) in backends {
         let mut m = backend.language_model()?;
-        let cloze = !a.no_cloze && !backend.spec().is_http();
+        let cloze = !a.no_cloze && !backend.is_http();
         for (kind, qs) in [("surfaces", &surfaces), ("rooms", &rooms)] {
             let mut progress = |i: usize| {
                 crate::note_inline!("\r{name} {kind}: {i}/{}", qs.len());
@@ -491,67 +467,10 @@ fn eval(a: EvalArgs) -> Result<u8> {
             };
             let r = llm::eval::evaluate(m.as_mut(), qs, a.rotations, cloze, &mut progress)?;
             crate::note!();
-            println!("{name:40} {kind:8}  {}", eval_line(&r));
+            println!("{name:40} {kind:8}  {r}");
         }
     }
     Ok(exit::OK)
-}
-
-/// The models `llm eval` asks, each with its name: the server's, the GGUF files
-/// given, or the installed ones.
-fn eval_backends(a: &EvalArgs) -> Result<Vec<(String, BackendArgs)>> {
-    if a.backend.spec().is_http() {
-        return Ok(vec![(a.backend.server_model.clone(), a.backend.clone())]);
-    }
-    let files = if a.ggufs.is_empty() {
-        installed_ggufs()
-    } else {
-        a.ggufs.clone()
-    };
-    if files.is_empty() {
-        bail!(
-            "no GGUF model is installed in {}; run scripts/fetch-models",
-            llm::models_dir().display()
-        );
-    }
-    Ok(files
-        .into_iter()
-        .map(|f| {
-            let name = f
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            let backend = BackendArgs {
-                model: Some(f),
-                ..a.backend.clone()
-            };
-            (name, backend)
-        })
-        .collect())
-}
-
-/// One model's scores on one kind of question.
-fn eval_line(r: &llm::eval::EvalReport) -> String {
-    let pct = |k: usize| 100.0 * k as f64 / r.questions.max(1) as f64;
-    let letters: Vec<String> = r
-        .raw_letters
-        .iter()
-        .enumerate()
-        .map(|(i, n)| format!("{}:{n}", llm::prompts::letter(i)))
-        .collect();
-    format!(
-        "raw {}/{} ({:.0} %)  debiased {}/{} ({:.0} %)  cloze {}  raw letters {}  mean p(right): debiased {:.2}, cloze {}",
-        r.raw_correct,
-        r.questions,
-        pct(r.raw_correct),
-        r.debiased_correct,
-        r.questions,
-        pct(r.debiased_correct),
-        r.cloze_correct.map_or("-".into(), |c| format!("{c}/{} ({:.0} %)", r.questions, pct(c))),
-        letters.join(" "),
-        r.debiased_mass,
-        r.cloze_mass.map_or("-".into(), |m| format!("{m:.2}"))
-    )
 }
 
 fn similarity(a: PairArgs) -> Result<u8> {
@@ -602,16 +521,8 @@ fn where_are_models() {
 fn serve(a: ServeArgs) -> Result<u8> {
     let spec = cocotamp::BackendSpec {
         model: a.model.clone(),
+        threads: a.threads,
         ..cocotamp::BackendSpec::default()
-    };
-    let path = spec.gguf();
-    let m = EmbeddedModel::load(&path, &LoadOptions { threads: a.threads })?;
-    let e: Option<Box<dyn Embedder + Send>> = if a.no_embedder {
-        None
-    } else {
-        Some(Box::new(llm::minilm::MiniLm::load(
-            &llm::models_dir().join(MINILM_DIR),
-        )?))
     };
     let options = llm::server::ServerOptions {
         api_key: a.api_key.clone().filter(|k| !k.is_empty()),
@@ -623,7 +534,7 @@ fn serve(a: ServeArgs) -> Result<u8> {
         ..llm::server::ServerOptions::default()
     };
     let keyed = options.api_key.is_some();
-    let server = llm::server::Server::bind_with(&a.addr, m, e, options)?;
+    let server = spec.serve(&a.addr, !a.no_embedder, options)?;
     if server.is_public() && !keyed {
         eprintln!(
             "warning: serving on {} without --api-key: anyone who can reach this address can use the model",
@@ -632,7 +543,7 @@ fn serve(a: ServeArgs) -> Result<u8> {
     }
     println!(
         "serving {} at http://{}/v1 (Ctrl-C stops)",
-        path.display(),
+        spec.gguf().display(),
         server.addr()
     );
     server.run(llm::server::Server::stop_handle());

@@ -19,7 +19,6 @@ mod run;
 mod say;
 mod solve;
 mod view;
-mod watch;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;

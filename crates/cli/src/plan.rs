@@ -5,7 +5,7 @@ use anyhow::{bail, Context, Result};
 use clap::Args;
 use planner::{Budget, Outcome, SearchConfig};
 use std::path::PathBuf;
-use std::sync::{mpsc, Arc, Mutex};
+use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 
 /// Arguments of `cocotamp plan`.
@@ -68,94 +68,6 @@ fn config(spec: &str) -> Result<SearchConfig> {
         "unknown search `{spec}`: expected one of {} or a JSON configuration",
         names.join(", ")
     )
-}
-
-/// What the planning thread and the [`Watchdog`] share.
-#[derive(Default)]
-struct Progress {
-    /// The planner has returned: the watchdog must not end the process any more.
-    finished: bool,
-    /// The anytime search's best plan so far, in IPC format.
-    best: Option<String>,
-}
-
-/// Holds `--time-limit` over the whole run. The search checks its budget at every
-/// expansion, but parsing, grounding and a heuristic's set-up do not look at the clock,
-/// and on a large task they can take longer than the limit; as Fast Downward's driver
-/// does with its translator, the process is ended when the limit has passed (with a
-/// short grace, so that a search that stops on its own reports normally).
-struct Watchdog {
-    progress: Arc<Mutex<Progress>>,
-    stop: mpsc::Sender<()>,
-}
-
-/// Time the search's own check is given before the watchdog ends the process.
-const GRACE: Duration = Duration::from_millis(250);
-
-impl Watchdog {
-    /// Starts a watchdog for `limit` from now (none without a limit).
-    fn start(limit: Option<f64>, to_stdout: bool, json_stats: bool) -> Watchdog {
-        let progress = Arc::new(Mutex::new(Progress::default()));
-        let (stop, stopped) = mpsc::channel::<()>();
-        if let Some(limit) = limit {
-            let shared = Arc::clone(&progress);
-            let t0 = Instant::now();
-            std::thread::spawn(move || {
-                let wait = Duration::from_secs_f64(limit) + GRACE;
-                if let Err(mpsc::RecvTimeoutError::Timeout) = stopped.recv_timeout(wait) {
-                    let p = shared.lock().unwrap_or_else(|e| e.into_inner());
-                    if !p.finished {
-                        std::process::exit(fire(&p, t0, to_stdout, json_stats).into());
-                    }
-                }
-            });
-        }
-        Watchdog { progress, stop }
-    }
-
-    /// Records the anytime search's latest plan.
-    fn best(&self, text: String) {
-        self.lock().best = Some(text);
-    }
-
-    /// Says the planner has returned: from now on the run reports on its own.
-    fn finish(&self) {
-        self.lock().finished = true;
-        let _ = self.stop.send(());
-    }
-
-    fn lock(&self) -> std::sync::MutexGuard<'_, Progress> {
-        self.progress.lock().unwrap_or_else(|e| e.into_inner())
-    }
-}
-
-/// Reports the end of a run stopped by the watchdog; the exit code.
-fn fire(p: &Progress, t0: Instant, to_stdout: bool, json_stats: bool) -> u8 {
-    if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-        // Clears the progress line.
-        eprint!("\r\x1b[2K");
-    }
-    let (status, code) = match &p.best {
-        Some(text) => {
-            if to_stdout {
-                print!("{text}");
-            }
-            crate::note!("time limit reached; the last plan found is the answer");
-            ("solved", exit::OK)
-        }
-        None => {
-            eprintln!(
-                "no plan: budget exhausted (Time) before the search could check it \
-                 (while parsing, grounding or setting up the heuristic)"
-            );
-            ("budget", exit::BUDGET)
-        }
-    };
-    if json_stats {
-        let v = serde_json::json!({ "status": status, "total_s": t0.elapsed().as_secs_f64() });
-        eprintln!("{v}");
-    }
-    code
 }
 
 /// Says what the planner is doing while it works, so that a long run is never
@@ -251,7 +163,6 @@ fn note_phases(r: &planner::PlanResult, parse_time: Duration) {
 /// Runs `cocotamp plan`.
 pub fn plan(args: PlanArgs) -> Result<u8> {
     let t0 = Instant::now();
-    let watchdog = Watchdog::start(args.time_limit, args.output.is_none(), args.json_stats);
     let cfg = config(&args.search)?;
     crate::detail!(
         "search: {}",
@@ -286,13 +197,11 @@ pub fn plan(args: PlanArgs) -> Result<u8> {
                     eprintln!("warning: {e:#}");
                 }
             }
-            watchdog.best(text);
         };
         planner::solve_anytime(&domain, &problem, &budget, &mut on_plan)?
     } else {
         planner::solve(&domain, &problem, &cfg, &budget)?
     };
-    watchdog.finish();
     drop(ticker);
     let (facts, ops, axioms) = r.task_size;
     note_phases(&r, parse_time);

@@ -151,7 +151,7 @@ fn advice_for(args: &RunArgs, h: &Household) -> Result<(Advice, Option<ModelPool
             "the prior"
         }
     );
-    let mut model = crate::watch::Watched::load(|| args.backend.language_model())?;
+    let mut model = crate::say::watched_model(|| args.backend.language_model())?;
     let mut embedder = args.backend.embedder()?;
     let reading = args.backend.spec().resolve(cocotamp::PriorReading::Auto);
     let colocation = args

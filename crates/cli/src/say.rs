@@ -106,3 +106,26 @@ macro_rules! note_inline {
         }
     };
 }
+
+/// A language model loaded with `load` whose progress is shown on standard error
+/// (a redrawn line on a terminal, plain lines in a log, nothing with `-q`).
+pub fn watched_model(
+    load: impl FnOnce() -> anyhow::Result<cocotamp::Model>,
+) -> anyhow::Result<cocotamp::Watched> {
+    use cocotamp::{Audience, Notice};
+    use std::io::IsTerminal;
+    let audience = match (quiet(), std::io::stderr().is_terminal()) {
+        (true, _) => Audience::Nobody,
+        (false, true) => Audience::Terminal,
+        (false, false) => Audience::Log,
+    };
+    let say = |n: Notice| match n {
+        Notice::Redraw(line) => {
+            eprint!("\r{line}   ");
+            let _ = std::io::Write::flush(&mut std::io::stderr());
+        }
+        Notice::Last(line) => eprintln!("\r{line}   "),
+        Notice::Line(line) => eprintln!("{line}"),
+    };
+    cocotamp::Watched::load(load, audience, std::sync::Arc::new(say))
+}

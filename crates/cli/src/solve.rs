@@ -4,7 +4,7 @@
 use crate::example::{print_outcome, PlannerFlags};
 use anyhow::{Context, Result};
 use clap::Args;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::{Duration, Instant};
 use streams::{External, Outcome, StreamProblem};
 
@@ -52,20 +52,12 @@ fn program(args: &SolveArgs) -> Vec<String> {
     cmd
 }
 
-fn read(path: &Path) -> Result<pddl::Source> {
-    pddl::Source::from_file(path)
-        .map_err(|e| anyhow::anyhow!("cannot read {}: {e}", path.display()))
-}
-
-/// The problem from the three files, in PDDLStream's dialect.
 fn problem(args: &SolveArgs) -> Result<StreamProblem> {
-    let mut domain = pddl::parse_domain_with(&read(&args.domain)?, pddl::Dialect::PddlStream)?;
-    let file = pddl::parse_streams_lenient(&read(&args.stream)?, &mut domain)?;
-    let problem = pddl::parse_problem(&read(&args.problem)?, &domain)?;
+    let (domain, file) = pddl::read_pddlstream(&args.domain, &args.stream)?;
+    let problem = pddl::read_problem(&args.problem, &domain)?;
     Ok(StreamProblem::from_pddl(domain, file, &problem)?)
 }
 
-/// Runs `cocotamp solve`.
 pub fn run(args: SolveArgs) -> Result<u8> {
     let mut p = problem(&args)?;
     let timeout = Duration::from_secs_f64(args.stream_timeout);

@@ -226,7 +226,7 @@ fn verbose_adds_each_steps_detail_and_conflicts_with_quiet() {
 #[test]
 fn the_time_limit_holds_while_parsing_and_grounding_too() {
     // Caldera p16 takes seconds to ground (more than a second even on a fast machine):
-    // grounding gives up at the limit (or the watchdog ends the run, if it is first).
+    // grounding gives up at the limit.
     let at_once = |domain: &str, problem: &str| {
         run(&[
             "plan",
@@ -245,7 +245,8 @@ fn the_time_limit_holds_while_parsing_and_grounding_too() {
     let stats: serde_json::Value = serde_json::from_str(err.lines().last().unwrap()).unwrap();
     assert_eq!(stats["status"], "budget");
     assert!(stats["facts"].is_null(), "{stats}");
-    // A 20 MB problem takes longer to parse than the limit and the watchdog's grace.
+    // A 20 MB problem takes longer to parse than the limit: nothing after the parse
+    // starts (not even normalisation).
     let dir = tempfile::tempdir().unwrap();
     let n = 1_000_000;
     let objects: String = (0..n).map(|i| format!("o{i} ")).collect();

@@ -129,6 +129,59 @@ impl BackendSpec {
         b
     }
 
+    /// The backends `cocotamp llm eval` asks, each with its name: this one alone when
+    /// it is a server, else one per GGUF of `ggufs` (none given: the installed default
+    /// and small models), named by its file.
+    pub fn eval_targets(&self, ggufs: &[PathBuf]) -> Result<Vec<(String, BackendSpec)>, Error> {
+        if self.is_http() {
+            return Ok(vec![(self.server_model.clone(), self.clone())]);
+        }
+        let files: Vec<PathBuf> = if ggufs.is_empty() {
+            [DEFAULT_GGUF, SMALL_GGUF]
+                .iter()
+                .map(|f| llm::models_dir().join(f))
+                .filter(|p| p.exists())
+                .collect()
+        } else {
+            ggufs.to_vec()
+        };
+        if files.is_empty() {
+            return Err(Error::Config(format!(
+                "no GGUF model is installed in {}; run scripts/fetch-models",
+                llm::models_dir().display()
+            )));
+        }
+        let named = |f: PathBuf| {
+            let name = f.file_name().map(|n| n.to_string_lossy().into_owned());
+            let spec = BackendSpec {
+                model: Some(f),
+                ..self.clone()
+            };
+            (name.unwrap_or_default(), spec)
+        };
+        Ok(files.into_iter().map(named).collect())
+    }
+
+    /// An OpenAI-compatible server at `addr` of this backend's GGUF (loaded on
+    /// `threads` threads, answering uncached) and, with `embedder`, of the MiniLM
+    /// sentence embedder in the models folder.
+    pub fn serve(
+        &self,
+        addr: &str,
+        embedder: bool,
+        options: llm::server::ServerOptions,
+    ) -> Result<llm::server::Server, Error> {
+        let threads = self.threads;
+        let m = EmbeddedModel::load(&self.gguf(), &LoadOptions { threads })?;
+        let e: Option<Box<dyn Embedder + Send>> = match embedder {
+            true => Some(Box::new(llm::minilm::MiniLm::load(
+                &llm::models_dir().join(MINILM_DIR),
+            )?)),
+            false => None,
+        };
+        Ok(llm::server::Server::bind_with(addr, m, e, options)?)
+    }
+
     /// Whether the backend is a server.
     pub fn is_http(&self) -> bool {
         self.server.is_some()

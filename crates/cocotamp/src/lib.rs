@@ -25,6 +25,7 @@ mod questions;
 mod record;
 mod replay;
 mod study;
+mod watched;
 
 pub use advice::{advise, Advice};
 pub use backend::{BackendSpec, Model, PriorReading, DEFAULT_GGUF, MINILM_DIR, SMALL_GGUF};
@@ -39,10 +40,14 @@ pub use play::{household, play, Request};
 pub use pool::{Loader, ModelPool};
 pub use precompute::precompute;
 pub use priors::{calibrate, describe, oracle, posterior};
-pub use questions::build as eval_questions;
+pub use questions::{build as eval_questions, options as prior_options};
 pub use record::{Line, Record, RecordError, SCHEMA};
 pub use replay::replay_view;
-pub use study::{methods_named, run_study, setup_of, study_household, true_places, Workers};
+pub use study::{
+    answer_files, calibrate_study, check_study, methods_named, needs_calibration, run_study,
+    setup_of, study_household, true_places, Workers, ANSWERS,
+};
+pub use watched::{Audience, Notice, Say, Watched};
 
 /// The version and the commit this build comes from (`git describe`; `-dirty` when
 /// the sources differ from it), as `--version` prints it.

@@ -23,6 +23,31 @@ pub fn build(h: &Housekeep, n: usize, seed: u64) -> (Vec<Question>, Vec<Question
     (surfaces, rooms)
 }
 
+/// The options of a prior question (`cocotamp llm mcqa`): `given` if any, else the
+/// receptacles of `room` in the Housekeep data, else its rooms.
+pub fn options(
+    h: &Housekeep,
+    room: Option<&str>,
+    given: &[String],
+) -> Result<Vec<String>, crate::Error> {
+    if !given.is_empty() {
+        return Ok(given.to_vec());
+    }
+    let Some(room) = room else {
+        return Ok(h.rooms().map(String::from).collect());
+    };
+    let recs: Vec<String> = h.receptacles(room).map(String::from).collect();
+    if recs.is_empty() {
+        let rooms: Vec<&str> = h.rooms().collect();
+        return Err(crate::Error::Config(format!(
+            "unknown room `{room}`: {}expected one of {} (or give --options)",
+            crate::did_you_mean(room, &rooms),
+            rooms.join(", ")
+        )));
+    }
+    Ok(recs)
+}
+
 fn finish(
     object: &str,
     room: Option<&str>,

@@ -33,6 +33,62 @@ pub fn methods_named(names: &[String]) -> Result<Vec<Method>, Error> {
         .collect()
 }
 
+/// Checks everything a study names before anything is written: its setup, layouts,
+/// methods and episode parameters.
+pub fn check_study(study: &Study) -> Result<(), Error> {
+    let setup = setup_of(study)?;
+    for l in &study.layouts {
+        Layout::parse(l).map_err(Error::Config)?;
+    }
+    methods_named(&study.methods)?;
+    crate::base_params(setup, &study.episode)?;
+    Ok(())
+}
+
+/// The file name of a study's exported answers.
+pub const ANSWERS: &str = "answers.tsv";
+
+/// The answer files an offline study replays from, where they exist: `answers.tsv`
+/// beside its study file and in its results folder `out` (so that a fresh clone
+/// replays a committed study).
+pub fn answer_files(
+    study_file: Option<&std::path::Path>,
+    out: &std::path::Path,
+) -> Vec<std::path::PathBuf> {
+    let beside = study_file.and_then(|s| s.parent()).map(|d| d.join(ANSWERS));
+    beside
+        .into_iter()
+        .chain([out.join(ANSWERS)])
+        .filter(|f| f.is_file())
+        .collect()
+}
+
+/// Whether the study has no co-location calibration and one of its methods needs one.
+pub fn needs_calibration(study: &Study) -> Result<bool, Error> {
+    Ok(study.colocation.is_none() && methods_named(&study.methods)?.iter().any(|m| m.colocation))
+}
+
+/// Fills in the study's co-location calibration for `backend`'s embedder when one
+/// of its methods needs it and the study gives none (`progress` hears of the
+/// descriptions, which are cached: quick again); whether it did.
+pub fn calibrate_study(
+    study: &mut Study,
+    backend: &BackendSpec,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<bool, Error> {
+    if !needs_calibration(study)? {
+        return Ok(false);
+    }
+    let mut model = backend.language_model()?;
+    let mut embedder = backend.embedder()?;
+    study.colocation = Some(crate::calibrate(
+        model.as_mut(),
+        embedder.as_mut(),
+        progress,
+    )?);
+    Ok(true)
+}
+
 /// The study's setup.
 pub fn setup_of(study: &Study) -> Result<agent::Setup, Error> {
     agent::Setup::parse(&study.setup).map_err(Error::Config)
@@ -372,6 +428,55 @@ pub fn true_places() -> impl FnMut(&serde_json::Value) -> Option<(usize, usize)>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn offline_answers_come_from_beside_the_study_file_and_the_results_folder() {
+        let (files, out) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+        let study = files.path().join("study.toml");
+        assert!(answer_files(Some(&study), out.path()).is_empty());
+        std::fs::write(files.path().join(ANSWERS), "").unwrap();
+        assert_eq!(
+            answer_files(Some(&study), out.path()),
+            [files.path().join(ANSWERS)]
+        );
+        std::fs::write(out.path().join(ANSWERS), "").unwrap();
+        assert_eq!(answer_files(None, out.path()), [out.path().join(ANSWERS)]);
+        assert_eq!(answer_files(Some(&study), out.path()).len(), 2);
+    }
+
+    #[test]
+    fn only_a_co_location_method_without_a_calibration_needs_one() {
+        let mut s = Study::paper();
+        s.methods = vec!["baseline".into(), "mcqa".into()];
+        assert!(!needs_calibration(&s).unwrap());
+        s.methods.push("mcqa+co-model".into());
+        assert!(needs_calibration(&s).unwrap());
+        s.colocation = Some(experiments::Colocation {
+            embedder: "e".into(),
+            offset: 0.3,
+        });
+        assert!(!needs_calibration(&s).unwrap());
+        s.colocation = None;
+        s.methods = vec!["no-such-method".into()];
+        assert!(needs_calibration(&s).is_err());
+    }
+
+    #[test]
+    fn a_study_with_a_bad_layout_method_setup_or_parameter_is_refused() {
+        assert!(check_study(&Study::paper()).is_ok());
+        let bad = |f: &dyn Fn(&mut Study)| {
+            let mut s = Study::paper();
+            f(&mut s);
+            check_study(&s).is_err()
+        };
+        assert!(bad(&|s| s.layouts = vec!["4x8".into()]));
+        assert!(bad(&|s| s.methods = vec!["mcqa+oracle".into()]));
+        assert!(bad(&|s| s.setup = "simulated".into()));
+        assert!(bad(&|s| s
+            .episode
+            .set("belief.detect_cost_base=-1")
+            .unwrap()));
+    }
 
     fn played(dir: &std::path::Path, jobs: usize) -> Vec<serde_json::Value> {
         let study = Study::from_toml(

@@ -13,6 +13,7 @@
 //! `planning_time`, `execution_time`), which studies and reports read typed as a
 //! [`Summary`].
 
+mod changes;
 mod overrides;
 mod paper;
 mod progress;
@@ -23,6 +24,7 @@ mod store;
 mod study;
 mod summary;
 
+pub use changes::StudyChanges;
 pub use overrides::Overrides;
 pub use progress::Progress;
 pub use report::{belief_rank, report, ReportFiles};

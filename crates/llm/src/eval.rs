@@ -41,6 +41,35 @@ pub struct EvalReport {
     pub raw_letters: Vec<usize>,
 }
 
+impl std::fmt::Display for EvalReport {
+    /// One line: raw, debiased and cloze accuracy, the raw letters' counts and the
+    /// mean probability on the right option.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let n = self.questions;
+        let pct = |k: usize| 100.0 * k as f64 / n.max(1) as f64;
+        let letters: Vec<String> = self
+            .raw_letters
+            .iter()
+            .enumerate()
+            .map(|(i, k)| format!("{}:{k}", crate::prompts::letter(i)))
+            .collect();
+        let cloze = self
+            .cloze_correct
+            .map_or("-".into(), |c| format!("{c}/{n} ({:.0} %)", pct(c)));
+        let cloze_mass = self.cloze_mass.map_or("-".into(), |m| format!("{m:.2}"));
+        write!(
+            f,
+            "raw {}/{n} ({:.0} %)  debiased {}/{n} ({:.0} %)  cloze {cloze}  raw letters {}  mean p(right): debiased {:.2}, cloze {cloze_mass}",
+            self.raw_correct,
+            pct(self.raw_correct),
+            self.debiased_correct,
+            pct(self.debiased_correct),
+            letters.join(" "),
+            self.debiased_mass,
+        )
+    }
+}
+
 fn ask(
     model: &mut dyn LanguageModel,
     q: &Question,
@@ -103,6 +132,30 @@ pub fn evaluate(
 mod tests {
     use super::*;
     use crate::{Chat, Generation};
+
+    #[test]
+    fn a_report_reads_as_one_line() {
+        let r = EvalReport {
+            questions: 4,
+            raw_correct: 1,
+            debiased_correct: 3,
+            cloze_correct: None,
+            debiased_mass: 0.5,
+            cloze_mass: None,
+            raw_letters: vec![4, 0, 0, 0],
+        };
+        assert_eq!(
+            r.to_string(),
+            "raw 1/4 (25 %)  debiased 3/4 (75 %)  cloze -  raw letters A:4 B:0 C:0 D:0  mean p(right): debiased 0.50, cloze -"
+        );
+        let with_cloze = EvalReport {
+            cloze_correct: Some(2),
+            cloze_mass: Some(0.25),
+            ..r
+        };
+        assert!(with_cloze.to_string().contains("cloze 2/4 (50 %)"));
+        assert!(with_cloze.to_string().ends_with("cloze 0.25"));
+    }
 
     /// Indifferent between letters, sure of " counter." in a cloze sentence: a fake
     /// model inside a unit test of the evaluation's bookkeeping.

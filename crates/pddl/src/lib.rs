@@ -73,3 +73,32 @@ pub fn read_streams(
     })?;
     Ok(parse_streams(&src, domain)?)
 }
+
+/// Parses a domain and its stream file as PDDLStream reads them
+/// ([`Dialect::PddlStream`], predicates first named in the stream file declared in
+/// the domain): what its users' files rely on.
+pub fn parse_pddlstream(
+    domain: &Source,
+    streams: &Source,
+) -> Result<(Domain, StreamFile), ParseError> {
+    let mut d = parse_domain_with(domain, Dialect::PddlStream)?;
+    let s = parse_streams_lenient(streams, &mut d)?;
+    Ok((d, s))
+}
+
+/// Reads a domain and its stream file as PDDLStream does ([`parse_pddlstream`]).
+pub fn read_pddlstream(
+    domain: impl AsRef<std::path::Path>,
+    streams: impl AsRef<std::path::Path>,
+) -> Result<(Domain, StreamFile), Error> {
+    let read = |path: &std::path::Path| {
+        Source::from_file(path).map_err(|reason| Error::Io {
+            path: path.display().to_string(),
+            reason,
+        })
+    };
+    Ok(parse_pddlstream(
+        &read(domain.as_ref())?,
+        &read(streams.as_ref())?,
+    )?)
+}

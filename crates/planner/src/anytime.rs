@@ -83,7 +83,8 @@ pub fn solve_anytime(
             end = Some(Status::BudgetExhausted(Exhausted::Time));
             break;
         };
-        let status = search::run(engine.as_mut(), &left);
+        // The set-up's time counts: the search gets what is left after it.
+        let status = search::run(engine.as_mut(), &crate::remaining(budget, t0));
         stats.add(engine.stats());
         match status {
             Status::Solved(ops) => {

@@ -169,9 +169,9 @@ fn make(
     Some(match kind {
         HeuristicKind::Blind => Box::new(Blind::new(t, cost_type)),
         HeuristicKind::GoalCount => Box::new(GoalCount::new(t)),
-        HeuristicKind::Hmax => Box::new(Relaxed::new(t, RelaxedKind::Max, cost_type)),
-        HeuristicKind::Add => Box::new(Relaxed::new(t, RelaxedKind::Add, cost_type)),
-        HeuristicKind::Ff => Box::new(Relaxed::new(t, RelaxedKind::Ff, cost_type)),
+        HeuristicKind::Hmax => Box::new(Relaxed::new_until(t, RelaxedKind::Max, cost_type, until)?),
+        HeuristicKind::Add => Box::new(Relaxed::new_until(t, RelaxedKind::Add, cost_type, until)?),
+        HeuristicKind::Ff => Box::new(Relaxed::new_until(t, RelaxedKind::Ff, cost_type, until)?),
         HeuristicKind::Lmcount => Box::new(landmarks(false)?),
         HeuristicKind::LmcountPref => Box::new(landmarks(true)?),
     })
@@ -184,15 +184,20 @@ mod tests {
     use crate::testing::{names, TaskBuilder};
 
     #[test]
-    fn a_deadline_that_passes_while_the_landmarks_are_found_gives_no_engine() {
+    fn a_deadline_that_passes_while_the_heuristics_are_set_up_gives_no_engine() {
         let passed = Some(std::time::Instant::now());
-        let lama = SearchConfig::preset("lama-first").unwrap();
-        assert!(lama.build_until(shortcut(), None, passed).is_none());
-        assert!(lama.build_until(shortcut(), None, None).is_some());
-        let ff = SearchConfig::preset("ff").unwrap();
+        for preset in ["lama-first", "ff"] {
+            let c = SearchConfig::preset(preset).unwrap();
+            assert!(
+                c.build_until(shortcut(), None, passed).is_none(),
+                "{preset}"
+            );
+            assert!(c.build_until(shortcut(), None, None).is_some(), "{preset}");
+        }
+        let blind = SearchConfig::preset("astar-blind").unwrap();
         assert!(
-            ff.build_until(shortcut(), None, passed).is_some(),
-            "h_FF has no slow set-up"
+            blind.build_until(shortcut(), None, passed).is_some(),
+            "the blind heuristic has no set-up to give up"
         );
     }
 

@@ -4,11 +4,11 @@
 //! indexes, so only reachable operators are ever built. Static facts are then compiled
 //! away, and negative conditions on facts that are never reached are dropped.
 
+use crate::deadline::Deadline;
 use crate::error::PlanError;
 use crate::normalize::{cond_vars, extend_vars, Arg, Cond, CostExpr, Lit, NormTask, ObjId, PredId};
 use crate::task::{self, Cost, FactId, Task};
 use rustc_hash::{FxHashMap, FxHashSet};
-use std::cell::Cell;
 use std::time::Instant;
 
 const UNBOUND: ObjId = ObjId::MAX;
@@ -89,32 +89,6 @@ struct Grounder<'a> {
     deadline: Deadline,
 }
 
-/// A time limit that is cheap to check often: it reads the clock every 1024th check.
-#[derive(Default)]
-struct Deadline {
-    at: Option<Instant>,
-    checks: Cell<u32>,
-    passed: Cell<bool>,
-}
-
-impl Deadline {
-    /// Whether the limit has passed (as of the last look at the clock).
-    fn passed(&self) -> bool {
-        if self.passed.get() {
-            return true;
-        }
-        let Some(at) = self.at else {
-            return false;
-        };
-        let n = self.checks.get().wrapping_add(1);
-        self.checks.set(n);
-        if n.is_multiple_of(1024) && Instant::now() >= at {
-            self.passed.set(true);
-        }
-        self.passed.get()
-    }
-}
-
 /// Answers the value of a function (index into [`NormTask::functions`]) at objects
 /// that [`NormTask::function_values`] does not list, or `None`.
 pub type MoreValues<'a> = dyn Fn(u32, &[ObjId]) -> Option<f64> + 'a;
@@ -137,6 +111,9 @@ pub fn ground_until<'a>(
     more: &'a MoreValues<'a>,
     deadline: Option<Instant>,
 ) -> Result<Task, PlanError> {
+    if deadline.is_some_and(|d| Instant::now() >= d) {
+        return Err(PlanError::OutOfTime);
+    }
     let mut g = Grounder::new(task, more);
     g.deadline.at = deadline;
     g.fixpoint();
@@ -536,6 +513,10 @@ impl Builder<'_, '_> {
 
     fn finish(self) -> Result<Task, PlanError> {
         let (ops, costs_integral) = self.operators()?;
+        let out_of_time = || self.g.deadline.passed_now();
+        if out_of_time() {
+            return Err(PlanError::OutOfTime);
+        }
         let t = self.g.task;
         let init = t
             .init
@@ -580,6 +561,9 @@ impl Builder<'_, '_> {
         let mut axioms = self.axioms();
         let goals = goal.iter().chain(&goal_neg).copied();
         let ops = crate::relevance::prune(ops, &mut axioms, goals, self.facts.len());
+        if out_of_time() {
+            return Err(PlanError::OutOfTime);
+        }
         let conditions = ops.iter().flat_map(|(op, _)| {
             let effects = op.cond.iter().flat_map(|c| c.pre.iter().chain(&c.pre_neg));
             op.pre.iter().chain(&op.pre_neg).chain(effects).copied()

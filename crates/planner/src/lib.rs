@@ -23,6 +23,7 @@
 pub mod anytime;
 pub mod axioms;
 pub mod config;
+mod deadline;
 pub mod engines;
 pub mod error;
 pub mod ground;
@@ -102,6 +103,10 @@ pub fn ground_task_until(
     problem: &pddl::Problem,
     deadline: Option<Instant>,
 ) -> Result<Task, PlanError> {
+    let passed = || deadline.is_some_and(|d| Instant::now() >= d);
+    if passed() {
+        return Err(PlanError::OutOfTime);
+    }
     let norm = normalize::normalize(domain, problem)?;
     ground::ground_until(&norm, &|_, _| None, deadline)
 }
@@ -307,11 +312,13 @@ fn search_once(task: Task, config: &SearchConfig, budget: &Budget) -> (Status, S
     if !task.goal_reachable {
         return (Status::Unsolvable, Stats::default());
     }
-    let until = budget.time.and_then(|t| Instant::now().checked_add(t));
+    let t0 = Instant::now();
+    let until = deadline(budget, t0);
     let Some(mut engine) = config.build_until(Arc::new(task), None, until) else {
         return (Status::BudgetExhausted(Exhausted::Time), Stats::default());
     };
-    let status = search::run(engine.as_mut(), budget);
+    // The heuristics' set-up counts: the search gets what is left after it.
+    let status = search::run(engine.as_mut(), &remaining(budget, t0));
     (status, engine.stats().clone())
 }
 

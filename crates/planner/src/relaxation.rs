@@ -9,9 +9,11 @@
 //! defined recursively, `¬f` is treated as always reachable, which keeps the relaxation
 //! an over-approximation (no false dead ends).
 
+use crate::deadline::Deadline;
 use crate::state::Bits;
 use crate::task::{FactId, OpId, Task};
 use rustc_hash::FxHashMap;
+use std::time::Instant;
 
 /// Above this many negated rules for one derived fact, its complement is free.
 const MAX_NEGATED_RULES: usize = 64;
@@ -43,6 +45,12 @@ pub struct Relaxation {
 impl Relaxation {
     /// Builds the relaxation of `task`.
     pub fn new(task: &Task) -> Self {
+        Self::new_until(task, None).expect("no deadline to pass")
+    }
+
+    /// [`Relaxation::new`], giving up (`None`) once `until` has passed.
+    pub fn new_until(task: &Task, until: Option<Instant>) -> Option<Self> {
+        let deadline = Deadline::new(until);
         let mut r = Relaxation {
             n_basic: task.num_facts(),
             ..Self::default()
@@ -58,10 +66,13 @@ impl Relaxation {
         for f in needed {
             r.complement(f, &mut queue);
         }
-        r.positive_unary(task, &mut queue);
+        r.positive_unary(task, &mut queue, &deadline)?;
         let layer = derived_layers(task);
         let deleters = deleters(task);
         while let Some(f) = queue.pop() {
+            if deadline.passed() {
+                return None;
+            }
             r.complement_rules(task, f, &layer, &deleters, &mut queue);
         }
         r.goal = task.goal.clone();
@@ -69,7 +80,7 @@ impl Relaxation {
             .extend(task.goal_neg.clone().into_iter().map(|f| r.comp[&f]));
         r.goal.sort_unstable();
         r.goal.dedup();
-        r
+        (!deadline.passed_now()).then_some(r)
     }
 
     /// The complement of `f`, created (and queued for its rules) on first use.
@@ -105,8 +116,18 @@ impl Relaxation {
         }
     }
 
-    fn positive_unary(&mut self, task: &Task, queue: &mut Vec<FactId>) {
+    /// The unary operators of the operators' and axioms' add effects; `None` once
+    /// `deadline` has passed.
+    fn positive_unary(
+        &mut self,
+        task: &Task,
+        queue: &mut Vec<FactId>,
+        deadline: &Deadline,
+    ) -> Option<()> {
         for (i, op) in task.operators.iter().enumerate() {
+            if deadline.passed() {
+                return None;
+            }
             let base = self.with_complements(&op.pre, &op.pre_neg, queue);
             for &a in &op.add {
                 self.push(base.clone(), a, Some(i as OpId));
@@ -123,6 +144,7 @@ impl Relaxation {
             let pre = self.with_complements(&ax.body, &ax.body_neg, queue);
             self.push(pre, ax.head, None);
         }
+        Some(())
     }
 
     /// The rules that add the complement of `f` (`deleters[f]`: the operators that
@@ -310,6 +332,19 @@ mod tests {
         r.for_each_true(&s, |f| visited.push(f));
         assert_eq!(visited, [id_in(&t, "(x)"), 4]);
         assert_eq!(r.goal, [id_in(&t, "(g)"), 4]);
+    }
+
+    #[test]
+    fn a_deadline_that_has_passed_gives_no_relaxation() {
+        let t = TaskBuilder::new(&["(x)", "(g)"], &[])
+            .op("(go)", 1, &[], &["(g)"], &["(x)"])
+            .goal(&["(g)"], &["(x)"])
+            .build();
+        let passed = Some(std::time::Instant::now());
+        assert!(Relaxation::new_until(&t, passed).is_none());
+        let later = std::time::Instant::now().checked_add(std::time::Duration::from_secs(3600));
+        let r = Relaxation::new_until(&t, later).expect("an hour is enough");
+        assert_eq!(rules(&t, &r), rules(&t, &Relaxation::new(&t)));
     }
 
     #[test]

@@ -14,10 +14,10 @@ use std::time::{Duration, Instant};
 #[derive(Clone, Debug, Default)]
 pub struct Budget {
     /// Wall-clock limit, from the start of the search call ([`crate::solve`] and
-    /// [`crate::solve_facts`] count grounding too, and grounding gives up when it
-    /// passes). Checked at every expansion; parsing and a heuristic's set-up do not
-    /// look at the clock, so a caller that must hold the limit over them as well runs
-    /// the planner under a watchdog, as `cocotamp plan` does.
+    /// [`crate::solve_facts`] count normalisation, grounding and the heuristics'
+    /// set-up too, and each gives up when it passes). Checked at every expansion.
+    /// Parsing is the caller's: `cocotamp plan` gives the planner what is left
+    /// after it.
     pub time: Option<Duration>,
     /// Limit on expanded states.
     pub expansions: Option<u64>,

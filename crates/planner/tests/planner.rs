@@ -512,6 +512,24 @@ fn the_time_limit_holds_over_grounding_that_would_not_end() {
 }
 
 #[test]
+fn the_heuristics_set_up_counts_against_the_time_limit() {
+    // Visitall p50's landmark graph (5 000 landmarks) takes most of a second to build,
+    // then each lmcount evaluation about a millisecond: the search must get only
+    // what is left of the limit after the set-up, not the whole limit again.
+    let (d, p) = bench("visitall-sat11-strips/problem50");
+    let limit = Duration::from_millis(700);
+    let budget = Budget {
+        time: Some(limit),
+        ..Budget::default()
+    };
+    let t0 = std::time::Instant::now();
+    let r = with_preset(&d, &p, "lama-first", &budget);
+    assert!(!matches!(r.outcome, Outcome::Unsolvable), "{:?}", r.outcome);
+    let took = t0.elapsed();
+    assert!(took < limit + Duration::from_millis(400), "{took:?}");
+}
+
+#[test]
 fn a_watch_sees_the_grounded_task_and_the_search_counters() {
     let (d, p) = bench("logistics00/probLOGISTICS-4-0");
     let watch = std::sync::Arc::new(planner::Watch::default());

@@ -57,13 +57,11 @@ fn solve(
     let parse_err = |e: pddl::ParseError| PyValueError::new_err(e.to_string());
     // PDDLStream's own files rely on its reader's leniency (undeclared
     // predicates, an undeclared total-cost), so Python reads that dialect.
-    let mut d = pddl::parse_domain_with(
+    let (mut d, s) = pddl::parse_pddlstream(
         &pddl::Source::new("domain.pddl", domain),
-        pddl::Dialect::PddlStream,
+        &pddl::Source::new("stream.pddl", stream),
     )
     .map_err(parse_err)?;
-    let s = pddl::parse_streams_lenient(&pddl::Source::new("stream.pddl", stream), &mut d)
-        .map_err(parse_err)?;
     if unit_costs {
         d.strip_costs();
     }

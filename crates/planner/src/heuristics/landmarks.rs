@@ -74,7 +74,7 @@ impl LandmarkGraph {
 
     /// [`LandmarkGraph::generate`], giving up (`None`) once `until` has passed.
     pub fn generate_until(task: &Task, until: Option<Instant>) -> Option<Self> {
-        let relaxation = Relaxation::new(task);
+        let relaxation = Relaxation::new_until(task, until)?;
         let mut g = Generator::new(task, &relaxation);
         g.run(until)?;
         let mut landmarks = g.graph;

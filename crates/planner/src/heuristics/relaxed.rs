@@ -10,6 +10,7 @@ use crate::task::{Cost, FactId, OpId, Task};
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 use std::sync::Arc;
+use std::time::Instant;
 
 /// Which relaxed heuristic.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -147,7 +148,17 @@ pub struct Relaxed {
 impl Relaxed {
     /// Builds the unary operators of `task`.
     pub fn new(task: Arc<Task>, kind: RelaxedKind, cost_type: CostType) -> Self {
-        let relaxation = Relaxation::new(&task);
+        Self::new_until(task, kind, cost_type, None).expect("no deadline to pass")
+    }
+
+    /// [`Relaxed::new`], giving up (`None`) once `until` has passed.
+    pub fn new_until(
+        task: Arc<Task>,
+        kind: RelaxedKind,
+        cost_type: CostType,
+        until: Option<Instant>,
+    ) -> Option<Self> {
+        let relaxation = Relaxation::new_until(&task, until)?;
         let n = relaxation.num_facts();
         let mut h = Relaxed {
             kind,
@@ -187,7 +198,7 @@ impl Relaxed {
         h.no_pre = (0..h.cost.len() as u32)
             .filter(|&u| h.pre_start[u as usize + 1] == h.pre_start[u as usize])
             .collect();
-        h
+        Some(h)
     }
 
     /// Groups the relaxation's unary operators by (preconditions, cost).

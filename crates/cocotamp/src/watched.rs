@@ -1,15 +1,41 @@
-//! Feedback while the language model works: a [`Watched`] model counts its answers
-//! on standard error as they come, so that a minute of descriptions never looks like
-//! a hang. On a terminal one line is redrawn every second with the time so far;
-//! elsewhere (a log) a plain line follows each description, and a question when the
-//! last line is two seconds old, and while the model loads or thinks a line comes at
-//! least every five seconds.
+//! Feedback while a language model works: a [`Watched`] model counts its answers and
+//! reports them as they come, so that a minute of descriptions never looks like a
+//! hang. Where it reports is the caller's: a terminal gets one line redrawn every
+//! second with the time so far ([`Notice::Redraw`], then [`Notice::Last`]); a log
+//! gets a plain line after each description, after a question when the last line is
+//! two seconds old, and at least every five seconds while the model loads or thinks
+//! ([`Notice::Line`]).
 
+use crate::Model;
 use llm::{Chat, Generation, LanguageModel, LlmError};
-use std::io::{IsTerminal, Write};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
+
+/// One report of a [`Watched`] model's progress.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum Notice {
+    /// The line that replaces the terminal's current line.
+    Redraw(String),
+    /// The terminal's last line, to be left standing.
+    Last(String),
+    /// A line of a log.
+    Line(String),
+}
+
+/// Where a [`Watched`] model's reports go.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Audience {
+    /// Nobody: no reports, no ticker thread.
+    Nobody,
+    /// A terminal: one line, redrawn.
+    Terminal,
+    /// A log: plain lines, not too many and never too few.
+    Log,
+}
+
+/// What receives the reports.
+pub type Say = Arc<dyn Fn(Notice) + Send + Sync>;
 
 #[derive(Default)]
 struct Counts {
@@ -58,33 +84,27 @@ impl Counts {
     }
 }
 
-/// A language model whose answers are shown as they come (see the module).
+/// A language model whose answers are reported as they come (see the module).
 pub struct Watched {
-    inner: Option<cocotamp::Model>,
+    inner: Option<Model>,
     counts: Arc<Counts>,
     since: Instant,
-    terminal: bool,
+    audience: Audience,
+    say: Say,
     ticker: Option<std::thread::JoinHandle<()>>,
 }
 
-/// The ticker: on a terminal, redraws the line every second; in a log, writes it
-/// (with `say`) when the log has been quiet for `heartbeat`.
-fn tick(
-    counts: &Counts,
-    since: Instant,
-    terminal: bool,
-    heartbeat: Duration,
-    say: &mut dyn FnMut(&str),
-) {
+/// The ticker: for a terminal, redraws the line every second; for a log, says it when
+/// the log has been quiet for `heartbeat`.
+fn tick(counts: &Counts, since: Instant, audience: Audience, heartbeat: Duration, say: &Say) {
     while !counts.done.load(Ordering::Relaxed) {
-        if terminal {
-            eprint!("\r{}   ", counts.line(since));
-            let _ = std::io::stderr().flush();
+        if audience == Audience::Terminal {
+            say(Notice::Redraw(counts.line(since)));
             std::thread::sleep(Duration::from_millis(1000));
             continue;
         }
         if counts.quiet_for(since) >= heartbeat {
-            say(&counts.line(since));
+            say(Notice::Line(counts.line(since)));
             counts.said(since);
         }
         std::thread::sleep(Duration::from_millis(20).min(heartbeat));
@@ -92,10 +112,14 @@ fn tick(
 }
 
 impl Watched {
-    /// Loads the model with `load` and watches it (the load too), saying how long the
-    /// load took.
-    pub fn load(load: impl FnOnce() -> anyhow::Result<cocotamp::Model>) -> anyhow::Result<Watched> {
-        let mut w = Watched::start();
+    /// Loads the model with `load` and watches it (the load too), reporting to `say`
+    /// for `audience`; a log is told how long the load took.
+    pub fn load<E>(
+        load: impl FnOnce() -> Result<Model, E>,
+        audience: Audience,
+        say: Say,
+    ) -> Result<Watched, E> {
+        let mut w = Watched::start(audience, say, HEARTBEAT);
         w.counts.loading.store(true, Ordering::Relaxed);
         let m = match load() {
             Ok(m) => m,
@@ -105,11 +129,9 @@ impl Watched {
             }
         };
         w.counts.loading.store(false, Ordering::Relaxed);
-        if !w.terminal {
-            crate::note!(
-                "  the model: loaded in {:.1} s",
-                w.since.elapsed().as_secs_f64()
-            );
+        if audience == Audience::Log {
+            let secs = w.since.elapsed().as_secs_f64();
+            (w.say)(Notice::Line(format!("  the model: loaded in {secs:.1} s")));
             w.counts.said(w.since);
         }
         w.inner = Some(m);
@@ -117,35 +139,32 @@ impl Watched {
     }
 
     /// Starts watching before there is a model to watch (its load is watched too).
-    fn start() -> Watched {
+    fn start(audience: Audience, say: Say, heartbeat: Duration) -> Watched {
         let counts = Arc::new(Counts::default());
         let since = Instant::now();
-        let terminal = std::io::stderr().is_terminal() && !crate::say::quiet();
-        let ticker = (!crate::say::quiet()).then(|| {
-            let counts = Arc::clone(&counts);
-            std::thread::spawn(move || {
-                let mut say = |line: &str| crate::note!("{line}");
-                tick(&counts, since, terminal, HEARTBEAT, &mut say);
-            })
+        let ticker = (audience != Audience::Nobody).then(|| {
+            let (counts, say) = (Arc::clone(&counts), Arc::clone(&say));
+            std::thread::spawn(move || tick(&counts, since, audience, heartbeat, &say))
         });
         Watched {
             inner: None,
             counts,
             since,
-            terminal,
+            audience,
+            say,
             ticker,
         }
     }
 
-    /// The model, no longer watched; the last count stays on its own line.
-    pub fn into_inner(mut self) -> cocotamp::Model {
+    /// The model, no longer watched; a terminal's last count stays on its line.
+    pub fn into_inner(mut self) -> Model {
         self.stop();
         self.inner
             .take()
             .expect("taken once: into_inner consumes the watcher")
     }
 
-    fn model(&mut self) -> Result<&mut cocotamp::Model, LlmError> {
+    fn model(&mut self) -> Result<&mut Model, LlmError> {
         self.inner.as_mut().ok_or_else(|| LlmError::Unsupported {
             backend: "a watched model".into(),
             what: "answer once its model was taken back".into(),
@@ -156,8 +175,8 @@ impl Watched {
         self.counts.done.store(true, Ordering::Relaxed);
         if let Some(t) = self.ticker.take() {
             let _ = t.join();
-            if self.terminal {
-                eprintln!("\r{}   ", self.counts.line(self.since));
+            if self.audience == Audience::Terminal {
+                (self.say)(Notice::Last(self.counts.line(self.since)));
             }
         }
     }
@@ -170,8 +189,8 @@ impl Watched {
         };
         count.fetch_add(1, Ordering::Relaxed);
         let quiet = self.counts.quiet_for(self.since);
-        if !self.terminal && (described || quiet >= QUIET_AT_MOST) {
-            crate::note!("{}", self.counts.line(self.since));
+        if self.audience == Audience::Log && (described || quiet >= QUIET_AT_MOST) {
+            (self.say)(Notice::Line(self.counts.line(self.since)));
             self.counts.said(self.since);
         }
     }
@@ -213,6 +232,7 @@ impl LanguageModel for Watched {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::sync::Mutex;
 
     struct Echo;
 
@@ -231,30 +251,35 @@ mod tests {
         }
     }
 
+    /// A `Say` that keeps what it is told.
+    fn recorder() -> (Say, Arc<Mutex<Vec<Notice>>>) {
+        let heard = Arc::new(Mutex::new(Vec::new()));
+        let keep = Arc::clone(&heard);
+        (Arc::new(move |n| keep.lock().unwrap().push(n)), heard)
+    }
+
     #[test]
     fn a_log_hears_from_a_loading_model_every_heartbeat() {
-        let counts = Arc::new(Counts::default());
-        counts.loading.store(true, Ordering::Relaxed);
-        let since = Instant::now();
-        let ticker = {
-            let counts = Arc::clone(&counts);
-            std::thread::spawn(move || {
-                let mut lines = Vec::new();
-                let mut say = |l: &str| lines.push(l.to_string());
-                tick(&counts, since, false, Duration::from_millis(40), &mut say);
-                lines
-            })
-        };
+        let (say, heard) = recorder();
+        let w = Watched::start(Audience::Log, say, Duration::from_millis(40));
+        w.counts.loading.store(true, Ordering::Relaxed);
         std::thread::sleep(Duration::from_millis(300));
-        counts.done.store(true, Ordering::Relaxed);
-        let lines = ticker.join().unwrap();
+        drop(w);
+        let lines = heard.lock().unwrap().clone();
         assert!((3..=9).contains(&lines.len()), "{lines:?}");
-        assert!(lines.iter().all(|l| l.contains("loading")), "{lines:?}");
+        assert!(
+            lines
+                .iter()
+                .all(|n| matches!(n, Notice::Line(l) if l.contains("loading"))),
+            "{lines:?}"
+        );
     }
 
     #[test]
     fn a_watched_model_answers_as_its_model_and_counts_each_answer() {
-        let mut w = Watched::load(|| Ok(Box::new(Echo))).unwrap();
+        let (say, heard) = recorder();
+        let load = || Ok::<Model, LlmError>(Box::new(Echo));
+        let mut w = Watched::load(load, Audience::Log, say).unwrap();
         let chat = Chat {
             system: None,
             user: "hello".into(),
@@ -274,5 +299,37 @@ mod tests {
         assert_eq!(w.counts.described.load(Ordering::Relaxed), 1);
         assert_eq!(w.model_id(), "echo");
         assert_eq!(w.into_inner().model_id(), "echo");
+        let lines = heard.lock().unwrap().clone();
+        assert!(
+            matches!(&lines[0], Notice::Line(l) if l.contains("loaded in")),
+            "{lines:?}"
+        );
+        let last = lines.iter().rev().find_map(|n| match n {
+            Notice::Line(l) if l.contains("description") => Some(l.clone()),
+            _ => None,
+        });
+        assert!(last.unwrap().contains("1 description(s)"), "{lines:?}");
+    }
+
+    #[test]
+    fn a_terminal_gets_a_redrawn_line_and_a_last_one_and_nobody_gets_nothing() {
+        let (say, heard) = recorder();
+        let load = || Ok::<Model, LlmError>(Box::new(Echo));
+        let w = Watched::load(load, Audience::Terminal, say).unwrap();
+        drop(w.into_inner());
+        let lines = heard.lock().unwrap().clone();
+        let (last, before) = lines.split_last().expect("a last line");
+        assert!(
+            matches!(last, Notice::Last(l) if l.contains("0 description(s)")),
+            "{lines:?}"
+        );
+        assert!(
+            before.iter().all(|n| matches!(n, Notice::Redraw(_))),
+            "{lines:?}"
+        );
+        let (say, heard) = recorder();
+        let w = Watched::load(load, Audience::Nobody, say).unwrap();
+        drop(w);
+        assert!(heard.lock().unwrap().is_empty());
     }
 }
