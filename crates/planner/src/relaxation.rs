@@ -67,13 +67,13 @@ impl Relaxation {
             r.complement(f, &mut queue);
         }
         r.positive_unary(task, &mut queue, &deadline)?;
-        let layer = derived_layers(task);
+        let derived = DerivedRules::new(task);
         let deleters = deleters(task);
         while let Some(f) = queue.pop() {
             if deadline.passed() {
                 return None;
             }
-            r.complement_rules(task, f, &layer, &deleters, &mut queue);
+            r.complement_rules(task, f, &derived, &deleters, &mut queue);
         }
         r.goal = task.goal.clone();
         r.goal
@@ -153,7 +153,7 @@ impl Relaxation {
         &mut self,
         task: &Task,
         f: FactId,
-        layer: &[u32],
+        derived: &DerivedRules,
         deleters: &[Vec<u32>],
         queue: &mut Vec<FactId>,
     ) {
@@ -175,16 +175,18 @@ impl Relaxation {
             }
             return;
         }
-        let rules: Vec<&crate::task::Axiom> = task.axioms.iter().filter(|a| a.head == f).collect();
-        let recursive = rules.iter().any(|a| {
-            a.body
-                .iter()
-                .any(|&b| task.derived[b as usize] && layer[b as usize] == layer[f as usize])
-        });
+        // A rule through which `f` depends on itself is taken as false for free:
+        // `¬f` then needs only the other rules false (an over-approximation; with
+        // no other rule, `¬f` is free).
+        let rules: Vec<&crate::task::Axiom> = derived.rules[f as usize]
+            .iter()
+            .map(|&a| &task.axioms[a as usize])
+            .filter(|a| !derived.recursive(task, a))
+            .collect();
         let size = rules.iter().try_fold(1usize, |acc, a| {
             acc.checked_mul(a.body.len() + a.body_neg.len())
         });
-        if recursive || size.is_none_or(|s| s > MAX_NEGATED_RULES) {
+        if size.is_none_or(|s| s > MAX_NEGATED_RULES) {
             self.push(Vec::new(), c, None);
             return;
         }
@@ -281,15 +283,92 @@ fn deleters(task: &Task) -> Vec<Vec<u32>> {
     by_fact
 }
 
-/// The axiom layer of every derived fact (0 for basic facts).
-fn derived_layers(task: &Task) -> Vec<u32> {
-    let mut layer = vec![0u32; task.num_facts()];
-    for (k, w) in task.axiom_layers.windows(2).enumerate() {
-        for a in &task.axioms[w[0]..w[1]] {
-            layer[a.head as usize] = k as u32;
+/// The rules of each derived fact, and which derived facts depend on each other
+/// through positive body literals (a cycle of the dependency graph).
+struct DerivedRules {
+    /// The axioms (indices) of each fact.
+    rules: Vec<Vec<u32>>,
+    /// The strongly connected component of each fact in the graph head → positive
+    /// derived body literal.
+    component: Vec<u32>,
+}
+
+impl DerivedRules {
+    fn new(task: &Task) -> Self {
+        let n = task.num_facts();
+        let mut rules = vec![Vec::new(); n];
+        for (i, a) in task.axioms.iter().enumerate() {
+            rules[a.head as usize].push(i as u32);
+        }
+        let successors = |f: usize| {
+            rules[f].iter().flat_map(|&a| {
+                let body = &task.axioms[a as usize].body;
+                body.iter().copied().filter(|&b| task.derived[b as usize])
+            })
+        };
+        let component = strongly_connected(n, successors);
+        DerivedRules { rules, component }
+    }
+
+    /// Whether `a`'s head depends on itself through `a`.
+    fn recursive(&self, task: &Task, a: &crate::task::Axiom) -> bool {
+        let head = self.component[a.head as usize];
+        a.body
+            .iter()
+            .any(|&b| task.derived[b as usize] && self.component[b as usize] == head)
+    }
+}
+
+/// The strongly connected component of each of `n` nodes (Tarjan's algorithm, without
+/// recursion).
+fn strongly_connected<I: Iterator<Item = FactId>>(
+    n: usize,
+    successors: impl Fn(usize) -> I,
+) -> Vec<u32> {
+    const NONE: u32 = u32::MAX;
+    let (mut index, mut low, mut component) = (vec![NONE; n], vec![0u32; n], vec![NONE; n]);
+    let (mut stack, mut on_stack, mut next, mut count) = (Vec::new(), vec![false; n], 0u32, 0u32);
+    for root in 0..n {
+        if index[root] != NONE {
+            continue;
+        }
+        let mut calls: Vec<(usize, I)> = vec![(root, successors(root))];
+        (index[root], low[root]) = (next, next);
+        next += 1;
+        stack.push(root);
+        on_stack[root] = true;
+        while let Some((v, edges)) = calls.last_mut() {
+            let v = *v;
+            if let Some(w) = edges.next() {
+                let w = w as usize;
+                if index[w] == NONE {
+                    (index[w], low[w]) = (next, next);
+                    next += 1;
+                    stack.push(w);
+                    on_stack[w] = true;
+                    calls.push((w, successors(w)));
+                } else if on_stack[w] {
+                    low[v] = low[v].min(index[w]);
+                }
+                continue;
+            }
+            calls.pop();
+            if let Some((u, _)) = calls.last() {
+                low[*u] = low[*u].min(low[v]);
+            }
+            if low[v] == index[v] {
+                while let Some(w) = stack.pop() {
+                    on_stack[w] = false;
+                    component[w] = count;
+                    if w == v {
+                        break;
+                    }
+                }
+                count += 1;
+            }
         }
     }
-    layer
+    component
 }
 
 #[cfg(test)]
@@ -370,14 +449,52 @@ mod tests {
     }
 
     #[test]
-    fn a_recursive_derived_complement_is_free() {
-        let t = TaskBuilder::new(&["(e)", "(g)"], &["(p)"])
+    fn a_derived_complement_ignores_only_the_rules_through_which_it_is_recursive() {
+        // p ← e, p ← q, q ← p: ¬p needs ¬e (the cycle's rules are taken as false).
+        let t = TaskBuilder::new(&["(e)", "(g)"], &["(p)", "(q)"])
             .axiom("(p)", &["(e)"], &[])
-            .axiom("(p)", &["(p)"], &[])
+            .axiom("(p)", &["(q)"], &[])
+            .axiom("(q)", &["(p)"], &[])
             .op("(go)", 1, &[], &["(g)"], &[])
-            .not_pre(&["(p)"])
+            .not_pre(&["(p)", "(q)"])
             .build();
         let r = Relaxation::new(&t);
-        assert!(rules(&t, &r).contains(&" -> (not (p))".to_string()));
+        let rules = rules(&t, &r);
+        assert!(
+            rules.contains(&"(not (e)) -> (not (p))".to_string()),
+            "{rules:?}"
+        );
+        assert!(rules.contains(&" -> (not (q))".to_string()), "{rules:?}");
+        assert!(!rules.contains(&" -> (not (p))".to_string()), "{rules:?}");
+    }
+
+    #[test]
+    fn a_positive_dependency_without_a_cycle_is_not_recursive() {
+        // a ← u, u ← e: ¬a needs ¬u, which needs ¬e, although all are one stratum.
+        let t = TaskBuilder::new(&["(e)", "(g)"], &["(a)", "(u)"])
+            .axiom("(a)", &["(u)"], &[])
+            .axiom("(u)", &["(e)"], &[])
+            .op("(go)", 1, &[], &["(g)"], &[])
+            .not_pre(&["(a)"])
+            .build();
+        let r = Relaxation::new(&t);
+        let rules = rules(&t, &r);
+        assert!(
+            rules.contains(&"(not (u)) -> (not (a))".to_string()),
+            "{rules:?}"
+        );
+        assert!(
+            rules.contains(&"(not (e)) -> (not (u))".to_string()),
+            "{rules:?}"
+        );
+    }
+
+    #[test]
+    fn components_are_the_cycles_of_the_graph() {
+        // 0 → 1 → 2 → 0, 2 → 3, 4 alone.
+        let edges: [&[u32]; 5] = [&[1], &[2], &[0, 3], &[], &[]];
+        let c = strongly_connected(5, |v| edges[v].iter().copied());
+        assert!(c[0] == c[1] && c[1] == c[2]);
+        assert!(c[3] != c[0] && c[4] != c[0] && c[3] != c[4]);
     }
 }
