@@ -56,20 +56,6 @@ pub struct ValidateArgs {
     plan: PathBuf,
 }
 
-fn config(spec: &str) -> Result<SearchConfig> {
-    if let Some(c) = SearchConfig::preset(spec) {
-        return Ok(c);
-    }
-    if spec.trim_start().starts_with('{') {
-        return serde_json::from_str(spec).context("invalid JSON search configuration");
-    }
-    let names: Vec<&str> = planner::PRESETS.iter().map(|(n, _)| *n).collect();
-    bail!(
-        "unknown search `{spec}`: expected one of {} or a JSON configuration",
-        names.join(", ")
-    )
-}
-
 /// Says what the planner is doing while it works, so that a long run is never
 /// silent: on a terminal a line redrawn every second, in a log a line every
 /// [`LOG_EVERY`] (none with -q).
@@ -163,7 +149,7 @@ fn note_phases(r: &planner::PlanResult, parse_time: Duration) {
 /// Runs `cocotamp plan`.
 pub fn plan(args: PlanArgs) -> Result<u8> {
     let t0 = Instant::now();
-    let cfg = config(&args.search)?;
+    let cfg: SearchConfig = args.search.parse()?;
     crate::detail!(
         "search: {}",
         serde_json::to_string(&cfg).unwrap_or_else(|e| e.to_string())

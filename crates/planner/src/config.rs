@@ -177,8 +177,68 @@ fn make(
     })
 }
 
+/// A search that [`SearchConfig::from_str`] cannot read.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum SearchConfigError {
+    /// Neither a preset's name nor a JSON configuration.
+    #[error("unknown search `{name}`: {hint}expected one of {known} or a JSON configuration")]
+    Unknown {
+        /// What was given.
+        name: String,
+        /// "did you mean …? ", or empty.
+        hint: String,
+        /// The presets' names, comma-separated.
+        known: String,
+    },
+    /// A JSON configuration that does not describe a search.
+    #[error("invalid JSON search configuration: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+impl std::str::FromStr for SearchConfig {
+    type Err = SearchConfigError;
+
+    /// A preset's name ([`PRESETS`]) or a configuration in JSON (as serialised).
+    fn from_str(spec: &str) -> Result<Self, Self::Err> {
+        if let Some(c) = SearchConfig::preset(spec) {
+            return Ok(c);
+        }
+        if spec.trim_start().starts_with('{') {
+            return Ok(serde_json::from_str(spec)?);
+        }
+        let names: Vec<&str> = PRESETS.iter().map(|(n, _)| *n).collect();
+        Err(SearchConfigError::Unknown {
+            name: spec.to_string(),
+            hint: pddl::spelling::did_you_mean(spec, &names),
+            known: names.join(", "),
+        })
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn a_search_is_read_from_a_preset_name_or_its_json() {
+        let lama: SearchConfig = "lama-first".parse().unwrap();
+        let json = serde_json::to_string(&lama).unwrap();
+        let again: SearchConfig = json.parse().unwrap();
+        assert_eq!(serde_json::to_string(&again).unwrap(), json);
+        let e = "lama-frist"
+            .parse::<SearchConfig>()
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("did you mean `lama-first`?") && e.contains("astar-blind"),
+            "{e}"
+        );
+        let e = "{\"Lazy\": 3}"
+            .parse::<SearchConfig>()
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("invalid JSON search configuration"), "{e}");
+    }
+
     use super::*;
     use crate::search::{run, Budget, Exhausted, Status};
     use crate::testing::{names, TaskBuilder};

@@ -43,7 +43,7 @@ mod testing;
 pub mod validate;
 
 pub use anytime::{solve_anytime, AnytimePlan};
-pub use config::{HeuristicKind, SearchConfig, PRESETS};
+pub use config::{HeuristicKind, SearchConfig, SearchConfigError, PRESETS};
 pub use error::PlanError;
 pub use hierarchy::Layer;
 pub use search::{Budget, Exhausted, Seen, Stats, Status, Watch};
