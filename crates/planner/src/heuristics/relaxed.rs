@@ -198,6 +198,13 @@ impl Relaxed {
         h.no_pre = (0..h.cost.len() as u32)
             .filter(|&u| h.pre_start[u as usize + 1] == h.pre_start[u as usize])
             .collect();
+        tracing::debug!(
+            facts = n,
+            unary = h.effs.len(),
+            groups = h.cost.len(),
+            preconditions = h.pre.len(),
+            "delete relaxation"
+        );
         Some(h)
     }
 
