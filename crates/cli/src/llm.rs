@@ -2,7 +2,7 @@
 //! evaluation on Housekeep questions, and an OpenAI-compatible server.
 
 use crate::exit;
-use anyhow::{Context, Result};
+use anyhow::Result;
 use clap::{Args, Subcommand};
 use llm::cache::AnswerCache;
 use llm::prior::{PriorMethod, PriorParams};
@@ -354,8 +354,7 @@ fn export_answers(a: ExportArgs) -> Result<u8> {
 
 /// Adds the answers exported in `from` to the cache at `cache`, saying how many.
 pub fn import_answers(cache: &std::path::Path, from: &std::path::Path) -> Result<()> {
-    let text =
-        std::fs::read_to_string(from).with_context(|| format!("cannot read {}", from.display()))?;
+    let text = crate::output::read(from)?;
     let seen = AnswerCache::open(cache)?.import(&text, &from.display().to_string())?;
     crate::note!(
         "{}: {} answer(s) added to {}, {} known already{}",

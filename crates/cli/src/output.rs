@@ -25,15 +25,18 @@ pub fn write(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))
 }
 
-/// The text of `path` (`-`: standard input).
+/// The text of `path` (`-`: standard input), at most [`pddl::MAX_SOURCE_BYTES`].
 pub fn read(path: &Path) -> Result<String> {
-    let mut text = String::new();
-    if is_stdout(path) {
-        std::io::Read::read_to_string(&mut std::io::stdin().lock(), &mut text)
-            .context("cannot read standard input")?;
-        return Ok(text);
-    }
-    std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))
+    let (bytes, name) = if is_stdout(path) {
+        let b = pddl::read_at_most(std::io::stdin().lock(), pddl::MAX_SOURCE_BYTES);
+        (b, "standard input".to_string())
+    } else {
+        let b =
+            std::fs::File::open(path).and_then(|f| pddl::read_at_most(f, pddl::MAX_SOURCE_BYTES));
+        (b, path.display().to_string())
+    };
+    let bytes = bytes.with_context(|| format!("cannot read {name}"))?;
+    String::from_utf8(bytes).with_context(|| format!("cannot read {name}: not UTF-8 text"))
 }
 
 /// Refuses more than one of `paths` being `-`: standard input can be read once.

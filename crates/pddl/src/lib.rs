@@ -36,7 +36,7 @@ pub use dialect::Dialect;
 pub use domain::{parse_domain, parse_domain_with, SUPPORTED_REQUIREMENTS};
 pub use error::{Error, ParseError};
 pub use problem::parse_problem;
-pub use source::{Location, Source, Span};
+pub use source::{read_at_most, Location, Source, Span, MAX_SOURCE_BYTES};
 pub use stream::{
     parse_streams, parse_streams_lenient, FunctionDecl, PredicateDecl, StreamDecl, StreamFile,
 };

@@ -71,11 +71,9 @@ impl Source {
     pub fn from_file(path: impl AsRef<Path>) -> std::io::Result<Self> {
         let path = path.as_ref();
         let bytes = if path.as_os_str() == "-" {
-            let mut b = Vec::new();
-            std::io::Read::read_to_end(&mut std::io::stdin().lock(), &mut b)?;
-            b
+            read_at_most(std::io::stdin().lock(), MAX_SOURCE_BYTES)?
         } else {
-            std::fs::read(path)?
+            read_at_most(std::fs::File::open(path)?, MAX_SOURCE_BYTES)?
         };
         let text = String::from_utf8(bytes).map_err(|e| {
             let good = &e.as_bytes()[..e.utf8_error().valid_up_to()];
@@ -145,8 +143,48 @@ impl fmt::Display for Location {
     }
 }
 
+/// The largest file [`Source::from_file`] reads, 512 MiB: a larger input, or one that
+/// never ends (`/dev/zero`, an endless pipe), is refused once that much has been read,
+/// instead of being read into memory without bound.
+pub const MAX_SOURCE_BYTES: u64 = 512 << 20;
+
+/// `bytes` for a reader: in MiB where that is exact.
+fn size(bytes: u64) -> String {
+    match bytes >> 20 {
+        mib if mib > 0 && bytes.is_multiple_of(1 << 20) => format!("{mib} MiB"),
+        _ => format!("{bytes} bytes"),
+    }
+}
+
+/// All of `r`, at most `limit` bytes; a longer input is an error that says so.
+pub fn read_at_most(r: impl std::io::Read, limit: u64) -> std::io::Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(&mut r.take(limit.saturating_add(1)), &mut bytes)?;
+    if bytes.len() as u64 > limit {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "longer than {}: not read (the most a file may have)",
+                size(limit)
+            ),
+        ));
+    }
+    Ok(bytes)
+}
+
 #[cfg(test)]
 mod tests {
+    #[test]
+    fn an_input_longer_than_the_limit_is_refused_after_the_limit() {
+        assert_eq!(read_at_most(&b"(define)"[..], 8).unwrap(), b"(define)");
+        let e = read_at_most(&b"(define)"[..], 7).unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::InvalidData);
+        assert!(e.to_string().contains("longer than 7 bytes"), "{e}");
+        // An input that never ends.
+        let e = read_at_most(std::io::repeat(0), 1 << 20).unwrap_err();
+        assert!(e.to_string().contains("longer than 1 MiB"), "{e}");
+    }
+
     use super::*;
 
     #[test]
