@@ -218,10 +218,9 @@ fn calibrated(study: &mut Study, backend: &BackendSpec) -> Result<()> {
             );
         }
     };
-    if cocotamp::calibrate_study(study, backend, &mut progress)? {
-        if let Some(c) = &study.colocation {
-            crate::note!("  offset {} for {}", c.offset, c.embedder);
-        }
+    cocotamp::calibrate_study(study, backend, &mut progress)?;
+    if let Some(c) = &study.colocation {
+        crate::note!("  offset {} for {}", c.offset, c.embedder);
     }
     Ok(())
 }

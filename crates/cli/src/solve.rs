@@ -52,12 +52,14 @@ fn program(args: &SolveArgs) -> Vec<String> {
     cmd
 }
 
+/// The problem from the three files, in PDDLStream's dialect.
 fn problem(args: &SolveArgs) -> Result<StreamProblem> {
     let (domain, file) = pddl::read_pddlstream(&args.domain, &args.stream)?;
     let problem = pddl::read_problem(&args.problem, &domain)?;
     Ok(StreamProblem::from_pddl(domain, file, &problem)?)
 }
 
+/// Runs `cocotamp solve`.
 pub fn run(args: SolveArgs) -> Result<u8> {
     let mut p = problem(&args)?;
     let timeout = Duration::from_secs_f64(args.stream_timeout);

@@ -43,21 +43,13 @@ pub use stream::{
 
 /// Reads and parses a domain file.
 pub fn read_domain(path: impl AsRef<std::path::Path>) -> Result<Domain, Error> {
-    let path = path.as_ref();
-    let src = Source::from_file(path).map_err(|reason| Error::Io {
-        path: path.display().to_string(),
-        reason,
-    })?;
+    let src = read_source(path.as_ref())?;
     Ok(parse_domain(&src)?)
 }
 
 /// Reads and parses a problem file against `domain`.
 pub fn read_problem(path: impl AsRef<std::path::Path>, domain: &Domain) -> Result<Problem, Error> {
-    let path = path.as_ref();
-    let src = Source::from_file(path).map_err(|reason| Error::Io {
-        path: path.display().to_string(),
-        reason,
-    })?;
+    let src = read_source(path.as_ref())?;
     Ok(parse_problem(&src, domain)?)
 }
 
@@ -66,11 +58,7 @@ pub fn read_streams(
     path: impl AsRef<std::path::Path>,
     domain: &Domain,
 ) -> Result<StreamFile, Error> {
-    let path = path.as_ref();
-    let src = Source::from_file(path).map_err(|reason| Error::Io {
-        path: path.display().to_string(),
-        reason,
-    })?;
+    let src = read_source(path.as_ref())?;
     Ok(parse_streams(&src, domain)?)
 }
 
@@ -91,14 +79,16 @@ pub fn read_pddlstream(
     domain: impl AsRef<std::path::Path>,
     streams: impl AsRef<std::path::Path>,
 ) -> Result<(Domain, StreamFile), Error> {
-    let read = |path: &std::path::Path| {
-        Source::from_file(path).map_err(|reason| Error::Io {
-            path: path.display().to_string(),
-            reason,
-        })
-    };
     Ok(parse_pddlstream(
-        &read(domain.as_ref())?,
-        &read(streams.as_ref())?,
+        &read_source(domain.as_ref())?,
+        &read_source(streams.as_ref())?,
     )?)
+}
+
+/// The source of `path` ([`Source::from_file`]), its failure an [`Error::Io`].
+fn read_source(path: &std::path::Path) -> Result<Source, Error> {
+    Source::from_file(path).map_err(|reason| Error::Io {
+        path: path.display().to_string(),
+        reason,
+    })
 }

@@ -174,6 +174,8 @@ pub fn read_at_most(r: impl std::io::Read, limit: u64) -> std::io::Result<Vec<u8
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+
     #[test]
     fn an_input_longer_than_the_limit_is_refused_after_the_limit() {
         assert_eq!(read_at_most(&b"(define)"[..], 8).unwrap(), b"(define)");
@@ -184,8 +186,6 @@ mod tests {
         let e = read_at_most(std::io::repeat(0), 1 << 20).unwrap_err();
         assert!(e.to_string().contains("longer than 1 MiB"), "{e}");
     }
-
-    use super::*;
 
     #[test]
     fn a_file_that_is_not_utf8_is_refused_with_the_place_of_its_bad_byte() {

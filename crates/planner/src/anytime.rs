@@ -77,8 +77,7 @@ pub fn solve_anytime(
     let mut i = 0;
     while end.is_none() {
         let bound = best.as_ref().map(|(_, c)| *c);
-        let left = crate::remaining(budget, t0);
-        let until = left.time.and_then(|t| Instant::now().checked_add(t));
+        let until = crate::deadline(budget, t0);
         let Some(mut engine) = iteration(i).build_until(task.clone(), bound, until) else {
             end = Some(Status::BudgetExhausted(Exhausted::Time));
             break;

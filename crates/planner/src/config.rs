@@ -218,6 +218,10 @@ impl std::str::FromStr for SearchConfig {
 
 #[cfg(test)]
 mod tests {
+    use super::*;
+    use crate::search::{run, Budget, Exhausted, Status};
+    use crate::testing::{names, TaskBuilder};
+
     #[test]
     fn a_search_is_read_from_a_preset_name_or_its_json() {
         let lama: SearchConfig = "lama-first".parse().unwrap();
@@ -238,10 +242,6 @@ mod tests {
             .to_string();
         assert!(e.starts_with("invalid JSON search configuration"), "{e}");
     }
-
-    use super::*;
-    use crate::search::{run, Budget, Exhausted, Status};
-    use crate::testing::{names, TaskBuilder};
 
     #[test]
     fn a_deadline_that_passes_while_the_heuristics_are_set_up_gives_no_engine() {

@@ -103,8 +103,7 @@ pub fn ground_task_until(
     problem: &pddl::Problem,
     deadline: Option<Instant>,
 ) -> Result<Task, PlanError> {
-    let passed = || deadline.is_some_and(|d| Instant::now() >= d);
-    if passed() {
+    if deadline.is_some_and(|d| Instant::now() >= d) {
         return Err(PlanError::OutOfTime);
     }
     let norm = normalize::normalize(domain, problem)?;
@@ -136,7 +135,7 @@ fn within_time(
 }
 
 /// When a run that began at `t0` must end.
-fn deadline(budget: &Budget, t0: Instant) -> Option<Instant> {
+pub(crate) fn deadline(budget: &Budget, t0: Instant) -> Option<Instant> {
     budget.time.and_then(|t| t0.checked_add(t))
 }
 

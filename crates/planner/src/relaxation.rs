@@ -5,9 +5,10 @@
 //! true in a state exactly when `f` is false. For a basic fact, `¬f` is added by the
 //! operators that delete `f`. For a derived fact, `¬f` holds when every rule for `f`
 //! has a false body literal, so its rules are the products of the negated body literals
-//! (as Fast Downward's negated axioms); when that product is too large or `f` is
-//! defined recursively, `¬f` is treated as always reachable, which keeps the relaxation
-//! an over-approximation (no false dead ends).
+//! (as Fast Downward's negated axioms). A rule through which `f` depends on itself is
+//! taken as false for free, and when the product is too large `¬f` is treated as
+//! always reachable: both keep the relaxation an over-approximation (no false dead
+//! ends).
 
 use crate::deadline::Deadline;
 use crate::state::Bits;
