@@ -358,14 +358,19 @@ impl Relaxed {
             let pre = &self.pre[self.pre_start[u] as usize..self.pre_start[u + 1] as usize];
             stack.extend_from_slice(pre);
             let op = self.effs[e].1;
-            if op != NO_OP && !self.op_marked[op as usize] {
+            if op == NO_OP {
+                continue;
+            }
+            if !self.op_marked[op as usize] {
                 self.op_marked[op as usize] = true;
                 marked_ops.push(op);
                 total += self.op_cost[op as usize];
-                if let Some(p) = preferred.as_deref_mut() {
-                    if pre.iter().all(|&q| self.relaxation.holds(q, state)) {
-                        p.push(op);
-                    }
+            }
+            // As Fast Downward's h_FF: an operator is preferred when any of its unary
+            // operators in the relaxed plan (one per conditional effect) is applicable.
+            if let Some(p) = preferred.as_deref_mut() {
+                if pre.iter().all(|&q| self.relaxation.holds(q, state)) {
+                    p.push(op);
                 }
             }
         }
@@ -492,6 +497,28 @@ mod tests {
         h.evaluate(&state(&t, &["(b)"]), 1, Some(&mut preferred));
         preferred.sort_unstable();
         assert_eq!(names(&t, &preferred), ["(b-g1)", "(b-g2)"]);
+    }
+
+    #[test]
+    fn an_operator_is_preferred_when_any_of_its_effects_in_the_relaxed_plan_is_applicable() {
+        // (toggle) is in the relaxed plan twice: for g2 through its effect that needs
+        // the key (not applicable yet) and for g1 through its plain one (applicable).
+        let t = TaskBuilder::new(&["(s)", "(k)", "(g1)", "(g2)"], &[])
+            .op("(toggle)", 1, &["(s)"], &["(g1)"], &[])
+            .when(&["(k)"], "(g2)", true)
+            .op("(key)", 1, &["(s)"], &["(k)"], &[])
+            .init(&["(s)"])
+            .goal(&["(g1)", "(g2)"], &[])
+            .build();
+        let t = Arc::new(t);
+        let mut h = Relaxed::new(t.clone(), RelaxedKind::Ff, CostType::Normal);
+        let mut preferred = Vec::new();
+        assert_eq!(
+            h.evaluate(&state(&t, &["(s)"]), 0, Some(&mut preferred)),
+            Some(2)
+        );
+        preferred.sort_unstable();
+        assert_eq!(names(&t, &preferred), ["(toggle)", "(key)"]);
     }
 
     #[test]
