@@ -5,7 +5,9 @@
 //! whose preconditions are reachable in the delete relaxation without the landmark;
 //! preconditions they all share are landmarks ordered greedy-necessarily before it, and
 //! preconditions of one predicate that every first achiever has form a disjunctive
-//! landmark (at most four facts). The heuristic counts the landmarks not yet reached on
+//! landmark (at most four facts, none a landmark itself, none in another disjunctive
+//! landmark; one whose fact is later found to be a landmark becomes that fact, as in
+//! Fast Downward's `lm_rhw`). The heuristic counts the landmarks not yet reached on
 //! the path to a state plus those reached but needed again (false now, and a goal or
 //! greedy-necessary for an unreached landmark); it is path-dependent, so reached sets
 //! are stored per state.
@@ -64,6 +66,8 @@ struct Generator {
     predicate: Vec<u32>,
     graph: Vec<Landmark>,
     by_key: FxHashMap<Vec<FactId>, u32>,
+    /// The disjunctive landmark each fact belongs to, if any.
+    in_disjunction: FxHashMap<FactId, u32>,
 }
 
 impl LandmarkGraph {
@@ -136,6 +140,7 @@ impl Generator {
             predicate,
             graph: Vec::new(),
             by_key: FxHashMap::default(),
+            in_disjunction: FxHashMap::default(),
         }
     }
 
@@ -147,12 +152,7 @@ impl Generator {
             return (id, false);
         }
         let id = self.graph.len() as u32;
-        let mut achievers: Vec<OpId> = facts
-            .iter()
-            .flat_map(|&f| self.adders[f as usize].iter().filter_map(|a| a.op))
-            .collect();
-        achievers.sort_unstable();
-        achievers.dedup();
+        let achievers = self.achievers_of(&facts);
         self.by_key.insert(facts.clone(), id);
         self.graph.push(Landmark {
             facts,
@@ -161,6 +161,41 @@ impl Generator {
             ..Landmark::default()
         });
         (id, true)
+    }
+
+    /// The operators adding one of `facts`, in id order.
+    fn achievers_of(&self, facts: &[FactId]) -> Vec<OpId> {
+        let mut achievers: Vec<OpId> = facts
+            .iter()
+            .flat_map(|&f| self.adders[f as usize].iter().filter_map(|a| a.op))
+            .collect();
+        achievers.sort_unstable();
+        achievers.dedup();
+        achievers
+    }
+
+    /// The simple landmark `p`, found or added; whether it is to be backchained from.
+    /// A disjunctive landmark holding `p` becomes `p`, as in Fast Downward's RHW: its
+    /// orderings before other landmarks are dropped (they held for the disjunction,
+    /// not for `p` alone), and it is backchained from again.
+    fn add_simple(&mut self, p: FactId) -> (u32, bool) {
+        if let Some(&id) = self.by_key.get(&vec![p]) {
+            return (id, false);
+        }
+        let Some(&d) = self.in_disjunction.get(&p) else {
+            return self.add(vec![p], false);
+        };
+        let old = std::mem::replace(&mut self.graph[d as usize].facts, vec![p]);
+        self.by_key.remove(&old);
+        self.by_key.insert(vec![p], d);
+        for f in &old {
+            self.in_disjunction.remove(f);
+        }
+        self.graph[d as usize].achievers = self.achievers_of(&[p]);
+        for lm in &mut self.graph {
+            lm.parents.retain(|&q| q != d);
+        }
+        (d, true)
     }
 
     /// Facts reachable in the delete relaxation when no achiever of `excluded` is used.
@@ -238,7 +273,7 @@ impl Generator {
             }
             let disjunctions = self.disjunctions(&first, &shared);
             for p in shared.into_iter().filter(|p| !facts.contains(p)) {
-                let (id, new) = self.add(vec![p], false);
+                let (id, new) = self.add_simple(p);
                 self.order(id, l);
                 if new {
                     queue.push(id);
@@ -248,7 +283,18 @@ impl Generator {
                 if d.iter().any(|&f| self.by_key.contains_key(&vec![f])) {
                     continue;
                 }
+                // As Fast Downward's RHW: a disjunction that overlaps another one
+                // without being it is not added.
+                let known = self.by_key.contains_key(&d);
+                if !known && d.iter().any(|f| self.in_disjunction.contains_key(f)) {
+                    continue;
+                }
                 let (id, new) = self.add(d, false);
+                if new {
+                    for &f in &self.graph[id as usize].facts {
+                        self.in_disjunction.insert(f, id);
+                    }
+                }
                 self.order(id, l);
                 if new {
                     queue.push(id);
@@ -552,6 +598,61 @@ mod tests {
             ]
         );
         assert_eq!(names(&t, &g.landmarks[1].achievers), ["(bc)", "(bd)"]);
+    }
+
+    #[test]
+    fn a_disjunction_overlapping_another_is_not_a_landmark() {
+        let facts = ["(at a)", "(at c)", "(at d)", "(at e)", "(g1)", "(g2)"];
+        let t = TaskBuilder::new(&facts, &[])
+            .op("(ac)", 1, &["(at a)"], &["(at c)"], &[])
+            .op("(ad)", 1, &["(at a)"], &["(at d)"], &[])
+            .op("(ae)", 1, &["(at a)"], &["(at e)"], &[])
+            .op("(cg1)", 1, &["(at c)"], &["(g1)"], &[])
+            .op("(dg1)", 1, &["(at d)"], &["(g1)"], &[])
+            .op("(dg2)", 1, &["(at d)"], &["(g2)"], &[])
+            .op("(eg2)", 1, &["(at e)"], &["(g2)"], &[])
+            .init(&["(at a)"])
+            .goal(&["(g1)", "(g2)"], &[])
+            .build();
+        let g = LandmarkGraph::generate(&t);
+        // (at d)|(at e) would share (at d) with (at c)|(at d): Fast Downward's RHW
+        // leaves it out, and so do we.
+        assert_eq!(
+            described(&t, &g),
+            [
+                "(g1) (goal) after [(at c)|(at d)]",
+                "(g2) (goal) after []",
+                "(at c)|(at d) after [(at a)]",
+                "(at a) after []",
+            ]
+        );
+    }
+
+    #[test]
+    fn a_disjunction_with_a_fact_found_to_be_a_landmark_becomes_that_fact() {
+        let facts = ["(at a)", "(at c)", "(at d)", "(g1)", "(g2)"];
+        let t = TaskBuilder::new(&facts, &[])
+            .op("(ac)", 1, &["(at a)"], &["(at c)"], &[])
+            .op("(ad)", 1, &["(at a)"], &["(at d)"], &[])
+            .op("(cg1)", 1, &["(at c)"], &["(g1)"], &[])
+            .op("(dg1)", 1, &["(at d)"], &["(g1)"], &[])
+            .op("(dg2)", 1, &["(at d)"], &["(g2)"], &[])
+            .init(&["(at a)"])
+            .goal(&["(g1)", "(g2)"], &[])
+            .build();
+        let g = LandmarkGraph::generate(&t);
+        // g1 first gives (at c)|(at d); g2 then needs (at d) itself. The ordering
+        // before g1 held for the disjunction only, so it goes.
+        assert_eq!(
+            described(&t, &g),
+            [
+                "(g1) (goal) after []",
+                "(g2) (goal) after [(at d)]",
+                "(at d) after [(at a)]",
+                "(at a) after []",
+            ]
+        );
+        assert_eq!(names(&t, &g.landmarks[2].achievers), ["(ad)"]);
     }
 
     #[test]
