@@ -290,13 +290,11 @@ impl Generator {
                     continue;
                 }
                 let (id, new) = self.add(d, false);
+                self.order(id, l);
                 if new {
                     for &f in &self.graph[id as usize].facts {
                         self.in_disjunction.insert(f, id);
                     }
-                }
-                self.order(id, l);
-                if new {
                     queue.push(id);
                 }
             }
