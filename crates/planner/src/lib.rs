@@ -24,6 +24,7 @@ pub mod anytime;
 pub mod axioms;
 pub mod config;
 mod deadline;
+mod dominance;
 pub mod engines;
 pub mod error;
 pub mod ground;

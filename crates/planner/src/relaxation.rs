@@ -12,7 +12,7 @@
 
 use crate::deadline::Deadline;
 use crate::state::Bits;
-use crate::task::{FactId, OpId, Task};
+use crate::task::{Cost, FactId, OpId, Task};
 use rustc_hash::FxHashMap;
 use std::time::Instant;
 
@@ -29,6 +29,10 @@ pub struct Unary {
     /// The operator it comes from; `None` for axioms and negated axioms.
     pub op: Option<OpId>,
 }
+
+/// Unary operators with more preconditions than this are tested for dominance
+/// against exact duplicates only ([`Relaxation::undominated`]).
+pub const MAX_PRECONDITIONS_TO_TEST: usize = 5;
 
 /// The relaxed task.
 #[derive(Clone, Debug, Default)]
@@ -82,6 +86,18 @@ impl Relaxation {
         r.goal.sort_unstable();
         r.goal.dedup();
         (!deadline.passed_now()).then_some(r)
+    }
+
+    /// Which unary operators no other dominates, as Fast Downward's
+    /// `RelaxationHeuristic::simplify`: `o1` dominates `o2` when both add the same
+    /// fact, `pre(o1) ⊆ pre(o2)` and `cost(o1) ≤ cost(o2)`, one of the two strictly
+    /// or, both equal, `o1` comes first. A dominated operator never gives a cheaper
+    /// relaxed path, so h_max and h_add keep their values without it; only ties
+    /// between supporters change. Operators with more than
+    /// [`MAX_PRECONDITIONS_TO_TEST`] preconditions are tested against exact
+    /// duplicates only (their subsets are too many). `cost` is each operator's cost.
+    pub fn undominated(&self, cost: &[Cost]) -> Vec<bool> {
+        crate::dominance::undominated(&self.unary, self.num_facts(), cost)
     }
 
     /// The complement of `f`, created (and queued for its rules) on first use.
@@ -389,6 +405,35 @@ mod tests {
             .collect();
         out.sort();
         out
+    }
+
+    #[test]
+    fn a_unary_operator_is_dominated_by_a_cheaper_or_equal_one_with_fewer_preconditions() {
+        let t = TaskBuilder::new(&["(x)", "(y)", "(z)", "(g)"], &[])
+            .op("(a)", 2, &["(x)"], &["(g)"], &[])
+            .op("(more-pre)", 2, &["(x)", "(y)"], &["(g)"], &[])
+            .op("(cheaper)", 1, &["(x)", "(y)"], &["(g)"], &[])
+            .op("(again)", 2, &["(x)"], &["(g)"], &[])
+            .op("(dearer-no-pre)", 3, &[], &["(g)"], &[])
+            .op("(other-effect)", 2, &["(x)", "(y)"], &["(z)"], &[])
+            .goal(&["(g)"], &[])
+            .build();
+        let r = Relaxation::new(&t);
+        let cost: Vec<Cost> = r
+            .unary
+            .iter()
+            .map(|u| t.operators[u.op.unwrap() as usize].cost)
+            .collect();
+        let keep = r.undominated(&cost);
+        let mut kept: Vec<&str> = (r.unary.iter().zip(&keep))
+            .filter(|(_, &k)| k)
+            .map(|(u, _)| t.operators[u.op.unwrap() as usize].name.as_str())
+            .collect();
+        kept.sort_unstable();
+        assert_eq!(
+            kept,
+            ["(a)", "(cheaper)", "(dearer-no-pre)", "(other-effect)"]
+        );
     }
 
     #[test]

@@ -208,13 +208,16 @@ impl Relaxed {
         Some(h)
     }
 
-    /// Groups the relaxation's unary operators by (preconditions, cost).
+    /// Groups the relaxation's undominated unary operators by (preconditions, cost).
     fn group(&mut self, relaxation: &Relaxation) {
         type Key<'a> = (&'a [FactId], Cost);
         let mut groups: rustc_hash::FxHashMap<Key, Vec<(FactId, OpId)>> = Default::default();
         let mut order: Vec<Key> = Vec::new();
-        for u in &relaxation.unary {
-            let c = u.op.map_or(0, |o| self.op_cost[o as usize]);
+        let costs: Vec<Cost> = (relaxation.unary.iter())
+            .map(|u| u.op.map_or(0, |o| self.op_cost[o as usize]))
+            .collect();
+        let keep = relaxation.undominated(&costs);
+        for ((u, &c), _) in (relaxation.unary.iter().zip(&costs).zip(&keep)).filter(|(_, &k)| k) {
             let key = (u.pre.as_slice(), c);
             let entry = groups.entry(key).or_insert_with(|| {
                 order.push(key);
@@ -519,6 +522,24 @@ mod tests {
         );
         preferred.sort_unstable();
         assert_eq!(names(&t, &preferred), ["(toggle)", "(key)"]);
+    }
+
+    #[test]
+    fn a_dominated_achiever_never_supports_the_relaxed_plan() {
+        // (wide) needs more than (narrow) for the same fact at the same cost and comes
+        // first, so without the dominance test it would be the supporter of (g).
+        let t = TaskBuilder::new(&["(x)", "(y)", "(g)"], &[])
+            .op("(wide)", 1, &["(x)", "(y)"], &["(g)"], &[])
+            .op("(narrow)", 1, &["(x)"], &["(g)"], &[])
+            .init(&["(x)", "(y)"])
+            .goal(&["(g)"], &[])
+            .build();
+        let t = Arc::new(t);
+        let mut h = Relaxed::new(t.clone(), RelaxedKind::Ff, CostType::Normal);
+        let mut preferred = Vec::new();
+        let s = state(&t, &["(x)", "(y)"]);
+        assert_eq!(h.evaluate(&s, 0, Some(&mut preferred)), Some(1));
+        assert_eq!(names(&t, &preferred), ["(narrow)"]);
     }
 
     #[test]
