@@ -7,12 +7,16 @@
 //! preconditions of one predicate that every first achiever has form a disjunctive
 //! landmark (at most four facts, none a landmark itself, none in another disjunctive
 //! landmark; one whose fact is later found to be a landmark becomes that fact, as in
-//! Fast Downward's `lm_rhw`). The heuristic counts the landmarks not yet reached on
+//! Fast Downward's `lm_rhw`). A simple landmark's group of mutually exclusive facts
+//! adds, as `lm_rhw`'s lookahead does, every fact of the group that all transition
+//! paths from the initial fact to it pass through (module `dtg`). The heuristic counts the landmarks not yet reached on
 //! the path to a state plus those reached but needed again (false now, and a goal or
 //! greedy-necessary for an unreached landmark); it is path-dependent, so reached sets
 //! are stored per state.
 
+use super::dtg::Groups;
 use crate::heuristic::{CostType, Heuristic};
+use crate::mutex::Mutexes;
 use crate::relaxation::Relaxation;
 use crate::state::{Bits, StateId};
 use crate::successor::applicable;
@@ -68,6 +72,8 @@ struct Generator {
     by_key: FxHashMap<Vec<FactId>, u32>,
     /// The disjunctive landmark each fact belongs to, if any.
     in_disjunction: FxHashMap<FactId, u32>,
+    /// Mutex groups and their transitions, for the lookahead.
+    groups: Groups,
 }
 
 impl LandmarkGraph {
@@ -79,7 +85,8 @@ impl LandmarkGraph {
     /// [`LandmarkGraph::generate`], giving up (`None`) once `until` has passed.
     pub fn generate_until(task: &Task, until: Option<Instant>) -> Option<Self> {
         let relaxation = Relaxation::new_until(task, until)?;
-        let mut g = Generator::new(task, &relaxation);
+        let mutexes = Mutexes::compute(task);
+        let mut g = Generator::new(task, &relaxation, Groups::new(task, &mutexes));
         g.run(until)?;
         let mut landmarks = g.graph;
         for i in 0..landmarks.len() {
@@ -87,7 +94,7 @@ impl LandmarkGraph {
                 landmarks[p as usize].children.push(i as u32);
             }
         }
-        super::reasonable::add_reasonable_orders(task, &relaxation, &mut landmarks);
+        super::reasonable::add_reasonable_orders(task, &relaxation, &mutexes, &mut landmarks);
         Some(LandmarkGraph {
             landmarks,
             relaxation,
@@ -96,7 +103,7 @@ impl LandmarkGraph {
 }
 
 impl Generator {
-    fn new(task: &Task, relaxation: &Relaxation) -> Self {
+    fn new(task: &Task, relaxation: &Relaxation, groups: Groups) -> Self {
         let n = relaxation.num_facts();
         let mut adders: Vec<Vec<Achiever>> = (0..n).map(|_| Vec::new()).collect();
         let mut entries = Vec::new();
@@ -141,6 +148,7 @@ impl Generator {
             graph: Vec::new(),
             by_key: FxHashMap::default(),
             in_disjunction: FxHashMap::default(),
+            groups,
         }
     }
 
@@ -277,6 +285,16 @@ impl Generator {
                 self.order(id, l);
                 if new {
                     queue.push(id);
+                }
+            }
+            // Facts every transition path to the landmark passes (ordered naturally
+            // before it, which the count does not use: no greedy-necessary order).
+            if let [d] = facts[..] {
+                for p in self.groups.lookahead(d, &reach) {
+                    let (id, new) = self.add_simple(p);
+                    if new {
+                        queue.push(id);
+                    }
                 }
             }
             for d in disjunctions {
@@ -570,6 +588,34 @@ mod tests {
                 "(at c) after [(at b)]",
                 "(at b) after [(at a)]",
                 "(at a) after []",
+            ]
+        );
+    }
+
+    #[test]
+    fn a_fact_every_transition_path_passes_is_a_landmark() {
+        // p goes a → b, then through one of two different places to c: no precondition
+        // is shared by both achievers of (at-c p), nor are theirs of one predicate, but
+        // every path of p's places passes (at-b p).
+        let t = TaskBuilder::new(
+            &["(at-a p)", "(at-b p)", "(via1 p)", "(via2 p)", "(at-c p)"],
+            &[],
+        )
+        .op("(ab)", 1, &["(at-a p)"], &["(at-b p)"], &["(at-a p)"])
+        .op("(b1)", 1, &["(at-b p)"], &["(via1 p)"], &["(at-b p)"])
+        .op("(b2)", 1, &["(at-b p)"], &["(via2 p)"], &["(at-b p)"])
+        .op("(1c)", 1, &["(via1 p)"], &["(at-c p)"], &["(via1 p)"])
+        .op("(2c)", 1, &["(via2 p)"], &["(at-c p)"], &["(via2 p)"])
+        .init(&["(at-a p)"])
+        .goal(&["(at-c p)"], &[])
+        .build();
+        let g = LandmarkGraph::generate(&t);
+        assert_eq!(
+            described(&t, &g),
+            [
+                "(at-c p) (goal) after []",
+                "(at-b p) after [(at-a p)]",
+                "(at-a p) after []",
             ]
         );
     }

@@ -1,6 +1,7 @@
 //! Heuristic implementations, one per file.
 
 mod blind;
+mod dtg;
 mod goal_count;
 mod landmarks;
 mod reasonable;

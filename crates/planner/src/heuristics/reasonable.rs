@@ -23,7 +23,7 @@ const MAX_TESTS: usize = 1_000_000;
 struct Orders<'a> {
     task: &'a Task,
     relaxation: &'a Relaxation,
-    mutexes: Mutexes,
+    mutexes: &'a Mutexes,
     landmarks: &'a [Landmark],
     /// Per landmark: facts every achiever adds, and facts every achiever deletes
     /// (complements included), for single-fact landmarks with achievers.
@@ -35,10 +35,11 @@ struct Orders<'a> {
 pub(crate) fn add_reasonable_orders(
     task: &Task,
     relaxation: &Relaxation,
+    mutexes: &Mutexes,
     landmarks: &mut [Landmark],
 ) {
     let found = {
-        let o = Orders::new(task, relaxation, landmarks);
+        let o = Orders::new(task, relaxation, mutexes, landmarks);
         o.find()
     };
     for (b, parents) in found.into_iter().enumerate() {
@@ -47,11 +48,16 @@ pub(crate) fn add_reasonable_orders(
 }
 
 impl<'a> Orders<'a> {
-    fn new(task: &'a Task, relaxation: &'a Relaxation, landmarks: &'a [Landmark]) -> Self {
+    fn new(
+        task: &'a Task,
+        relaxation: &'a Relaxation,
+        mutexes: &'a Mutexes,
+        landmarks: &'a [Landmark],
+    ) -> Self {
         let mut o = Orders {
             task,
             relaxation,
-            mutexes: Mutexes::compute(task),
+            mutexes,
             landmarks,
             shared_adds: Vec::new(),
             shared_dels: Vec::new(),
