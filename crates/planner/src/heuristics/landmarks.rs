@@ -9,10 +9,10 @@
 //! landmark; one whose fact is later found to be a landmark becomes that fact, as in
 //! Fast Downward's `lm_rhw`). A simple landmark's group of mutually exclusive facts
 //! adds, as `lm_rhw`'s lookahead does, every fact of the group that all transition
-//! paths from the initial fact to it pass through (module `dtg`). The heuristic counts the landmarks not yet reached on
-//! the path to a state plus those reached but needed again (false now, and a goal or
-//! greedy-necessary for an unreached landmark); it is path-dependent, so reached sets
-//! are stored per state.
+//! paths from the initial fact to it pass through (module `dtg`). The heuristic
+//! counts the landmarks not yet reached on the path to a state plus those reached but
+//! needed again (false now, and a goal or greedy-necessary for an unreached
+//! landmark); it is path-dependent, so reached sets are stored per state.
 
 use super::dtg::Groups;
 use crate::heuristic::{CostType, Heuristic};

@@ -217,8 +217,13 @@ impl Relaxed {
             .map(|u| u.op.map_or(0, |o| self.op_cost[o as usize]))
             .collect();
         let keep = relaxation.undominated(&costs);
-        for ((u, &c), _) in (relaxation.unary.iter().zip(&costs).zip(&keep)).filter(|(_, &k)| k) {
-            let key = (u.pre.as_slice(), c);
+        for (i, u) in relaxation
+            .unary
+            .iter()
+            .enumerate()
+            .filter(|&(i, _)| keep[i])
+        {
+            let key = (u.pre.as_slice(), costs[i]);
             let entry = groups.entry(key).or_insert_with(|| {
                 order.push(key);
                 Vec::new()
