@@ -85,6 +85,7 @@ pub fn solve_anytime(
         // The set-up's time counts: the search gets what is left after it.
         let status = search::run(engine.as_mut(), &crate::remaining(budget, t0));
         stats.add(engine.stats());
+        let status = crate::shortened(&task, status, until);
         match status {
             Status::Solved(ops) => {
                 let cost = ops.iter().map(|&o| task.operators[o as usize].cost).sum();

@@ -25,6 +25,7 @@ pub mod axioms;
 pub mod config;
 mod deadline;
 mod dominance;
+pub mod elimination;
 pub mod engines;
 pub mod error;
 pub mod ground;
@@ -238,6 +239,7 @@ fn solve_task(
     );
     let t1 = Instant::now();
     let (status, stats) = search_levels(&task, config, budget, t0, layers);
+    let status = shortened(&task, status, deadline(budget, t0));
     tracing::debug!(
         status = ?status_name(&status),
         expanded = stats.expanded,
@@ -246,6 +248,25 @@ fn solve_task(
         "searched"
     );
     Ok(result_of(&task, status, stats, ground_time, t1.elapsed()))
+}
+
+/// `status` with a plan's redundant steps removed ([`elimination`]) as far as
+/// `until` allows.
+pub(crate) fn shortened(task: &Task, status: Status, until: Option<Instant>) -> Status {
+    match status {
+        Status::Solved(ops) => {
+            let t0 = Instant::now();
+            let kept = elimination::eliminate(task, &ops, until);
+            tracing::debug!(
+                steps = ops.len(),
+                kept = kept.len(),
+                seconds = t0.elapsed().as_secs_f64(),
+                "action elimination"
+            );
+            Status::Solved(kept)
+        }
+        other => other,
+    }
 }
 
 /// A short name of how a search ended, for logs.
