@@ -29,8 +29,10 @@ const INF: Cost = Cost::MAX / 4;
 const MAX_BUCKET_COST: Cost = 100;
 
 /// Costs from here on go to the heap (the sums of h_add can grow far past the
-/// operators' costs).
-const BUCKET_LIMIT: Cost = 1 << 22;
+/// operators' costs). The bucket vector grows to the largest cost pushed below it, so
+/// the limit bounds it to about 1.5 MB: at 2^22, quantum-layout p11's first evaluation
+/// spent 0.26 s growing a 100 MB vector of empty buckets.
+const BUCKET_LIMIT: Cost = 1 << 16;
 
 /// The exploration's priority queue: buckets for small integer costs (LIFO within a
 /// bucket, as Fast Downward's), a binary heap otherwise.
