@@ -8,17 +8,28 @@
 //! plan once and simulates the rest of it for each candidate step, so a pass costs
 //! O(n²) operator applications for a plan of n steps; passes repeat until one removes
 //! nothing. The result is a subsequence of the plan, valid whenever the plan is, and
-//! never costs more. A deadline stops the work between candidates, with what has been
-//! removed so far kept.
+//! never costs more. A deadline, or [`MAX_WORK`] in all, stops the work between
+//! candidates, with what has been removed so far kept.
 
 use crate::state::{words_for, Bits};
 use crate::successor::{applicable, is_goal, SuccessorGenerator};
 use crate::task::{OpId, Task};
 use std::time::Instant;
 
+/// The work one elimination may spend, in state words copied by operator
+/// applications (2^33: under a second here; visitall problem50's 3,002 steps over
+/// 79 words take two passes, 0.05 s, and a twelfth of it). The bound is on work, not
+/// time, so a run without a time limit still gives the same plan.
+pub const MAX_WORK: u64 = 1 << 33;
+
 /// `plan` (a valid plan of `task`) without its redundant steps, as far as `deadline`
-/// allows.
+/// and [`MAX_WORK`] allow.
 pub fn eliminate(task: &Task, plan: &[OpId], deadline: Option<Instant>) -> Vec<OpId> {
+    eliminate_within(task, plan, deadline, MAX_WORK)
+}
+
+/// [`eliminate`] with at most `work` state words copied.
+fn eliminate_within(task: &Task, plan: &[OpId], deadline: Option<Instant>, work: u64) -> Vec<OpId> {
     let succ = SuccessorGenerator::new(task);
     let mut plan = plan.to_vec();
     let mut init = vec![0u64; words_for(task.num_facts())];
@@ -30,7 +41,8 @@ pub fn eliminate(task: &Task, plan: &[OpId], deadline: Option<Instant>) -> Vec<O
     if !reaches_goal(task, &succ, &init, &plan) {
         return plan;
     }
-    while let Some(shorter) = one_pass(task, &succ, &init, &plan, deadline) {
+    let mut left = work;
+    while let Some(shorter) = one_pass(task, &succ, &init, &plan, deadline, &mut left) {
         plan = shorter;
     }
     plan
@@ -52,22 +64,26 @@ fn reaches_goal(task: &Task, succ: &SuccessorGenerator, state: &[u64], plan: &[O
 
 /// One pass over `plan` from `init`: the plan with each removable step (and the steps
 /// that needed it) removed in turn, or `None` where nothing could be removed or the
-/// deadline passed first.
+/// deadline passed first. Each candidate is charged its suffix's length times the
+/// state's words to `left`; none is tried once that would exceed it.
 fn one_pass(
     task: &Task,
     succ: &SuccessorGenerator,
     init: &[u64],
     plan: &[OpId],
     deadline: Option<Instant>,
+    left: &mut u64,
 ) -> Option<Vec<OpId>> {
     let mut plan = plan.to_vec();
     let mut removed_any = false;
     let (mut state, mut next, mut scratch) = (init.to_vec(), Vec::new(), Vec::new());
     let mut i = 0;
     while i < plan.len() {
-        if deadline.is_some_and(|d| Instant::now() >= d) {
+        let cost = ((plan.len() - i) * state.len()) as u64;
+        if cost > *left || deadline.is_some_and(|d| Instant::now() >= d) {
             break;
         }
+        *left -= cost;
         match without_step(task, succ, &state, &plan[i..]) {
             Some(rest) => {
                 plan.truncate(i);
@@ -128,12 +144,14 @@ mod tests {
             .build()
     }
 
-    fn eliminated(t: &Task, plan: &[&str]) -> Vec<String> {
-        let ops: Vec<OpId> = plan
-            .iter()
+    fn ids(t: &Task, plan: &[&str]) -> Vec<OpId> {
+        plan.iter()
             .map(|n| t.operators.iter().position(|o| o.name == *n).unwrap() as OpId)
-            .collect();
-        names(t, &eliminate(t, &ops, None))
+            .collect()
+    }
+
+    fn eliminated(t: &Task, plan: &[&str]) -> Vec<String> {
+        names(t, &eliminate(t, &ids(t, plan), None))
     }
 
     #[test]
@@ -152,6 +170,25 @@ mod tests {
         // A repeated step that changes nothing goes.
         let repeated = ["(take)", "(take)", "(go a b)", "(go b c)"];
         assert_eq!(eliminated(&t, &repeated), plan);
+    }
+
+    #[test]
+    fn the_work_bound_stops_the_pass_with_what_it_removed_so_far() {
+        let t = task();
+        let plan = ids(
+            &t,
+            &[
+                "(take)", "(take)", "(go a b)", "(go b a)", "(go a b)", "(go b c)",
+            ],
+        );
+        // The state is one word. Five are too few for the first candidate (a suffix
+        // of six steps); six remove the repeated take, and the detour is not reached.
+        assert_eq!(eliminate_within(&t, &plan, None, 5), plan);
+        assert_eq!(
+            names(&t, &eliminate_within(&t, &plan, None, 6)),
+            ["(take)", "(go a b)", "(go b a)", "(go a b)", "(go b c)"]
+        );
+        assert_eq!(names(&t, &eliminate(&t, &plan, None)).len(), 3);
     }
 
     #[test]
