@@ -39,6 +39,10 @@ const BUCKET_LIMIT: Cost = 1 << 16;
 #[derive(Default)]
 struct Queue {
     buckets: Vec<Vec<FactId>>,
+    /// Bit `c` is set while bucket `c` may hold entries, so that popping skips 64
+    /// empty buckets a word (h_add's sums leave long runs of them: on quantum-layout
+    /// p11 the scan bucket by bucket was a quarter of the search's time).
+    occupied: Vec<u64>,
     current: usize,
     /// One past the highest bucket pushed to since the last clear: clearing and
     /// popping never scan beyond it (the bucket vector keeps its largest size, which
@@ -57,6 +61,8 @@ impl Queue {
         for b in &mut self.buckets[from..to] {
             b.clear();
         }
+        let words = to.div_ceil(64).min(self.occupied.len());
+        self.occupied[..words].fill(0);
         self.current = 0;
         self.top = 0;
         self.heap.clear();
@@ -68,8 +74,10 @@ impl Queue {
             let c = c as usize;
             if c >= self.buckets.len() {
                 self.buckets.resize_with(c + 1, Vec::new);
+                self.occupied.resize(c / 64 + 1, 0);
             }
             self.buckets[c].push(f);
+            self.occupied[c / 64] |= 1 << (c % 64);
             self.top = self.top.max(c + 1);
         } else {
             if self.use_buckets {
@@ -88,6 +96,8 @@ impl Queue {
             self.heap
                 .extend(b.drain(..).map(|f| Reverse((c as Cost, f))));
         }
+        let words = to.div_ceil(64).min(self.occupied.len());
+        self.occupied[..words].fill(0);
         self.current = 0;
         self.top = 0;
     }
@@ -101,9 +111,24 @@ impl Queue {
             if let Some(f) = self.buckets[self.current].pop() {
                 return Some((self.current as Cost, f));
             }
-            self.current += 1;
+            self.occupied[self.current / 64] &= !(1 << (self.current % 64));
+            self.current = self.next_occupied(self.current);
         }
         None
+    }
+
+    /// The first bucket from `from` on whose bit is set, or `top` if none is.
+    fn next_occupied(&self, from: usize) -> usize {
+        let mut w = from / 64;
+        let mut bits = self.occupied[w] & (!0u64 << (from % 64));
+        while bits == 0 {
+            w += 1;
+            if w * 64 >= self.top {
+                return self.top;
+            }
+            bits = self.occupied[w];
+        }
+        (w * 64 + bits.trailing_zeros() as usize).min(self.top)
     }
 }
 const NO_OP: OpId = OpId::MAX;
@@ -266,7 +291,7 @@ impl Relaxed {
         self.counters = vec![Counter::default(); self.cost.len()];
     }
 
-    #[inline]
+    #[inline(always)]
     fn reach(&mut self, f: FactId, c: Cost, e: u32) {
         if c < self.fact_cost[f as usize] {
             self.fact_cost[f as usize] = c;
@@ -276,7 +301,7 @@ impl Relaxed {
     }
 
     /// Reaches every effect of group `u` at cost `c`.
-    #[inline]
+    #[inline(always)]
     fn fire(&mut self, u: usize, c: Cost) {
         for e in self.eff_start[u]..self.eff_start[u + 1] {
             let f = self.effs[e as usize].0;
@@ -603,6 +628,28 @@ mod tests {
         // The entries of before the clear are gone.
         assert_eq!(q.pop(), Some((2, 11)));
         assert_eq!(q.pop(), Some((BUCKET_LIMIT, 12)));
+        assert_eq!(q.pop(), None);
+    }
+
+    #[test]
+    fn the_buckets_pop_in_cost_order_across_long_empty_runs_and_lifo_within_one() {
+        let mut q = Queue {
+            use_buckets: true,
+            ..Queue::default()
+        };
+        for (c, f) in [(5000, 1), (63, 2), (64, 3), (0, 4), (64, 5), (5000, 6)] {
+            q.push(c, f);
+        }
+        assert_eq!(q.pop(), Some((0, 4)));
+        assert_eq!(q.pop(), Some((63, 2)));
+        // Pushed while popping, at the cost being popped: served before the rest.
+        q.push(63, 7);
+        assert_eq!(q.pop(), Some((63, 7)));
+        let rest: Vec<_> = std::iter::from_fn(|| q.pop()).collect();
+        assert_eq!(rest, [(64, 5), (64, 3), (5000, 6), (5000, 1)]);
+        q.clear();
+        q.push(130, 8);
+        assert_eq!(q.pop(), Some((130, 8)));
         assert_eq!(q.pop(), None);
     }
 }
