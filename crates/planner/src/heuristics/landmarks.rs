@@ -400,6 +400,14 @@ impl LandmarkCount {
                 .sum::<usize>(),
             "landmark graph"
         );
+        if tracing::enabled!(tracing::Level::TRACE) {
+            for (i, l) in ls.iter().enumerate() {
+                let facts: Vec<_> = (l.facts.iter())
+                    .map(|&f| graph.relaxation.fact_name(&task, f))
+                    .collect();
+                tracing::trace!(id = i, facts = %facts.join(" | "), goal = l.goal, parents = ?l.parents, "landmark");
+            }
+        }
         let cost = graph
             .landmarks
             .iter()
