@@ -4,6 +4,13 @@
 //! bounded by the best plan so far (paths that cost as much are pruned), the last
 //! weight repeated until no cheaper plan exists or the budget ends. Each cheaper plan
 //! is reported as it is found.
+//!
+//! Every plan a search finds is shortened by action elimination before it is
+//! reported, but the next search is bounded by what the search itself found, as
+//! Fast Downward's would be: bounded by the shortened cost, a weight can be left
+//! with no plan it finds in time (blocks 12-0: the first plan's 102 steps shortened
+//! to 50, then weight 5 found none below 50 in 30 s, where the searches' own costs
+//! lead down to 34).
 
 use crate::config::{HeuristicKind, SearchConfig};
 use crate::heuristic::CostType;
@@ -69,6 +76,7 @@ pub fn solve_anytime(
     let t1 = Instant::now();
     let mut stats = Stats::default();
     let mut best: Option<(Vec<u32>, Cost)> = None;
+    let mut bound: Option<Cost> = None;
     let mut end = if task.goal_reachable {
         None
     } else {
@@ -76,7 +84,6 @@ pub fn solve_anytime(
     };
     let mut i = 0;
     while end.is_none() {
-        let bound = best.as_ref().map(|(_, c)| *c);
         let until = crate::deadline(budget, t0);
         let Some(mut engine) = iteration(i).build_until(task.clone(), bound, until) else {
             end = Some(Status::BudgetExhausted(Exhausted::Time));
@@ -85,21 +92,29 @@ pub fn solve_anytime(
         // The set-up's time counts: the search gets what is left after it.
         let status = search::run(engine.as_mut(), &crate::remaining(budget, t0));
         stats.add(engine.stats());
-        let status = crate::shortened(&task, status, until);
-        match status {
+        let cost_of =
+            |ops: &[u32]| -> Cost { ops.iter().map(|&o| task.operators[o as usize].cost).sum() };
+        if let Status::Solved(ops) = &status {
+            bound = Some(cost_of(ops));
+        }
+        match crate::shortened(&task, status, until) {
             Status::Solved(ops) => {
-                let cost = ops.iter().map(|&o| task.operators[o as usize].cost).sum();
-                on_plan(&AnytimePlan {
-                    plan: crate::plan_steps(&task, &ops),
-                    cost: task.unscale(cost),
-                    iteration: i,
-                    at: t0.elapsed(),
-                });
-                best = Some((ops, cost));
+                let cost = cost_of(&ops);
+                if best.as_ref().is_none_or(|(_, b)| cost < *b) {
+                    on_plan(&AnytimePlan {
+                        plan: crate::plan_steps(&task, &ops),
+                        cost: task.unscale(cost),
+                        iteration: i,
+                        at: t0.elapsed(),
+                    });
+                    best = Some((ops, cost));
+                }
             }
             // No (cheaper) plan at this weight: the next weight, or done after weight 1
             // (as Fast Downward's lama, which moves on to the next weight).
-            Status::Unsolvable if best.is_none() || i >= WEIGHTS.len() => end = Some(status),
+            status @ Status::Unsolvable if best.is_none() || i >= WEIGHTS.len() => {
+                end = Some(status)
+            }
             Status::Unsolvable => {}
             exhausted => end = Some(exhausted),
         }

@@ -482,6 +482,24 @@ fn anytime_plans_get_cheaper_validate_and_reach_the_optimum_on_small_tasks() {
 }
 
 #[test]
+fn anytime_goes_on_below_a_first_plan_that_action_elimination_shortened() {
+    // The first search's 102 steps shorten to 50; bounded by 50, weight 5 finds no
+    // plan in millions of expansions, bounded by its own 102 it goes on down to 34.
+    let (d, p) = bench("blocks/probBLOCKS-12-0");
+    let mut found = Vec::new();
+    let budget = Budget {
+        expansions: Some(200_000),
+        ..Budget::default()
+    };
+    let r = planner::solve_anytime(&d, &p, &budget, &mut |a| found.push(a.cost)).unwrap();
+    let Outcome::Solved { cost, .. } = r.outcome else {
+        panic!("{:?}", r.outcome)
+    };
+    assert!(found.len() >= 2 && found[0] <= 50.0, "{found:?}");
+    assert!(cost <= 36.0, "{found:?}");
+}
+
+#[test]
 fn the_time_limit_holds_over_grounding_that_would_not_end() {
     // 40^6 groundings of `big`: hours of grounding and more memory than any machine.
     let objects: Vec<String> = (0..40).map(|i| format!("o{i}")).collect();
