@@ -372,6 +372,10 @@ pub struct LandmarkCount {
     has_reached: Vec<bool>,
     pending: Option<(StateId, StateId)>,
     preferred: bool,
+    /// Scratch of an evaluation: the landmarks that hold in the state, and the state's
+    /// reached set.
+    holding: Vec<u64>,
+    reached_here: Vec<u64>,
 }
 
 impl LandmarkCount {
@@ -431,6 +435,8 @@ impl LandmarkCount {
             has_reached: Vec::new(),
             pending: None,
             preferred,
+            holding: vec![0; words],
+            reached_here: vec![0; words],
         })
     }
 
@@ -493,31 +499,42 @@ impl Heuristic for LandmarkCount {
                 }
             }
         }
+        let mut holding = std::mem::take(&mut self.holding);
+        holding.fill(0);
         for l in 0..n {
             if self.holds(l, state) {
-                self.reached[at..at + w].set_bit(l as u32);
+                holding.set_bit(l as u32);
             }
         }
+        for (r, h) in self.reached[at..at + w].iter_mut().zip(&holding) {
+            *r |= h;
+        }
         self.has_reached[id as usize] = true;
-        let reached = self.reached[at..at + w].to_vec();
+        let mut reached = std::mem::take(&mut self.reached_here);
+        reached.copy_from_slice(&self.reached[at..at + w]);
         let mut h = 0;
         let mut interesting = Vec::new();
+        let wants_preferred = preferred.is_some();
         for l in 0..n {
             let lm = &self.graph.landmarks[l];
             if !reached.bit(l as u32) {
                 h += self.cost[l];
-                if lm.parents.iter().all(|&p| reached.bit(p)) {
+                if wants_preferred && lm.parents.iter().all(|&p| reached.bit(p)) {
                     interesting.push(l);
                 }
-            } else if !self.holds(l, state)
+            } else if !holding.bit(l as u32)
                 && (lm.goal || lm.children.iter().any(|&c| !reached.bit(c)))
             {
                 h += self.cost[l];
-                interesting.push(l);
+                if wants_preferred {
+                    interesting.push(l);
+                }
             } else if lm.reasonable.iter().any(|&p| !reached.bit(p)) {
                 h += self.cost[l];
             }
         }
+        self.holding = holding;
+        self.reached_here = reached;
         if let Some(pref) = preferred {
             for l in interesting {
                 for &o in &self.graph.landmarks[l].achievers {

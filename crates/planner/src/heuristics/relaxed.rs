@@ -68,7 +68,7 @@ impl Queue {
         self.heap.clear();
     }
 
-    #[inline]
+    #[inline(always)]
     fn push(&mut self, c: Cost, f: FactId) {
         if self.use_buckets && c < BUCKET_LIMIT {
             let c = c as usize;
@@ -80,11 +80,18 @@ impl Queue {
             self.occupied[c / 64] |= 1 << (c % 64);
             self.top = self.top.max(c + 1);
         } else {
-            if self.use_buckets {
-                self.spill();
-            }
-            self.heap.push(Reverse((c, f)));
+            self.push_to_heap(c, f);
         }
+    }
+
+    /// [`Queue::push`] of a cost the buckets do not take (kept out of line, so that
+    /// the bucket path inlines small).
+    #[inline(never)]
+    fn push_to_heap(&mut self, c: Cost, f: FactId) {
+        if self.use_buckets {
+            self.spill();
+        }
+        self.heap.push(Reverse((c, f)));
     }
 
     /// Moves what the buckets hold into the heap, which serves from now on.
@@ -133,6 +140,10 @@ impl Queue {
 }
 const NO_OP: OpId = OpId::MAX;
 
+/// The bit of a `precond_of` entry marking a group with a single precondition (most
+/// of the unary operators of conditional effects: rubiks-cube's are all such).
+const SINGLE: u32 = 1 << 31;
+
 /// Per-evaluation state of a unary operator, valid only when `stamp` is the current
 /// generation (so an evaluation resets only what it touches).
 #[derive(Clone, Copy, Default)]
@@ -157,6 +168,8 @@ pub struct Relaxed {
     eff_group: Vec<u32>,
     op_cost: Vec<Cost>,
     precond_of_start: Vec<u32>,
+    /// The groups each fact is a precondition of; [`SINGLE`] marks a group with that
+    /// one precondition, which fires at once without its counter.
     precond_of: Vec<u32>,
     // Scratch, reset per evaluation.
     fact_cost: Vec<Cost>,
@@ -170,6 +183,10 @@ pub struct Relaxed {
     fact_marked: Vec<bool>,
     is_goal: Vec<bool>,
     scratch_facts: Vec<FactId>,
+    /// The relaxed plan's scratch: facts to support, facts and operators marked.
+    plan_stack: Vec<FactId>,
+    marked_facts: Vec<FactId>,
+    marked_ops: Vec<OpId>,
 }
 
 impl Relaxed {
@@ -213,6 +230,9 @@ impl Relaxed {
             fact_marked: vec![false; n],
             is_goal: vec![false; n],
             scratch_facts: Vec::new(),
+            plan_stack: Vec::new(),
+            marked_facts: Vec::new(),
+            marked_ops: Vec::new(),
             relaxation: Relaxation::default(),
         };
         for &g in &relaxation.goal {
@@ -284,7 +304,8 @@ impl Relaxed {
         for u in 0..self.cost.len() {
             for k in self.pre_start[u]..self.pre_start[u + 1] {
                 let f = self.pre[k as usize] as usize;
-                self.precond_of[count[f] as usize] = u as u32;
+                let single = self.pre_start[u + 1] - self.pre_start[u] == 1;
+                self.precond_of[count[f] as usize] = u as u32 | if single { SINGLE } else { 0 };
                 count[f] += 1;
             }
         }
@@ -353,7 +374,13 @@ impl Relaxed {
                 self.precond_of_start[f as usize + 1],
             );
             for k in s..e {
-                let u = self.precond_of[k as usize] as usize;
+                let entry = self.precond_of[k as usize];
+                if entry & SINGLE != 0 {
+                    let u = (entry & !SINGLE) as usize;
+                    self.fire(u, (c + self.cost[u]).min(INF));
+                    continue;
+                }
+                let u = entry as usize;
                 let gen = self.generation;
                 let st = &mut self.counters[u];
                 if st.stamp != gen {
@@ -379,9 +406,11 @@ impl Relaxed {
     /// Marks a relaxed plan from the supporters; returns its cost.
     fn relaxed_plan(&mut self, state: &[u64], mut preferred: Option<&mut Vec<OpId>>) -> Cost {
         let mut total = 0;
-        let mut stack: Vec<FactId> = self.relaxation.goal.clone();
-        let mut marked_facts = Vec::new();
-        let mut marked_ops = Vec::new();
+        let mut stack = std::mem::take(&mut self.plan_stack);
+        let mut marked_facts = std::mem::take(&mut self.marked_facts);
+        let mut marked_ops = std::mem::take(&mut self.marked_ops);
+        stack.clear();
+        stack.extend_from_slice(&self.relaxation.goal);
         while let Some(f) = stack.pop() {
             if self.fact_marked[f as usize] || self.relaxation.holds(f, state) {
                 continue;
@@ -409,12 +438,15 @@ impl Relaxed {
                 }
             }
         }
-        for f in marked_facts {
+        for f in marked_facts.drain(..) {
             self.fact_marked[f as usize] = false;
         }
-        for o in marked_ops {
+        for o in marked_ops.drain(..) {
             self.op_marked[o as usize] = false;
         }
+        self.plan_stack = stack;
+        self.marked_facts = marked_facts;
+        self.marked_ops = marked_ops;
         total
     }
 }
