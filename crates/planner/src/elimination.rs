@@ -56,7 +56,7 @@ fn reaches_goal(task: &Task, succ: &SuccessorGenerator, state: &[u64], plan: &[O
         if !applicable(op, &s) {
             return false;
         }
-        succ.apply(op, &s, &mut next, &mut scratch);
+        succ.apply(task, o, &s, &mut next, &mut scratch);
         std::mem::swap(&mut s, &mut next);
     }
     is_goal(task, &s)
@@ -91,12 +91,7 @@ fn one_pass(
                 removed_any = true;
             }
             None => {
-                succ.apply(
-                    &task.operators[plan[i] as usize],
-                    &state,
-                    &mut next,
-                    &mut scratch,
-                );
+                succ.apply(task, plan[i], &state, &mut next, &mut scratch);
                 std::mem::swap(&mut state, &mut next);
                 i += 1;
             }
@@ -118,7 +113,7 @@ fn without_step(
     for &o in &suffix[1..] {
         let op = &task.operators[o as usize];
         if applicable(op, &s) {
-            succ.apply(op, &s, &mut next, &mut scratch);
+            succ.apply(task, o, &s, &mut next, &mut scratch);
             std::mem::swap(&mut s, &mut next);
             kept.push(o);
         }

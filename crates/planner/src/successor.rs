@@ -14,6 +14,13 @@ pub struct SuccessorGenerator {
     watch: Vec<Vec<OpId>>,
     always: Vec<OpId>,
     axioms: AxiomEvaluator,
+    /// Per operator, its conditional effects with one positive condition and no
+    /// negative one, as (condition, fact, add), in one flat list (most conditional
+    /// effects are such; reading them needs no pointer per effect).
+    simple_start: Vec<u32>,
+    simple: Vec<(FactId, FactId, bool)>,
+    /// Per operator, the indices of its other conditional effects.
+    general: Vec<Vec<u32>>,
 }
 
 /// Whether `op` is applicable in `state`.
@@ -44,10 +51,27 @@ impl SuccessorGenerator {
                 None => always.push(i as OpId),
             }
         }
+        let mut simple_start = vec![0];
+        let mut simple = Vec::new();
+        let mut general = Vec::with_capacity(task.operators.len());
+        for op in &task.operators {
+            let mut other = Vec::new();
+            for (i, c) in op.cond.iter().enumerate() {
+                match (&c.pre[..], c.pre_neg.is_empty()) {
+                    (&[p], true) => simple.push((p, c.fact, c.add)),
+                    _ => other.push(i as u32),
+                }
+            }
+            simple_start.push(simple.len() as u32);
+            general.push(other);
+        }
         SuccessorGenerator {
             watch,
             always,
             axioms: AxiomEvaluator::new(task),
+            simple_start,
+            simple,
+            general,
         }
     }
 
@@ -77,15 +101,40 @@ impl SuccessorGenerator {
         out[start..].sort_unstable();
     }
 
-    /// Writes the successor of `state` under `op` into `next` (derived facts included).
-    pub fn apply(&self, op: &Operator, state: &[u64], next: &mut Vec<u64>, scratch: &mut Vec<u32>) {
+    /// Writes the successor of `state` under operator `id` of `task` into `next`
+    /// (derived facts included). Conditions are read in `state`; deletes come
+    /// before adds.
+    pub fn apply(
+        &self,
+        task: &Task,
+        id: OpId,
+        state: &[u64],
+        next: &mut Vec<u64>,
+        scratch: &mut Vec<u32>,
+    ) {
+        let op = &task.operators[id as usize];
         next.clear();
         next.extend_from_slice(state);
-        let mut cond_add: Vec<FactId> = Vec::new();
-        for c in &op.cond {
+        // The conditional adds wait in `scratch` until the deletes are done (the
+        // axiom evaluator clears it before its own use).
+        scratch.clear();
+        let id = id as usize;
+        let simple =
+            &self.simple[self.simple_start[id] as usize..self.simple_start[id + 1] as usize];
+        for &(p, fact, add) in simple {
+            if state.bit(p) {
+                if add {
+                    scratch.push(fact);
+                } else {
+                    next.clear_bit(fact);
+                }
+            }
+        }
+        for &i in &self.general[id] {
+            let c = &op.cond[i as usize];
             if c.pre.iter().all(|&f| state.bit(f)) && !c.pre_neg.iter().any(|&f| state.bit(f)) {
                 if c.add {
-                    cond_add.push(c.fact);
+                    scratch.push(c.fact);
                 } else {
                     next.clear_bit(c.fact);
                 }
@@ -94,7 +143,7 @@ impl SuccessorGenerator {
         for &f in &op.del {
             next.clear_bit(f);
         }
-        for &f in op.add.iter().chain(&cond_add) {
+        for &f in op.add.iter().chain(scratch.iter()) {
             next.set_bit(f);
         }
         self.axioms.evaluate(next, scratch);
@@ -138,12 +187,7 @@ mod tests {
     fn after(t: &Task, op: usize, facts: &[&str]) -> Vec<String> {
         let succ = SuccessorGenerator::new(t);
         let mut next = Vec::new();
-        succ.apply(
-            &t.operators[op],
-            &state(t, facts),
-            &mut next,
-            &mut Vec::new(),
-        );
+        succ.apply(t, op as OpId, &state(t, facts), &mut next, &mut Vec::new());
         (0..t.num_facts())
             .filter(|&f| next.bit(f as FactId))
             .map(|f| t.facts[f].clone())

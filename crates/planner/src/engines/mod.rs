@@ -99,10 +99,9 @@ impl Core {
 
     /// Registers the successor of state `id` under `op`.
     pub fn successor(&mut self, id: u32, op: OpId) -> (u32, bool) {
-        let op = &self.task.operators[op as usize];
         let state = self.reg.get(id);
         self.succ
-            .apply(op, state, &mut self.next, &mut self.scratch);
+            .apply(&self.task, op, state, &mut self.next, &mut self.scratch);
         self.reg.insert(&self.next)
     }
 
