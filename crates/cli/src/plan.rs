@@ -38,7 +38,9 @@ pub struct PlanArgs {
     json_stats: bool,
     /// Keep searching after the first plan, as Fast Downward's `--alias lama`:
     /// weighted A* (costs plus one) with weights 5, 3, 2, 1, each bounded by the best
-    /// plan so far, until no cheaper plan exists or --time-limit ends (needs one).
+    /// plan so far (a weight before 1 that finds none within ten times the expansions
+    /// so far, at least 100 000, gives way to the next), until no cheaper plan exists
+    /// or --time-limit ends (needs one).
     /// Each cheaper plan is reported on standard error, and written to -o at once
     /// (whole, then renamed); the last one is the answer. --search is not used.
     #[arg(long, requires = "time_limit")]

@@ -5,6 +5,14 @@
 //! weight repeated until no cheaper plan exists or the budget ends. Each cheaper plan
 //! is reported as it is found.
 //!
+//! A weight other than the last that finds no plan within [`STALL_FACTOR`] times the
+//! expansions of all searches before it (at least [`MIN_STALL`]) gives way to the next
+//! weight, where Fast Downward's would go on until the time ends: bounded by a first
+//! plan that action elimination or a lucky greedy search made cheap, weight 5 can
+//! search for the whole limit (rovers p20: 1.3 M expansions in 30 s below 92), where
+//! weight 3 finds a cheaper plan at once. The budget is counted in expansions, so a
+//! run is the same on any machine.
+//!
 //! Every plan a search finds is shortened by action elimination before it is
 //! reported, but the next search is bounded by what the search itself found, as
 //! Fast Downward's would be: bounded by the shortened cost, a weight can be left
@@ -35,6 +43,13 @@ pub struct AnytimePlan {
 
 /// The weights after the first iteration (the last one repeats).
 pub const WEIGHTS: [i64; 4] = [5, 3, 2, 1];
+
+/// A weight before the last gets this many times the expansions of all searches
+/// before it to find a plan.
+pub const STALL_FACTOR: u64 = 10;
+
+/// The least number of expansions a weight before the last gets.
+pub const MIN_STALL: u64 = 100_000;
 
 /// The configuration of iteration `i`.
 fn iteration(i: usize) -> SearchConfig {
@@ -90,8 +105,20 @@ pub fn solve_anytime(
             break;
         };
         // The set-up's time counts: the search gets what is left after it.
-        let status = search::run(engine.as_mut(), &crate::remaining(budget, t0));
+        let mut left = crate::remaining(budget, t0);
+        let stall = (i >= 1 && i < WEIGHTS.len())
+            .then(|| MIN_STALL.max(STALL_FACTOR * stats.expanded))
+            .filter(|&cap| budget.expansions.is_none_or(|e| cap < e));
+        if let Some(cap) = stall {
+            left.expansions = Some(cap);
+        }
+        let status = search::run(engine.as_mut(), &left);
         stats.add(engine.stats());
+        // A stalled weight: on to the next one.
+        let status = match status {
+            Status::BudgetExhausted(Exhausted::Expansions) if stall.is_some() => Status::Unsolvable,
+            status => status,
+        };
         let cost_of =
             |ops: &[u32]| -> Cost { ops.iter().map(|&o| task.operators[o as usize].cost).sum() };
         if let Status::Solved(ops) = &status {

@@ -500,6 +500,24 @@ fn anytime_goes_on_below_a_first_plan_that_action_elimination_shortened() {
 }
 
 #[test]
+fn anytime_moves_on_from_a_weight_that_finds_no_plan_below_the_bound() {
+    // The first plan costs 92; bounded by it, weight 5 finds none in 300 k expansions
+    // (nor in 1.3 M), and the run used to end there. Weight 3 finds cheaper ones.
+    let (d, p) = bench("rovers/p20");
+    let mut found = Vec::new();
+    let budget = Budget {
+        expansions: Some(300_000),
+        ..Budget::default()
+    };
+    let r = planner::solve_anytime(&d, &p, &budget, &mut |a| found.push(a.cost)).unwrap();
+    let Outcome::Solved { cost, .. } = r.outcome else {
+        panic!("{:?}", r.outcome)
+    };
+    assert_eq!(found.first(), Some(&92.0), "{found:?}");
+    assert!(cost < 92.0, "{found:?}");
+}
+
+#[test]
 fn the_time_limit_holds_over_grounding_that_would_not_end() {
     // 40^6 groundings of `big`: hours of grounding and more memory than any machine.
     let objects: Vec<String> = (0..40).map(|i| format!("o{i}")).collect();
