@@ -119,25 +119,24 @@ impl SuccessorGenerator {
         // axiom evaluator clears it before its own use).
         scratch.clear();
         let id = id as usize;
+        let mut effect = |fact: FactId, add: bool| {
+            if add {
+                scratch.push(fact);
+            } else {
+                next.clear_bit(fact);
+            }
+        };
         let simple =
             &self.simple[self.simple_start[id] as usize..self.simple_start[id + 1] as usize];
         for &(p, fact, add) in simple {
             if state.bit(p) {
-                if add {
-                    scratch.push(fact);
-                } else {
-                    next.clear_bit(fact);
-                }
+                effect(fact, add);
             }
         }
         for &i in &self.general[id] {
             let c = &op.cond[i as usize];
             if c.pre.iter().all(|&f| state.bit(f)) && !c.pre_neg.iter().any(|&f| state.bit(f)) {
-                if c.add {
-                    scratch.push(c.fact);
-                } else {
-                    next.clear_bit(c.fact);
-                }
+                effect(c.fact, c.add);
             }
         }
         for &f in &op.del {

@@ -481,20 +481,27 @@ fn anytime_plans_get_cheaper_validate_and_reach_the_optimum_on_small_tasks() {
     }
 }
 
-#[test]
-fn anytime_goes_on_below_a_first_plan_that_action_elimination_shortened() {
-    // The first search's 102 steps shorten to 50; bounded by 50, weight 5 finds no
-    // plan in millions of expansions, bounded by its own 102 it goes on down to 34.
-    let (d, p) = bench("blocks/probBLOCKS-12-0");
+/// The costs `--anytime` reports on benchmark `name` within `expansions` per search,
+/// and the final one.
+fn anytime_costs(name: &str, expansions: u64) -> (Vec<f64>, f64) {
+    let (d, p) = bench(name);
     let mut found = Vec::new();
     let budget = Budget {
-        expansions: Some(200_000),
+        expansions: Some(expansions),
         ..Budget::default()
     };
     let r = planner::solve_anytime(&d, &p, &budget, &mut |a| found.push(a.cost)).unwrap();
     let Outcome::Solved { cost, .. } = r.outcome else {
-        panic!("{:?}", r.outcome)
+        panic!("{name}: {:?}", r.outcome)
     };
+    (found, cost)
+}
+
+#[test]
+fn anytime_goes_on_below_a_first_plan_that_action_elimination_shortened() {
+    // The first search's 102 steps shorten to 50; bounded by 50, weight 5 finds no
+    // plan in millions of expansions, bounded by its own 102 it goes on down to 34.
+    let (found, cost) = anytime_costs("blocks/probBLOCKS-12-0", 200_000);
     assert!(found.len() >= 2 && found[0] <= 50.0, "{found:?}");
     assert!(cost <= 36.0, "{found:?}");
 }
@@ -503,16 +510,7 @@ fn anytime_goes_on_below_a_first_plan_that_action_elimination_shortened() {
 fn anytime_moves_on_from_a_weight_that_finds_no_plan_below_the_bound() {
     // The first plan costs 92; bounded by it, weight 5 finds none in 300 k expansions
     // (nor in 1.3 M), and the run used to end there. Weight 3 finds cheaper ones.
-    let (d, p) = bench("rovers/p20");
-    let mut found = Vec::new();
-    let budget = Budget {
-        expansions: Some(300_000),
-        ..Budget::default()
-    };
-    let r = planner::solve_anytime(&d, &p, &budget, &mut |a| found.push(a.cost)).unwrap();
-    let Outcome::Solved { cost, .. } = r.outcome else {
-        panic!("{:?}", r.outcome)
-    };
+    let (found, cost) = anytime_costs("rovers/p20", 300_000);
     assert_eq!(found.first(), Some(&92.0), "{found:?}");
     assert!(cost < 92.0, "{found:?}");
 }

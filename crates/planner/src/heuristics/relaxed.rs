@@ -302,10 +302,11 @@ impl Relaxed {
         self.precond_of_start = count.clone();
         self.precond_of = vec![0; self.pre.len()];
         for u in 0..self.cost.len() {
+            let single = self.pre_start[u + 1] - self.pre_start[u] == 1;
+            let entry = u as u32 | if single { SINGLE } else { 0 };
             for k in self.pre_start[u]..self.pre_start[u + 1] {
                 let f = self.pre[k as usize] as usize;
-                let single = self.pre_start[u + 1] - self.pre_start[u] == 1;
-                self.precond_of[count[f] as usize] = u as u32 | if single { SINGLE } else { 0 };
+                self.precond_of[count[f] as usize] = entry;
                 count[f] += 1;
             }
         }
